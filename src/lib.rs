@@ -1,0 +1,5 @@
+//! relief: a material compiler for the bump-mapping family (bump, normal, parallax, relief mapping).
+
+pub mod surface;
+pub mod render;
+pub mod measure;

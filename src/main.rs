@@ -1,0 +1,2 @@
+//! The `relief` command-line tool.
+fn main() {}

@@ -1,0 +1,1 @@
+//! Accuracy and cost measurement: ground truth, error metrics and GPU timings.

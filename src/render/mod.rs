@@ -1,0 +1,1 @@
+//! Headless wgpu harness: draws compiled materials offscreen and reads the pixels back.

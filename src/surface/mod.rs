@@ -1,0 +1,1 @@
+//! CPU surface maths: meshes, tangent frames, heightfields, normal-map codec and textures.
