@@ -1,1 +1,3 @@
 //! CPU surface maths: meshes, tangent frames, heightfields, normal-map codec and textures.
+
+pub mod procedural;
