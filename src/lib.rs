@@ -1,5 +1,121 @@
 //! relief: a material compiler for the bump-mapping family (bump, normal, parallax, relief mapping).
+//!
+//! A material is a RON description (`materials/*.ron`). [`compile_file`] turns it into a
+//! [`Compiled`] module: a naga module that has passed validation, the WGSL naga writes for it,
+//! and the [`emit::Layout`] an engine needs to build a pipeline. The stages are modules of their
+//! own, in pipeline order: [`material`] -> [`plan`] -> [`compose`] -> [`emit`] -> [`render`]
+//! -> [`measure`]; [`surface`] holds the CPU maths they share.
+//!
+//! ```
+//! let source = r#"(
+//!     mode: NormalMap,
+//!     textures: { "bricks": Procedural(pattern: Bricks, output: Normal) },
+//!     normal_map: (texture: "bricks"),
+//! )"#;
+//! let compiled = relief::compile_str(source, "wall.ron", std::path::Path::new("."), Default::default())
+//!     .expect("a valid material");
+//! // Everything needed to build a pipeline, without reading WGSL:
+//! let material = compiled.layout.uniforms.iter().find(|u| u.variable == "material").unwrap();
+//! assert!(material.field("shininess").is_some());
+//! assert_eq!(compiled.layout.vertex_attributes.len(), 4); // position, normal, uv, tangent
+//! assert!(compiled.layout.textures.iter().all(|t| t.variable != "t_height"));
+//! let bytes = compiled.material_params_bytes();
+//! assert_eq!(bytes.len() as u32, material.size);
+//! ```
 
-pub mod surface;
-pub mod render;
+pub mod cli;
+pub mod compose;
+pub mod emit;
+pub mod material;
 pub mod measure;
+pub mod plan;
+pub mod render;
+pub mod surface;
+
+use std::path::{Path, PathBuf};
+
+pub use plan::SceneNeeds;
+
+/// Everything that can go wrong between a material file and a module.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{}: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
+    /// The material text is wrong; the diagnostics point at it.
+    #[error("{0}")]
+    Material(material::Diagnostics),
+    /// The scene asks for something the material cannot do.
+    #[error("{file}: {error}")]
+    Plan { file: String, error: plan::PlanError },
+    /// Generated code failed: a bug in relief, reported with the generated source.
+    #[error("internal error (please report): {0}")]
+    Internal(String),
+}
+
+/// A compiled material: a validated module and everything needed to use it.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    pub plan: plan::Plan,
+    /// The WGSL composed from templates, before naga (what naga parsed).
+    pub composed: String,
+    pub module: naga::Module,
+    pub info: naga::valid::ModuleInfo,
+    /// naga's WGSL writer output: canonical, and what snapshots keep.
+    pub wgsl: String,
+    pub layout: emit::Layout,
+}
+
+impl Compiled {
+    /// The permutation key (equal keys, equal modules).
+    pub fn key(&self) -> String {
+        self.plan.key()
+    }
+
+    /// The `material` uniform block's layout.
+    pub fn material_block(&self) -> &emit::UniformBlock {
+        self.layout.uniforms.iter().find(|u| u.variable == "material").expect("every module has a material block")
+    }
+
+    /// Bytes of the `MaterialParams` uniform filled with the material's runtime values.
+    pub fn material_params_bytes(&self) -> Vec<u8> {
+        let block = self.material_block();
+        let mut bytes = vec![0u8; block.size as usize];
+        for param in &self.plan.params {
+            let values: &[f32] = match &param.value {
+                plan::ParamValue::F32(v) => std::slice::from_ref(v),
+                plan::ParamValue::Vec4(v) => v,
+            };
+            block.write(&mut bytes, param.name, values).expect("plan params are the block's fields");
+        }
+        bytes
+    }
+}
+
+/// Compiles a checked material for a scene's needs.
+pub fn compile_checked(checked: &material::CheckedMaterial, needs: SceneNeeds, file: &str) -> Result<Compiled, Error> {
+    let plan = plan::plan(checked, needs).map_err(|error| Error::Plan { file: file.to_string(), error })?;
+    compile_plan(plan)
+}
+
+/// Composes, validates and writes the module of a plan.
+pub fn compile_plan(plan: plan::Plan) -> Result<Compiled, Error> {
+    let key = plan.key();
+    let composed = compose::compose(&plan).map_err(|e| Error::Internal(e.to_string()))?;
+    let (module, info) = emit::build_module(&composed, &key).map_err(|e| Error::Internal(e.to_string()))?;
+    let wgsl = emit::write_wgsl(&module, &info, &key).map_err(|e| Error::Internal(e.to_string()))?;
+    let layout = emit::reflect(&module);
+    Ok(Compiled { plan, composed, module, info, wgsl, layout })
+}
+
+/// Parses, checks and compiles material text. `file` names it in errors; texture files are
+/// relative to `base_dir`.
+pub fn compile_str(source: &str, file: &str, base_dir: &Path, needs: SceneNeeds) -> Result<Compiled, Error> {
+    let checked = material::parse_material(source, file, base_dir).map_err(Error::Material)?;
+    compile_checked(&checked, needs, file)
+}
+
+/// Reads, checks and compiles a material file.
+pub fn compile_file(path: &Path, needs: SceneNeeds) -> Result<Compiled, Error> {
+    let checked = material::load_material(path)?;
+    compile_checked(&checked, needs, &path.display().to_string())
+}

@@ -1,0 +1,164 @@
+//! `relief compile` and `relief check`: materials to validated modules and their layouts.
+
+use std::path::{Path, PathBuf};
+
+use crate::SceneNeeds;
+
+/// Output format of the layout description.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum LayoutFormat {
+    #[default]
+    Ron,
+    Json,
+}
+
+/// Options that decide the permutation beyond the material file (a scene decides these).
+#[derive(Clone, Debug, clap::Args)]
+pub struct NeedsArgs {
+    /// Number of lights the module is compiled for.
+    #[arg(long, default_value_t = 1)]
+    pub lights: u32,
+    /// Add an environment reflection (forces world-space lighting under `Auto`).
+    #[arg(long)]
+    pub reflections: bool,
+}
+
+impl NeedsArgs {
+    pub fn needs(&self) -> SceneNeeds {
+        SceneNeeds { lights: self.lights, reflections: self.reflections }
+    }
+}
+
+#[derive(Clone, Debug, clap::Args)]
+pub struct CompileArgs {
+    /// Material files (`.ron`).
+    #[arg(required = true)]
+    pub materials: Vec<PathBuf>,
+    /// Output folder; created if missing.
+    #[arg(short, long, default_value = "out")]
+    pub output: PathBuf,
+    /// Format of `NAME.layout.*`.
+    #[arg(long, value_enum, default_value_t = LayoutFormat::Ron)]
+    pub layout_format: LayoutFormat,
+    #[command(flatten)]
+    pub needs: NeedsArgs,
+}
+
+#[derive(Clone, Debug, clap::Args)]
+pub struct CheckArgs {
+    /// Material files (`.ron`).
+    #[arg(required = true)]
+    pub materials: Vec<PathBuf>,
+    #[command(flatten)]
+    pub needs: NeedsArgs,
+}
+
+/// What an engine reads next to the WGSL: the permutation and its interface.
+#[derive(serde::Serialize)]
+struct LayoutFile<'a> {
+    name: &'a str,
+    key: String,
+    lighting_space: String,
+    lights: u32,
+    textures: Vec<TextureFile>,
+    params: Vec<(&'a str, Vec<f32>)>,
+    layout: &'a crate::emit::Layout,
+}
+
+#[derive(serde::Serialize)]
+struct TextureFile {
+    binding: u32,
+    variable: String,
+    texture: String,
+    roles: Vec<&'static str>,
+}
+
+/// Writes `NAME.wgsl` and `NAME.layout.{ron,json}` for each material. Returns how many failed.
+pub fn compile(args: &CompileArgs) -> Result<usize, String> {
+    std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
+    let mut failed = 0;
+    for path in &args.materials {
+        match crate::compile_file(path, args.needs.needs()) {
+            Ok(compiled) => {
+                let name = &compiled.plan.name;
+                let wgsl_path = args.output.join(format!("{name}.wgsl"));
+                let layout = layout_text(&compiled, args.layout_format)?;
+                let extension = match args.layout_format {
+                    LayoutFormat::Ron => "ron",
+                    LayoutFormat::Json => "json",
+                };
+                let layout_path = args.output.join(format!("{name}.layout.{extension}"));
+                write(&wgsl_path, compiled.wgsl.as_bytes())?;
+                write(&layout_path, layout.as_bytes())?;
+                eprintln!("compiled {} -> {} ({})", path.display(), wgsl_path.display(), compiled.key());
+            }
+            Err(error) => {
+                failed += 1;
+                eprint!("{}", report(&error));
+            }
+        }
+    }
+    Ok(failed)
+}
+
+/// Checks each material without writing anything. Returns how many failed.
+pub fn check(args: &CheckArgs) -> usize {
+    let mut failed = 0;
+    for path in &args.materials {
+        match crate::compile_file(path, args.needs.needs()) {
+            Ok(compiled) => eprintln!("ok {} ({})", path.display(), compiled.key()),
+            Err(error) => {
+                failed += 1;
+                eprint!("{}", report(&error));
+            }
+        }
+    }
+    failed
+}
+
+/// The text a user sees for an error: diagnostics render with source lines and carets.
+pub fn report(error: &crate::Error) -> String {
+    match error {
+        crate::Error::Material(diagnostics) => diagnostics.render(),
+        other => format!("error: {other}\n"),
+    }
+}
+
+fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<String, String> {
+    let plan = &compiled.plan;
+    let file = LayoutFile {
+        name: &plan.name,
+        key: plan.key(),
+        lighting_space: format!("{:?}", plan.lighting),
+        lights: plan.lights,
+        textures: plan
+            .textures
+            .iter()
+            .map(|t| TextureFile {
+                binding: t.binding,
+                variable: t.variable(),
+                texture: t.texture.clone(),
+                roles: t.roles.iter().map(|r| r.name()).collect(),
+            })
+            .collect(),
+        params: plan
+            .params
+            .iter()
+            .map(|p| {
+                (p.name, match p.value {
+                    crate::plan::ParamValue::F32(v) => vec![v],
+                    crate::plan::ParamValue::Vec4(v) => v.to_vec(),
+                })
+            })
+            .collect(),
+        layout: &compiled.layout,
+    };
+    match format {
+        LayoutFormat::Ron => ron::ser::to_string_pretty(&file, ron::ser::PrettyConfig::default()).map_err(|e| e.to_string()),
+        LayoutFormat::Json => serde_json::to_string_pretty(&file).map_err(|e| e.to_string()),
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,4 @@
+//! The command-line front end: one module per `relief` subcommand, each an `Args` struct and a
+//! `run` function, so `src/main.rs` only dispatches.
+
+pub mod compile;

@@ -1,0 +1,90 @@
+//! Materials: parse RON text into a [`Material`] and check that it makes sense, with errors
+//! that point at the text (`file:line:column`, the line, a caret, and what would be right).
+
+mod caps;
+mod diagnostic;
+mod schema;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+pub use caps::*;
+pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, locate};
+pub use schema::*;
+
+/// A material that parsed and passed every check, with what the later stages need to know
+/// about its textures.
+#[derive(Clone, Debug)]
+pub struct CheckedMaterial {
+    /// Output name (the `name` field, else the file stem).
+    pub name: String,
+    pub material: Material,
+    /// Folder that texture file names are relative to.
+    pub base_dir: PathBuf,
+    /// Channel count of each declared texture, as read from the image or the procedural table.
+    pub texture_channels: std::collections::BTreeMap<String, u8>,
+}
+
+/// Parses and checks one material text. `file` names it in errors; texture files are looked up
+/// relative to `base_dir`.
+pub fn parse_material(source: &str, file: &str, base_dir: &Path) -> Result<CheckedMaterial, Diagnostics> {
+    let fail = |errors: Vec<MaterialError>| Diagnostics {
+        file: file.to_string(),
+        source: source.to_string(),
+        errors,
+    };
+    if source.len() > MAX_MATERIAL_BYTES {
+        return Err(fail(vec![MaterialError {
+            kind: ErrorKind::TooLarge,
+            field: String::new(),
+            message: format!("material file is {} bytes, more than the cap of {MAX_MATERIAL_BYTES}", source.len()),
+            help: Some("a material is a short description; split it or remove what is unused".into()),
+            span: 0..0,
+        }]));
+    }
+    let material: Material = ron_options().from_str(source).map_err(|e| fail(vec![syntax_error(source, &e)]))?;
+    let stem = Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or("material").to_string();
+    validate::check(material, stem, source, base_dir).map_err(fail)
+}
+
+/// Reads, parses and checks a material file.
+pub fn load_material(path: &Path) -> Result<CheckedMaterial, crate::Error> {
+    let source = read_capped(path)?;
+    let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse_material(&source, &path.display().to_string(), &base_dir).map_err(crate::Error::Material)
+}
+
+fn read_capped(path: &Path) -> Result<String, crate::Error> {
+    let io = |error: std::io::Error| crate::Error::Io { path: path.to_path_buf(), error };
+    let size = std::fs::metadata(path).map_err(io)?.len();
+    if size > MAX_MATERIAL_BYTES as u64 {
+        return Err(crate::Error::Io {
+            path: path.to_path_buf(),
+            error: std::io::Error::other(format!("{size} bytes is more than the cap of {MAX_MATERIAL_BYTES} bytes for a material")),
+        });
+    }
+    std::fs::read_to_string(path).map_err(io)
+}
+
+/// RON as materials are written: `Some(..)` may be left out, and newtype variants unwrap, so
+/// `Procedural(pattern: Bricks, output: Height)` needs no double parentheses.
+fn ron_options() -> ron::Options {
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
+}
+
+fn syntax_error(source: &str, error: &ron::error::SpannedError) -> MaterialError {
+    let start = diagnostic::offset_of(source, error.span.start.line, error.span.start.col);
+    let mut end = diagnostic::offset_of(source, error.span.end.line, error.span.end.col);
+    if end <= start {
+        end = (start + 1).min(source.len());
+    }
+    let help = match &error.code {
+        ron::Error::NoSuchStructField { expected, .. } => Some(format!("expected one of: {}", expected.join(", "))),
+        ron::Error::NoSuchEnumVariant { expected, .. } => Some(format!("expected one of: {}", expected.join(", "))),
+        ron::Error::MissingStructField { field, .. } => Some(format!("add `{field}: ...`")),
+        _ => None,
+    };
+    MaterialError { kind: ErrorKind::Syntax, field: String::new(), message: error.code.to_string(), help, span: start..end }
+}

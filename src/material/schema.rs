@@ -1,0 +1,352 @@
+//! The material schema: what a `.ron` material file may say, as serde types.
+//!
+//! Structural choices (the mode, which inputs exist, sample counts, lighting space, debug output)
+//! decide the shader permutation; runtime values (scales, colours, shininess) only fill the
+//! `MaterialParams` uniform and never make a new permutation.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::surface::procedural::{Pattern, ProceduralOutput};
+
+/// A whole material file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Output name; defaults to the file stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Which technique of the bump-mapping family the fragment stage runs.
+    pub mode: Mode,
+    /// Named images the inputs below refer to.
+    #[serde(default)]
+    pub textures: BTreeMap<String, TextureSource>,
+    /// Base colour: a texture's RGB (times `base_color`) or `base_color` alone.
+    #[serde(default)]
+    pub albedo: Option<String>,
+    /// Linear RGB multiplier of the albedo (runtime value).
+    #[serde(default = "white")]
+    pub base_color: [f32; 3],
+    /// The height field that heightfield modes read.
+    #[serde(default)]
+    pub height: Option<HeightInput>,
+    /// A normal map.
+    #[serde(default)]
+    pub normal_map: Option<NormalMapInput>,
+    /// Blinn's offset-vector map, for `mode: OffsetVector`.
+    #[serde(default)]
+    pub offset_map: Option<OffsetMapInput>,
+    /// Where heightfield modes take the shading normal from (default: the normal map if there
+    /// is one, else the height field).
+    #[serde(default)]
+    pub shading_normal: Option<ShadingNormal>,
+    /// Sample counts of the marching modes (steep, occlusion, relief).
+    #[serde(default)]
+    pub samples: Option<Samples>,
+    /// Binary-search steps after the march (relief only).
+    #[serde(default)]
+    pub refine_steps: Option<u32>,
+    /// The lighting model and the space it is evaluated in.
+    #[serde(default)]
+    pub lighting: Lighting,
+    /// Write a debug quantity instead of shaded colour.
+    #[serde(default)]
+    pub debug: Option<DebugOutput>,
+}
+
+fn white() -> [f32; 3] {
+    [1.0, 1.0, 1.0]
+}
+
+/// The bump-mapping family (see `../templates/` for each technique's paper).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Mode {
+    /// Colour from the albedo map, geometric normal.
+    TextureOnly,
+    /// Blinn 1978: N' = normalize(N + bu T + bv B) from an RG offset map.
+    OffsetVector,
+    /// Blinn 1978: the normal from central differences of a height map.
+    HeightField,
+    /// Normal mapping (tangent, object or world space maps).
+    NormalMap,
+    /// Kaneko et al. 2001: uv' = uv + h v.xy / v.z.
+    Parallax,
+    /// Welsh 2004: parallax with offset limiting, uv' = uv + h v.xy.
+    ParallaxLimited,
+    /// McGuire and McGuire 2005: march layers, stop at the first sample below the surface.
+    Steep,
+    /// Tatarchuk 2006: steep march, then intersect the last segment.
+    Occlusion,
+    /// Policarpo et al. 2005: steep march, then a binary search.
+    Relief,
+}
+
+impl Mode {
+    pub const ALL: [Mode; 9] = [
+        Mode::TextureOnly,
+        Mode::OffsetVector,
+        Mode::HeightField,
+        Mode::NormalMap,
+        Mode::Parallax,
+        Mode::ParallaxLimited,
+        Mode::Steep,
+        Mode::Occlusion,
+        Mode::Relief,
+    ];
+
+    /// Modes that move the texture coordinate along the view ray.
+    pub const fn shifts_uv(self) -> bool {
+        matches!(
+            self,
+            Mode::Parallax | Mode::ParallaxLimited | Mode::Steep | Mode::Occlusion | Mode::Relief
+        )
+    }
+
+    /// Modes that march layers and so take sample counts.
+    pub const fn marches(self) -> bool {
+        matches!(self, Mode::Steep | Mode::Occlusion | Mode::Relief)
+    }
+
+    /// The name used in permutation keys, CSV files and the CLI.
+    pub const fn key(self) -> &'static str {
+        match self {
+            Mode::TextureOnly => "texture",
+            Mode::OffsetVector => "offset",
+            Mode::HeightField => "heightfield",
+            Mode::NormalMap => "normal",
+            Mode::Parallax => "parallax",
+            Mode::ParallaxLimited => "parallax_limited",
+            Mode::Steep => "steep",
+            Mode::Occlusion => "occlusion",
+            Mode::Relief => "relief",
+        }
+    }
+}
+
+/// Where an image comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TextureSource {
+    /// A PNG file, relative to the material file.
+    File(String),
+    /// A built-in procedural texture.
+    Procedural(ProceduralTexture),
+}
+
+/// A built-in procedural texture: `Procedural(pattern: Bricks, output: Height, size: 256)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProceduralTexture {
+    pub pattern: Pattern,
+    pub output: ProceduralOutput,
+    #[serde(default)]
+    pub size: Option<u32>,
+}
+
+/// One channel of an image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Channel {
+    R,
+    G,
+    B,
+    A,
+}
+
+impl Channel {
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+    pub const fn swizzle(self) -> &'static str {
+        match self {
+            Channel::R => "r",
+            Channel::G => "g",
+            Channel::B => "b",
+            Channel::A => "a",
+        }
+    }
+}
+
+/// Where heights come from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum HeightSource {
+    /// One channel of a named texture: `Texture(texture: "bricks", channel: A)`.
+    Texture(TextureChannel),
+    /// The same height everywhere (a flat field at `scale * value + bias`).
+    Constant(f32),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextureChannel {
+    pub texture: String,
+    #[serde(default = "channel_r")]
+    pub channel: Channel,
+}
+
+fn channel_r() -> Channel {
+    Channel::R
+}
+
+/// Which way a grey map points. Never guessed: a depth map is white = low.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum HeightMapKind {
+    /// White = high.
+    #[default]
+    Height,
+    /// White = low (the map stores 1 - height).
+    Depth,
+}
+
+/// The height field: `z(uv) = scale * h(uv) + bias`, in uv units above the polygon.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightInput {
+    pub source: HeightSource,
+    #[serde(default)]
+    pub kind: HeightMapKind,
+    /// Height of white, in uv units (runtime value).
+    #[serde(default = "default_scale")]
+    pub scale: f32,
+    /// Offset of the whole field ("sea level"), in uv units (runtime value).
+    #[serde(default)]
+    pub bias: f32,
+}
+
+fn default_scale() -> f32 {
+    0.05
+}
+
+/// The space a normal map's vectors are expressed in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum NormalSpace {
+    #[default]
+    Tangent,
+    Object,
+    World,
+}
+
+/// How many channels a normal map stores.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum NormalFormat {
+    /// x, y, z in R, G, B.
+    #[default]
+    Rgb,
+    /// x, y in R, G; z = sqrt(max(0, 1 - x^2 - y^2)).
+    Rg,
+}
+
+/// Which way green points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum GreenAxis {
+    /// OpenGL and glTF convention.
+    #[default]
+    Up,
+    /// DirectX convention.
+    Down,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalMapInput {
+    pub texture: String,
+    #[serde(default)]
+    pub space: NormalSpace,
+    #[serde(default)]
+    pub format: NormalFormat,
+    #[serde(default)]
+    pub green: GreenAxis,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OffsetMapInput {
+    pub texture: String,
+    /// Multiplies the decoded (bu, bv) (runtime value).
+    #[serde(default = "one")]
+    pub strength: f32,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// Where a heightfield mode takes its shading normal from (always at the shifted uv).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum ShadingNormal {
+    NormalMap,
+    FromHeight,
+    Geometric,
+}
+
+/// Layer counts of a march: n = mix(max, min, |v.z|), clamped to [min, max].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Samples {
+    pub min: u32,
+    pub max: u32,
+}
+
+/// The space lighting is evaluated in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum LightingSpace {
+    /// L and V move to tangent space per vertex and are interpolated.
+    Tangent,
+    /// The perturbed normal moves to world space per pixel.
+    World,
+    /// The lecture's rule: tangent space for few lights and no reflections.
+    #[default]
+    Auto,
+}
+
+/// Blinn-Phong lighting; every value here is a runtime value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lighting {
+    #[serde(default)]
+    pub space: LightingSpace,
+    #[serde(default = "default_ambient")]
+    pub ambient: f32,
+    #[serde(default = "default_specular")]
+    pub specular: f32,
+    #[serde(default = "default_shininess")]
+    pub shininess: f32,
+    /// Weight of the environment reflection, where a scene turns reflections on.
+    #[serde(default = "default_reflectivity")]
+    pub reflectivity: f32,
+}
+
+fn default_ambient() -> f32 {
+    0.1
+}
+fn default_specular() -> f32 {
+    0.3
+}
+fn default_shininess() -> f32 {
+    32.0
+}
+fn default_reflectivity() -> f32 {
+    0.25
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            space: LightingSpace::Auto,
+            ambient: default_ambient(),
+            specular: default_specular(),
+            shininess: default_shininess(),
+            reflectivity: default_reflectivity(),
+        }
+    }
+}
+
+/// A debug quantity written (raw, as floats) instead of shaded colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum DebugOutput {
+    /// The texture coordinate the technique found: (u, v, 0, 1).
+    Uv,
+    /// The shading normal in the lighting space: (x, y, z, 1).
+    Normal,
+    /// Height fetches and march layers: (fetches, layers, 0, 1).
+    Samples,
+}

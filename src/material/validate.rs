@@ -1,0 +1,345 @@
+//! Semantic checks: everything serde cannot say (which inputs a mode needs, ranges, channels).
+//! Every rule names the field and says what would be right.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::caps::*;
+use super::diagnostic::{ErrorKind, MaterialError, locate};
+use super::schema::*;
+use super::CheckedMaterial;
+
+struct Checker<'a> {
+    source: &'a str,
+    errors: Vec<MaterialError>,
+}
+
+impl Checker<'_> {
+    fn error(&mut self, kind: ErrorKind, field: &str, message: impl Into<String>, help: impl Into<String>) {
+        let path: Vec<&str> = field.split('.').collect();
+        self.errors.push(MaterialError {
+            kind,
+            field: field.to_string(),
+            message: message.into(),
+            help: Some(help.into()),
+            span: locate(self.source, &path),
+        });
+    }
+
+    fn unused<T>(&mut self, value: &Option<T>, field: &str, mode: Mode, why: &str) {
+        if value.is_some() {
+            self.error(
+                ErrorKind::UnusedInput,
+                field,
+                format!("`{field}` has no effect in mode {mode:?}"),
+                format!("remove `{field}`, or choose a mode that uses it ({why})"),
+            );
+        }
+    }
+
+    fn range(&mut self, value: f32, field: &str, low: f32, high: f32, help: &str) {
+        if !(value.is_finite() && value >= low && value <= high) {
+            self.error(
+                ErrorKind::OutOfRange,
+                field,
+                format!("`{field}` is {value}, outside [{low}, {high}]"),
+                help.to_string(),
+            );
+        }
+    }
+
+    /// Checks a texture reference and returns its channel count when it is known.
+    fn texture(&mut self, name: &str, field: &str, channels: &BTreeMap<String, u8>) -> Option<u8> {
+        match channels.get(name) {
+            Some(count) => Some(*count),
+            None => {
+                let known: Vec<&str> = channels.keys().map(String::as_str).collect();
+                self.error(
+                    ErrorKind::UnknownTexture,
+                    field,
+                    format!("texture \"{name}\" is not declared in `textures`"),
+                    if known.is_empty() {
+                        format!("declare it: textures: {{ \"{name}\": Procedural(pattern: Bricks, output: Height) }}")
+                    } else {
+                        format!("use one of: {}", known.join(", "))
+                    },
+                );
+                None
+            }
+        }
+    }
+}
+
+/// Which channels an image with `count` channels has: grey is R; grey+alpha is R and A.
+pub fn has_channel(count: u8, channel: Channel) -> bool {
+    match count {
+        1 => channel == Channel::R,
+        2 => matches!(channel, Channel::R | Channel::A),
+        3 => channel != Channel::A,
+        _ => true,
+    }
+}
+
+fn channel_names(count: u8) -> &'static str {
+    match count {
+        1 => "R (grey)",
+        2 => "R and A (grey + alpha)",
+        3 => "R, G, B",
+        _ => "R, G, B, A",
+    }
+}
+
+pub(super) fn check(
+    mut material: Material,
+    stem: String,
+    source: &str,
+    base_dir: &Path,
+) -> Result<CheckedMaterial, Vec<MaterialError>> {
+    let mut c = Checker { source, errors: Vec::new() };
+    let name = material.name.clone().unwrap_or(stem);
+    if name.is_empty() || !name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
+        c.error(ErrorKind::OutOfRange, "name", format!("name \"{name}\" is not a plain file name"), "use letters, digits, `_` and `-` only");
+    }
+
+    // Textures: their channel counts decide which channel choices are valid.
+    if material.textures.len() > MAX_TEXTURES {
+        c.error(
+            ErrorKind::TooLarge,
+            "textures",
+            format!("{} textures declared, more than the cap of {MAX_TEXTURES}", material.textures.len()),
+            "a material reads at most an albedo, a height, a normal and an offset map",
+        );
+    }
+    let mut channels = BTreeMap::new();
+    for (key, texture) in &material.textures {
+        let field = format!("textures.\"{key}\"");
+        match texture {
+            TextureSource::Procedural(p) => {
+                if let Some(size) = p.size
+                    && !(1..=MAX_TEXTURE_SIZE).contains(&size)
+                {
+                    c.error(ErrorKind::OutOfRange, &field, format!("procedural size {size} is outside [1, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
+                }
+                channels.insert(key.clone(), p.output.channels());
+            }
+            TextureSource::File(file) => match probe_png(&base_dir.join(file)) {
+                Ok((width, height, count)) => {
+                    if width == 0 || height == 0 || width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
+                        c.error(
+                            ErrorKind::TextureFile,
+                            &field,
+                            format!("\"{file}\" is {width}x{height}; each side must be in [1, {MAX_TEXTURE_SIZE}]"),
+                            "resize the image",
+                        );
+                    }
+                    channels.insert(key.clone(), count);
+                }
+                Err(why) => c.error(ErrorKind::TextureFile, &field, format!("cannot use \"{file}\": {why}"), "give the path of a PNG file, relative to the material file"),
+            },
+        }
+    }
+    let known = |c: &mut Checker, name: &str, field: &str| {
+        if material.textures.contains_key(name) { channels.get(name).copied() } else { c.texture(name, field, &channels) }
+    };
+
+    let mode = material.mode;
+    // Inputs each mode needs, and inputs it would ignore.
+    if let Some(albedo) = &material.albedo {
+        known(&mut c, albedo, "albedo");
+    } else if mode == Mode::TextureOnly {
+        c.error(ErrorKind::MissingInput, "mode", "mode TextureOnly needs an albedo texture", "add `albedo: \"name\"` naming a texture in `textures`");
+    }
+    let heightfield_mode = mode == Mode::HeightField || mode.shifts_uv();
+    match &material.height {
+        None if heightfield_mode => c.error(
+            ErrorKind::MissingInput,
+            "mode",
+            format!("mode {mode:?} needs a height source"),
+            "add `height: (source: Texture(texture: \"name\", channel: R), scale: 0.05)`",
+        ),
+        Some(_) if !heightfield_mode => c.unused(&material.height, "height", mode, "HeightField or a parallax mode"),
+        Some(height) => {
+            match &height.source {
+                HeightSource::Texture(tc) => {
+                    if let Some(count) = known(&mut c, &tc.texture, "height.source.texture")
+                        && !has_channel(count, tc.channel)
+                    {
+                        c.error(
+                            ErrorKind::MissingChannel,
+                            "height.source.channel",
+                            format!("texture \"{}\" has no channel {:?}; it has {}", tc.texture, tc.channel, channel_names(count)),
+                            "choose a channel the image has",
+                        );
+                    }
+                }
+                HeightSource::Constant(value) => {
+                    c.range(*value, "height.source", 0.0, 1.0, "a constant height is a normalised sample in [0, 1]");
+                    if mode == Mode::HeightField {
+                        c.error(ErrorKind::Conflict, "height.source", "a constant height has no slope, so HeightField has nothing to shade", "use a height texture, or mode TextureOnly");
+                    }
+                }
+            }
+            c.range(height.scale, "height.scale", 0.0, MAX_HEIGHT_SCALE, "a height scale in uv units, e.g. 0.05; use `kind: Depth` rather than a negative scale");
+            c.range(height.bias, "height.bias", -MAX_HEIGHT_SCALE, MAX_HEIGHT_SCALE, "a bias in uv units, e.g. -scale / 2 for Kaneko's sea level");
+        }
+        None => {}
+    }
+
+    let normal_map_usable = mode == Mode::NormalMap || mode.shifts_uv();
+    if let Some(map) = &material.normal_map {
+        if !normal_map_usable {
+            c.unused(&material.normal_map, "normal_map", mode, "NormalMap or a parallax mode");
+        } else if let Some(count) = known(&mut c, &map.texture, "normal_map.texture")
+            && count < 3
+        {
+            c.error(
+                ErrorKind::MissingChannel,
+                "normal_map.texture",
+                format!("normal map \"{}\" has {}; a {:?} normal map needs R and G{}", map.texture, channel_names(count), map.format, if map.format == NormalFormat::Rgb { " and B" } else { "" }),
+                "use an RGB image (a two-channel map stores x, y in R, G)",
+            );
+        }
+        if map.space != NormalSpace::Tangent && material.lighting.space == LightingSpace::Tangent {
+            c.error(
+                ErrorKind::Conflict,
+                "lighting.space",
+                format!("a normal map in {:?} space cannot be lit in tangent space", map.space),
+                "use `space: World` or `space: Auto` in `lighting`, or a tangent-space normal map",
+            );
+        }
+    } else if mode == Mode::NormalMap {
+        c.error(ErrorKind::MissingInput, "mode", "mode NormalMap needs a normal map", "add `normal_map: (texture: \"name\")`");
+    }
+
+    match &material.offset_map {
+        Some(map) if mode == Mode::OffsetVector => {
+            if let Some(count) = known(&mut c, &map.texture, "offset_map.texture")
+                && count < 3
+            {
+                c.error(
+                    ErrorKind::MissingChannel,
+                    "offset_map.texture",
+                    format!("offset map \"{}\" has {}; offsets need R and G", map.texture, channel_names(count)),
+                    "use an RGB image with bu in R and bv in G",
+                );
+            }
+            c.range(map.strength, "offset_map.strength", 0.0, 64.0, "a multiplier of the decoded offsets, e.g. 1.0");
+        }
+        Some(_) => c.unused(&material.offset_map, "offset_map", mode, "OffsetVector"),
+        None if mode == Mode::OffsetVector => {
+            c.error(ErrorKind::MissingInput, "mode", "mode OffsetVector needs an offset map", "add `offset_map: (texture: \"name\")`")
+        }
+        None => {}
+    }
+
+    // The shading normal of the parallax family.
+    if mode.shifts_uv() {
+        let height_texture = matches!(material.height.as_ref().map(|h| &h.source), Some(HeightSource::Texture(_)));
+        let resolved = material.shading_normal.unwrap_or(if material.normal_map.is_some() {
+            ShadingNormal::NormalMap
+        } else if height_texture {
+            ShadingNormal::FromHeight
+        } else {
+            ShadingNormal::Geometric
+        });
+        match resolved {
+            ShadingNormal::NormalMap if material.normal_map.is_none() => c.error(
+                ErrorKind::MissingInput,
+                "shading_normal",
+                "`shading_normal: NormalMap` needs a normal map",
+                "add `normal_map: (texture: \"name\")`, or use FromHeight or Geometric",
+            ),
+            ShadingNormal::FromHeight if !height_texture && material.height.is_some() => c.error(
+                ErrorKind::Conflict,
+                "shading_normal",
+                "`shading_normal: FromHeight` needs a height texture; a constant height has no slope",
+                "use a height texture, or `shading_normal: Geometric`",
+            ),
+            ShadingNormal::FromHeight | ShadingNormal::Geometric if material.normal_map.is_some() => {
+                c.unused(&material.normal_map, "normal_map", mode, "`shading_normal: NormalMap`")
+            }
+            _ => {}
+        }
+        material.shading_normal = Some(resolved);
+    } else {
+        c.unused(&material.shading_normal, "shading_normal", mode, "a parallax mode");
+    }
+
+    // Loop bounds: compile-time constants, capped so that no material can hang a GPU.
+    if mode.marches() {
+        let samples = *material.samples.get_or_insert(Samples { min: 8, max: 32 });
+        if samples.min == 0 || samples.min > MAX_SAMPLES {
+            c.error(ErrorKind::OutOfRange, "samples.min", format!("`samples.min` is {}, outside [1, {MAX_SAMPLES}]", samples.min), "use at least 1 layer, e.g. 8");
+        }
+        if samples.max == 0 || samples.max > MAX_SAMPLES {
+            c.error(ErrorKind::OutOfRange, "samples.max", format!("`samples.max` is {}, outside [1, {MAX_SAMPLES}]", samples.max), format!("use at most {MAX_SAMPLES} layers, e.g. 32"));
+        }
+        if samples.min > samples.max {
+            c.error(
+                ErrorKind::Conflict,
+                "samples.min",
+                format!("`samples.min` ({}) is above `samples.max` ({})", samples.min, samples.max),
+                "min is the count at normal incidence and max at grazing angles: min <= max",
+            );
+        }
+    } else {
+        c.unused(&material.samples, "samples", mode, "Steep, Occlusion or Relief");
+    }
+    if mode == Mode::Relief {
+        let steps = *material.refine_steps.get_or_insert(5);
+        if steps > MAX_REFINE_STEPS {
+            c.error(ErrorKind::OutOfRange, "refine_steps", format!("`refine_steps` is {steps}, above the cap of {MAX_REFINE_STEPS}"), "5 to 8 binary-search steps reach sub-texel accuracy");
+        }
+    } else {
+        c.unused(&material.refine_steps, "refine_steps", mode, "Relief");
+    }
+
+    // Runtime values.
+    for (i, component) in material.base_color.iter().enumerate() {
+        c.range(*component, &format!("base_color.{i}"), 0.0, 64.0, "a linear RGB multiplier, e.g. (1.0, 1.0, 1.0)");
+    }
+    let lighting = &material.lighting;
+    c.range(lighting.ambient, "lighting.ambient", 0.0, 16.0, "a small fraction, e.g. 0.1");
+    c.range(lighting.specular, "lighting.specular", 0.0, 16.0, "e.g. 0.3");
+    if !(lighting.shininess.is_finite() && lighting.shininess > 0.0 && lighting.shininess <= MAX_SHININESS) {
+        c.error(ErrorKind::OutOfRange, "lighting.shininess", format!("`lighting.shininess` is {}, outside (0, {MAX_SHININESS}]", lighting.shininess), "a Blinn-Phong exponent such as 32");
+    }
+    c.range(lighting.reflectivity, "lighting.reflectivity", 0.0, 1.0, "a weight in [0, 1]");
+
+    // Declared textures that nothing reads would be dead bindings: say so.
+    let mut used: Vec<&str> = Vec::new();
+    used.extend(material.albedo.as_deref());
+    if let Some(HeightSource::Texture(tc)) = material.height.as_ref().map(|h| &h.source) {
+        used.push(&tc.texture);
+    }
+    used.extend(material.normal_map.as_ref().map(|m| m.texture.as_str()));
+    used.extend(material.offset_map.as_ref().map(|m| m.texture.as_str()));
+    for key in material.textures.keys() {
+        if !used.contains(&key.as_str()) {
+            c.error(ErrorKind::UnusedInput, &format!("textures.\"{key}\""), format!("texture \"{key}\" is declared but no input reads it"), "remove it, or name it in albedo, height, normal_map or offset_map");
+        }
+    }
+
+    if c.errors.is_empty() {
+        Ok(CheckedMaterial { name, material, base_dir: base_dir.to_path_buf(), texture_channels: channels })
+    } else {
+        c.errors.sort_by_key(|e| e.span.start);
+        Err(c.errors)
+    }
+}
+
+/// Reads a PNG's header: (width, height, channels), without decoding the pixels.
+fn probe_png(path: &Path) -> Result<(u32, u32, u8), String> {
+    let reader = image::ImageReader::open(path).map_err(|e| format!("{e}"))?;
+    let reader = reader.with_guessed_format().map_err(|e| format!("{e}"))?;
+    if reader.format() != Some(image::ImageFormat::Png) {
+        return Err("not a PNG file".into());
+    }
+    use image::ImageDecoder;
+    let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(path).map_err(|e| e.to_string())?,
+    ))
+    .map_err(|e| format!("corrupt PNG ({e})"))?;
+    let (width, height) = decoder.dimensions();
+    Ok((width, height, decoder.color_type().channel_count()))
+}

@@ -1,0 +1,85 @@
+@fragment
+fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
+#if TEXTURES
+    uv_ddx = dpdx(in.uv);
+    uv_ddy = dpdy(in.uv);
+#endif
+    // ---- frame and view ----
+#if LIGHTING_WORLD && WORLD_NORMAL_VARYING
+    let ng = safe_normalize(in.world_normal);
+#endif
+#if LIGHTING_WORLD && TANGENT_FRAME
+    let t = safe_normalize(in.world_tangent.xyz - ng * dot(ng, in.world_tangent.xyz));
+    let b = sign_not_zero(in.world_tangent.w) * cross(ng, t);
+#endif
+#if LIGHTING_WORLD && NEEDS_CAMERA
+    let v = safe_normalize(frame.camera_position.xyz - in.world_position);
+#endif
+#if LIGHTING_WORLD && UV_SEARCH
+    let view_ts = vec3<f32>(dot(v, t), dot(v, b), dot(v, ng));
+#endif
+#if LIGHTING_TANGENT && NEEDS_VIEW_TS
+    let view_ts = safe_normalize(in.view_ts);
+    let v = view_ts;
+#endif
+
+    // ---- texture coordinate ----
+#if UV_SEARCH
+    let uv = search_uv(in.uv, view_ts);
+#else
+    let uv = in.uv;
+#endif
+
+    // ---- shading normal ----
+#if NEEDS_NORMAL
+#if NORMAL_TANGENT_SOURCE
+    let n_ts = {{TANGENT_NORMAL_EXPR}};
+#endif
+#if LIGHTING_WORLD
+#if NORMAL_TANGENT_SOURCE
+    let n = safe_normalize(t * n_ts.x + b * n_ts.y + ng * n_ts.z);
+#endif
+#if NORMAL_OBJECT_MAP
+    let n = safe_normalize((object.normal_matrix * vec4<f32>(decode_normal_map(uv), 0.0)).xyz);
+#endif
+#if NORMAL_WORLD_MAP
+    let n = decode_normal_map(uv);
+#endif
+#if NORMAL_GEOMETRIC && WORLD_NORMAL_VARYING
+    let n = ng;
+#endif
+#endif
+#if LIGHTING_TANGENT
+#if NORMAL_TANGENT_SOURCE
+    let n = n_ts;
+#else
+    let n = vec3<f32>(0.0, 0.0, 1.0);
+#endif
+#endif
+#endif
+
+    // ---- output ----
+#if DEBUG_UV
+    return vec4<f32>(uv, 0.0, 1.0);
+#endif
+#if DEBUG_NORMAL
+    return vec4<f32>(n, 1.0);
+#endif
+#if DEBUG_SAMPLES
+    return vec4<f32>(f32(height_fetches), {{LAYERS_EXPR}}, 0.0, 1.0);
+#endif
+#if LIT
+#if ALBEDO_TEXTURE
+    let albedo = material.base_color.rgb * sample_albedo(uv);
+#else
+    let albedo = material.base_color.rgb;
+#endif
+    var color = albedo * material.ambient;
+{{LIGHT_LOOP}}
+#if REFLECTIONS
+    // Reflections need the world-space normal: the reason world-space lighting exists.
+    color = color + material.reflectivity * textureSampleLevel(t_environment, s_environment, reflect(-v, n), 0.0).rgb;
+#endif
+    return vec4<f32>(color, 1.0);
+#endif
+}

@@ -1,0 +1,35 @@
+// Texture reads. Every read uses the derivatives of the unshifted uv, taken once in uniform
+// control flow: inside a march the shifted uv jumps between neighbours, and implicit
+// derivatives there would be garbage (Tatarchuk 2006 samples with tex2Dgrad for this reason).
+#if ALBEDO_TEXTURE
+fn sample_albedo(uv: vec2<f32>) -> vec3<f32> {
+    return textureSampleGrad({{ALBEDO_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).rgb;
+}
+#endif
+
+#if HEIGHT_TEXTURE
+fn height_texture_size() -> vec2<f32> {
+    return vec2<f32>(textureDimensions({{HEIGHT_TEXTURE}}));
+}
+#endif
+
+#if NEEDS_HEIGHT
+// The displaced surface: z(uv) = scale * h(uv) + bias, in uv units above the polygon.
+fn height_at(uv: vec2<f32>) -> f32 {
+#if COUNT_FETCHES
+    height_fetches = height_fetches + 1u;
+#endif
+#if HEIGHT_TEXTURE
+    let sample = textureSampleGrad({{HEIGHT_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).{{HEIGHT_CHANNEL}};
+#if HEIGHT_DEPTH
+    // A depth map stores white = low.
+    let h = 1.0 - sample;
+#else
+    let h = sample;
+#endif
+#else
+    let h = material.height_constant;
+#endif
+    return material.height_scale * h + material.height_bias;
+}
+#endif
