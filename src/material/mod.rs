@@ -81,10 +81,35 @@ fn syntax_error(source: &str, error: &ron::error::SpannedError) -> MaterialError
         end = (start + 1).min(source.len());
     }
     let help = match &error.code {
-        ron::Error::NoSuchStructField { expected, .. } => Some(format!("expected one of: {}", expected.join(", "))),
-        ron::Error::NoSuchEnumVariant { expected, .. } => Some(format!("expected one of: {}", expected.join(", "))),
+        ron::Error::NoSuchStructField { expected, found, .. } | ron::Error::NoSuchEnumVariant { expected, found, .. } => {
+            closest(found, expected).map(|name| format!("did you mean `{name}`?"))
+        }
         ron::Error::MissingStructField { field, .. } => Some(format!("add `{field}: ...`")),
         _ => None,
     };
     MaterialError { kind: ErrorKind::Syntax, field: String::new(), message: error.code.to_string(), help, span: start..end }
+}
+
+/// The expected word nearest to a misspelt one, if it is near enough to be a typo.
+fn closest<'a>(found: &str, expected: &[&'a str]) -> Option<&'a str> {
+    let distance = |a: &str, b: &str| {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut previous = row[0];
+            row[0] = i + 1;
+            for (j, cb) in b.iter().enumerate() {
+                let substitute = previous + usize::from(ca.to_ascii_lowercase() != cb.to_ascii_lowercase());
+                previous = row[j + 1];
+                row[j + 1] = substitute.min(row[j] + 1).min(row[j + 1] + 1);
+            }
+        }
+        row[b.len()]
+    };
+    expected
+        .iter()
+        .map(|e| (distance(found, e), *e))
+        .filter(|(d, e)| *d <= (e.len() / 3).max(2))
+        .min()
+        .map(|(_, e)| e)
 }

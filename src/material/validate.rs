@@ -195,7 +195,15 @@ pub(super) fn check(
             c.error(
                 ErrorKind::MissingChannel,
                 "normal_map.texture",
-                format!("normal map \"{}\" has {}; a {:?} normal map needs R and G{}", map.texture, channel_names(count), map.format, if map.format == NormalFormat::Rgb { " and B" } else { "" }),
+                format!(
+                    "normal map \"{}\" has {}; {}",
+                    map.texture,
+                    channel_names(count),
+                    match map.format {
+                        NormalFormat::Rgb => "an RGB normal map needs R, G and B",
+                        NormalFormat::Rg => "a two-channel normal map needs R and G",
+                    }
+                ),
                 "use an RGB image (a two-channel map stores x, y in R, G)",
             );
         }
@@ -274,7 +282,8 @@ pub(super) fn check(
         if samples.max == 0 || samples.max > MAX_SAMPLES {
             c.error(ErrorKind::OutOfRange, "samples.max", format!("`samples.max` is {}, outside [1, {MAX_SAMPLES}]", samples.max), format!("use at most {MAX_SAMPLES} layers, e.g. 32"));
         }
-        if samples.min > samples.max {
+        let in_range = |n: u32| (1..=MAX_SAMPLES).contains(&n);
+        if in_range(samples.min) && in_range(samples.max) && samples.min > samples.max {
             c.error(
                 ErrorKind::Conflict,
                 "samples.min",
@@ -330,6 +339,9 @@ pub(super) fn check(
 
 /// Reads a PNG's header: (width, height, channels), without decoding the pixels.
 fn probe_png(path: &Path) -> Result<(u32, u32, u8), String> {
+    if !path.exists() {
+        return Err(format!("no file at {}", path.display()));
+    }
     let reader = image::ImageReader::open(path).map_err(|e| format!("{e}"))?;
     let reader = reader.with_guessed_format().map_err(|e| format!("{e}"))?;
     if reader.format() != Some(image::ImageFormat::Png) {
