@@ -1,1 +1,52 @@
 //! Headless wgpu harness: draws compiled materials offscreen and reads the pixels back.
+//!
+//! A draw is one naga module, one interleaved vertex buffer (ARCHITECTURE.md, "Vertex
+//! layout"), and bind groups given as data ([`Binding`]); [`render`] builds the pipeline with an
+//! explicit layout, renders into an offscreen [`TargetFormat`] with a `Depth32Float` depth
+//! buffer, and reads the colour target back into a [`Frame`] (row 0 at the top, which is
+//! `v = 0`). wgpu's validation errors come back as [`RenderError::Wgpu`], never as a panic.
+//!
+//! [`time_draws`] measures GPU time with timestamp queries, [`compare`] checks frames against
+//! reference PNGs, [`label`] captions figures.
+//!
+//! On a machine without a GPU, wgpu finds Mesa's software rasterizers: lavapipe (Vulkan,
+//! preferred) or llvmpipe (GL through EGL). `RELIEF_BACKEND=vulkan|gl` forces one.
+
+pub mod compare;
+mod draw;
+mod gpu;
+pub mod label;
+mod target;
+mod texture;
+mod timing;
+
+pub use compare::{ImageDiff, Tolerance, check_against_reference, diff, difference_image, rmse};
+pub use draw::{
+    Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render,
+};
+pub use gpu::{BACKEND_ENV, Gpu, shared};
+pub use label::{draw_text, grid};
+pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
+pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};
+pub use timing::{median, time_draws};
+
+/// Why the harness could not draw.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no GPU adapter found ({0}). Install a software rasterizer: \
+         `apt-get install -y mesa-vulkan-drivers` (lavapipe, Vulkan) or \
+         `apt-get install -y libegl1 libgl1-mesa-dri` (llvmpipe, GL)"
+    )]
+    NoAdapter(String),
+    #[error("RELIEF_BACKEND={0:?} is not a backend: use `vulkan` or `gl`")]
+    UnknownBackend(String),
+    #[error("could not open a device: {0}")]
+    RequestDevice(String),
+    #[error("wgpu error: {0}")]
+    Wgpu(String),
+    #[error("invalid draw: {0}")]
+    InvalidSpec(String),
+    #[error("adapter {0} does not support timestamp queries")]
+    NoTimestamps(String),
+}

@@ -1,0 +1,344 @@
+//! One draw of one naga module into an offscreen target, with its bind groups built from data.
+
+use std::borrow::Cow;
+
+use wgpu::util::DeviceExt;
+
+use super::target::{DEPTH_FORMAT, Frame, TargetFormat, Targets};
+use super::texture::{GpuImage, upload_texture};
+use super::{Gpu, RenderError};
+
+/// Bytes per vertex of the interleaved buffer (ARCHITECTURE.md, "Vertex layout").
+pub const VERTEX_STRIDE: u64 = 48;
+
+/// Position, normal, uv at locations 0, 1, 2 (ARCHITECTURE.md, "Vertex layout").
+pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+
+/// [`VERTEX_ATTRIBUTES`] plus the tangent (xyz, w = handedness) at location 3, offset 32.
+pub const VERTEX_ATTRIBUTES_WITH_TANGENT: [wgpu::VertexAttribute; 4] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4
+];
+
+/// One resource of a bind group. Every binding is visible to the vertex and fragment stages.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Binding {
+    /// A uniform buffer holding `bytes` (zero-padded to a multiple of 16).
+    Uniform { binding: u32, bytes: Vec<u8> },
+    /// A sampled texture: `Float { filterable: true }`, `D2`, or `Cube` when `cube`.
+    Texture {
+        binding: u32,
+        image: GpuImage,
+        cube: bool,
+    },
+    /// A filtering sampler: linear min/mag, repeat addressing, no mipmaps.
+    Sampler { binding: u32 },
+}
+
+impl Binding {
+    /// The binding index inside its group.
+    pub fn index(&self) -> u32 {
+        match *self {
+            Binding::Uniform { binding, .. }
+            | Binding::Texture { binding, .. }
+            | Binding::Sampler { binding } => binding,
+        }
+    }
+}
+
+/// Everything one draw needs. `bind_groups[g]` are the bindings of `@group(g)`.
+///
+/// The pipeline: triangle list, counter-clockwise front faces, back faces culled when
+/// `cull_back`, depth test `Less` with writes into a `Depth32Float` buffer cleared to 1,
+/// no blending, colour cleared to `clear`.
+pub struct DrawSpec<'a> {
+    pub module: &'a naga::Module,
+    pub vertex_entry: &'a str,
+    pub fragment_entry: &'a str,
+    pub vertex_attributes: &'a [wgpu::VertexAttribute],
+    pub vertex_stride: u64,
+    /// Interleaved vertex data, `vertex_stride` bytes per vertex.
+    pub vertices: &'a [u8],
+    pub indices: &'a [u32],
+    pub bind_groups: Vec<Vec<Binding>>,
+    pub format: TargetFormat,
+    pub width: u32,
+    pub height: u32,
+    pub clear: [f64; 4],
+    pub cull_back: bool,
+}
+
+/// Draws `spec` once and reads the colour target back.
+///
+/// wgpu validation, internal and out-of-memory errors come back as [`RenderError::Wgpu`]
+/// instead of reaching wgpu's uncaptured-error handler (which panics).
+pub fn render(gpu: &Gpu, spec: &DrawSpec) -> Result<Frame, RenderError> {
+    let (prepared, commands, readback) = gpu.capture(|| {
+        let prepared = prepare(gpu, spec)?;
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("relief draw"),
+            });
+        prepared.encode_pass(&mut encoder, spec.clear, None);
+        let readback = prepared.targets.encode_readback(gpu, &mut encoder);
+        Ok((prepared, encoder.finish(), readback))
+    })?;
+    gpu.capture(|| {
+        gpu.queue.submit([commands]);
+        prepared.targets.finish_readback(gpu, &readback)
+    })
+}
+
+/// The GPU objects of a [`DrawSpec`], ready to record passes with.
+pub(crate) struct Prepared {
+    pipeline: wgpu::RenderPipeline,
+    bind_groups: Vec<wgpu::BindGroup>,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    pub targets: Targets,
+}
+
+impl Prepared {
+    /// Records the render pass: clear colour and depth, draw every index.
+    pub fn encode_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        clear: [f64; 4],
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let [r, g, b, a] = clear;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("relief pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.targets.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.targets.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        for (group, bind_group) in self.bind_groups.iter().enumerate() {
+            pass.set_bind_group(group as u32, bind_group, &[]);
+        }
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..self.index_count, 0, 0..1);
+    }
+}
+
+/// Builds the pipeline and resources of `spec`. Call inside [`Gpu::capture`]: wgpu reports
+/// most mistakes as errors on the device, not as return values.
+pub(crate) fn prepare(gpu: &Gpu, spec: &DrawSpec) -> Result<Prepared, RenderError> {
+    check_spec(spec)?;
+    let device = &gpu.device;
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("relief module"),
+        source: wgpu::ShaderSource::Naga(Cow::Owned(spec.module.clone())),
+    });
+
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("relief linear repeat sampler"),
+        address_mode_u: wgpu::AddressMode::Repeat,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        address_mode_w: wgpu::AddressMode::Repeat,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+        ..Default::default()
+    });
+
+    let mut layouts = Vec::new();
+    let mut bind_groups = Vec::new();
+    for (group, bindings) in spec.bind_groups.iter().enumerate() {
+        let (layout, bind_group) = build_group(gpu, group, bindings, &sampler)?;
+        layouts.push(layout);
+        bind_groups.push(bind_group);
+    }
+    let layout_refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("relief pipeline layout"),
+        bind_group_layouts: &layout_refs,
+        immediate_size: 0,
+    });
+
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("relief pipeline"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &shader,
+            entry_point: Some(spec.vertex_entry),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: spec.vertex_stride,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: spec.vertex_attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: spec.cull_back.then_some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &shader,
+            entry_point: Some(spec.fragment_entry),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: spec.format.wgpu(),
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+
+    let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("relief vertices"),
+        contents: spec.vertices,
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("relief indices"),
+        contents: bytemuck::cast_slice(spec.indices),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    Ok(Prepared {
+        pipeline,
+        bind_groups,
+        vertices,
+        indices,
+        index_count: spec.indices.len() as u32,
+        targets: Targets::new(gpu, spec.format, spec.width, spec.height),
+    })
+}
+
+fn check_spec(spec: &DrawSpec) -> Result<(), RenderError> {
+    let invalid = |message: String| Err(RenderError::InvalidSpec(message));
+    if spec.width == 0 || spec.height == 0 {
+        return invalid(format!("target size {}x{} is empty", spec.width, spec.height));
+    }
+    if spec.vertex_stride == 0 || spec.vertices.is_empty() {
+        return invalid("no vertices (or a zero vertex stride)".into());
+    }
+    if spec.vertices.len() as u64 % spec.vertex_stride != 0 {
+        return invalid(format!(
+            "{} vertex bytes is not a whole number of {}-byte vertices",
+            spec.vertices.len(),
+            spec.vertex_stride
+        ));
+    }
+    let vertex_count = spec.vertices.len() as u64 / spec.vertex_stride;
+    if spec.indices.is_empty() || spec.indices.len() % 3 != 0 {
+        return invalid(format!(
+            "{} indices do not make a triangle list",
+            spec.indices.len()
+        ));
+    }
+    if let Some(&index) = spec.indices.iter().find(|&&i| u64::from(i) >= vertex_count) {
+        return invalid(format!("index {index} is past the {vertex_count} vertices"));
+    }
+    Ok(())
+}
+
+fn build_group(
+    gpu: &Gpu,
+    group: usize,
+    bindings: &[Binding],
+    sampler: &wgpu::Sampler,
+) -> Result<(wgpu::BindGroupLayout, wgpu::BindGroup), RenderError> {
+    let device = &gpu.device;
+    let visibility = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+    let mut layout_entries = Vec::new();
+    let mut buffers = Vec::new();
+    let mut views = Vec::new();
+    for binding in bindings {
+        let ty = match binding {
+            Binding::Uniform { bytes, .. } => {
+                let mut contents = bytes.clone();
+                contents.resize(bytes.len().div_ceil(16).max(1) * 16, 0);
+                buffers.push(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("relief uniform"),
+                    contents: &contents,
+                    usage: wgpu::BufferUsages::UNIFORM,
+                }));
+                wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                }
+            }
+            Binding::Texture { image, cube, .. } => {
+                views.push(upload_texture(gpu, image, *cube)?.1);
+                wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: if *cube {
+                        wgpu::TextureViewDimension::Cube
+                    } else {
+                        wgpu::TextureViewDimension::D2
+                    },
+                    multisampled: false,
+                }
+            }
+            Binding::Sampler { .. } => {
+                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)
+            }
+        };
+        layout_entries.push(wgpu::BindGroupLayoutEntry {
+            binding: binding.index(),
+            visibility,
+            ty,
+            count: None,
+        });
+    }
+    let label = format!("relief group {group}");
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(&label),
+        entries: &layout_entries,
+    });
+    let (mut buffers, mut views) = (buffers.iter(), views.iter());
+    let entries: Vec<wgpu::BindGroupEntry> = bindings
+        .iter()
+        .map(|binding| wgpu::BindGroupEntry {
+            binding: binding.index(),
+            resource: match binding {
+                Binding::Uniform { .. } => buffers.next().expect("one buffer per uniform").as_entire_binding(),
+                Binding::Texture { .. } => {
+                    wgpu::BindingResource::TextureView(views.next().expect("one view per texture"))
+                }
+                Binding::Sampler { .. } => wgpu::BindingResource::Sampler(sampler),
+            },
+        })
+        .collect();
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(&label),
+        layout: &layout,
+        entries: &entries,
+    });
+    Ok((layout, bind_group))
+}

@@ -1,0 +1,204 @@
+//! Texture data for draws: 8-bit RGBA or float RGBA uploaded as `Rgba16Float`.
+//!
+//! Float data goes to the GPU as `Rgba16Float`, not `Rgba32Float`, because `Rgba16Float` is
+//! filterable on every adapter while filtering `Rgba32Float` needs `FLOAT32_FILTERABLE`. The
+//! f32 -> f16 conversion is done here (round to nearest even), so no `half` dependency.
+
+use super::{Gpu, RenderError};
+
+/// The texels of a [`GpuImage`], row 0 at the top (`v = 0`), rows packed without padding.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Texels {
+    /// `Rgba8Unorm`, 4 bytes per texel.
+    Rgba8(Vec<u8>),
+    /// `Rgba16Float`, 4 f16 bit patterns per texel (see [`f32_to_f16`]).
+    Rgba16Float(Vec<u16>),
+}
+
+/// An image to upload: one 2D texture, or six cube faces of `width x height` stored one after
+/// the other in the order +X, -X, +Y, -Y, +Z, -Z.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuImage {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Texels,
+}
+
+impl GpuImage {
+    /// An 8-bit RGBA image (`bytes.len()` is `4 * width * height`, times 6 for a cube).
+    pub fn rgba8(width: u32, height: u32, bytes: Vec<u8>) -> GpuImage {
+        GpuImage {
+            width,
+            height,
+            texels: Texels::Rgba8(bytes),
+        }
+    }
+
+    /// A float image, converted to `Rgba16Float`.
+    pub fn rgba_f32(width: u32, height: u32, texels: &[[f32; 4]]) -> GpuImage {
+        GpuImage {
+            width,
+            height,
+            texels: Texels::Rgba16Float(texels.iter().flatten().map(|&v| f32_to_f16(v)).collect()),
+        }
+    }
+
+    /// The 8-bit image as it is.
+    pub fn from_rgba8_image(image: &image::RgbaImage) -> GpuImage {
+        GpuImage::rgba8(image.width(), image.height(), image.as_raw().clone())
+    }
+
+    fn format(&self) -> wgpu::TextureFormat {
+        match self.texels {
+            Texels::Rgba8(_) => wgpu::TextureFormat::Rgba8Unorm,
+            Texels::Rgba16Float(_) => wgpu::TextureFormat::Rgba16Float,
+        }
+    }
+
+    fn bytes(&self) -> &[u8] {
+        match &self.texels {
+            Texels::Rgba8(bytes) => bytes,
+            Texels::Rgba16Float(halves) => bytemuck::cast_slice(halves),
+        }
+    }
+
+    fn bytes_per_texel(&self) -> u32 {
+        match self.texels {
+            Texels::Rgba8(_) => 4,
+            Texels::Rgba16Float(_) => 8,
+        }
+    }
+}
+
+/// Uploads `image` as a sampled texture (one mip level) and returns it with its view
+/// (`D2`, or `Cube` over six layers when `cube`).
+pub fn upload_texture(
+    gpu: &Gpu,
+    image: &GpuImage,
+    cube: bool,
+) -> Result<(wgpu::Texture, wgpu::TextureView), RenderError> {
+    let layers = if cube { 6 } else { 1 };
+    let expected =
+        u64::from(image.width) * u64::from(image.height) * u64::from(image.bytes_per_texel()) * layers;
+    if image.width == 0 || image.height == 0 || image.bytes().len() as u64 != expected {
+        return Err(RenderError::InvalidSpec(format!(
+            "texture of {}x{}{} needs {expected} bytes of texels, got {}",
+            image.width,
+            image.height,
+            if cube { "x6 faces" } else { "" },
+            image.bytes().len()
+        )));
+    }
+    if cube && image.width != image.height {
+        return Err(RenderError::InvalidSpec(format!(
+            "cube faces must be square, got {}x{}",
+            image.width, image.height
+        )));
+    }
+    let size = wgpu::Extent3d {
+        width: image.width,
+        height: image.height,
+        depth_or_array_layers: layers as u32,
+    };
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("relief sampled texture"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: image.format(),
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    gpu.queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        image.bytes(),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(image.width * image.bytes_per_texel()),
+            rows_per_image: Some(image.height),
+        },
+        size,
+    );
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(if cube {
+            wgpu::TextureViewDimension::Cube
+        } else {
+            wgpu::TextureViewDimension::D2
+        }),
+        ..Default::default()
+    });
+    Ok((texture, view))
+}
+
+/// IEEE binary16 bits of `value`, rounded to nearest even; overflow gives infinity, NaN stays NaN.
+pub fn f32_to_f16(value: f32) -> u16 {
+    let bits = value.to_bits();
+    let sign = ((bits >> 16) & 0x8000) as u16;
+    let exponent = ((bits >> 23) & 0xff) as i32;
+    let mantissa = bits & 0x007f_ffff;
+    if exponent == 0xff {
+        return sign | 0x7c00 | if mantissa != 0 { 0x0200 } else { 0 };
+    }
+    let half_exponent = exponent - 127 + 15;
+    if half_exponent >= 31 {
+        return sign | 0x7c00;
+    }
+    if half_exponent <= 0 {
+        // Subnormal half (or zero): units of 2^-24.
+        if half_exponent < -10 {
+            return sign;
+        }
+        let full = mantissa | 0x0080_0000;
+        let shift = (14 - half_exponent) as u32;
+        return sign | round_shift(full, shift) as u16;
+    }
+    // A carry out of the mantissa rounds up into the exponent, as it should.
+    sign | ((half_exponent as u32) << 10 | mantissa >> 13).wrapping_add(round_bit(mantissa, 13)) as u16
+}
+
+fn round_shift(value: u32, shift: u32) -> u32 {
+    (value >> shift) + round_bit(value, shift)
+}
+
+/// 1 when dropping the low `shift` bits of `value` must round up (nearest, ties to even).
+fn round_bit(value: u32, shift: u32) -> u32 {
+    let remainder = value & ((1 << shift) - 1);
+    let halfway = 1 << (shift - 1);
+    let kept_is_odd = (value >> shift) & 1 == 1;
+    u32::from(remainder > halfway || (remainder == halfway && kept_is_odd))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::f32_to_f16;
+
+    #[test]
+    fn f32_to_f16_matches_binary16() {
+        let cases = [
+            (0.0, 0x0000),
+            (-0.0, 0x8000),
+            (1.0, 0x3c00),
+            (0.5, 0x3800),
+            (-2.0, 0xc000),
+            (65504.0, 0x7bff),
+            (65520.0, 0x7c00),
+            (2f32.powi(-14), 0x0400),
+            (2f32.powi(-24), 0x0001),
+            (2f32.powi(-26), 0x0000),
+            (1.0 + 2f32.powi(-11), 0x3c00),
+            (1.0 + 3.0 * 2f32.powi(-11), 0x3c02),
+            (f32::INFINITY, 0x7c00),
+        ];
+        for (value, bits) in cases {
+            assert_eq!(f32_to_f16(value), bits, "{value}");
+        }
+        assert_eq!(f32_to_f16(f32::NAN) & 0x7c00, 0x7c00);
+        assert_ne!(f32_to_f16(f32::NAN) & 0x03ff, 0);
+    }
+}
