@@ -60,7 +60,10 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> { return vec4<f32>(in.col
 fn gpu() -> &'static Gpu {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     let info = &gpu.adapter_info;
-    eprintln!("adapter: {} ({:?}, {})", info.name, info.backend, info.driver_info);
+    eprintln!(
+        "adapter: {} ({:?}, {})",
+        info.name, info.backend, info.driver_info
+    );
     gpu
 }
 
@@ -69,9 +72,12 @@ fn module(fragment: &str) -> naga::Module {
     let source = format!("{VERTEX_WGSL}\n{fragment}");
     let module = naga::front::wgsl::parse_str(&source)
         .unwrap_or_else(|err| panic!("{}", err.emit_to_string(&source)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&module)
-        .unwrap_or_else(|err| panic!("{}", err.emit_to_string(&source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|err| panic!("{}", err.emit_to_string(&source)));
     module
 }
 
@@ -127,6 +133,23 @@ fn spec<'a>(
     }
 }
 
+/// Renders `draw`; where the adapter cannot render into `Rgba32Float` (wgpu's GL backend on
+/// Mesa), checks that the draw is refused with `UnsupportedTarget` and returns `None`: a known
+/// limitation kept as an expectation, not a skipped test.
+fn render_or_expected_refusal(gpu: &Gpu, draw: &DrawSpec) -> Option<Frame> {
+    let result = render::render(gpu, draw);
+    if draw.format == TargetFormat::Rgba32Float && !gpu.float32_target {
+        match result {
+            Err(RenderError::UnsupportedTarget { .. }) => {
+                eprintln!("expected on this adapter: {}", result.unwrap_err());
+                return None;
+            }
+            other => panic!("expected UnsupportedTarget, got {other:?}"),
+        }
+    }
+    Some(result.unwrap_or_else(|err| panic!("{err}")))
+}
+
 fn color_uniform(color: [f32; 4]) -> Binding {
     Binding::Uniform {
         binding: 0,
@@ -143,15 +166,33 @@ fn uniform_colour_fills_every_pixel_of_both_formats() {
     // the odd width makes rows need padding (67 * 4 and 67 * 16 bytes are not multiples of 256).
     let color = [0.2f32, 0.4, 0.8, 1.0];
     for format in [TargetFormat::Rgba8, TargetFormat::Rgba32Float] {
-        let draw = spec(&module, &vertices, &indices, vec![color_uniform(color)], format, (67, 13));
-        let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
-        assert_eq!((frame.width, frame.height, frame.pixels.len()), (67, 13, 67 * 13));
+        let draw = spec(
+            &module,
+            &vertices,
+            &indices,
+            vec![color_uniform(color)],
+            format,
+            (67, 13),
+        );
+        let Some(frame) = render_or_expected_refusal(gpu, &draw) else {
+            continue;
+        };
+        assert_eq!(
+            (frame.width, frame.height, frame.pixels.len()),
+            (67, 13, 67 * 13)
+        );
         let expected = match format {
             TargetFormat::Rgba8 => color.map(|c| (c * 255.0).round() / 255.0),
             TargetFormat::Rgba32Float => color,
         };
         for (i, pixel) in frame.pixels.iter().enumerate() {
-            assert_eq!(*pixel, expected, "{format:?} pixel ({}, {})", i % 67, i / 67);
+            assert_eq!(
+                *pixel,
+                expected,
+                "{format:?} pixel ({}, {})",
+                i % 67,
+                i / 67
+            );
         }
     }
 }
@@ -162,8 +203,17 @@ fn uv_origin_is_top_left_at_pixel_centres() {
     let module = module(UV_WGSL);
     let (vertices, indices) = full_screen_quad();
     let (width, height) = (40, 24);
-    let draw = spec(&module, &vertices, &indices, vec![], TargetFormat::Rgba32Float, (width, height));
-    let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
+    let draw = spec(
+        &module,
+        &vertices,
+        &indices,
+        vec![],
+        TargetFormat::Rgba32Float,
+        (width, height),
+    );
+    let Some(frame) = render_or_expected_refusal(gpu, &draw) else {
+        return;
+    };
     let mut worst = 0.0f32;
     for y in 0..height {
         for x in 0..width {
@@ -172,7 +222,10 @@ fn uv_origin_is_top_left_at_pixel_centres() {
             let expected_v = (y as f32 + 0.5) / height as f32;
             let error = (u - expected_u).abs().max((v - expected_v).abs());
             worst = worst.max(error);
-            assert!(error <= 1e-5, "pixel ({x}, {y}) has uv ({u}, {v}), expected ({expected_u}, {expected_v})");
+            assert!(
+                error <= 1e-5,
+                "pixel ({x}, {y}) has uv ({u}, {v}), expected ({expected_u}, {expected_v})"
+            );
         }
     }
     eprintln!("largest uv error: {worst:e}");
@@ -186,14 +239,26 @@ fn bilinear_repeat(texels: &[[u8; 4]], size: (u32, u32), uv: [f32; 2]) -> ([f32;
     let (x0, y0) = (s.floor() as i64, t.floor() as i64);
     let (fx, fy) = (s - x0 as f64, t - y0 as f64);
     let texel = |x: i64, y: i64| texels[(y.rem_euclid(h) * w + x.rem_euclid(w)) as usize];
-    let corners = [texel(x0, y0), texel(x0 + 1, y0), texel(x0, y0 + 1), texel(x0 + 1, y0 + 1)];
-    let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+    let corners = [
+        texel(x0, y0),
+        texel(x0 + 1, y0),
+        texel(x0, y0 + 1),
+        texel(x0 + 1, y0 + 1),
+    ];
+    let weights = [
+        (1.0 - fx) * (1.0 - fy),
+        fx * (1.0 - fy),
+        (1.0 - fx) * fy,
+        fx * fy,
+    ];
     let mut out = [0.0f32; 4];
     let mut spread = 0.0f32;
     for c in 0..4 {
         let values = corners.map(|t| f64::from(t[c]) / 255.0);
         out[c] = values.iter().zip(weights).map(|(v, w)| v * w).sum::<f64>() as f32;
-        let (lo, hi) = values.iter().fold((1.0f64, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = values
+            .iter()
+            .fold((1.0f64, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         spread = spread.max((hi - lo) as f32);
     }
     (out, spread)
@@ -205,7 +270,14 @@ fn linear_repeat_sampling_matches_cpu_bilinear() {
     let module = module(TEXTURE_WGSL);
     let size = (5u32, 3u32);
     let texels: Vec<[u8; 4]> = (0..size.0 * size.1)
-        .map(|i| [(i * 53 % 256) as u8, (i * 97 % 256) as u8, (255 - i * 31 % 256) as u8, 255])
+        .map(|i| {
+            [
+                (i * 53 % 256) as u8,
+                (i * 97 % 256) as u8,
+                (255 - i * 31 % 256) as u8,
+                255,
+            ]
+        })
         .collect();
     let image = GpuImage::rgba8(size.0, size.1, texels.iter().flatten().copied().collect());
     // Two repeats of the texture across the quad: uv runs 0..2, so addressing wraps.
@@ -220,10 +292,23 @@ fn linear_repeat_sampling_matches_cpu_bilinear() {
     let (width, height) = (37u32, 29u32);
     let bindings = vec![
         Binding::Sampler { binding: 1 },
-        Binding::Texture { binding: 2, image, cube: false },
+        Binding::Texture {
+            binding: 2,
+            image,
+            cube: false,
+        },
     ];
-    let draw = spec(&module, &vertices, &indices, bindings, TargetFormat::Rgba32Float, (width, height));
-    let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
+    let draw = spec(
+        &module,
+        &vertices,
+        &indices,
+        bindings,
+        TargetFormat::Rgba32Float,
+        (width, height),
+    );
+    let Some(frame) = render_or_expected_refusal(gpu, &draw) else {
+        return;
+    };
     // Tolerance: llvmpipe/lavapipe (like most GPUs) quantise the bilinear weights to 8 bits of
     // subtexel precision, so each axis's weight may be off by up to 1/256, moving the result by
     // up to 1/256 of the spread of the four texels per axis. Allow two axes' worth plus float
@@ -231,7 +316,10 @@ fn linear_repeat_sampling_matches_cpu_bilinear() {
     let mut worst = 0.0f32;
     for y in 0..height {
         for x in 0..width {
-            let uv = [2.0 * (x as f32 + 0.5) / width as f32, 2.0 * (y as f32 + 0.5) / height as f32];
+            let uv = [
+                2.0 * (x as f32 + 0.5) / width as f32,
+                2.0 * (y as f32 + 0.5) / height as f32,
+            ];
             let (expected, spread) = bilinear_repeat(&texels, size, uv);
             let tolerance = 2.0 * spread / 256.0 + 1e-5;
             let actual = frame.pixel(x, y);
@@ -247,7 +335,10 @@ fn linear_repeat_sampling_matches_cpu_bilinear() {
             }
         }
     }
-    eprintln!("largest bilinear error: {worst:e} (~{:.2} of an 8-bit step)", worst * 255.0);
+    eprintln!(
+        "largest bilinear error: {worst:e} (~{:.2} of an 8-bit step)",
+        worst * 255.0
+    );
 }
 
 #[test]
@@ -266,11 +357,30 @@ fn depth_test_keeps_the_nearer_triangle() {
         ([1.0, 1.0, 0.75], far, [0.0; 2]),
     ]);
     let indices = [0, 1, 2, 3, 4, 5];
-    let draw = spec(&module, &vertices, &indices, vec![], TargetFormat::Rgba8, (32, 32));
+    let draw = spec(
+        &module,
+        &vertices,
+        &indices,
+        vec![],
+        TargetFormat::Rgba8,
+        (32, 32),
+    );
     let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
-    assert_eq!(frame.pixel(16, 18), [1.0, 0.0, 0.0, 1.0], "overlap shows the near triangle");
-    assert_eq!(frame.pixel(30, 2), [0.0, 1.0, 0.0, 1.0], "far triangle alone");
-    assert_eq!(frame.pixel(1, 2), [1.0, 0.0, 1.0, 1.0], "clear colour outside both");
+    assert_eq!(
+        frame.pixel(16, 18),
+        [1.0, 0.0, 0.0, 1.0],
+        "overlap shows the near triangle"
+    );
+    assert_eq!(
+        frame.pixel(30, 2),
+        [0.0, 1.0, 0.0, 1.0],
+        "far triangle alone"
+    );
+    assert_eq!(
+        frame.pixel(1, 2),
+        [1.0, 0.0, 1.0, 1.0],
+        "clear colour outside both"
+    );
 }
 
 #[test]
@@ -283,14 +393,33 @@ fn texture_bound_where_shader_wants_a_uniform_is_an_error() {
         image: GpuImage::rgba8(1, 1, vec![255; 4]),
         cube: false,
     }];
-    let draw = spec(&module, &vertices, &indices, wrong, TargetFormat::Rgba8, (8, 8));
+    let draw = spec(
+        &module,
+        &vertices,
+        &indices,
+        wrong,
+        TargetFormat::Rgba8,
+        (8, 8),
+    );
     match render::render(gpu, &draw) {
         Err(RenderError::Wgpu(message)) => eprintln!("wgpu said: {message}"),
         other => panic!("expected a wgpu validation error, got {other:?}"),
     }
     // The device is still usable afterwards.
-    let right = spec(&module, &vertices, &indices, vec![color_uniform([0.0, 1.0, 0.0, 1.0])], TargetFormat::Rgba8, (8, 8));
-    assert_eq!(render::render(gpu, &right).expect("a valid draw").pixel(4, 4), [0.0, 1.0, 0.0, 1.0]);
+    let right = spec(
+        &module,
+        &vertices,
+        &indices,
+        vec![color_uniform([0.0, 1.0, 0.0, 1.0])],
+        TargetFormat::Rgba8,
+        (8, 8),
+    );
+    assert_eq!(
+        render::render(gpu, &right)
+            .expect("a valid draw")
+            .pixel(4, 4),
+        [0.0, 1.0, 0.0, 1.0]
+    );
 }
 
 #[test]
@@ -300,9 +429,20 @@ fn draw_timestamps_are_positive_and_finite() {
     let (vertices, indices) = full_screen_quad();
     let bindings = vec![
         Binding::Sampler { binding: 1 },
-        Binding::Texture { binding: 2, image: GpuImage::rgba8(2, 2, (0..16).map(|i| i * 16).collect()), cube: false },
+        Binding::Texture {
+            binding: 2,
+            image: GpuImage::rgba8(2, 2, (0..16).map(|i| i * 16).collect()),
+            cube: false,
+        },
     ];
-    let draw = spec(&module, &vertices, &indices, bindings, TargetFormat::Rgba8, (1024, 1024));
+    let draw = spec(
+        &module,
+        &vertices,
+        &indices,
+        bindings,
+        TargetFormat::Rgba8,
+        (1024, 1024),
+    );
     match render::time_draws(gpu, &draw, 5) {
         Ok(durations) => {
             eprintln!("1024x1024 textured quad, ns per frame: {durations:?}");
@@ -324,7 +464,11 @@ fn draw_timestamps_are_positive_and_finite() {
 }
 
 fn solid(width: u32, height: u32, pixel: [f32; 4]) -> Frame {
-    Frame { width, height, pixels: vec![pixel; (width * height) as usize] }
+    Frame {
+        width,
+        height,
+        pixels: vec![pixel; (width * height) as usize],
+    }
 }
 
 fn scratch_dir(name: &str) -> PathBuf {
@@ -365,19 +509,33 @@ fn diff_rmse_and_reference_checks() {
 
     let reference = dir.join("quad.png");
     a.save_png(&reference).expect("write reference");
-    assert_eq!(render::check_against_reference(&a, &reference, Tolerance::EXACT), Ok(render::ImageDiff::default()));
-    let message = render::check_against_reference(&b, &reference, Tolerance::EXACT).expect_err("a mismatch");
+    assert_eq!(
+        render::check_against_reference(&a, &reference, Tolerance::EXACT),
+        Ok(render::ImageDiff::default())
+    );
+    let message =
+        render::check_against_reference(&b, &reference, Tolerance::EXACT).expect_err("a mismatch");
     eprintln!("{message}");
     assert!(dir.join("quad-actual.png").exists() && dir.join("quad-difference.png").exists());
-    let loose = Tolerance { channel_threshold: 0.6, max: 0.6, mean: 0.01, p99: 0.0, differing_fraction: 0.0 };
+    let loose = Tolerance {
+        channel_threshold: 0.6,
+        max: 0.6,
+        mean: 0.01,
+        p99: 0.0,
+        differing_fraction: 0.0,
+    };
     assert!(render::check_against_reference(&b, &reference, loose).is_ok());
-    assert!(!dir.join("quad-actual.png").exists(), "a pass removes stale outputs");
+    assert!(
+        !dir.join("quad-actual.png").exists(),
+        "a pass removes stale outputs"
+    );
     std::fs::remove_dir_all(&dir).expect("clean up");
 }
 
 #[test]
 fn grid_tiles_cells_with_captions_and_row_labels() {
-    let cell = |shade: u8| image::RgbaImage::from_pixel(40, 30, image::Rgba([shade, shade, 255, 255]));
+    let cell =
+        |shade: u8| image::RgbaImage::from_pixel(40, 30, image::Rgba([shade, shade, 255, 255]));
     let cells = vec![
         ("bump".to_string(), cell(40)),
         ("normal".to_string(), cell(90)),
@@ -387,15 +545,23 @@ fn grid_tiles_cells_with_captions_and_row_labels() {
     let figure = render::grid(&cells, 2, &labels);
     // Scale 1 (cells under 128 px); label column 8 * 5 + 4; two rows of 30 + 8 + 8.
     let label_w = 8 * 5 + 4;
-    assert_eq!(figure.dimensions(), (label_w + 2 * (40 + 4) + 4, 2 * (30 + 8 + 8) + 4));
+    assert_eq!(
+        figure.dimensions(),
+        (label_w + 2 * (40 + 4) + 4, 2 * (30 + 8 + 8) + 4)
+    );
     let is_text = |x: u32, y: u32| figure.get_pixel(x, y).0 == render::label::GRID_TEXT;
     // The caption band under the first cell holds text, the cell itself is untouched.
     let (left, top) = (label_w + 4, 4);
-    let caption_band = (left..left + 40).flat_map(|x| (top + 30..top + 30 + 12).map(move |y| (x, y)));
+    let caption_band =
+        (left..left + 40).flat_map(|x| (top + 30..top + 30 + 12).map(move |y| (x, y)));
     assert!(caption_band.filter(|&(x, y)| is_text(x, y)).count() > 10);
     assert_eq!(figure.get_pixel(left + 20, top + 15).0, [40, 40, 255, 255]);
     // Row labels are drawn left of the cells.
-    assert!((0..label_w).flat_map(|x| (0..figure.height()).map(move |y| (x, y))).any(|(x, y)| is_text(x, y)));
+    assert!(
+        (0..label_w)
+            .flat_map(|x| (0..figure.height()).map(move |y| (x, y)))
+            .any(|(x, y)| is_text(x, y))
+    );
 
     let mut canvas = image::RgbaImage::new(20, 10);
     render::draw_text(&mut canvas, 2, 1, "A", 1, [255, 0, 0, 255]);

@@ -81,7 +81,8 @@ pub fn diff_with_threshold(a: &Frame, b: &Frame, threshold: f32) -> ImageDiff {
         }
         per_pixel.push(pixel_max);
     }
-    let mean = (per_pixel.iter().map(|&d| f64::from(d)).sum::<f64>() / per_pixel.len() as f64) as f32;
+    let mean =
+        (per_pixel.iter().map(|&d| f64::from(d)).sum::<f64>() / per_pixel.len() as f64) as f32;
     per_pixel.sort_by(f32::total_cmp);
     let rank = ((0.99 * per_pixel.len() as f64).ceil() as usize).clamp(1, per_pixel.len());
     ImageDiff {

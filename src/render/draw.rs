@@ -146,6 +146,12 @@ impl Prepared {
 /// most mistakes as errors on the device, not as return values.
 pub(crate) fn prepare(gpu: &Gpu, spec: &DrawSpec) -> Result<Prepared, RenderError> {
     check_spec(spec)?;
+    if spec.format == TargetFormat::Rgba32Float && !gpu.float32_target {
+        return Err(RenderError::UnsupportedTarget {
+            format: spec.format,
+            adapter: gpu.adapter_info.name.clone(),
+        });
+    }
     let device = &gpu.device;
     let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("relief module"),
@@ -241,12 +247,15 @@ pub(crate) fn prepare(gpu: &Gpu, spec: &DrawSpec) -> Result<Prepared, RenderErro
 fn check_spec(spec: &DrawSpec) -> Result<(), RenderError> {
     let invalid = |message: String| Err(RenderError::InvalidSpec(message));
     if spec.width == 0 || spec.height == 0 {
-        return invalid(format!("target size {}x{} is empty", spec.width, spec.height));
+        return invalid(format!(
+            "target size {}x{} is empty",
+            spec.width, spec.height
+        ));
     }
     if spec.vertex_stride == 0 || spec.vertices.is_empty() {
         return invalid("no vertices (or a zero vertex stride)".into());
     }
-    if spec.vertices.len() as u64 % spec.vertex_stride != 0 {
+    if !(spec.vertices.len() as u64).is_multiple_of(spec.vertex_stride) {
         return invalid(format!(
             "{} vertex bytes is not a whole number of {}-byte vertices",
             spec.vertices.len(),
@@ -254,7 +263,7 @@ fn check_spec(spec: &DrawSpec) -> Result<(), RenderError> {
         ));
     }
     let vertex_count = spec.vertices.len() as u64 / spec.vertex_stride;
-    if spec.indices.is_empty() || spec.indices.len() % 3 != 0 {
+    if spec.indices.is_empty() || !spec.indices.len().is_multiple_of(3) {
         return invalid(format!(
             "{} indices do not make a triangle list",
             spec.indices.len()
@@ -282,11 +291,13 @@ fn build_group(
             Binding::Uniform { bytes, .. } => {
                 let mut contents = bytes.clone();
                 contents.resize(bytes.len().div_ceil(16).max(1) * 16, 0);
-                buffers.push(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("relief uniform"),
-                    contents: &contents,
-                    usage: wgpu::BufferUsages::UNIFORM,
-                }));
+                buffers.push(
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("relief uniform"),
+                        contents: &contents,
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    }),
+                );
                 wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: false,
@@ -327,7 +338,10 @@ fn build_group(
         .map(|binding| wgpu::BindGroupEntry {
             binding: binding.index(),
             resource: match binding {
-                Binding::Uniform { .. } => buffers.next().expect("one buffer per uniform").as_entire_binding(),
+                Binding::Uniform { .. } => buffers
+                    .next()
+                    .expect("one buffer per uniform")
+                    .as_entire_binding(),
                 Binding::Texture { .. } => {
                     wgpu::BindingResource::TextureView(views.next().expect("one view per texture"))
                 }

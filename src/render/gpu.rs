@@ -16,6 +16,11 @@ pub struct Gpu {
     pub adapter_info: wgpu::AdapterInfo,
     /// Whether `Features::TIMESTAMP_QUERY` was granted (render-pass timestamp writes).
     pub timestamps: bool,
+    /// Whether `Rgba32Float` can be rendered to. False on wgpu's GL backend over Mesa's desktop
+    /// core profile, which does not advertise `GL_EXT_color_buffer_float`; draws into
+    /// [`TargetFormat::Rgba32Float`](super::TargetFormat) then fail with
+    /// [`RenderError::UnsupportedTarget`].
+    pub float32_target: bool,
 }
 
 impl Gpu {
@@ -63,7 +68,7 @@ impl Gpu {
         let popped = [validation.pop(), internal.pop(), out_of_memory.pop()];
         let messages: Vec<String> = popped
             .into_iter()
-            .filter_map(|future| pollster::block_on(future))
+            .filter_map(pollster::block_on)
             .map(|error| error.to_string())
             .collect();
         if messages.is_empty() {
@@ -98,6 +103,10 @@ fn backend_order() -> Result<Vec<(&'static str, wgpu::Backends)>, RenderError> {
 fn open_device(adapter: wgpu::Adapter) -> Result<Gpu, RenderError> {
     let adapter_info = adapter.get_info();
     let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+    let float32_target = adapter
+        .get_texture_format_features(wgpu::TextureFormat::Rgba32Float)
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
     let required_features = if timestamps {
         wgpu::Features::TIMESTAMP_QUERY
     } else {
@@ -117,5 +126,6 @@ fn open_device(adapter: wgpu::Adapter) -> Result<Gpu, RenderError> {
         queue,
         adapter_info,
         timestamps,
+        float32_target,
     })
 }

@@ -47,6 +47,11 @@ pub enum RenderError {
     Wgpu(String),
     #[error("invalid draw: {0}")]
     InvalidSpec(String),
+    #[error("adapter {adapter} cannot render into {format:?}")]
+    UnsupportedTarget {
+        format: TargetFormat,
+        adapter: String,
+    },
     #[error("adapter {0} does not support timestamp queries")]
     NoTimestamps(String),
 }
