@@ -568,3 +568,50 @@ fn grid_tiles_cells_with_captions_and_row_labels() {
     assert!(canvas.pixels().any(|p| p.0 == [255, 0, 0, 255]));
     assert!((10..20).all(|x| (0..10).all(|y| canvas.get_pixel(x, y).0 == [0, 0, 0, 0])));
 }
+
+const CUBE_WGSL: &str = r#"
+@group(0) @binding(1) var environment: texture_cube<f32>;
+@group(0) @binding(2) var environment_sampler: sampler;
+@fragment
+fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
+    // Left half of the target looks along +X, right half along -Z.
+    let direction = select(vec3<f32>(0.0, 0.0, -1.0), vec3<f32>(1.0, 0.0, 0.0), in.uv.x < 0.5);
+    return textureSampleLevel(environment, environment_sampler, direction, 0.0);
+}
+"#;
+
+#[test]
+fn float_cube_faces_are_uploaded_in_order() {
+    let gpu = gpu();
+    let module = module(CUBE_WGSL);
+    let (vertices, indices) = full_screen_quad();
+    // Faces +X, -X, +Y, -Y, +Z, -Z, each 2x2 of one colour; values exact in f16 and unorm8.
+    let face_colors: [[f32; 4]; 6] = [
+        [1.0, 0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0, 1.0],
+        [1.0, 1.0, 0.0, 1.0],
+        [0.0, 1.0, 1.0, 1.0],
+        [1.0, 0.0, 1.0, 1.0],
+    ];
+    let texels: Vec<[f32; 4]> = face_colors.iter().flat_map(|&c| [c; 4]).collect();
+    let bindings = vec![
+        Binding::Texture {
+            binding: 1,
+            image: GpuImage::rgba_f32(2, 2, &texels),
+            cube: true,
+        },
+        Binding::Sampler { binding: 2 },
+    ];
+    let draw = spec(
+        &module,
+        &vertices,
+        &indices,
+        bindings,
+        TargetFormat::Rgba8,
+        (16, 8),
+    );
+    let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
+    assert_eq!(frame.pixel(3, 4), face_colors[0], "+X face");
+    assert_eq!(frame.pixel(12, 4), face_colors[5], "-Z face");
+}
