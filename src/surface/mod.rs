@@ -1,3 +1,26 @@
 //! CPU surface maths: meshes, tangent frames, heightfields, normal-map codec and textures.
+//!
+//! Every module follows ARCHITECTURE.md "Conventions" (top-left uv origin, T = dP/du,
+//! B = dP/dv' with v' = 1 - v, `T.w = sign(det[T; B; N])`).
 
+/// glTF 2.0 loading: primitives, node transforms, base-colour and normal-map textures.
+pub mod gltf_load;
+/// Heightfields: bilinear sampling, Blinn normals and offsets, the ray-intersection ground truth.
+pub mod heightfield;
+/// Triangle meshes and the built-in test meshes.
+pub mod mesh;
+/// Normal-map encode/decode exactly as the shaders do it.
+pub mod normal_map;
+/// Procedural bricks, cobbles, tiles and bumps.
 pub mod procedural;
+/// Tangent frames: Lengyel 2001 and MikkTSpace, with split vertices at mirrored uvs.
+pub mod tangent;
+/// PNG textures and a GPU-exact bilinear/repeat sampler.
+pub mod texture;
+
+pub use gltf_load::{GltfError, GltfPrimitive, load_gltf};
+pub use heightfield::{Heightfield, HeightfieldError, MIN_VIEW_COS};
+pub use mesh::{BUILTIN_NAMES, Mesh, builtin, displaced_grid, grid};
+pub use procedural::{DEFAULT_NORMAL_SCALE, Pattern, ProceduralOutput};
+pub use tangent::{TangentError, TangentMethod, TangentOutput, ensure_tangents, generate_tangents};
+pub use texture::{MAX_TEXTURE_SIZE, Texture, TextureError, load_png};

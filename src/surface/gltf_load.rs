@@ -1,0 +1,188 @@
+//! glTF 2.0 loading (.gltf with .bin, and .glb): triangle primitives with their node transform, base-colour and normal-map textures.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use thiserror::Error;
+
+use super::mesh::{Mesh, area_weighted_normals};
+use super::texture::{Texture, TextureError, load_png, load_png_bytes};
+
+/// One triangle primitive of a glTF file.
+#[derive(Clone, Debug)]
+pub struct GltfPrimitive {
+    /// "node/mesh/primitive index", from the file's names where it has them.
+    pub name: String,
+    /// In the mesh's own coordinates (no node transform applied).
+    pub mesh: Mesh,
+    /// The node's world transform (parents included), for rendering.
+    pub transform: Mat4,
+    pub base_color: Option<Texture>,
+    pub normal_map: Option<Texture>,
+}
+
+#[derive(Debug, Error)]
+pub enum GltfError {
+    #[error("cannot read glTF file {path}: {message}")]
+    Open { path: PathBuf, message: String },
+    #[error("cannot load the buffers of glTF file {path}: {message}")]
+    Buffers { path: PathBuf, message: String },
+    #[error("glTF file {path}, primitive {primitive}: {message}")]
+    Primitive { path: PathBuf, primitive: String, message: String },
+    #[error("glTF file {path}: image {image}: {source}")]
+    Image { path: PathBuf, image: usize, source: TextureError },
+    #[error("glTF file {path}: image {image}: {message}")]
+    UnsupportedImage { path: PathBuf, image: usize, message: String },
+}
+
+/// Loads every triangle primitive reachable from the file's scenes (all meshes, untransformed,
+/// if it has no scene), in node order. A primitive without NORMAL gets area-weighted vertex
+/// normals; without TEXCOORD_0 it gets uv (0, 0) everywhere (every triangle is then degenerate
+/// for tangent generation, which falls back); without indices it is an unindexed list.
+pub fn load_gltf(path: &Path) -> Result<Vec<GltfPrimitive>, GltfError> {
+    let gltf = gltf::Gltf::open(path).map_err(|e| GltfError::Open { path: path.into(), message: e.to_string() })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| GltfError::Buffers { path: path.into(), message: e.to_string() })?;
+    let mut loader = Loader { path, base, buffers, images: HashMap::new(), out: Vec::new() };
+    let document = &gltf.document;
+    let scenes: Vec<_> = document.scenes().collect();
+    if scenes.is_empty() {
+        for mesh in document.meshes() {
+            loader.mesh(&mesh, &format!("mesh{}", mesh.index()), Mat4::IDENTITY)?;
+        }
+    } else {
+        let scene = document.default_scene().unwrap_or_else(|| scenes[0].clone());
+        for node in scene.nodes() {
+            loader.node(&node, Mat4::IDENTITY)?;
+        }
+    }
+    Ok(loader.out)
+}
+
+struct Loader<'p> {
+    path: &'p Path,
+    base: &'p Path,
+    buffers: Vec<gltf::buffer::Data>,
+    images: HashMap<usize, Texture>,
+    out: Vec<GltfPrimitive>,
+}
+
+impl Loader<'_> {
+    fn node(&mut self, node: &gltf::Node, parent: Mat4) -> Result<(), GltfError> {
+        let transform = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(mesh) = node.mesh() {
+            let name = node.name().map(str::to_owned).unwrap_or_else(|| format!("node{}", node.index()));
+            self.mesh(&mesh, &name, transform)?;
+        }
+        for child in node.children() {
+            self.node(&child, transform)?;
+        }
+        Ok(())
+    }
+
+    fn mesh(&mut self, mesh: &gltf::Mesh, prefix: &str, transform: Mat4) -> Result<(), GltfError> {
+        let mesh_name = mesh.name().map(str::to_owned).unwrap_or_else(|| format!("mesh{}", mesh.index()));
+        for primitive in mesh.primitives() {
+            let name = format!("{prefix}/{mesh_name}/{}", primitive.index());
+            let err = |message: String| GltfError::Primitive { path: self.path.into(), primitive: name.clone(), message };
+            if primitive.mode() != gltf::mesh::Mode::Triangles {
+                return Err(err(format!("mode {:?} is not supported (only triangle lists)", primitive.mode())));
+            }
+            let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
+            let positions: Vec<Vec3> = reader
+                .read_positions()
+                .ok_or_else(|| err("has no POSITION attribute".into()))?
+                .map(Vec3::from_array)
+                .collect();
+            let n = positions.len();
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..n as u32).collect(),
+            };
+            if let Some(bad) = indices.iter().find(|&&i| i as usize >= n) {
+                return Err(err(format!("index {bad} out of range for {n} vertices")));
+            }
+            let normals: Vec<Vec3> = match reader.read_normals() {
+                Some(it) => it.map(Vec3::from_array).collect(),
+                None => area_weighted_normals(&positions, &indices),
+            };
+            let uvs: Vec<Vec2> = match reader.read_tex_coords(0) {
+                Some(it) => it.into_f32().map(Vec2::from_array).collect(),
+                None => vec![Vec2::ZERO; n],
+            };
+            let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|it| it.map(Vec4::from_array).collect());
+            for (attribute, len) in
+                [("NORMAL", normals.len()), ("TEXCOORD_0", uvs.len()), ("TANGENT", tangents.as_ref().map_or(n, Vec::len))]
+            {
+                if len != n {
+                    return Err(err(format!("{attribute} has {len} elements for {n} positions")));
+                }
+            }
+            let material = primitive.material();
+            let base_color = match material.pbr_metallic_roughness().base_color_texture() {
+                Some(info) => Some(self.image(info.texture().source())?),
+                None => None,
+            };
+            let normal_map = match material.normal_texture() {
+                Some(info) => Some(self.image(info.texture().source())?),
+                None => None,
+            };
+            let mesh = Mesh { positions, normals, uvs, tangents, indices };
+            self.out.push(GltfPrimitive { name, mesh, transform, base_color, normal_map });
+        }
+        Ok(())
+    }
+
+    /// Loads an image once per file (PNG only), from a relative URI or a buffer view.
+    fn image(&mut self, image: gltf::Image) -> Result<Texture, GltfError> {
+        let index = image.index();
+        if let Some(t) = self.images.get(&index) {
+            return Ok(t.clone());
+        }
+        let path = self.path;
+        let texture = match image.source() {
+            gltf::image::Source::Uri { uri, .. } => {
+                if uri.starts_with("data:") {
+                    return Err(GltfError::UnsupportedImage {
+                        path: path.into(),
+                        image: index,
+                        message: "data: URIs are not supported; use a file or a .glb buffer view".into(),
+                    });
+                }
+                let file = self.base.join(percent_decode(uri));
+                load_png(&file).map_err(|source| GltfError::Image { path: path.into(), image: index, source })?
+            }
+            gltf::image::Source::View { view, .. } => {
+                let data = &self.buffers[view.buffer().index()];
+                let bytes = data.get(view.offset()..view.offset() + view.length()).ok_or_else(|| {
+                    GltfError::UnsupportedImage { path: path.into(), image: index, message: "buffer view out of range".into() }
+                })?;
+                let name = PathBuf::from(format!("{}#image{index}", path.display()));
+                load_png_bytes(bytes, &name).map_err(|source| GltfError::Image { path: path.into(), image: index, source })?
+            }
+        };
+        self.images.insert(index, texture.clone());
+        Ok(texture)
+    }
+}
+
+/// Decodes `%XX` escapes in a relative URI (glTF URIs are percent-encoded; spaces are common).
+fn percent_decode(uri: &str) -> String {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%'
+            && let Some(v) = uri.get(i + 1..i + 3).and_then(|h| u8::from_str_radix(h, 16).ok())
+        {
+            out.push(v);
+            i += 3;
+            continue;
+        }
+        out.push(bytes[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
