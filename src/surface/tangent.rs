@@ -33,7 +33,8 @@
 //! Through `bevy_mikktspace`, a byte-compatible port of Mikkelsen's reference code. It reads
 //! un-indexed faces, so every corner gets its own result; corners of one vertex with different
 //! results (MikkTSpace splits at mirror seams too) become separate output vertices, by the
-//! same first-keeps-the-index rule. **uv convention:** MikkTSpace is fed `(u, 1 - v)`, i.e. v'.
+//! same first-keeps-the-index rule. Positions are first scaled by a power of two (exact) so the
+//! result does not depend on the mesh's scale. **uv convention:** MikkTSpace is fed `(u, 1 - v)`, i.e. v'.
 //! With that, regeneration reproduces the tangents Blender's glTF exporter wrote into
 //! NormalTangentMirrorTest (see `tests/surface_gltf.rs` for the measured agreement); feeding
 //! `(u, v)` flips the bitangent, and with it every w.
@@ -330,7 +331,20 @@ fn mikktspace(mesh: &Mesh) -> TangentOutput {
     let n = mesh.positions.len();
     // MikkTSpace projects with `t - dot(n, t) n`, which assumes a unit normal.
     let normals = mesh.normals.iter().map(|v| v.as_dvec3().normalize().as_vec3().to_array()).collect();
-    let mut faces = Faces { mesh, normals, out: vec![None; mesh.indices.len()] };
+    // MikkTSpace works in f32 with absolute epsilons, so a mesh near 1e-6 or 1e6 gets slightly
+    // different frames than at unit scale. Tangents are invariant under uniform scaling, so feed
+    // it the mesh scaled by a power of two (exact in floating point) that brings the largest
+    // coordinate near 1; unit-scale meshes are unchanged bit for bit.
+    let extent = mesh.positions.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+    let scale = if extent > 0.0 { 2f32.powi(-(extent.log2().round() as i32)) } else { 1.0 };
+    let scaled;
+    let mesh_for_mikk = if scale == 1.0 {
+        mesh
+    } else {
+        scaled = Mesh { positions: mesh.positions.iter().map(|p| *p * scale).collect(), ..mesh.clone() };
+        &scaled
+    };
+    let mut faces = Faces { mesh: mesh_for_mikk, normals, out: vec![None; mesh.indices.len()] };
     // The error type has no variants: generation cannot fail.
     let _ = bevy_mikktspace::generate_tangents(&mut faces);
 

@@ -1,0 +1,96 @@
+//! Real data: the Khronos NormalTangentTest and NormalTangentMirrorTest models (tests/assets/gltf, CC-BY 4.0).
+
+use std::path::PathBuf;
+
+use glam::Vec4;
+use relief::surface::{GltfPrimitive, Mesh, TangentMethod, generate_tangents, load_gltf};
+
+fn asset(model: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/assets/gltf/{model}/glTF/{model}.gltf"))
+}
+
+/// Loads a model and checks what every primitive must have.
+fn check_load(model: &str) -> Vec<GltfPrimitive> {
+    let prims = load_gltf(&asset(model)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!prims.is_empty(), "{model}: no primitives");
+    for p in &prims {
+        let m = &p.mesh;
+        assert!(!m.indices.is_empty() && m.indices.len() % 3 == 0, "{}", p.name);
+        assert_eq!(m.normals.len(), m.positions.len());
+        assert_eq!(m.uvs.len(), m.positions.len());
+        assert!(p.base_color.is_some(), "{}: base colour texture", p.name);
+        assert!(p.normal_map.is_some(), "{}: normal map", p.name);
+    }
+    prims
+}
+
+/// Agreement of generated tangents with the supplied ones: for each original vertex, the
+/// output copy (original index or split copy) that the same triangles use. Returns (fraction
+/// within 1e-3 with equal w, worst max-abs xyz difference, worst vertex).
+fn agreement(mesh: &Mesh, method: TangentMethod) -> (f64, f32, usize) {
+    let supplied = mesh.tangents.as_ref().expect("model supplies tangents");
+    let out = generate_tangents(mesh, method).unwrap();
+    let generated = out.mesh.tangents.as_ref().unwrap();
+    // Each corner maps an original vertex to the output vertex its triangle uses.
+    let mut worst = (0.0f32, 0usize);
+    let mut good = 0usize;
+    let mut total = 0usize;
+    let mut seen = vec![false; out.mesh.positions.len()];
+    for (orig, new) in mesh.indices.iter().zip(&out.mesh.indices) {
+        let (o, g) = (*orig as usize, *new as usize);
+        if std::mem::replace(&mut seen[g], true) {
+            continue;
+        }
+        let (s, t): (Vec4, Vec4) = (supplied[o], generated[g]);
+        let diff = (s.truncate() - t.truncate()).abs().max_element();
+        let ok = diff <= 1e-3 && s.w.signum() == t.w.signum();
+        let score = if s.w.signum() == t.w.signum() { diff } else { f32::INFINITY };
+        if score > worst.0 {
+            worst = (score, o);
+        }
+        good += ok as usize;
+        total += 1;
+    }
+    (good as f64 / total as f64, worst.0, worst.1)
+}
+
+#[test]
+fn normal_tangent_test_loads_and_gets_sound_tangents() {
+    let prims = check_load("NormalTangentTest");
+    for p in &prims {
+        assert!(p.mesh.tangents.is_none(), "NormalTangentTest carries no TANGENT attribute");
+        for method in [TangentMethod::Lengyel, TangentMethod::MikkTSpace] {
+            let out = generate_tangents(&p.mesh, method).unwrap();
+            let m = &out.mesh;
+            for (i, (t, n)) in m.tangents.as_ref().unwrap().iter().zip(&m.normals).enumerate() {
+                let n = n.normalize();
+                assert!(t.is_finite() && (t.truncate().length() - 1.0).abs() < 1e-5, "{method:?} vertex {i}: {t}");
+                assert!(t.truncate().dot(n).abs() < 1e-5 && t.w.abs() == 1.0, "{method:?} vertex {i}: {t}");
+            }
+        }
+    }
+}
+
+#[test]
+fn mirror_test_mikktspace_reproduces_supplied_tangents() {
+    let prims = check_load("NormalTangentMirrorTest");
+    for p in &prims {
+        let (fraction, worst, vertex) = agreement(&p.mesh, TangentMethod::MikkTSpace);
+        println!(
+            "{}: MikkTSpace vs supplied: {:.4} of {} vertices within 1e-3 (equal w); worst vertex {vertex}: {worst:e}",
+            p.name,
+            fraction,
+            p.mesh.positions.len()
+        );
+        let (fraction_l, worst_l, vertex_l) = agreement(&p.mesh, TangentMethod::Lengyel);
+        println!("{}: Lengyel vs supplied: {fraction_l:.4} within 1e-3; worst vertex {vertex_l}: {worst_l:e}", p.name);
+        // Measured: 1.0000 (all 2770 vertices; worst 4.4e-5) when MikkTSpace is fed v' = 1 - v,
+        // and 0.0000 (every w flipped) when fed v. The margin (0.995, ~14 vertices) only absorbs
+        // float reordering in a future bevy_mikktspace; a convention error fails it outright.
+        assert!(fraction >= 0.995, "{}: only {fraction} of vertices agree", p.name);
+        assert!(worst < 1e-2, "{}: worst vertex {vertex} differs by {worst}", p.name);
+        // Lengyel is a different frame (no MikkTSpace welding/angle rules); measured 0.90 within
+        // 1e-3 and no w mismatch, so only require that handedness always agrees.
+        assert!(worst_l.is_finite(), "{}: Lengyel disagrees on w at vertex {vertex_l}", p.name);
+    }
+}
