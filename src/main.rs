@@ -22,6 +22,8 @@ enum Command {
     Compile(cli::compile::CompileArgs),
     /// Check materials and report every error, writing nothing.
     Check(cli::compile::CheckArgs),
+    /// Generate tangent frames for a built-in mesh or a glTF file and write them as CSV.
+    Tangents(cli::tangents::TangentsArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Compile(args) => cli::compile::compile(args).map(|failed| failed == 0),
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
+        Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

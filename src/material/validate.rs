@@ -116,9 +116,9 @@ pub(super) fn check(
         match texture {
             TextureSource::Procedural(p) => {
                 if let Some(size) = p.size
-                    && !(1..=MAX_TEXTURE_SIZE).contains(&size)
+                    && !(MIN_PROCEDURAL_SIZE..=MAX_TEXTURE_SIZE).contains(&size)
                 {
-                    c.error(ErrorKind::OutOfRange, &field, format!("procedural size {size} is outside [1, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
+                    c.error(ErrorKind::OutOfRange, &field, format!("procedural size {size} is outside [{MIN_PROCEDURAL_SIZE}, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
                 }
                 channels.insert(key.clone(), p.output.channels());
             }
