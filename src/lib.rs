@@ -63,6 +63,8 @@ pub struct Compiled {
     /// naga's WGSL writer output: canonical, and what snapshots keep.
     pub wgsl: String,
     pub layout: emit::Layout,
+    /// Folder that the material's texture files are relative to.
+    pub base_dir: PathBuf,
 }
 
 impl Compiled {
@@ -94,7 +96,9 @@ impl Compiled {
 /// Compiles a checked material for a scene's needs.
 pub fn compile_checked(checked: &material::CheckedMaterial, needs: SceneNeeds, file: &str) -> Result<Compiled, Error> {
     let plan = plan::plan(checked, needs).map_err(|error| Error::Plan { file: file.to_string(), error })?;
-    compile_plan(plan)
+    let mut compiled = compile_plan(plan)?;
+    compiled.base_dir = checked.base_dir.clone();
+    Ok(compiled)
 }
 
 /// Composes, validates and writes the module of a plan.
@@ -104,7 +108,7 @@ pub fn compile_plan(plan: plan::Plan) -> Result<Compiled, Error> {
     let (module, info) = emit::build_module(&composed, &key).map_err(|e| Error::Internal(e.to_string()))?;
     let wgsl = emit::write_wgsl(&module, &info, &key).map_err(|e| Error::Internal(e.to_string()))?;
     let layout = emit::reflect(&module);
-    Ok(Compiled { plan, composed, module, info, wgsl, layout })
+    Ok(Compiled { plan, composed, module, info, wgsl, layout, base_dir: PathBuf::new() })
 }
 
 /// Parses, checks and compiles material text. `file` names it in errors; texture files are

@@ -15,6 +15,7 @@
 pub mod compare;
 mod draw;
 mod gpu;
+pub mod material;
 pub mod label;
 mod target;
 mod texture;
@@ -25,6 +26,7 @@ pub use draw::{
     Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render,
 };
 pub use gpu::{BACKEND_ENV, Gpu, shared};
+pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
 pub use label::{draw_text, grid};
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
 pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};

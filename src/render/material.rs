@@ -1,0 +1,246 @@
+//! Drawing a compiled material: its textures, uniforms and vertex buffer from a [`Compiled`]
+//! module's reflected layout, so nothing here repeats what the shader declares.
+
+use glam::{Mat4, Vec3, Vec4};
+
+use crate::Compiled;
+use crate::material::TextureSource;
+use crate::surface::mesh::Mesh;
+use crate::surface::procedural;
+use crate::surface::tangent::ensure_tangents;
+use crate::surface::texture::{Texture, load_png};
+
+use super::draw::{Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE};
+use super::target::{Frame, TargetFormat};
+use super::texture::GpuImage;
+use super::{Gpu, RenderError};
+
+/// A right-handed camera looking from `eye` at `target` (Y up), with wgpu's 0..1 depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    pub projection: Projection,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Vertical field of view in degrees.
+    Perspective { fov_y_deg: f32 },
+    /// Height of the view volume in world units: every pixel sees the surface at one angle,
+    /// which is what accuracy measurements want.
+    Orthographic { height: f32 },
+}
+
+impl Camera {
+    /// A camera at `distance` from the origin, tilted `view_deg` from the +Z axis toward +Y:
+    /// 0 looks straight at the built-in quad, 90 is edge-on.
+    pub fn tilted(view_deg: f32, distance: f32, projection: Projection) -> Camera {
+        let angle = view_deg.to_radians();
+        Camera {
+            eye: Vec3::new(0.0, angle.sin(), angle.cos()) * distance,
+            target: Vec3::ZERO,
+            up: if view_deg.abs() > 89.9 { Vec3::NEG_Z } else { Vec3::Y },
+            projection,
+        }
+    }
+
+    /// Right-handed view, WebGPU clip space (z in [0, 1], y up: glam's `directx` convention).
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        use glam::camera::rh::proj::directx;
+        let view = glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up);
+        let distance = (self.eye - self.target).length();
+        let near = (distance * 0.01).max(1e-3);
+        let far = distance * 10.0 + 10.0;
+        let projection = match self.projection {
+            Projection::Perspective { fov_y_deg } => directx::perspective(fov_y_deg.to_radians(), aspect, near, far),
+            Projection::Orthographic { height } => {
+                let (h, w) = (height * 0.5, height * 0.5 * aspect);
+                directx::orthographic(-w, w, -h, h, near, far)
+            }
+        };
+        projection * view
+    }
+}
+
+/// A light as the shader sees it (ARCHITECTURE.md, "Bind groups").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// w = 0: directional, xyz toward the light; w = 1: a point light at xyz.
+    pub position: Vec4,
+    pub color: Vec3,
+}
+
+impl Light {
+    pub fn directional(toward_light: Vec3, color: Vec3) -> Light {
+        Light { position: toward_light.normalize_or_zero().extend(0.0), color }
+    }
+    pub fn point(at: Vec3, color: Vec3) -> Light {
+        Light { position: at.extend(1.0), color }
+    }
+}
+
+/// What to draw into: the camera, the lights and the target.
+#[derive(Clone, Debug)]
+pub struct View {
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub width: u32,
+    pub height: u32,
+    pub format: TargetFormat,
+    pub clear: [f64; 4],
+    /// A cube map (6 faces, +X -X +Y -Y +Z -Z), bound where the module has reflections.
+    pub environment: Option<GpuImage>,
+}
+
+impl View {
+    pub fn new(camera: Camera, lights: Vec<Light>, width: u32, height: u32, format: TargetFormat) -> View {
+        View { camera, lights, width, height, format, clear: [0.0, 0.0, 0.0, 1.0], environment: None }
+    }
+}
+
+/// Loads or generates the image of each of a module's texture slots, in binding order.
+pub fn load_textures(compiled: &Compiled) -> Result<Vec<Texture>, RenderError> {
+    compiled
+        .plan
+        .textures
+        .iter()
+        .map(|slot| match &slot.source {
+            TextureSource::Procedural(p) => {
+                Ok(procedural::generate(p.pattern, p.output, p.size.unwrap_or(procedural::DEFAULT_SIZE)))
+            }
+            TextureSource::File(file) => load_png(&compiled.base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string())),
+        })
+        .collect()
+}
+
+/// A texture as the GPU takes it: 8-bit images stay exact unorm, 16-bit ones go to half floats.
+pub fn gpu_image(texture: &Texture) -> GpuImage {
+    if texture.bits <= 8 {
+        GpuImage::rgba8(texture.width, texture.height, texture.to_rgba8())
+    } else {
+        GpuImage::rgba_f32(texture.width, texture.height, &texture.texels)
+    }
+}
+
+/// Interleaved vertices (ARCHITECTURE.md, "Vertex layout"); tangents are generated (Lengyel)
+/// when the module reads them and the mesh has none.
+pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32>), RenderError> {
+    let mesh = if with_tangent && mesh.tangents.is_none() {
+        ensure_tangents(mesh.clone(), None).map_err(|e| RenderError::InvalidSpec(e.to_string()))?.mesh
+    } else {
+        mesh.clone()
+    };
+    let mut floats = Vec::with_capacity(mesh.positions.len() * 12);
+    for i in 0..mesh.positions.len() {
+        floats.extend_from_slice(&mesh.positions[i].to_array());
+        floats.extend_from_slice(&mesh.normals[i].to_array());
+        floats.extend_from_slice(&mesh.uvs[i].to_array());
+        let tangent = mesh.tangents.as_ref().map_or(Vec4::new(1.0, 0.0, 0.0, 1.0), |t| t[i]);
+        floats.extend_from_slice(&tangent.to_array());
+    }
+    Ok((bytemuck::cast_slice(&floats).to_vec(), mesh.indices.clone()))
+}
+
+/// The `Frame` uniform of a module for a view, filled through the reflected field offsets.
+pub fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderError> {
+    let block = compiled.layout.uniforms.iter().find(|u| u.variable == "frame").ok_or_else(|| RenderError::InvalidSpec("module has no frame uniform".into()))?;
+    let mut bytes = vec![0u8; block.size as usize];
+    let invalid = RenderError::InvalidSpec;
+    let aspect = view.width as f32 / view.height.max(1) as f32;
+    block.write(&mut bytes, "view_proj", &view.camera.view_proj(aspect).to_cols_array()).map_err(invalid)?;
+    if block.field("camera_position").is_some() {
+        block.write(&mut bytes, "camera_position", &view.camera.eye.extend(1.0).to_array()).map_err(invalid)?;
+    }
+    let lights = compiled.plan.lights as usize;
+    if lights > 0 && view.lights.len() < lights {
+        return Err(RenderError::InvalidSpec(format!("the module is compiled for {lights} lights; the view has {}", view.lights.len())));
+    }
+    for (i, light) in view.lights.iter().take(lights).enumerate() {
+        let prefix = if lights == 1 { "light".to_string() } else { format!("lights[{i}]") };
+        block.write(&mut bytes, &format!("{prefix}.position"), &light.position.to_array()).map_err(invalid)?;
+        block.write(&mut bytes, &format!("{prefix}.color"), &light.color.extend(1.0).to_array()).map_err(invalid)?;
+    }
+    Ok(bytes)
+}
+
+/// The `Object` uniform: the model matrix and its inverse transpose.
+pub fn object_bytes(model: Mat4) -> Vec<u8> {
+    let normal_matrix = model.inverse().transpose();
+    let mut floats = model.to_cols_array().to_vec();
+    floats.extend_from_slice(&normal_matrix.to_cols_array());
+    bytemuck::cast_slice(&floats).to_vec()
+}
+
+/// Everything needed to draw one object with one compiled material, ready for [`super::render`]
+/// or [`super::time_draws`].
+pub struct PreparedDraw {
+    pub vertices: Vec<u8>,
+    pub indices: Vec<u32>,
+    pub bind_groups: Vec<Vec<Binding>>,
+    pub with_tangent: bool,
+}
+
+impl PreparedDraw {
+    /// `material_params` overrides the material's own runtime values (a scene's per-object
+    /// values); `None` uses [`Compiled::material_params_bytes`].
+    pub fn new(
+        compiled: &Compiled,
+        textures: &[Texture],
+        mesh: &Mesh,
+        model: Mat4,
+        view: &View,
+        material_params: Option<Vec<u8>>,
+    ) -> Result<PreparedDraw, RenderError> {
+        let with_tangent = compiled.layout.vertex_attributes.iter().any(|a| a.location == 3);
+        let (vertices, indices) = vertex_bytes(mesh, with_tangent)?;
+        let mut frame_group = vec![Binding::Uniform { binding: 0, bytes: frame_bytes(compiled, view)? }];
+        if compiled.plan.reflections {
+            let environment = view.environment.clone().ok_or_else(|| RenderError::InvalidSpec("the module reflects an environment; the view has none".into()))?;
+            frame_group.push(Binding::Texture { binding: 1, image: environment, cube: true });
+            frame_group.push(Binding::Sampler { binding: 2 });
+        }
+        let mut material_group = vec![Binding::Uniform { binding: 0, bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()) }];
+        if !compiled.plan.textures.is_empty() {
+            material_group.push(Binding::Sampler { binding: 1 });
+        }
+        if textures.len() != compiled.plan.textures.len() {
+            return Err(RenderError::InvalidSpec(format!("{} textures given for {} slots", textures.len(), compiled.plan.textures.len())));
+        }
+        for (slot, texture) in compiled.plan.textures.iter().zip(textures) {
+            material_group.push(Binding::Texture { binding: slot.binding, image: gpu_image(texture), cube: false });
+        }
+        Ok(PreparedDraw {
+            vertices,
+            indices,
+            bind_groups: vec![frame_group, vec![Binding::Uniform { binding: 0, bytes: object_bytes(model) }], material_group],
+            with_tangent,
+        })
+    }
+
+    pub fn spec<'a>(&'a self, compiled: &'a Compiled, view: &View) -> DrawSpec<'a> {
+        DrawSpec {
+            module: &compiled.module,
+            vertex_entry: &compiled.layout.vertex_entry,
+            fragment_entry: &compiled.layout.fragment_entry,
+            vertex_attributes: if self.with_tangent { &VERTEX_ATTRIBUTES_WITH_TANGENT } else { &VERTEX_ATTRIBUTES },
+            vertex_stride: VERTEX_STRIDE,
+            vertices: &self.vertices,
+            indices: &self.indices,
+            bind_groups: self.bind_groups.clone(),
+            format: view.format,
+            width: view.width,
+            height: view.height,
+            clear: view.clear,
+            cull_back: true,
+        }
+    }
+}
+
+/// Draws one mesh with one compiled material and reads the pixels back.
+pub fn render_material(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, model: Mat4, view: &View) -> Result<Frame, RenderError> {
+    let textures = load_textures(compiled)?;
+    let draw = PreparedDraw::new(compiled, &textures, mesh, model, view, None)?;
+    super::render(gpu, &draw.spec(compiled, view))
+}
