@@ -24,6 +24,8 @@ enum Command {
     Check(cli::compile::CheckArgs),
     /// Generate tangent frames for a built-in mesh or a glTF file and write them as CSV.
     Tangents(cli::tangents::TangentsArgs),
+    /// Measure GPU frame time of tangent- versus world-space lighting for 1 to 16 lights.
+    LightingCost(cli::lighting::LightingCostArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
         Command::Compile(args) => cli::compile::compile(args).map(|failed| failed == 0),
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
         Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
+        Command::LightingCost(args) => cli::lighting::run(args).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
