@@ -94,3 +94,54 @@ fn mirror_test_mikktspace_reproduces_supplied_tangents() {
         assert!(worst_l.is_finite(), "{}: Lengyel disagrees on w at vertex {vertex_l}", p.name);
     }
 }
+
+/// Packs the .gltf + .bin into a .glb (JSON chunk + BIN chunk, images still external files
+/// copied beside it) and checks it loads to the same meshes.
+#[test]
+fn glb_loads_like_the_gltf() {
+    let src = asset("NormalTangentMirrorTest");
+    let dir = src.parent().unwrap();
+    let mut json: serde_json::Value = serde_json::from_slice(&std::fs::read(&src).unwrap()).unwrap();
+    json["buffers"][0].as_object_mut().unwrap().remove("uri");
+    let bin = std::fs::read(dir.join("NormalTangentMirrorTest.bin")).unwrap();
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("surface_glb");
+    std::fs::create_dir_all(&out).unwrap();
+    for image in json["images"].as_array().unwrap() {
+        let name = image["uri"].as_str().unwrap();
+        std::fs::copy(dir.join(name), out.join(name)).unwrap();
+    }
+    let pad = |mut v: Vec<u8>, fill: u8| {
+        while v.len() % 4 != 0 {
+            v.push(fill);
+        }
+        v
+    };
+    let json_bytes = pad(serde_json::to_vec(&json).unwrap(), b' ');
+    let bin = pad(bin, 0);
+    let mut glb = Vec::new();
+    glb.extend_from_slice(b"glTF");
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&((12 + 8 + json_bytes.len() + 8 + bin.len()) as u32).to_le_bytes());
+    glb.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(&json_bytes);
+    glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&bin);
+    let path = out.join("mirror.glb");
+    std::fs::write(&path, glb).unwrap();
+    let from_glb = load_gltf(&path).unwrap_or_else(|e| panic!("{e}"));
+    let from_gltf = check_load("NormalTangentMirrorTest");
+    assert_eq!(from_glb.len(), from_gltf.len());
+    for (a, b) in from_glb.iter().zip(&from_gltf) {
+        assert_eq!(a.mesh, b.mesh);
+        assert_eq!(a.transform, b.transform);
+        assert_eq!(a.normal_map, b.normal_map);
+    }
+}
+
+#[test]
+fn missing_gltf_is_an_error_naming_the_file() {
+    let err = load_gltf(std::path::Path::new("no/such/model.gltf")).unwrap_err();
+    assert!(err.to_string().contains("no/such/model.gltf"), "{err}");
+}

@@ -58,7 +58,7 @@ pub const DEFAULT_SIZE: u32 = 256;
 /// `scale = DEFAULT_NORMAL_SCALE` sees normals consistent with its displaced surface.
 pub const DEFAULT_NORMAL_SCALE: f32 = 0.05;
 
-/// Smallest and largest generated edge length; `size` is clamped into this range.
+/// Smallest generated edge length: [`generate`] and [`heightfield`] clamp `size` to `MIN_SIZE..=MAX_TEXTURE_SIZE`.
 pub const MIN_SIZE: u32 = 8;
 
 /// One image of a pattern, `size x size` texels (clamped to [`MIN_SIZE`]..=[`MAX_TEXTURE_SIZE`]),
