@@ -30,6 +30,7 @@ pub mod material;
 pub mod measure;
 pub mod plan;
 pub mod render;
+pub mod scene;
 pub mod surface;
 
 use std::path::{Path, PathBuf};

@@ -22,6 +22,11 @@ enum Command {
     Compile(cli::compile::CompileArgs),
     /// Check materials and report every error, writing nothing.
     Check(cli::compile::CheckArgs),
+    /// Build a scene: write only the modules its objects, lights and effects need (KEY.wgsl,
+    /// KEY.layout.ron) and manifest.ron mapping each object to its module.
+    Build(cli::scene::BuildArgs),
+    /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
+    Permutations(cli::scene::PermutationsArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +34,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Compile(args) => cli::compile::compile(args).map(|failed| failed == 0),
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
+        Command::Build(args) => cli::scene::build(args),
+        Command::Permutations(args) => Ok(cli::scene::permutations(args)),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -66,7 +66,12 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     return vec4<f32>(n, 1.0);
 #endif
 #if DEBUG_SAMPLES
+#if COUNT_FETCHES
     return vec4<f32>(f32(height_fetches), {{LAYERS_EXPR}}, 0.0, 1.0);
+#else
+    // Nothing reads heights: zero fetches, and no counter is declared for them.
+    return vec4<f32>(0.0, {{LAYERS_EXPR}}, 0.0, 1.0);
+#endif
 #endif
 #if LIT
 #if ALBEDO_TEXTURE

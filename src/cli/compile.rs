@@ -124,7 +124,7 @@ pub fn report(error: &crate::Error) -> String {
     }
 }
 
-fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<String, String> {
+pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<String, String> {
     let plan = &compiled.plan;
     let file = LayoutFile {
         name: &plan.name,
@@ -159,6 +159,6 @@ fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<Strin
     }
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
     std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
 }

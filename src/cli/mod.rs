@@ -2,3 +2,4 @@
 //! `run` function, so `src/main.rs` only dispatches.
 
 pub mod compile;
+pub mod scene;

@@ -68,13 +68,13 @@ fn read_capped(path: &Path) -> Result<String, crate::Error> {
 
 /// RON as materials are written: `Some(..)` may be left out, and newtype variants unwrap, so
 /// `Procedural(pattern: Bricks, output: Height)` needs no double parentheses.
-fn ron_options() -> ron::Options {
+pub(crate) fn ron_options() -> ron::Options {
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
 }
 
-fn syntax_error(source: &str, error: &ron::error::SpannedError) -> MaterialError {
+pub(crate) fn syntax_error(source: &str, error: &ron::error::SpannedError) -> MaterialError {
     let start = diagnostic::offset_of(source, error.span.start.line, error.span.start.col);
     let mut end = diagnostic::offset_of(source, error.span.end.line, error.span.end.col);
     if end <= start {

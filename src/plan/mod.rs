@@ -233,9 +233,16 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
     }
 
     let world_only_map = matches!(normal, NormalSource::Map { space: NormalSpace::Object | NormalSpace::World, .. });
+    let tangent_normal = matches!(
+        normal,
+        NormalSource::Offset | NormalSource::Height | NormalSource::Map { space: NormalSpace::Tangent, .. }
+    );
+    // Tangent-space lighting only pays when a tangent frame exists anyway: with a geometric
+    // normal and no uv search it would add a tangent attribute and a TBN just to light.
+    let frame_for_lighting_only = lit && uv_search == UvSearch::None && !tangent_normal;
     let lighting = match m.lighting.space {
         LightingSpace::Auto => {
-            if reflections || world_only_map || lights > AUTO_TANGENT_SPACE_MAX_LIGHTS {
+            if reflections || world_only_map || frame_for_lighting_only || lights > AUTO_TANGENT_SPACE_MAX_LIGHTS {
                 LightingSpace::World
             } else {
                 LightingSpace::Tangent
@@ -259,10 +266,6 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
             });
         }
     }
-    let tangent_normal = matches!(
-        normal,
-        NormalSource::Offset | NormalSource::Height | NormalSource::Map { space: NormalSpace::Tangent, .. }
-    );
     let tangent_frame = uv_search != UvSearch::None || tangent_normal || (lighting == LightingSpace::Tangent && lit);
 
     // Runtime values: only those that some code reads.
