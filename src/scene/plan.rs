@@ -86,8 +86,12 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             }
         };
         members[index].push(i);
-        let block = permutations[index].1.material_block();
-        let params_bytes = params_bytes(block, &plan.params)?;
+        // A module that reads no material value (a debug normal view of a plain normal map)
+        // has its `material` uniform compacted away: nothing to bind, no bytes.
+        let params_bytes = match material_block(&permutations[index].1) {
+            Some(block) => params_bytes(block, &plan.params)?,
+            None => Vec::new(),
+        };
         objects.push(ObjectInstance {
             name: object.name.clone(),
             mesh: object.mesh.clone(),
@@ -114,11 +118,16 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
     })
 }
 
+/// The `material` uniform block, if the module still has one after compaction.
+pub fn material_block(compiled: &crate::Compiled) -> Option<&crate::emit::UniformBlock> {
+    compiled.layout.uniforms.iter().find(|u| u.variable == "material")
+}
+
 /// Writes runtime values into a `MaterialParams` block; the fields come from the key, so every
-/// object of a permutation fills the same fields.
+/// object of a permutation fills the same fields. Fields compaction removed are skipped.
 fn params_bytes(block: &crate::emit::UniformBlock, params: &[Param]) -> Result<Vec<u8>, crate::Error> {
     let mut bytes = vec![0u8; block.size as usize];
-    for param in params {
+    for param in params.iter().filter(|p| block.field(p.name).is_some()) {
         let values: &[f32] = match &param.value {
             ParamValue::F32(v) => std::slice::from_ref(v),
             ParamValue::Vec4(v) => v,
@@ -324,7 +333,7 @@ impl ScenePlan {
                     objects: self.objects.iter().filter(|o| o.permutation == p).map(|o| o.name.clone()).collect(),
                     varyings: compiled.layout.varyings.clone(),
                     textures: compiled.layout.textures.iter().map(|t| t.variable.clone()).collect(),
-                    material_fields: compiled.material_block().fields.iter().map(|f| f.name.clone()).collect(),
+                    material_fields: material_block(compiled).map(|b| b.fields.iter().map(|f| f.name.clone()).collect()).unwrap_or_default(),
                     features: self.features[p].clone(),
                 })
                 .collect(),
