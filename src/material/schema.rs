@@ -293,7 +293,8 @@ pub enum LightingSpace {
     Tangent,
     /// The perturbed normal moves to world space per pixel.
     World,
-    /// The lecture's rule: tangent space for few lights and no reflections.
+    /// The lecture's rule: tangent space for few lights and no reflections, when a tangent frame
+    /// exists anyway (a normal, offset or height map, or a uv search).
     #[default]
     Auto,
 }
