@@ -26,6 +26,11 @@ enum Command {
     Tangents(cli::tangents::TangentsArgs),
     /// Measure GPU frame time of tangent- versus world-space lighting for 1 to 16 lights.
     LightingCost(cli::lighting::LightingCostArgs),
+    /// Build a scene: write only the modules its objects, lights and effects need (KEY.wgsl,
+    /// KEY.layout.ron) and manifest.ron mapping each object to its module.
+    Build(cli::scene::BuildArgs),
+    /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
+    Permutations(cli::scene::PermutationsArgs),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +40,8 @@ fn main() -> ExitCode {
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
         Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
         Command::LightingCost(args) => cli::lighting::run(args).map(|()| true),
+        Command::Build(args) => cli::scene::build(args),
+        Command::Permutations(args) => Ok(cli::scene::permutations(args)),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

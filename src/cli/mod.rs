@@ -4,3 +4,4 @@
 pub mod compile;
 pub mod lighting;
 pub mod tangents;
+pub mod scene;
