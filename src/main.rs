@@ -18,7 +18,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Compile materials to NAME.wgsl and NAME.layout.ron (or .json) in an output folder.
+    /// Compile materials to NAME.wgsl (or the --target back ends) and NAME.layout.ron (or .json).
     Compile(cli::compile::CompileArgs),
     /// Check materials and report every error, writing nothing.
     Check(cli::compile::CheckArgs),

@@ -40,6 +40,11 @@ pub struct CompileArgs {
     /// Format of `NAME.layout.*`.
     #[arg(long, value_enum, default_value_t = LayoutFormat::Ron)]
     pub layout_format: LayoutFormat,
+    /// Back end to write, repeatable: wgsl (NAME.wgsl), spirv (NAME.spv, SPIR-V 1.0), glsl
+    /// (NAME.vert.glsl and NAME.frag.glsl, GLSL 450 core), hlsl (NAME.hlsl, shader model 5.1),
+    /// msl (NAME.metal, MSL 2.0). All are written from the same validated module.
+    #[arg(long = "target", value_enum, default_values_t = [crate::emit::Target::Wgsl])]
+    pub targets: Vec<crate::emit::Target>,
     #[command(flatten)]
     pub needs: NeedsArgs,
 }
@@ -73,7 +78,8 @@ struct TextureFile {
     roles: Vec<&'static str>,
 }
 
-/// Writes `NAME.wgsl` and `NAME.layout.{ron,json}` for each material. Returns how many failed.
+/// Writes each `--target`'s files and `NAME.layout.{ron,json}` for each material. Returns how
+/// many failed.
 pub fn compile(args: &CompileArgs) -> Result<usize, String> {
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let mut failed = 0;
@@ -81,16 +87,39 @@ pub fn compile(args: &CompileArgs) -> Result<usize, String> {
         match crate::compile_file(path, args.needs.needs()) {
             Ok(compiled) => {
                 let name = &compiled.plan.name;
-                let wgsl_path = args.output.join(format!("{name}.wgsl"));
+                // Write every target or none: a writer failure is reported like a compile error.
+                let mut files = Vec::new();
+                let mut targets = args.targets.clone();
+                targets.sort();
+                targets.dedup();
+                for target in targets {
+                    match crate::emit::write_target(&compiled, target) {
+                        Ok(written) => files.extend(written),
+                        Err(error) => {
+                            files.clear();
+                            failed += 1;
+                            eprint!("{}", report(&crate::Error::Internal(error.to_string())));
+                            break;
+                        }
+                    }
+                }
+                if files.is_empty() {
+                    continue;
+                }
                 let layout = layout_text(&compiled, args.layout_format)?;
                 let extension = match args.layout_format {
                     LayoutFormat::Ron => "ron",
                     LayoutFormat::Json => "json",
                 };
                 let layout_path = args.output.join(format!("{name}.layout.{extension}"));
-                write(&wgsl_path, compiled.wgsl.as_bytes())?;
+                let mut written = Vec::new();
+                for (suffix, bytes) in &files {
+                    let file_path = args.output.join(format!("{name}{suffix}"));
+                    write(&file_path, bytes)?;
+                    written.push(file_path.display().to_string());
+                }
                 write(&layout_path, layout.as_bytes())?;
-                eprintln!("compiled {} -> {} ({})", path.display(), wgsl_path.display(), compiled.key());
+                eprintln!("compiled {} -> {} ({})", path.display(), written.join(", "), compiled.key());
             }
             Err(error) => {
                 failed += 1;

@@ -5,10 +5,12 @@
 //! or a snapshot.
 
 mod layout;
+pub mod targets;
 
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 
 pub use layout::{Field, Layout, SamplerBinding, TextureBinding, UniformBlock, VertexAttribute, reflect};
+pub use targets::{Target, write_target};
 
 /// A module that failed to parse or validate. Generated code that fails is a bug in relief, so
 /// the message carries the generated source position for the bug report.
