@@ -57,7 +57,9 @@ pub fn flags(plan: &Plan) -> BTreeSet<&'static str> {
     set("NEEDS_HEIGHT", plan.height.is_some());
     set("HEIGHT_TEXTURE", matches!(plan.height, Some(HeightRead::Texture { .. })));
     set("HEIGHT_DEPTH", matches!(plan.height, Some(HeightRead::Texture { depth: true, .. })));
-    set("COUNT_FETCHES", plan.debug == Some(DebugOutput::Samples) && plan.height.is_some());
+    // Declared whenever the samples view is: `fragment.wgsl` reads it, and modes that read no
+    // heights report 0 fetches (found by tests/permutations.rs: TextureOnly + debug Samples).
+    set("COUNT_FETCHES", plan.debug == Some(DebugOutput::Samples));
 
     set("UV_SEARCH", uv_search);
     set("UV_PARALLAX", plan.uv_search == UvSearch::Parallax);

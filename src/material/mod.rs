@@ -66,6 +66,13 @@ fn read_capped(path: &Path) -> Result<String, crate::Error> {
     std::fs::read_to_string(path).map_err(io)
 }
 
+/// Writes a material as RON text that [`parse_material`] reads back. Plain `ron::ser::to_string`
+/// does not round-trip: it writes `Procedural((pattern: ..))`, which the loader's
+/// `unwrap_variant_newtypes` dialect rejects; this writes the loader's dialect.
+pub fn to_ron(material: &Material) -> Result<String, ron::Error> {
+    ron_options().to_string(material)
+}
+
 /// RON as materials are written: `Some(..)` may be left out, and newtype variants unwrap, so
 /// `Procedural(pattern: Bricks, output: Height)` needs no double parentheses.
 fn ron_options() -> ron::Options {

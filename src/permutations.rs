@@ -1,0 +1,203 @@
+//! Every structural permutation the schema allows, built in code and sent through the real
+//! front door (`Material` -> RON text ([`crate::material::to_ron`]) -> [`crate::material::parse_material`]).
+//!
+//! Axes: mode x shading-normal source x normal-map space/format/green x height source
+//! (R of a grey height map, A of the albedo, a depth map, a constant) x lighting space x debug
+//! output x scene lights (0, 1, 3) x reflections. Two reductions keep the count reasonable and
+//! lose no module: a debug output is unlit (the plan drops lights and reflections), so debug
+//! permutations use one scene; and a normal map is only declared where it is the shading
+//! normal (elsewhere validation rejects it as unused, and the map axes would not reach the plan).
+//! Runtime values (scales, colours) are fixed: they never change the module.
+//!
+//! Combinations that are rejected by design are skipped, and checked to be rejected with the
+//! expected error, so that a rule that stops rejecting them is noticed:
+//! - `HeightField`, or `shading_normal: FromHeight`, with a constant height (`Conflict`);
+//! - tangent-space lighting with an object- or world-space normal map (`Conflict`);
+//! - tangent-space lighting with reflections (a plan error on `lighting.space`).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::SceneNeeds;
+use crate::material::*;
+use crate::surface::procedural::{Pattern, ProceduralOutput};
+
+/// Height sources of the height axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Height {
+    GreyR,
+    AlbedoA,
+    Depth,
+    Constant,
+}
+
+/// One permutation that validation or planning rejects by design, with why.
+#[derive(Clone, Debug)]
+pub struct Rejected {
+    pub description: String,
+    /// The error kind (validation) or `plan:<field>` (planning).
+    pub reason: String,
+}
+
+/// All accepted permutations, and the rejected ones that were skipped.
+#[derive(Clone, Debug)]
+pub struct Enumeration {
+    pub accepted: Vec<(String, CheckedMaterial, SceneNeeds)>,
+    pub rejected: Vec<Rejected>,
+}
+
+/// Every structural permutation: (description, checked material, scene needs). Each plans and
+/// compiles; see the module docs for the axes and what is skipped.
+pub fn all_structural_permutations() -> Vec<(String, CheckedMaterial, SceneNeeds)> {
+    enumerate().accepted
+}
+
+/// The enumeration with its rejections. Panics if a combination is rejected that should not
+/// be, or is accepted although the rules forbid it: that is a change of the rules, not input.
+pub fn enumerate() -> Enumeration {
+    let mut accepted = Vec::new();
+    let mut rejected = Vec::new();
+    let mut maps = Vec::new();
+    for space in [NormalSpace::Tangent, NormalSpace::Object, NormalSpace::World] {
+        for format in [NormalFormat::Rgb, NormalFormat::Rg] {
+            for green in [GreenAxis::Up, GreenAxis::Down] {
+                maps.push(NormalMapInput { texture: "normals".into(), space, format, green });
+            }
+        }
+    }
+    let heights = [Height::GreyR, Height::AlbedoA, Height::Depth, Height::Constant];
+    let scenes = [(0, false), (1, false), (3, false), (0, true), (1, true), (3, true)];
+    for mode in Mode::ALL {
+        // (shading normal, normal map, height) choices of this mode.
+        let mut shapes: Vec<(Option<ShadingNormal>, Option<NormalMapInput>, Option<Height>)> = Vec::new();
+        match mode {
+            Mode::TextureOnly | Mode::OffsetVector => shapes.push((None, None, None)),
+            Mode::HeightField => shapes.extend(heights.iter().map(|h| (None, None, Some(*h)))),
+            Mode::NormalMap => shapes.extend(maps.iter().map(|m| (None, Some(m.clone()), None))),
+            _ => {
+                for h in heights {
+                    shapes.extend(maps.iter().map(|m| (Some(ShadingNormal::NormalMap), Some(m.clone()), Some(h))));
+                    shapes.push((Some(ShadingNormal::FromHeight), None, Some(h)));
+                    shapes.push((Some(ShadingNormal::Geometric), None, Some(h)));
+                }
+            }
+        }
+        for (shading, map, height) in shapes {
+            for lighting in [LightingSpace::Tangent, LightingSpace::World, LightingSpace::Auto] {
+                for debug in [None, Some(DebugOutput::Uv), Some(DebugOutput::Normal), Some(DebugOutput::Samples)] {
+                    let material = build(mode, shading, map.clone(), height, lighting, debug);
+                    let description = describe(&material, height);
+                    let expect_conflict = (height == Some(Height::Constant)
+                        && (mode == Mode::HeightField || shading == Some(ShadingNormal::FromHeight)))
+                        || (lighting == LightingSpace::Tangent && map.as_ref().is_some_and(|m| m.space != NormalSpace::Tangent));
+                    let text = to_ron(&material).expect("a Material serialises");
+                    let checked = match parse_material(&text, "permutation.ron", Path::new(".")) {
+                        Ok(checked) => {
+                            assert!(!expect_conflict, "{description}: accepted, but the rules reject it by design");
+                            checked
+                        }
+                        Err(diagnostics) => {
+                            let kinds: Vec<ErrorKind> = diagnostics.errors.iter().map(|e| e.kind).collect();
+                            assert!(
+                                expect_conflict && kinds.iter().all(|k| *k == ErrorKind::Conflict),
+                                "{description}: rejected unexpectedly:\n{}\n{text}",
+                                diagnostics.render()
+                            );
+                            rejected.push(Rejected { description, reason: format!("{:?}", ErrorKind::Conflict) });
+                            continue;
+                        }
+                    };
+                    let scenes: &[(u32, bool)] = if debug.is_some() { &scenes[1..2] } else { &scenes };
+                    for &(lights, reflections) in scenes {
+                        let needs = SceneNeeds { lights, reflections };
+                        let description = format!("{description}/lights={lights}{}", if reflections { "/refl" } else { "" });
+                        match crate::plan::plan(&checked, needs) {
+                            Ok(_) => {
+                                assert!(!(lighting == LightingSpace::Tangent && reflections && debug.is_none()), "{description}: planned, but tangent-space reflections are rejected by design");
+                                accepted.push((description, checked.clone(), needs));
+                            }
+                            Err(error) => {
+                                assert!(
+                                    lighting == LightingSpace::Tangent && reflections && error.field == "lighting.space",
+                                    "{description}: plan rejected unexpectedly: {error}"
+                                );
+                                rejected.push(Rejected { description, reason: format!("plan:{}", error.field) });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Enumeration { accepted, rejected }
+}
+
+fn procedural(output: ProceduralOutput) -> TextureSource {
+    TextureSource::Procedural(ProceduralTexture { pattern: Pattern::Bricks, output, size: Some(64) })
+}
+
+fn build(
+    mode: Mode,
+    shading_normal: Option<ShadingNormal>,
+    normal_map: Option<NormalMapInput>,
+    height: Option<Height>,
+    space: LightingSpace,
+    debug: Option<DebugOutput>,
+) -> Material {
+    let mut textures = BTreeMap::new();
+    textures.insert("albedo".to_string(), procedural(ProceduralOutput::Albedo));
+    let height = height.map(|h| {
+        let source = match h {
+            Height::GreyR => {
+                textures.insert("heights".into(), procedural(ProceduralOutput::Height));
+                HeightSource::Texture(TextureChannel { texture: "heights".into(), channel: Channel::R })
+            }
+            Height::AlbedoA => HeightSource::Texture(TextureChannel { texture: "albedo".into(), channel: Channel::A }),
+            Height::Depth => {
+                textures.insert("depths".into(), procedural(ProceduralOutput::Depth));
+                HeightSource::Texture(TextureChannel { texture: "depths".into(), channel: Channel::R })
+            }
+            Height::Constant => HeightSource::Constant(0.5),
+        };
+        let kind = if h == Height::Depth { HeightMapKind::Depth } else { HeightMapKind::Height };
+        HeightInput { source, kind, scale: 0.05, bias: -0.025 }
+    });
+    if let Some(map) = &normal_map {
+        let output = if map.format == NormalFormat::Rg { ProceduralOutput::NormalRg } else { ProceduralOutput::Normal };
+        textures.insert("normals".into(), procedural(output));
+    }
+    let offset_map = (mode == Mode::OffsetVector).then(|| {
+        textures.insert("offsets".into(), procedural(ProceduralOutput::Offset));
+        OffsetMapInput { texture: "offsets".into(), strength: 1.0 }
+    });
+    Material {
+        name: Some("permutation".into()),
+        mode,
+        textures,
+        albedo: Some("albedo".into()),
+        base_color: [1.0, 1.0, 1.0],
+        height,
+        normal_map,
+        offset_map,
+        shading_normal,
+        samples: mode.marches().then_some(Samples { min: 8, max: 32 }),
+        refine_steps: (mode == Mode::Relief).then_some(5),
+        lighting: Lighting { space, ..Lighting::default() },
+        debug,
+    }
+}
+
+fn describe(m: &Material, height: Option<Height>) -> String {
+    let mut d = format!("{:?}", m.mode);
+    if let Some(s) = m.shading_normal {
+        d.push_str(&format!("/shading={s:?}"));
+    }
+    if let Some(map) = &m.normal_map {
+        d.push_str(&format!("/map={:?}-{:?}-{:?}", map.space, map.format, map.green));
+    }
+    if let Some(h) = height {
+        d.push_str(&format!("/height={h:?}"));
+    }
+    d.push_str(&format!("/lighting={:?}/debug={}", m.lighting.space, m.debug.map_or("none".into(), |x| format!("{x:?}"))));
+    d
+}
