@@ -118,7 +118,9 @@ pub(super) fn check(
                 if let Some(size) = p.size
                     && !(1..=MAX_TEXTURE_SIZE).contains(&size)
                 {
-                    c.error(ErrorKind::OutOfRange, &field, format!("procedural size {size} is outside [1, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
+                    // Above the cap is `TooLarge`, like every other cap; 0 is a plain range error.
+                    let kind = if size > MAX_TEXTURE_SIZE { ErrorKind::TooLarge } else { ErrorKind::OutOfRange };
+                    c.error(kind, &field, format!("procedural size {size} is outside [1, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
                 }
                 channels.insert(key.clone(), p.output.channels());
             }
@@ -126,7 +128,7 @@ pub(super) fn check(
                 Ok((width, height, count)) => {
                     if width == 0 || height == 0 || width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
                         c.error(
-                            ErrorKind::TextureFile,
+                            if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE { ErrorKind::TooLarge } else { ErrorKind::TextureFile },
                             &field,
                             format!("\"{file}\" is {width}x{height}; each side must be in [1, {MAX_TEXTURE_SIZE}]"),
                             "resize the image",
