@@ -127,7 +127,8 @@ impl Mode {
 /// Where an image comes from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum TextureSource {
-    /// A PNG file, relative to the material file.
+    /// A PNG file, relative to the material file: grey, grey + alpha, RGB or RGBA, 8 or 16 bits
+    /// per channel (16-bit greys are the usual height maps), at most `MAX_TEXTURE_SIZE` a side.
     File(String),
     /// A built-in procedural texture.
     Procedural(ProceduralTexture),

@@ -80,6 +80,15 @@ pub fn has_channel(count: u8, channel: Channel) -> bool {
     }
 }
 
+/// A texture as errors name it: `"bricks"`, and the file where it is one, so that a channel
+/// error says which image to fix.
+fn label(textures: &BTreeMap<String, TextureSource>, name: &str) -> String {
+    match textures.get(name) {
+        Some(TextureSource::File(file)) => format!("\"{name}\" (file \"{file}\")"),
+        _ => format!("\"{name}\""),
+    }
+}
+
 fn channel_names(count: u8) -> &'static str {
     match count {
         1 => "R (grey)",
@@ -169,7 +178,7 @@ pub(super) fn check(
                         c.error(
                             ErrorKind::MissingChannel,
                             "height.source.channel",
-                            format!("texture \"{}\" has no channel {:?}; it has {}", tc.texture, tc.channel, channel_names(count)),
+                            format!("texture {} has no channel {:?}; it has {}", label(&material.textures, &tc.texture), tc.channel, channel_names(count)),
                             "choose a channel the image has",
                         );
                     }
@@ -197,7 +206,7 @@ pub(super) fn check(
             c.error(
                 ErrorKind::MissingChannel,
                 "normal_map.texture",
-                format!("normal map \"{}\" has {}; a {:?} normal map needs R and G{}", map.texture, channel_names(count), map.format, if map.format == NormalFormat::Rgb { " and B" } else { "" }),
+                format!("normal map {} has {}; a {:?} normal map needs R and G{}", label(&material.textures, &map.texture), channel_names(count), map.format, if map.format == NormalFormat::Rgb { " and B" } else { "" }),
                 "use an RGB image (a two-channel map stores x, y in R, G)",
             );
         }
@@ -221,7 +230,7 @@ pub(super) fn check(
                 c.error(
                     ErrorKind::MissingChannel,
                     "offset_map.texture",
-                    format!("offset map \"{}\" has {}; offsets need R and G", map.texture, channel_names(count)),
+                    format!("offset map {} has {}; offsets need R and G", label(&material.textures, &map.texture), channel_names(count)),
                     "use an RGB image with bu in R and bv in G",
                 );
             }
@@ -330,7 +339,9 @@ pub(super) fn check(
     }
 }
 
-/// Reads a PNG's header: (width, height, channels), without decoding the pixels.
+/// Reads a PNG's header: (width, height, channels), without decoding the pixels. Any bit depth
+/// is accepted: 16-bit PNGs are the usual format of height maps (8 bits make visible terraces
+/// in a march), and the channel count, not the depth, is what the checks need.
 fn probe_png(path: &Path) -> Result<(u32, u32, u8), String> {
     let reader = image::ImageReader::open(path).map_err(|e| format!("{e}"))?;
     let reader = reader.with_guessed_format().map_err(|e| format!("{e}"))?;
