@@ -1,0 +1,350 @@
+//! Hostile input within CI time: proptest mutates the real `materials/*.ron` texts (byte and
+//! character insertions, deletions, swaps, truncations, extreme numbers, swapped schema words)
+//! and builds random `Material` values (serialised to RON). Properties: no panic, no hang (each
+//! case under `CASE_LIMIT`), every rejection is `Error::Material` whose diagnostics have spans
+//! inside the source, a field name (except syntax errors) and `file:line:column` in the text,
+//! and every acceptance re-parses and re-validates. `tests/regressions/*.ron` keeps the inputs
+//! that found bugs, each with its expected outcome on its first line (`// expect: ok` or a kind).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRunner};
+use relief::material::*;
+use relief::surface::procedural::{Pattern, ProceduralOutput};
+
+const FILE: &str = "fuzz.ron";
+/// A case is cheap (parse, validate, maybe compile); this catches anything that loops.
+const CASE_LIMIT: Duration = Duration::from_secs(5);
+const TEXT_CASES: u32 = 12_000;
+const SCHEMA_CASES: u32 = 6_000;
+const PERTURBED_CASES: u32 = 4_000;
+
+/// What one input did: `ok` or the first error kind.
+fn outcome(source: &str) -> Result<String, String> {
+    let start = Instant::now();
+    let result = catch_unwind(AssertUnwindSafe(|| relief::compile_str(source, FILE, Path::new("materials"), Default::default())))
+        .map_err(|panic| format!("panicked: {}", panic.downcast_ref::<String>().cloned().or(panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default()))?;
+    if start.elapsed() > CASE_LIMIT {
+        return Err(format!("took {:?}", start.elapsed()));
+    }
+    match result {
+        Ok(compiled) => {
+            let module = naga::front::wgsl::parse_str(&compiled.wgsl).map_err(|e| format!("accepted, but its WGSL does not re-parse: {e}"))?;
+            relief::emit::validate(&module).map_err(|e| format!("accepted, but its WGSL does not re-validate: {e}"))?;
+            Ok("ok".into())
+        }
+        Err(relief::Error::Material(d)) => {
+            if d.errors.is_empty() {
+                return Err("a rejection without diagnostics".into());
+            }
+            let text = d.render();
+            for e in &d.errors {
+                if e.span.start > e.span.end || e.span.end > source.len() {
+                    return Err(format!("span {:?} outside the source ({} bytes): {e:?}", e.span, source.len()));
+                }
+                if e.kind != ErrorKind::Syntax && e.field.is_empty() && e.kind != ErrorKind::TooLarge {
+                    return Err(format!("{:?} error without a field name: {e:?}", e.kind));
+                }
+                let (line, column) = line_column(source, e.span.start);
+                if !text.contains(&format!("{FILE}:{line}:{column}")) {
+                    return Err(format!("rendered text lacks {FILE}:{line}:{column}:\n{text}"));
+                }
+            }
+            Ok(format!("{:?}", d.errors[0].kind))
+        }
+        Err(other) => Err(format!("rejected with something other than a material error: {other}")),
+    }
+}
+
+struct Tally {
+    cases: usize,
+    kinds: BTreeMap<String, usize>,
+}
+
+static TALLY: Mutex<Tally> = Mutex::new(Tally { cases: 0, kinds: BTreeMap::new() });
+
+fn record(source: &str) -> Result<(), TestCaseError> {
+    match outcome(source) {
+        Ok(kind) => {
+            let mut t = TALLY.lock().unwrap_or_else(|e| e.into_inner());
+            t.cases += 1;
+            *t.kinds.entry(kind).or_default() += 1;
+            Ok(())
+        }
+        Err(why) => Err(TestCaseError::fail(format!("{why}\n--- input ---\n{source}"))),
+    }
+}
+
+fn runner(cases: u32) -> TestRunner {
+    TestRunner::new(Config { cases, failure_persistence: None, ..Config::default() })
+}
+
+fn print_tally(what: &str, start: Instant) {
+    let t = TALLY.lock().unwrap_or_else(|e| e.into_inner());
+    println!("{what}: {} cases so far in this binary, {:.1?}; outcomes: {:?}", t.cases, start.elapsed(), t.kinds);
+}
+
+fn examples() -> Vec<String> {
+    let mut paths: Vec<_> = std::fs::read_dir("materials").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
+    paths.sort();
+    paths.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect()
+}
+
+const EXTREMES: [&str; 9] = ["0", "-1", "1e30", "NaN", "257", "4294967296", "-0.0", "inf", "1.0000001"];
+const WORDS: [&str; 36] = [
+    "mode", "textures", "albedo", "height", "normal_map", "offset_map", "shading_normal", "samples", "refine_steps", "lighting",
+    "debug", "Relief", "Steep", "NormalMap", "TextureOnly", "Texture", "Constant", "File", "Procedural", "Some", "None", "R", "A",
+    "Tangent", "World", "Object", "Depth", "Uv", "Samples", "min", "max", "space", "channel", "true", "scale", "bias",
+];
+
+#[derive(Clone, Debug)]
+enum Mutation {
+    InsertByte(usize, u8),
+    InsertChar(usize, char),
+    Delete(usize, usize),
+    Swap(usize, usize),
+    Truncate(usize),
+    Number(usize, usize),
+    Word(usize, usize),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (any::<usize>(), any::<u8>()).prop_map(|(p, b)| Mutation::InsertByte(p, b)),
+        (any::<usize>(), any::<char>()).prop_map(|(p, c)| Mutation::InsertChar(p, c)),
+        (any::<usize>(), 1..8usize).prop_map(|(p, n)| Mutation::Delete(p, n)),
+        (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::Swap(a, b)),
+        any::<usize>().prop_map(Mutation::Truncate),
+        (any::<usize>(), 0..EXTREMES.len()).prop_map(|(n, e)| Mutation::Number(n, e)),
+        (any::<usize>(), 0..WORDS.len()).prop_map(|(n, w)| Mutation::Word(n, w)),
+    ]
+}
+
+/// Byte ranges of the tokens `is_part` accepts (numbers or identifiers).
+fn tokens(text: &[u8], start: fn(u8) -> bool, part: fn(u8) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < text.len() {
+        if start(text[i]) && (i == 0 || !part(text[i - 1])) {
+            let s = i;
+            while i < text.len() && part(text[i]) {
+                i += 1;
+            }
+            out.push((s, i));
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+fn apply(text: &mut Vec<u8>, m: &Mutation) {
+    let len = text.len().max(1);
+    match *m {
+        Mutation::InsertByte(p, b) => text.insert(p % (text.len() + 1), b),
+        Mutation::InsertChar(p, c) => {
+            let at = p % (text.len() + 1);
+            let mut buf = [0u8; 4];
+            text.splice(at..at, c.encode_utf8(&mut buf).bytes());
+        }
+        Mutation::Delete(p, n) => {
+            let at = p % len;
+            let end = (at + n).min(text.len());
+            text.drain(at.min(end)..end);
+        }
+        Mutation::Swap(a, b) if !text.is_empty() => {
+            let n = text.len();
+            text.swap(a % n, b % n)
+        }
+        Mutation::Swap(..) => {}
+        Mutation::Truncate(p) => text.truncate(p % len),
+        Mutation::Number(n, e) => {
+            let numbers = tokens(text, |c| c.is_ascii_digit(), |c| c.is_ascii_digit() || c == b'.' || c == b'e');
+            if !numbers.is_empty() {
+                let (s, t) = numbers[n % numbers.len()];
+                text.splice(s..t, EXTREMES[e].bytes());
+            }
+        }
+        Mutation::Word(n, w) => {
+            let words = tokens(text, |c| c.is_ascii_alphabetic(), |c| c.is_ascii_alphanumeric() || c == b'_');
+            if !words.is_empty() {
+                let (s, t) = words[n % words.len()];
+                text.splice(s..t, WORDS[w].bytes());
+            }
+        }
+    }
+}
+
+fn mutated_example_texts() {
+    let start = Instant::now();
+    let sources = examples();
+    let n = sources.len();
+    runner(TEXT_CASES)
+        .run(&(0..n, prop::collection::vec(mutation(), 1..5)), |(index, mutations)| {
+            let mut bytes = sources[index].clone().into_bytes();
+            for m in &mutations {
+                apply(&mut bytes, m);
+            }
+            record(&String::from_utf8_lossy(&bytes))
+        })
+        .unwrap();
+    print_tally("mutated example texts", start);
+}
+
+fn float() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        prop::sample::select(vec![0.0f32, -1.0, 0.05, 0.5, 1.0, 1.0000001, 16.0, 64.0, 4096.0, 4097.0, 1e30, f32::NAN, f32::INFINITY, -0.0]),
+        -2.0f32..2.0,
+    ]
+}
+
+fn count() -> impl Strategy<Value = u32> {
+    prop::sample::select(vec![0u32, 1, 5, 8, 16, 17, 32, 256, 257, u32::MAX])
+}
+
+const NAMES: [&str; 4] = ["a", "h", "n", "missing"];
+
+fn name() -> impl Strategy<Value = String> {
+    prop::sample::select(NAMES.to_vec()).prop_map(String::from)
+}
+
+fn texture() -> impl Strategy<Value = TextureSource> {
+    let pattern = prop::sample::select(vec![Pattern::Bricks, Pattern::Cobbles, Pattern::Tiles, Pattern::Bumps]);
+    let output = prop::sample::select(vec![
+        ProceduralOutput::Albedo,
+        ProceduralOutput::Height,
+        ProceduralOutput::Depth,
+        ProceduralOutput::Normal,
+        ProceduralOutput::NormalRg,
+        ProceduralOutput::Offset,
+    ]);
+    prop_oneof![
+        4 => (pattern, output, prop::option::of(prop::sample::select(vec![0u32, 1, 64, 4096, 4097]))).prop_map(|(pattern, output, size)| TextureSource::Procedural(ProceduralTexture { pattern, output, size })),
+        1 => prop::sample::select(vec!["absent.png", "../../etc/passwd", ""]).prop_map(|f| TextureSource::File(f.into())),
+    ]
+}
+
+fn material() -> impl Strategy<Value = Material> {
+    let channel = prop::sample::select(vec![Channel::R, Channel::G, Channel::B, Channel::A]);
+    let height = (
+        prop_oneof![(name(), channel).prop_map(|(texture, channel)| HeightSource::Texture(TextureChannel { texture, channel })), float().prop_map(HeightSource::Constant)],
+        prop::sample::select(vec![HeightMapKind::Height, HeightMapKind::Depth]),
+        float(),
+        float(),
+    )
+        .prop_map(|(source, kind, scale, bias)| HeightInput { source, kind, scale, bias });
+    let normal_map = (
+        name(),
+        prop::sample::select(vec![NormalSpace::Tangent, NormalSpace::Object, NormalSpace::World]),
+        prop::sample::select(vec![NormalFormat::Rgb, NormalFormat::Rg]),
+        prop::sample::select(vec![GreenAxis::Up, GreenAxis::Down]),
+    )
+        .prop_map(|(texture, space, format, green)| NormalMapInput { texture, space, format, green });
+    let lighting = (prop::sample::select(vec![LightingSpace::Tangent, LightingSpace::World, LightingSpace::Auto]), float(), float(), float(), float())
+        .prop_map(|(space, ambient, specular, shininess, reflectivity)| Lighting { space, ambient, specular, shininess, reflectivity });
+    (
+        (
+            prop::option::of(prop::sample::select(vec!["ok", "", "../up", "a b"]).prop_map(String::from)),
+            prop::sample::select(Mode::ALL.to_vec()),
+            prop::collection::btree_map(name(), texture(), 0..4),
+            prop::option::of(name()),
+            [float(), float(), float()],
+            prop::option::of(height),
+            prop::option::of(normal_map),
+        ),
+        (
+            prop::option::of((name(), float()).prop_map(|(texture, strength)| OffsetMapInput { texture, strength })),
+            prop::option::of(prop::sample::select(vec![ShadingNormal::NormalMap, ShadingNormal::FromHeight, ShadingNormal::Geometric])),
+            prop::option::of((count(), count()).prop_map(|(min, max)| Samples { min, max })),
+            prop::option::of(count()),
+            lighting,
+            prop::option::of(prop::sample::select(vec![DebugOutput::Uv, DebugOutput::Normal, DebugOutput::Samples])),
+        ),
+    )
+        .prop_map(|((name, mode, textures, albedo, base_color, height, normal_map), (offset_map, shading_normal, samples, refine_steps, lighting, debug))| Material {
+            name,
+            mode,
+            textures,
+            albedo,
+            base_color,
+            height,
+            normal_map,
+            offset_map,
+            shading_normal,
+            samples,
+            refine_steps,
+            lighting,
+            debug,
+        })
+}
+
+fn random_schema_values() {
+    let start = Instant::now();
+    runner(SCHEMA_CASES)
+        .run(&material(), |m| {
+            let text = to_ron(&m).map_err(|e| TestCaseError::fail(format!("cannot serialise {m:?}: {e}")))?;
+            record(&text)
+        })
+        .unwrap();
+    print_tally("random schema values", start);
+}
+
+/// Valid permutations with one structural field replaced by a random value: most still
+/// compile, so this reaches planning, composition and naga far more often than random values.
+fn perturbed_permutations() {
+    let start = Instant::now();
+    let materials: Vec<Material> = relief::all_structural_permutations().into_iter().step_by(7).map(|(_, c, _)| c.material).collect();
+    let n = materials.len();
+    runner(PERTURBED_CASES)
+        .run(&(0..n, 0..6usize, count(), count(), float(), material()), |(i, field, a, b, x, other)| {
+            let mut m = materials[i].clone();
+            match field {
+                0 => m.samples = Some(Samples { min: a, max: b }),
+                1 => m.refine_steps = Some(a),
+                2 => m.lighting = other.lighting,
+                3 => m.debug = other.debug,
+                4 => m.height.iter_mut().for_each(|h| h.scale = x),
+                _ => m.shading_normal = other.shading_normal,
+            }
+            let text = to_ron(&m).map_err(|e| TestCaseError::fail(format!("cannot serialise {m:?}: {e}")))?;
+            record(&text)
+        })
+        .unwrap();
+    print_tally("perturbed permutations", start);
+}
+
+/// Both fuzzers, then the tally: at least 10,000 cases, and outcomes past the parser (so that
+/// the generators reach validation and compilation).
+#[test]
+fn fuzz_texts_and_schema() {
+    mutated_example_texts();
+    random_schema_values();
+    perturbed_permutations();
+    let t = TALLY.lock().unwrap_or_else(|e| e.into_inner());
+    let kinds: BTreeSet<&String> = t.kinds.keys().collect();
+    println!("fuzz total: {} cases, {} distinct outcomes: {:?}", t.cases, kinds.len(), kinds);
+    assert!(t.cases >= 10_000, "only {} cases ran", t.cases);
+    for needed in ["ok", "Syntax", "OutOfRange", "UnknownTexture", "MissingInput", "UnusedInput"] {
+        assert!(t.kinds.contains_key(needed), "no case ended in {needed}: {:?}", t.kinds);
+    }
+}
+
+/// Inputs the fuzzers (and the permutation test) found bugs with, kept with their outcome.
+#[test]
+fn regressions() {
+    let mut paths: Vec<_> = std::fs::read_dir("tests/regressions").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
+    paths.sort();
+    assert!(!paths.is_empty());
+    for path in &paths {
+        let source = std::fs::read_to_string(path).unwrap();
+        let expected = source.lines().next().and_then(|l| l.strip_prefix("// expect: ")).unwrap_or_else(|| panic!("{}: first line must be `// expect: ok` or `// expect: KIND`", path.display()));
+        let got = outcome(&source).unwrap_or_else(|why| panic!("{}: {why}", path.display()));
+        assert_eq!(got, expected.trim(), "{}", path.display());
+    }
+    println!("{} regression inputs", paths.len());
+}
