@@ -80,6 +80,15 @@ pub fn has_channel(count: u8, channel: Channel) -> bool {
     }
 }
 
+/// A texture as errors name it: `"bricks"`, and the file where it is one, so that a channel
+/// error says which image to fix.
+fn label(textures: &BTreeMap<String, TextureSource>, name: &str) -> String {
+    match textures.get(name) {
+        Some(TextureSource::File(file)) => format!("\"{name}\" (file \"{file}\")"),
+        _ => format!("\"{name}\""),
+    }
+}
+
 fn channel_names(count: u8) -> &'static str {
     match count {
         1 => "R (grey)",
@@ -118,7 +127,9 @@ pub(super) fn check(
                 if let Some(size) = p.size
                     && !(MIN_PROCEDURAL_SIZE..=MAX_TEXTURE_SIZE).contains(&size)
                 {
-                    c.error(ErrorKind::OutOfRange, &field, format!("procedural size {size} is outside [{MIN_PROCEDURAL_SIZE}, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
+                    // Above the cap is `TooLarge`, like every other cap; too small is a plain range error.
+                    let kind = if size > MAX_TEXTURE_SIZE { ErrorKind::TooLarge } else { ErrorKind::OutOfRange };
+                    c.error(kind, &field, format!("procedural size {size} is outside [{MIN_PROCEDURAL_SIZE}, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
                 }
                 channels.insert(key.clone(), p.output.channels());
             }
@@ -126,7 +137,7 @@ pub(super) fn check(
                 Ok((width, height, count)) => {
                     if width == 0 || height == 0 || width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
                         c.error(
-                            ErrorKind::TextureFile,
+                            if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE { ErrorKind::TooLarge } else { ErrorKind::TextureFile },
                             &field,
                             format!("\"{file}\" is {width}x{height}; each side must be in [1, {MAX_TEXTURE_SIZE}]"),
                             "resize the image",
@@ -167,7 +178,7 @@ pub(super) fn check(
                         c.error(
                             ErrorKind::MissingChannel,
                             "height.source.channel",
-                            format!("texture \"{}\" has no channel {:?}; it has {}", tc.texture, tc.channel, channel_names(count)),
+                            format!("texture {} has no channel {:?}; it has {}", label(&material.textures, &tc.texture), tc.channel, channel_names(count)),
                             "choose a channel the image has",
                         );
                     }
@@ -196,8 +207,8 @@ pub(super) fn check(
                 ErrorKind::MissingChannel,
                 "normal_map.texture",
                 format!(
-                    "normal map \"{}\" has {}; {}",
-                    map.texture,
+                    "normal map {} has {}; {}",
+                    label(&material.textures, &map.texture),
                     channel_names(count),
                     match map.format {
                         NormalFormat::Rgb => "an RGB normal map needs R, G and B",
@@ -227,7 +238,7 @@ pub(super) fn check(
                 c.error(
                     ErrorKind::MissingChannel,
                     "offset_map.texture",
-                    format!("offset map \"{}\" has {}; offsets need R and G", map.texture, channel_names(count)),
+                    format!("offset map {} has {}; offsets need R and G", label(&material.textures, &map.texture), channel_names(count)),
                     "use an RGB image with bu in R and bv in G",
                 );
             }
@@ -337,7 +348,9 @@ pub(super) fn check(
     }
 }
 
-/// Reads a PNG's header: (width, height, channels), without decoding the pixels.
+/// Reads a PNG's header: (width, height, channels), without decoding the pixels. Any bit depth
+/// is accepted: 16-bit PNGs are the usual format of height maps (8 bits make visible terraces
+/// in a march), and the channel count, not the depth, is what the checks need.
 fn probe_png(path: &Path) -> Result<(u32, u32, u8), String> {
     if !path.exists() {
         return Err(format!("no file at {}", path.display()));
