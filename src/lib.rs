@@ -15,7 +15,7 @@
 //! let compiled = relief::compile_str(source, "wall.ron", std::path::Path::new("."), Default::default())
 //!     .expect("a valid material");
 //! // Everything needed to build a pipeline, without reading WGSL:
-//! let material = compiled.layout.uniforms.iter().find(|u| u.variable == "material").unwrap();
+//! let material = compiled.material_block().expect("a lit material reads runtime values");
 //! assert!(material.field("shininess").is_some());
 //! assert_eq!(compiled.layout.vertex_attributes.len(), 4); // position, normal, uv, tangent
 //! assert!(compiled.layout.textures.iter().all(|t| t.variable != "t_height"));
@@ -76,14 +76,16 @@ impl Compiled {
         self.plan.key()
     }
 
-    /// The `material` uniform block's layout.
-    pub fn material_block(&self) -> &emit::UniformBlock {
-        self.layout.uniforms.iter().find(|u| u.variable == "material").expect("every module has a material block")
+    /// The `material` uniform block's layout; `None` when the module reads no runtime value
+    /// (an unlit debug view of a plain normal map, say).
+    pub fn material_block(&self) -> Option<&emit::UniformBlock> {
+        self.layout.uniforms.iter().find(|u| u.variable == "material")
     }
 
-    /// Bytes of the `MaterialParams` uniform filled with the material's runtime values.
+    /// Bytes of the `MaterialParams` uniform filled with the material's runtime values (empty
+    /// when the module has no such uniform).
     pub fn material_params_bytes(&self) -> Vec<u8> {
-        let block = self.material_block();
+        let Some(block) = self.material_block() else { return Vec::new() };
         let mut bytes = vec![0u8; block.size as usize];
         for param in &self.plan.params {
             let values: &[f32] = match &param.value {

@@ -43,9 +43,11 @@ struct Object {
     normal_matrix: mat4x4<f32>,
 }
 
+#if HAS_PARAMS
 struct MaterialParams {
 {{MATERIAL_FIELDS}}
 }
+#endif
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 #if REFLECTIONS
@@ -53,7 +55,9 @@ struct MaterialParams {
 @group(0) @binding(2) var s_environment: sampler;
 #endif
 @group(1) @binding(0) var<uniform> object: Object;
+#if HAS_PARAMS
 @group(2) @binding(0) var<uniform> material: MaterialParams;
+#endif
 #if TEXTURES
 @group(2) @binding(1) var s_material: sampler;
 {{TEXTURE_BINDINGS}}

@@ -53,6 +53,9 @@ pub fn flags(plan: &Plan) -> BTreeSet<&'static str> {
     let debug_normal = plan.debug == Some(DebugOutput::Normal);
 
     set("TEXTURES", !plan.textures.is_empty());
+    // An unlit view that reads no runtime value has no `MaterialParams` at all (WGSL has no
+    // empty structs, and an unused binding would be one more thing to bind).
+    set("HAS_PARAMS", !plan.params.is_empty());
     set("ALBEDO_TEXTURE", plan.albedo.is_some());
     set("NEEDS_HEIGHT", plan.height.is_some());
     set("HEIGHT_TEXTURE", matches!(plan.height, Some(HeightRead::Texture { .. })));

@@ -292,10 +292,6 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
         push("offset_strength", ParamValue::F32(m.offset_map.as_ref().expect("validated").strength));
     }
     drop(push);
-    if params.is_empty() {
-        // WGSL has no empty structs; an unlit geometric debug view still binds one scalar.
-        params.push(Param { name: "unused", value: ParamValue::F32(0.0) });
-    }
 
     Ok(Plan {
         name: checked.name.clone(),

@@ -201,7 +201,10 @@ impl PreparedDraw {
             frame_group.push(Binding::Texture { binding: 1, image: environment, cube: true });
             frame_group.push(Binding::Sampler { binding: 2 });
         }
-        let mut material_group = vec![Binding::Uniform { binding: 0, bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()) }];
+        let mut material_group = Vec::new();
+        if compiled.material_block().is_some() {
+            material_group.push(Binding::Uniform { binding: 0, bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()) });
+        }
         if !compiled.plan.textures.is_empty() {
             material_group.push(Binding::Sampler { binding: 1 });
         }
