@@ -7,7 +7,8 @@
 //! `v = 0`). wgpu's validation errors come back as [`RenderError::Wgpu`], never as a panic.
 //!
 //! [`time_draws`] measures GPU time with timestamp queries, [`compare`] checks frames against
-//! reference PNGs, [`label`] captions figures.
+//! reference PNGs, [`label`] captions figures, [`reference`] shades the built-in quad on the
+//! CPU with the templates' equations.
 //!
 //! On a machine without a GPU, wgpu finds Mesa's software rasterizers: lavapipe (Vulkan,
 //! preferred) or llvmpipe (GL through EGL). `RELIEF_BACKEND=vulkan|gl` forces one.
@@ -17,6 +18,7 @@ mod draw;
 mod gpu;
 pub mod material;
 pub mod label;
+pub mod reference;
 mod target;
 mod texture;
 mod timing;

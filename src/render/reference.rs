@@ -1,0 +1,376 @@
+//! CPU reference shading: what `fs_main` (templates/*.wgsl) computes, per pixel, in Rust (glam, f32).
+//!
+//! The reference draws the built-in quad (XY plane facing +Z, ARCHITECTURE.md "Conventions")
+//! under any model matrix. Each pixel-centre ray is unprojected through the inverse of the same
+//! [`Camera::view_proj`](super::Camera::view_proj) the GPU uses and intersected with the quad's
+//! plane analytically. On a plane every vertex output of `vs_main` (uv, world position, normal,
+//! tangent, and the tangent-space view and light vectors) is an affine function of the position,
+//! so perspective-correct interpolation reproduces it exactly: the reference needs no rasterizer.
+//! Textures are read with [`Texture::sample_bilinear`], which is a GPU linear/repeat sampler at
+//! level 0 (the harness binds no mipmaps, so `textureSampleGrad` always reads level 0).
+//!
+//! Every branch below names the template it mirrors; change both together.
+
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
+
+use crate::material::{DebugOutput, GreenAxis, LightingSpace, NormalFormat, NormalSpace};
+use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, TextureRole, UvSearch};
+use crate::surface::heightfield::MIN_VIEW_COS;
+use crate::surface::normal_map;
+use crate::surface::texture::Texture;
+
+use super::material::{Light, View};
+use super::target::Frame;
+
+/// A shaded frame and which of its pixels the quad covers (uncovered pixels hold `view.clear`).
+#[derive(Clone, Debug)]
+pub struct ReferenceFrame {
+    pub frame: Frame,
+    pub covered: Vec<bool>,
+}
+
+/// The interpolated vertex outputs at one point of the quad (what `VertexOutput` carries, plus
+/// the vertex-stage frame that tangent-space lighting bakes into `view_ts` and `light_ts_*`).
+#[derive(Clone, Copy, Debug)]
+pub struct Fragment {
+    pub uv: Vec2,
+    pub world_position: Vec3,
+    /// `safe_normalize(normal_matrix * n)` (vertex.wgsl).
+    pub world_normal: Vec3,
+    /// `safe_normalize(model * t.xyz)`, with w the handedness.
+    pub world_tangent: Vec4,
+}
+
+/// Renders the built-in quad (model matrix `model`) with `plan`'s shader on the CPU.
+/// `textures` are the plan's slots in binding order (as [`super::material::load_textures`]
+/// returns them); `params` are the `MaterialParams` values (`None`: the plan's own).
+pub fn render_quad(plan: &Plan, textures: &[Texture], model: Mat4, view: &View, params: Option<&[(&str, f32)]>) -> ReferenceFrame {
+    let shader = Shader::new(plan, textures, model, view, params);
+    let aspect = view.width as f32 / view.height.max(1) as f32;
+    let inverse = view.camera.view_proj(aspect).inverse();
+    let model_inverse = model.inverse();
+    let clear = view.clear.map(|c| c as f32);
+    let mut pixels = Vec::with_capacity((view.width * view.height) as usize);
+    let mut covered = Vec::with_capacity(pixels.capacity());
+    for y in 0..view.height {
+        for x in 0..view.width {
+            // Pixel centres in NDC; framebuffer row 0 is at NDC y = +1.
+            let ndc_x = (x as f32 + 0.5) / view.width as f32 * 2.0 - 1.0;
+            let ndc_y = 1.0 - (y as f32 + 0.5) / view.height as f32 * 2.0;
+            let near = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
+            let far = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
+            // The ray in the quad's own coordinates, where the quad is z = 0, |x|, |y| <= 1.
+            let (a, b) = (model_inverse.transform_point3(near), model_inverse.transform_point3(far));
+            let hit = if (b.z - a.z).abs() > 0.0 {
+                let s = -a.z / (b.z - a.z);
+                let p = a + (b - a) * s;
+                // Front faces only (the pipeline culls back faces): the eye on the +Z side.
+                let facing = model_inverse.transform_point3(view.camera.eye).z > 0.0;
+                (facing && (0.0..=1.0).contains(&s) && p.x.abs() <= 1.0 && p.y.abs() <= 1.0).then_some(p)
+            } else {
+                None
+            };
+            match hit {
+                Some(p) => {
+                    let fragment = Fragment {
+                        uv: Vec2::new((p.x + 1.0) * 0.5, (1.0 - p.y) * 0.5),
+                        world_position: model.transform_point3(Vec3::new(p.x, p.y, 0.0)),
+                        world_normal: safe_normalize(shader.normal_matrix * Vec3::Z),
+                        world_tangent: safe_normalize(model.transform_vector3(Vec3::X)).extend(1.0),
+                    };
+                    pixels.push(shader.shade(&fragment).to_array());
+                    covered.push(true);
+                }
+                None => {
+                    pixels.push(clear);
+                    covered.push(false);
+                }
+            }
+        }
+    }
+    ReferenceFrame { frame: Frame { width: view.width, height: view.height, pixels }, covered }
+}
+
+/// common.wgsl `safe_normalize`.
+pub fn safe_normalize(v: Vec3) -> Vec3 {
+    let length_squared = v.dot(v);
+    if length_squared > 1e-24 { v * length_squared.sqrt().recip() } else { Vec3::Z }
+}
+
+/// common.wgsl `sign_not_zero`.
+fn sign_not_zero(w: f32) -> f32 {
+    if w >= 0.0 { 1.0 } else { -1.0 }
+}
+
+/// The fragment shader of one plan, its textures, uniforms and lights.
+pub struct Shader<'a> {
+    plan: &'a Plan,
+    albedo: Option<&'a Texture>,
+    height: Option<&'a Texture>,
+    normal: Option<&'a Texture>,
+    offset: Option<&'a Texture>,
+    lights: Vec<Light>,
+    camera: Vec3,
+    normal_matrix: Mat3,
+    base_color: Vec3,
+    ambient: f32,
+    specular: f32,
+    shininess: f32,
+    height_scale: f32,
+    height_bias: f32,
+    height_constant: f32,
+    offset_strength: f32,
+}
+
+impl<'a> Shader<'a> {
+    pub fn new(plan: &'a Plan, textures: &'a [Texture], model: Mat4, view: &View, params: Option<&[(&str, f32)]>) -> Shader<'a> {
+        let role = |role: TextureRole| plan.textures.iter().position(|s| s.roles.contains(&role)).map(|i| &textures[i]);
+        let scalar = |name: &str| -> f32 {
+            if let Some(value) = params.and_then(|p| p.iter().find(|(n, _)| *n == name)) {
+                return value.1;
+            }
+            match plan.param(name) {
+                Some(ParamValue::F32(v)) => v,
+                Some(ParamValue::Vec4(v)) => v[0],
+                None => 0.0,
+            }
+        };
+        let base_color = match plan.param("base_color") {
+            Some(ParamValue::Vec4(c)) => Vec3::new(c[0], c[1], c[2]),
+            _ => Vec3::ONE,
+        };
+        Shader {
+            plan,
+            albedo: role(TextureRole::Albedo),
+            height: role(TextureRole::Height),
+            normal: role(TextureRole::Normal),
+            offset: role(TextureRole::Offset),
+            lights: view.lights.iter().take(plan.lights as usize).copied().collect(),
+            camera: view.camera.eye,
+            normal_matrix: Mat3::from_mat4(model.inverse().transpose()),
+            base_color,
+            ambient: scalar("ambient"),
+            specular: scalar("specular"),
+            shininess: scalar("shininess"),
+            height_scale: scalar("height_scale"),
+            height_bias: scalar("height_bias"),
+            height_constant: scalar("height_constant"),
+            offset_strength: scalar("offset_strength"),
+        }
+    }
+
+    /// `fs_main` (fragment.wgsl) at one fragment.
+    pub fn shade(&self, f: &Fragment) -> Vec4 {
+        let plan = self.plan;
+        let world = plan.lighting != LightingSpace::Tangent;
+        let fetches = std::cell::Cell::new(0u32);
+        // ---- frame and view ----
+        let ng = safe_normalize(f.world_normal);
+        let wt = f.world_tangent.xyz();
+        let (t, b, v, view_ts) = if world {
+            let t = safe_normalize(wt - ng * ng.dot(wt));
+            let b = sign_not_zero(f.world_tangent.w) * ng.cross(t);
+            let v = safe_normalize(self.camera - f.world_position);
+            (t, b, v, Vec3::new(v.dot(t), v.dot(b), v.dot(ng)))
+        } else {
+            // vertex.wgsl: the frame and the unnormalised to-eye vector per vertex; on a plane
+            // their interpolation is exact, and fs_main normalises.
+            let t = safe_normalize(wt - ng * ng.dot(wt));
+            let b = sign_not_zero(f.world_tangent.w) * ng.cross(t);
+            let to_eye = self.camera - f.world_position;
+            let view_ts = safe_normalize(Vec3::new(to_eye.dot(t), to_eye.dot(b), to_eye.dot(ng)));
+            (t, b, view_ts, view_ts)
+        };
+        let height_at = |uv: Vec2| -> f32 {
+            fetches.set(fetches.get() + 1);
+            self.height_at(uv)
+        };
+
+        // ---- texture coordinate ----
+        let uv = match plan.uv_search {
+            UvSearch::None => f.uv,
+            // parallax.wgsl
+            UvSearch::Parallax => f.uv + height_at(f.uv) * view_offset(view_ts),
+            // parallax_limited.wgsl
+            UvSearch::ParallaxLimited => f.uv + height_at(f.uv) * Vec2::new(view_ts.x, -view_ts.y),
+            // steep.wgsl
+            UvSearch::Steep { min, max } => {
+                let dir = view_offset(view_ts);
+                let found = self.march(f.uv, dir, layer_count(view_ts, min, max), max, &height_at);
+                f.uv + found.z_below * dir
+            }
+            // occlusion.wgsl
+            UvSearch::Occlusion { min, max } => {
+                let dir = view_offset(view_ts);
+                let found = self.march(f.uv, dir, layer_count(view_ts, min, max), max, &height_at);
+                let mut z = found.z_below;
+                let span = found.gap_above - found.gap_below;
+                if span > 0.0 {
+                    let s = found.gap_above / span;
+                    z = mix(found.z_above, found.z_below, s);
+                }
+                f.uv + z * dir
+            }
+            // relief.wgsl
+            UvSearch::Relief { min, max, refine_steps } => {
+                let dir = view_offset(view_ts);
+                let found = self.march(f.uv, dir, layer_count(view_ts, min, max), max, &height_at);
+                let (mut above, mut below) = (found.z_above, found.z_below);
+                if found.gap_above > 0.0 {
+                    for _ in 0..refine_steps {
+                        let middle = 0.5 * (above + below);
+                        if middle - height_at(f.uv + middle * dir) > 0.0 {
+                            above = middle;
+                        } else {
+                            below = middle;
+                        }
+                    }
+                }
+                f.uv + below * dir
+            }
+        };
+
+        // ---- shading normal ----
+        let n_ts = match plan.normal {
+            NormalSource::Height => self.normal_from_height(uv),
+            NormalSource::Offset => self.normal_from_offsets(uv),
+            NormalSource::Map { .. } => self.decode_normal_map(uv),
+            NormalSource::Geometric => Vec3::Z,
+        };
+        let n = if world {
+            match plan.normal {
+                NormalSource::Map { space: NormalSpace::Object, .. } => safe_normalize(self.normal_matrix * n_ts),
+                NormalSource::Map { space: NormalSpace::World, .. } => n_ts,
+                NormalSource::Geometric => ng,
+                _ => safe_normalize(t * n_ts.x + b * n_ts.y + ng * n_ts.z),
+            }
+        } else {
+            n_ts
+        };
+
+        // ---- output ----
+        match plan.debug {
+            Some(DebugOutput::Uv) => return Vec4::new(uv.x, uv.y, 0.0, 1.0),
+            Some(DebugOutput::Normal) => return n.extend(1.0),
+            Some(DebugOutput::Samples) => {
+                let layers = match plan.uv_search {
+                    UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } | UvSearch::Relief { min, max, .. } => {
+                        layer_count(view_ts, min, max) as f32
+                    }
+                    _ => 0.0,
+                };
+                let counted = if plan.height.is_some() { fetches.get() as f32 } else { 0.0 };
+                return Vec4::new(counted, layers, 0.0, 1.0);
+            }
+            None => {}
+        }
+        let albedo = match self.albedo.filter(|_| plan.albedo.is_some()) {
+            Some(texture) => self.base_color * texture.sample_bilinear(uv).xyz(),
+            None => self.base_color,
+        };
+        let mut color = albedo * self.ambient;
+        for light in &self.lights {
+            if world {
+                let l = safe_normalize(light.position.xyz() - f.world_position * light.position.w);
+                color += self.blinn_phong(n, l, v, ng.dot(l), albedo, light.color);
+            } else {
+                let to_light = light.position.xyz() - f.world_position * light.position.w;
+                let l = safe_normalize(Vec3::new(to_light.dot(t), to_light.dot(b), to_light.dot(ng)));
+                color += self.blinn_phong(n, l, v, l.z, albedo, light.color);
+            }
+        }
+        color.extend(1.0)
+    }
+
+    /// textures.wgsl `height_at`.
+    fn height_at(&self, uv: Vec2) -> f32 {
+        let h = match self.plan.height {
+            Some(HeightRead::Texture { channel, depth, .. }) => {
+                let sample = self.height.expect("the plan has a height texture").sample_bilinear(uv)[channel.index()];
+                if depth { 1.0 - sample } else { sample }
+            }
+            _ => self.height_constant,
+        };
+        self.height_scale * h + self.height_bias
+    }
+
+    /// march.wgsl `march`: the loop bound is `max` (MAX_SAMPLES), the layer count `layers`.
+    fn march(&self, uv0: Vec2, dir: Vec2, layers: u32, max: u32, height_at: &dyn Fn(Vec2) -> f32) -> March {
+        let dz = self.height_scale / layers as f32;
+        let mut z = self.height_scale + self.height_bias;
+        let mut gap = z - height_at(uv0 + z * dir);
+        let (mut z_above, mut gap_above) = (z, gap);
+        for i in 0..max {
+            if i >= layers || gap <= 0.0 {
+                break;
+            }
+            z_above = z;
+            gap_above = gap;
+            z -= dz;
+            gap = z - height_at(uv0 + z * dir);
+        }
+        March { z_above, gap_above, z_below: z, gap_below: gap }
+    }
+
+    /// normal_map.wgsl `decode_normal_map` (the same steps as [`normal_map::decode`]).
+    fn decode_normal_map(&self, uv: Vec2) -> Vec3 {
+        let texel = self.normal.expect("the plan has a normal map").sample_bilinear(uv);
+        let NormalSource::Map { format, green, .. } = self.plan.normal else { return Vec3::Z };
+        let n = normal_map::decode(texel.xyz(), format == NormalFormat::Rg, green == GreenAxis::Down);
+        // The shader renormalises with safe_normalize; `decode` already returns a unit vector
+        // (or +Z for a zero one, as safe_normalize does).
+        safe_normalize(n)
+    }
+
+    /// height_normal.wgsl `normal_from_height`.
+    fn normal_from_height(&self, uv: Vec2) -> Vec3 {
+        let texture = self.height.map_or(Vec2::ONE, |t| Vec2::new(t.width as f32, t.height as f32));
+        let texel = Vec2::ONE / texture;
+        let du = Vec2::new(texel.x, 0.0);
+        let dv = Vec2::new(0.0, texel.y);
+        let dz_du = (self.height_at(uv + du) - self.height_at(uv - du)) / (2.0 * texel.x);
+        let dz_dv_up = (self.height_at(uv - dv) - self.height_at(uv + dv)) / (2.0 * texel.y);
+        safe_normalize(Vec3::new(-dz_du, -dz_dv_up, 1.0))
+    }
+
+    /// offset_vector.wgsl `normal_from_offsets`.
+    fn normal_from_offsets(&self, uv: Vec2) -> Vec3 {
+        let texel = self.offset.expect("the plan has an offset map").sample_bilinear(uv);
+        let offsets = (Vec2::new(texel.x, texel.y) * 2.0 - Vec2::ONE) * self.offset_strength;
+        safe_normalize(offsets.extend(1.0))
+    }
+
+    /// lighting.wgsl `blinn_phong`.
+    fn blinn_phong(&self, n: Vec3, l: Vec3, v: Vec3, geometric_cos: f32, albedo: Vec3, radiance: Vec3) -> Vec3 {
+        let self_shadow = (4.0 * geometric_cos).clamp(0.0, 1.0);
+        let n_dot_l = n.dot(l).max(0.0);
+        let h = safe_normalize(l + v);
+        let specular = if n_dot_l > 0.0 { n.dot(h).max(0.0).powf(self.shininess) } else { 0.0 };
+        radiance * self_shadow * (albedo * n_dot_l + Vec3::splat(self.specular * specular))
+    }
+}
+
+/// march.wgsl `March`.
+struct March {
+    z_above: f32,
+    gap_above: f32,
+    z_below: f32,
+    gap_below: f32,
+}
+
+/// WGSL `mix`.
+fn mix(a: f32, b: f32, t: f32) -> f32 {
+    a * (1.0 - t) + b * t
+}
+
+/// common.wgsl `view_offset`, with the shared [`MIN_VIEW_COS`] clamp.
+fn view_offset(view_ts: Vec3) -> Vec2 {
+    Vec2::new(view_ts.x, -view_ts.y) / view_ts.z.max(MIN_VIEW_COS)
+}
+
+/// march.wgsl `layer_count`: `mix(max, min, |v.z|)` rounded, clamped to [min, max].
+pub fn layer_count(view_ts: Vec3, min: u32, max: u32) -> u32 {
+    let n = mix(max as f32, min as f32, view_ts.z.abs());
+    // WGSL `round` rounds half to even; `u32()` of a negative value is 0 in naga's output.
+    (n.round_ties_even().max(0.0) as u32).clamp(min, max)
+}
