@@ -24,6 +24,11 @@ enum Command {
     Check(cli::compile::CheckArgs),
     /// Generate tangent frames for a built-in mesh or a glTF file and write them as CSV.
     Tangents(cli::tangents::TangentsArgs),
+    /// Render one material headless to a PNG (defaults: the quad, 30 degrees, one light, 512x512).
+    Render(cli::render::RenderArgs),
+    /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
+    /// mapping of one surface at a frontal and a grazing view, labelled.
+    Compare(cli::render::CompareArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +37,8 @@ fn main() -> ExitCode {
         Command::Compile(args) => cli::compile::compile(args).map(|failed| failed == 0),
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
         Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
+        Command::Render(args) => cli::render::run_render(args).map(|()| true),
+        Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -1,0 +1,185 @@
+//! Real assets: Khronos' NormalTangentTest (tangents generated, MikkTSpace) and
+//! NormalTangentMirrorTest (tangents supplied), drawn with their own base-colour and normal
+//! textures; every normal-mapped cell must shade like the real-geometry cell of its row.
+//!
+//! Layout (read from the meshes; see tests/assets/gltf/*/README.md): cells are 0.30 wide on a
+//! 0.32 pitch, five rows at y = -0.8, -0.4, 0, 0.4, 0.8. Each group starts with a cell of real
+//! hemisphere geometry (NormalTangentTest: groups at x = -0.96, -0.16, 0.64, two cells each;
+//! the mirror test: groups at x = -1.275 and 0.3, four cells each); the other cells of a group
+//! are flat quads whose normal map draws the same hemisphere.
+
+use std::path::Path;
+
+use glam::Vec3;
+use relief::material::LightingSpace;
+use relief::plan::TextureRole;
+use relief::render::{self, Camera, Frame, Light, PreparedDraw, Projection, TargetFormat, View};
+use relief::surface::{ensure_tangents, load_gltf};
+use relief::{SceneNeeds, compile_str};
+
+const PITCH: f32 = 0.32;
+const ROWS: [f32; 5] = [-0.8, -0.4, 0.0, 0.4, 0.8];
+/// Quadrants of a disc this big around each cell centre are compared: inside the hemisphere
+/// (radius ~0.09), clear of the labels printed in the cell corners.
+const DISC: f32 = 0.085;
+const WIDTH: u32 = 480;
+const HEIGHT: u32 = 400;
+/// Orthographic view volume height (world units) and centre: the whole model, cells as blocks.
+const VIEW_HEIGHT: f32 = 2.5;
+const CENTRE: Vec3 = Vec3::new(0.0, -0.1, 0.0);
+
+/// The model's base colour and normal map bound in place of the placeholders; the normal
+/// map is glTF's (tangent space, green up), which is ARCHITECTURE.md's convention as is.
+const MATERIAL: &str = r#"(
+    mode: NormalMap,
+    textures: {
+        "base_color": Procedural(pattern: Tiles, output: Albedo),
+        "normals": Procedural(pattern: Tiles, output: Normal),
+    },
+    albedo: "base_color",
+    normal_map: (texture: "normals"),
+    lighting: (specular: 0.0),
+)"#;
+
+/// Mean intensity (r + g + b) / 3 in the four quadrants of the disc around (x, y).
+fn quadrants(frame: &Frame, x: f32, y: f32) -> [f32; 4] {
+    let scale = HEIGHT as f32 / VIEW_HEIGHT;
+    let (mut sum, mut count) = ([0.0f32; 4], [0u32; 4]);
+    let r = (DISC * scale).ceil() as i32;
+    let cx = (x - CENTRE.x) * scale + WIDTH as f32 / 2.0;
+    let cy = (CENTRE.y - y) * scale + HEIGHT as f32 / 2.0;
+    for py in (cy as i32 - r)..=(cy as i32 + r) {
+        for px in (cx as i32 - r)..=(cx as i32 + r) {
+            let (dx, dy) = (px as f32 + 0.5 - cx, py as f32 + 0.5 - cy);
+            if dx * dx + dy * dy > (DISC * scale).powi(2) || dx.abs() < 1.0 || dy.abs() < 1.0 {
+                continue;
+            }
+            let q = usize::from(dx > 0.0) + 2 * usize::from(dy > 0.0);
+            let p = frame.pixel(px as u32, py as u32);
+            sum[q] += (p[0] + p[1] + p[2]) / 3.0;
+            count[q] += 1;
+        }
+    }
+    std::array::from_fn(|q| sum[q] / count[q].max(1) as f32)
+}
+
+/// The hemisphere's centre in a cell near (x, y): the centroid of the pixels whose world
+/// normal (debug output) tilts more than ~12 degrees, a ring symmetric about the pole. The
+/// cells' hemispheres do not all sit exactly on the nominal grid, and a disc off-centre reads a
+/// tilt that is not there (measured: discs on the nominal grid differ by up to 0.12 on the
+/// mirror test's fourth cells, centred ones by at most 0.03).
+fn hemisphere_centre(normals: &Frame, x: f32, y: f32) -> (f32, f32) {
+    let scale = HEIGHT as f32 / VIEW_HEIGHT;
+    let r = (0.13 * scale) as i32;
+    let cx = ((x - CENTRE.x) * scale + WIDTH as f32 / 2.0) as i32;
+    let cy = ((CENTRE.y - y) * scale + HEIGHT as f32 / 2.0) as i32;
+    let (mut sx, mut sy, mut n) = (0.0f32, 0.0f32, 0u32);
+    for py in cy - r..=cy + r {
+        for px in cx - r..=cx + r {
+            let p = normals.pixel(px as u32, py as u32);
+            if p[0].hypot(p[1]) > 0.2 {
+                sx += px as f32 + 0.5;
+                sy += py as f32 + 0.5;
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 50, "no hemisphere near ({x}, {y})");
+    let (px, py) = (sx / n as f32, sy / n as f32);
+    ((px - WIDTH as f32 / 2.0) / scale + CENTRE.x, CENTRE.y - (py - HEIGHT as f32 / 2.0) / scale)
+}
+
+/// Max over rows and normal-mapped cells of the largest quadrant difference to the real cell.
+fn check_model(dir: &str, file: &str, groups: &[(f32, usize)]) -> f32 {
+    let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/gltf").join(dir).join("glTF").join(file);
+    let primitives = load_gltf(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(primitives.len(), 1, "{file}: one primitive expected");
+    let primitive = &primitives[0];
+    let supplied = primitive.mesh.tangents.is_some();
+    // Supplied tangents are kept; missing ones are generated with MikkTSpace.
+    let mesh = ensure_tangents(primitive.mesh.clone(), None).unwrap_or_else(|e| panic!("{e}")).mesh;
+    let camera = Camera {
+        eye: CENTRE + Vec3::Z * 4.0,
+        target: CENTRE,
+        up: Vec3::Y,
+        projection: Projection::Orthographic { height: VIEW_HEIGHT },
+    };
+    let textures_for = |compiled: &relief::Compiled| -> Vec<relief::surface::Texture> {
+        compiled
+            .plan
+            .textures
+            .iter()
+            .map(|slot| match slot.roles[0] {
+                TextureRole::Albedo => primitive.base_color.clone().expect("a base colour texture"),
+                _ => primitive.normal_map.clone().expect("a normal map"),
+            })
+            .collect()
+    };
+    // Pass 1: world-space shading normals, to find each cell's hemisphere.
+    let debug = MATERIAL.replace("specular: 0.0", "space: World").replace("lighting:", "debug: Normal, lighting:");
+    let compiled = compile_str(&debug, file, Path::new("."), SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
+    let view = View::new(camera, vec![], WIDTH, HEIGHT, TargetFormat::Rgba32Float);
+    // This module reads no material value, so naga compacts `MaterialParams` away and
+    // `Compiled::material_params_bytes` has no block to fill: bind a dummy 16 bytes.
+    let draw = PreparedDraw::new(&compiled, &textures_for(&compiled), &mesh, primitive.transform, &view, Some(vec![0; 16])).unwrap_or_else(|e| panic!("{e}"));
+    let normals = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
+    let centres: Vec<Vec<(f32, f32)>> = ROWS
+        .iter()
+        .map(|&row| {
+            groups.iter().flat_map(|&(x0, cells)| (0..cells).map(move |c| (x0 + c as f32 * PITCH, row))).map(|(x, y)| hemisphere_centre(&normals, x, y)).collect()
+        })
+        .collect();
+    let mut worst = 0.0f32;
+    for space in [LightingSpace::Tangent, LightingSpace::World] {
+        let text = MATERIAL.replace("specular: 0.0", &format!("specular: 0.0, space: {space:?}"));
+        let compiled = compile_str(&text, file, Path::new("."), SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
+        let textures = textures_for(&compiled);
+        // Two raking lights from opposite quadrants: a flipped x or y moves the bright side.
+        for toward in [Vec3::new(0.6, 0.5, 0.6), Vec3::new(-0.5, -0.6, 0.6)] {
+            let view = View::new(camera, vec![Light::directional(toward, Vec3::ONE)], WIDTH, HEIGHT, TargetFormat::Rgba32Float);
+            let draw = PreparedDraw::new(&compiled, &textures, &mesh, primitive.transform, &view, None).unwrap_or_else(|e| panic!("{e}"));
+            let frame = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
+            for (r, &row) in ROWS.iter().enumerate() {
+                let mut line = format!("{file} ({}) {space:?} light {toward} row y={row:+.1}:", if supplied { "supplied tangents" } else { "MikkTSpace" });
+                let mut row_worst = 0.0f32;
+                let mut first = 0;
+                for &(x0, cells) in groups {
+                    let at = |c: usize| centres[r][first + c];
+                    let real = quadrants(&frame, at(0).0, at(0).1);
+                    assert!(real.iter().any(|&q| q > 0.2), "{file}: the real cell at ({x0}, {row}) is dark: {real:?}");
+                    for cell in 1..cells {
+                        let mapped = quadrants(&frame, at(cell).0, at(cell).1);
+                        let d = real.iter().zip(&mapped).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+                        row_worst = row_worst.max(d);
+                        line.push_str(&format!(" {x0:+.2}+{cell}: {d:.3}"));
+                    }
+                    first += cells;
+                }
+                line.push_str(&format!("; max {row_worst:.3}"));
+                eprintln!("{line}");
+                worst = worst.max(row_worst);
+            }
+        }
+    }
+    worst
+}
+
+/// A normal map reproduces the geometry's shading up to its 8-bit encoding, the bilinear
+/// filter across the hemisphere's steep rim, and the tessellation of the real hemisphere
+/// (interpolated vertex normals on 8 rings): a quadrant mean may differ by 0.05 of the full
+/// range (measured max 0.030, NormalTangentTest; 0.022 for the mirror test). A flipped green channel or a wrong handedness swaps bright and dark quadrants under
+/// these raking lights, a difference of ~0.3.
+const TOLERANCE: f32 = 0.05;
+
+#[test]
+fn generated_tangents_shade_like_geometry() {
+    let worst = check_model("NormalTangentTest", "NormalTangentTest.gltf", &[(-0.96, 2), (-0.16, 2), (0.64, 2)]);
+    assert!(worst <= TOLERANCE, "NormalTangentTest: a normal-mapped cell differs from its row's geometry by {worst}");
+}
+
+#[test]
+fn supplied_tangents_shade_like_geometry() {
+    let worst = check_model("NormalTangentMirrorTest", "NormalTangentMirrorTest.gltf", &[(-1.275, 4), (0.3, 4)]);
+    assert!(worst <= TOLERANCE, "NormalTangentMirrorTest: a normal-mapped cell differs from its row's geometry by {worst}");
+}
