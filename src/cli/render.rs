@@ -186,8 +186,10 @@ pub fn compare_grid(gpu: &Gpu, materials: &[(String, Compiled)], views: &[f32], 
     for &view_deg in views {
         for (caption, compiled) in materials {
             eprintln!("  {caption} at {view_deg} degrees");
-            // Every cell frames the quad the same way, so only the technique differs.
-            let image = render_image(gpu, compiled, &quad, framing_camera(&quad, view_deg), lights, (cell, cell))?;
+            // Every cell frames the quad the same way, so only the technique differs; closer
+            // than `framing_camera` (which fits the bounding sphere) so the bricks fill the cell.
+            let camera = Camera::tilted(view_deg, 2.6, Projection::Perspective { fov_y_deg: 45.0 });
+            let image = render_image(gpu, compiled, &quad, camera, lights, (cell, cell))?;
             cells.push((caption.clone(), image));
         }
     }
