@@ -31,6 +31,11 @@ enum Command {
     Build(cli::scene::BuildArgs),
     /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
     Permutations(cli::scene::PermutationsArgs),
+    /// Render one material headless to a PNG (defaults: the quad, 30 degrees, one light, 512x512).
+    Render(cli::render::RenderArgs),
+    /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
+    /// mapping of one surface at a frontal and a grazing view, labelled.
+    Compare(cli::render::CompareArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +47,8 @@ fn main() -> ExitCode {
         Command::LightingCost(args) => cli::lighting::run(args).map(|()| true),
         Command::Build(args) => cli::scene::build(args),
         Command::Permutations(args) => Ok(cli::scene::permutations(args)),
+        Command::Render(args) => cli::render::run_render(args).map(|()| true),
+        Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

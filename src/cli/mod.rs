@@ -3,5 +3,6 @@
 
 pub mod compile;
 pub mod lighting;
+pub mod render;
 pub mod tangents;
 pub mod scene;
