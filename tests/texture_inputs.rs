@@ -118,7 +118,7 @@ fn grey_png_as_normal_map() {
     image::GrayImage::new(8, 8).save(dir.join("grey.png")).unwrap();
     let (kinds, text) = rejection(&dir, &normal_material("grey.png"));
     assert_eq!(kinds, [ErrorKind::MissingChannel]);
-    assert!(text.contains("\"normals\"") && text.contains("grey.png") && text.contains("needs R and G and B"), "{text}");
+    assert!(text.contains("\"normals\"") && text.contains("grey.png") && text.contains("needs R, G and B"), "{text}");
     snapshot("grey_as_normal_map", &text);
     // A grey image has no alpha to read heights from either.
     let source = "(\n    mode: HeightField,\n    textures: { \"heights\": File(\"grey.png\") },\n    height: (source: Texture(texture: \"heights\", channel: A)),\n)\n";
