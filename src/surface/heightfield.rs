@@ -8,7 +8,7 @@ use glam::{Vec2, Vec3};
 use thiserror::Error;
 
 use super::normal_map::encode_unorm8;
-use super::texture::{Texture, bilinear_setup};
+use super::texture::{Texture, bilinear};
 
 /// Smallest `V.z` used in any division by it, so grazing and edge-on views stay finite. The
 /// shaders clamp with the same constant; the ground truth must too, or it would measure the
@@ -87,14 +87,7 @@ impl Heightfield {
 
     /// Bilinear sample with repeat, texel centres at `(i + 0.5) / n` (the GPU linear sampler).
     pub fn sample(&self, uv: Vec2) -> f32 {
-        let (x0, y0, fx, fy) = bilinear_setup(uv, self.width, self.height);
-        let a = self.fetch(x0, y0);
-        let b = self.fetch(x0 + 1, y0);
-        let c = self.fetch(x0, y0 + 1);
-        let d = self.fetch(x0 + 1, y0 + 1);
-        let top = a + (b - a) * fx;
-        let bottom = c + (d - c) * fx;
-        top + (bottom - top) * fy
+        bilinear(uv, self.width, self.height, |x, y| self.fetch(x, y))
     }
 
     pub fn max_height(&self) -> f32 {

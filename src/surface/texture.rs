@@ -157,14 +157,7 @@ impl Texture {
     /// Bilinear sample with repeat addressing, exactly as a GPU linear sampler: texel `i` has its
     /// centre at `(i + 0.5) / width`, so `uv = (0.5 / w, 0.5 / h)` returns texel (0, 0) exactly.
     pub fn sample_bilinear(&self, uv: Vec2) -> Vec4 {
-        let (x0, y0, fx, fy) = bilinear_setup(uv, self.width, self.height);
-        let a = self.fetch(x0, y0);
-        let b = self.fetch(x0 + 1, y0);
-        let c = self.fetch(x0, y0 + 1);
-        let d = self.fetch(x0 + 1, y0 + 1);
-        let top = a + (b - a) * fx;
-        let bottom = c + (d - c) * fx;
-        top + (bottom - top) * fy
+        bilinear(uv, self.width, self.height, |x, y| self.fetch(x, y))
     }
 
     /// Quantises every texel to 8-bit RGBA, row-major from the top row (for image comparisons).
@@ -223,6 +216,18 @@ pub(crate) fn bilinear_setup(uv: Vec2, width: u32, height: u32) -> (i32, i32, f3
     let x0 = x.floor();
     let y0 = y.floor();
     (x0 as i32, y0 as i32, x - x0, y - y0)
+}
+
+/// Bilinear interpolation of the four texels around `uv` (repeat addressing is `fetch`'s job),
+/// in the order a GPU filters: along u, then along v.
+pub(crate) fn bilinear<T>(uv: Vec2, width: u32, height: u32, fetch: impl Fn(i32, i32) -> T) -> T
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T> + std::ops::Mul<f32, Output = T>,
+{
+    let (x0, y0, fx, fy) = bilinear_setup(uv, width, height);
+    let top = fetch(x0, y0) + (fetch(x0 + 1, y0) - fetch(x0, y0)) * fx;
+    let bottom = fetch(x0, y0 + 1) + (fetch(x0 + 1, y0 + 1) - fetch(x0, y0 + 1)) * fx;
+    top + (bottom - top) * fy
 }
 
 fn to_u8(v: f32) -> u8 {
