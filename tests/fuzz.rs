@@ -90,8 +90,7 @@ fn print_tally(what: &str, start: Instant) {
 }
 
 fn examples() -> Vec<String> {
-    let mut paths: Vec<_> = std::fs::read_dir("materials").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
-    paths.sort();
+    let paths = relief::material::ron_files("materials".as_ref()).unwrap();
     paths.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect()
 }
 
@@ -337,8 +336,7 @@ fn fuzz_texts_and_schema() {
 /// Inputs the fuzzers (and the permutation test) found bugs with, kept with their outcome.
 #[test]
 fn regressions() {
-    let mut paths: Vec<_> = std::fs::read_dir("tests/regressions").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
-    paths.sort();
+    let paths = relief::material::ron_files("tests/regressions".as_ref()).unwrap();
     assert!(!paths.is_empty());
     for path in &paths {
         let source = std::fs::read_to_string(path).unwrap();

@@ -93,12 +93,7 @@ fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
 fn every_material_matches_the_cpu_reference() {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     eprintln!("adapter: {} ({:?})", gpu.adapter_info.name, gpu.adapter_info.backend);
-    let mut files: Vec<_> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("materials"))
-        .expect("materials/")
-        .map(|e| e.expect("dir entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
+    let files = relief::material::ron_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("materials")).expect("materials/");
     assert!(!files.is_empty());
     let quad = relief::surface::builtin("quad").expect("built-in quad");
     // A raking light from the upper right, so normal perturbations change the shading.

@@ -32,12 +32,7 @@ fn every_material_renders_like_its_reference() {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     eprintln!("adapter: {} ({:?})", gpu.adapter_info.name, gpu.adapter_info.backend);
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut files: Vec<_> = std::fs::read_dir(root.join("materials"))
-        .expect("materials/")
-        .map(|e| e.expect("dir entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
+    let files = relief::material::ron_files(&root.join("materials")).expect("materials/");
     assert!(!files.is_empty());
     let quad = relief::surface::builtin("quad").expect("built-in quad");
     let lights = vec![Light::directional(Vec3::new(0.6, 0.5, 0.6), Vec3::ONE)];

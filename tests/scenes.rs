@@ -10,13 +10,7 @@ use relief::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, UvSearch};
 use relief::scene::{self, MAX_OBJECTS, MAX_SCENE_BYTES, ScenePlan};
 
 fn ron_files(dir: &str) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{dir}: {e}"))
-        .map(|e| e.expect("directory entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
-    files
+    relief::material::ron_files(dir.as_ref()).unwrap_or_else(|e| panic!("{dir}: {e}"))
 }
 
 fn stem(path: &Path) -> String {

@@ -26,11 +26,8 @@ fn every_material_compiles_to_snapshotted_wgsl() {
 #[test]
 fn materials_folder_has_one_material_per_technique() {
     let mut modes = std::collections::BTreeSet::new();
-    for entry in std::fs::read_dir("materials").unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "ron") {
-            modes.insert(compile(&path).plan.mode);
-        }
+    for path in relief::material::ron_files("materials".as_ref()).unwrap() {
+        modes.insert(compile(&path).plan.mode);
     }
     for mode in relief::material::Mode::ALL {
         assert!(modes.contains(&mode), "no material in materials/ uses mode {mode:?}");

@@ -143,8 +143,7 @@ fn every_target_validates() {
     let mut jobs = Vec::new();
 
     // The example materials: every target, every tool.
-    let mut materials: Vec<PathBuf> = std::fs::read_dir("materials").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
-    materials.sort();
+    let materials = relief::material::ron_files("materials".as_ref()).unwrap();
     assert!(materials.len() >= 16, "the example materials are missing");
     for path in &materials {
         let compiled = relief::compile_file(path, Default::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

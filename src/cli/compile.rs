@@ -31,7 +31,7 @@ impl NeedsArgs {
 
 #[derive(Clone, Debug, clap::Args)]
 pub struct CompileArgs {
-    /// Material files (`.ron`).
+    /// Material files (`.ron`), or folders of them.
     #[arg(required = true)]
     pub materials: Vec<PathBuf>,
     /// Output folder; created if missing.
@@ -51,7 +51,7 @@ pub struct CompileArgs {
 
 #[derive(Clone, Debug, clap::Args)]
 pub struct CheckArgs {
-    /// Material files (`.ron`).
+    /// Material files (`.ron`), or folders of them.
     #[arg(required = true)]
     pub materials: Vec<PathBuf>,
     #[command(flatten)]
@@ -83,7 +83,7 @@ struct TextureFile {
 pub fn compile(args: &CompileArgs) -> Result<usize, String> {
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let mut failed = 0;
-    for path in &args.materials {
+    for path in &expand(&args.materials)? {
         match crate::compile_file(path, args.needs.needs()) {
             Ok(compiled) => {
                 let name = &compiled.plan.name;
@@ -133,7 +133,14 @@ pub fn compile(args: &CompileArgs) -> Result<usize, String> {
 /// Checks each material without writing anything. Returns how many failed.
 pub fn check(args: &CheckArgs) -> usize {
     let mut failed = 0;
-    for path in &args.materials {
+    let paths = match expand(&args.materials) {
+        Ok(paths) => paths,
+        Err(message) => {
+            eprintln!("error: {message}");
+            return 1;
+        }
+    };
+    for path in &paths {
         match crate::compile_file(path, args.needs.needs()) {
             Ok(compiled) => eprintln!("ok {} ({})", path.display(), compiled.key()),
             Err(error) => {
@@ -143,6 +150,19 @@ pub fn check(args: &CheckArgs) -> usize {
         }
     }
     failed
+}
+
+/// Material paths with every folder replaced by its `.ron` files (sorted).
+fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut out = Vec::new();
+    for path in paths {
+        if path.is_dir() {
+            out.extend(crate::material::ron_files(path).map_err(|e| format!("{}: {e}", path.display()))?);
+        } else {
+            out.push(path.clone());
+        }
+    }
+    Ok(out)
 }
 
 /// The text a user sees for an error: diagnostics render with source lines and carets.

@@ -47,6 +47,20 @@ pub fn parse_material(source: &str, file: &str, base_dir: &Path) -> Result<Check
     validate::check(material, stem, source, base_dir).map_err(fail)
 }
 
+/// The `.ron` files of a folder, sorted by name: what data-driven tests and `relief compile DIR`
+/// iterate over.
+pub fn ron_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if path.extension().is_some_and(|e| e == "ron") {
+            files.push(path);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
 /// Reads, parses and checks a material file.
 pub fn load_material(path: &Path) -> Result<CheckedMaterial, crate::Error> {
     let source = read_capped(path)?;
