@@ -78,8 +78,18 @@ impl Compiled {
         self.layout.uniforms.iter().find(|u| u.variable == "material").expect("every module has a material block")
     }
 
-    /// Bytes of the `MaterialParams` uniform filled with the material's runtime values.
+    /// Whether the module still declares the `material` uniform: naga's compaction drops it when
+    /// no code reads it (a debug `Uv` view of a mode that reads no runtime value).
+    pub fn has_material_block(&self) -> bool {
+        self.layout.uniforms.iter().any(|u| u.variable == "material")
+    }
+
+    /// Bytes of the `MaterialParams` uniform filled with the material's runtime values; empty
+    /// when the module has no `material` uniform (see [`Compiled::has_material_block`]).
     pub fn material_params_bytes(&self) -> Vec<u8> {
+        if !self.has_material_block() {
+            return Vec::new();
+        }
         let block = self.material_block();
         let mut bytes = vec![0u8; block.size as usize];
         for param in &self.plan.params {

@@ -24,6 +24,9 @@ enum Command {
     Check(cli::compile::CheckArgs),
     /// Generate tangent frames for a built-in mesh or a glTF file and write them as CSV.
     Tangents(cli::tangents::TangentsArgs),
+    /// Measure every technique's uv error, image error, GPU time and height fetches against the
+    /// CPU ground truth; writes sweep.csv, sweep.md and sweep.svg.
+    Sweep(cli::sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +35,7 @@ fn main() -> ExitCode {
         Command::Compile(args) => cli::compile::compile(args).map(|failed| failed == 0),
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
         Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
+        Command::Sweep(args) => cli::sweep::run(args).map(|_| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

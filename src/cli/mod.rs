@@ -2,4 +2,5 @@
 //! `run` function, so `src/main.rs` only dispatches.
 
 pub mod compile;
+pub mod sweep;
 pub mod tangents;

@@ -201,7 +201,11 @@ impl PreparedDraw {
             frame_group.push(Binding::Texture { binding: 1, image: environment, cube: true });
             frame_group.push(Binding::Sampler { binding: 2 });
         }
-        let mut material_group = vec![Binding::Uniform { binding: 0, bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()) }];
+        // A module that reads no runtime value has no `material` uniform to bind.
+        let mut material_group = Vec::new();
+        if compiled.has_material_block() {
+            material_group.push(Binding::Uniform { binding: 0, bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()) });
+        }
         if !compiled.plan.textures.is_empty() {
             material_group.push(Binding::Sampler { binding: 1 });
         }

@@ -1,0 +1,367 @@
+//! The accuracy/cost sweep: every technique, sample count, view angle and height map, with uv
+//! error, image error, GPU time ratio and height fetches, written as CSV, markdown and SVG.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use glam::Vec2;
+
+use crate::material::DebugOutput;
+use crate::render::{self, Frame, Gpu, PreparedDraw, TargetFormat, View, median, time_draws};
+use crate::surface::mesh::{Mesh, builtin};
+use crate::surface::procedural::Pattern;
+use crate::Compiled;
+
+use super::ground_truth::{GroundTruth, UvError, mean_fetches};
+use super::scene::{self, MODEL};
+use super::{Output, Surface, Technique, TechniqueConfig, compile, material_source, texture_only_source};
+
+/// What a sweep covers and how hard it looks.
+#[derive(Clone, Debug)]
+pub struct SweepConfig {
+    pub configs: Vec<TechniqueConfig>,
+    pub views: Vec<f32>,
+    pub surfaces: Vec<Surface>,
+    /// Edge of the square frames the uv and image errors are measured on.
+    pub error_size: u32,
+    /// Cells per side of the displaced reference grid.
+    pub reference_grid: u32,
+    /// Edge of the square frames that are timed.
+    pub timing_size: u32,
+    /// Frames timed per permutation (and again for its texture-only baseline).
+    pub timing_frames: u32,
+}
+
+/// The sample counts of the full sweep.
+pub const FULL_SAMPLES: [u32; 6] = [4, 8, 16, 32, 64, 128];
+/// The view angles of the full sweep, in degrees from the normal.
+pub const FULL_VIEWS: [f32; 5] = [0.0, 30.0, 60.0, 75.0, 85.0];
+
+/// Relief's refinement sweep of the full run: 0..=8 steps at this layer count (every other count
+/// runs [`FULL_RELIEF_REFINE`] steps). Timing every count x every step at 1024x1024 would take
+/// over an hour on lavapipe; 0 steps is steep parallax at any count anyway.
+pub const FULL_REFINE_SWEEP_SAMPLES: u32 = 16;
+/// Refinement steps of relief at every layer count (Policarpo et al. 2005 use 5 or 6).
+pub const FULL_RELIEF_REFINE: u32 = 5;
+
+/// Every technique at every sample count; relief at every count with each of `refine` steps.
+pub fn technique_grid(samples: &[u32], refine: &[u32]) -> Vec<TechniqueConfig> {
+    let mut configs: Vec<TechniqueConfig> =
+        [Technique::Normal, Technique::Parallax, Technique::ParallaxLimited].map(TechniqueConfig::plain).to_vec();
+    for technique in [Technique::Steep, Technique::Occlusion] {
+        configs.extend(samples.iter().map(|&samples| TechniqueConfig { technique, samples, refine_steps: 0 }));
+    }
+    for &samples in samples {
+        configs.extend(refine.iter().map(|&refine_steps| TechniqueConfig { technique: Technique::Relief, samples, refine_steps }));
+    }
+    configs
+}
+
+impl SweepConfig {
+    /// The full grid: 29 permutations (steep and occlusion at 4..128 layers, relief at 4..128
+    /// layers with 5 steps and at 16 layers with 0..=8 steps) x 5 views x 2 height maps, errors
+    /// at 256x256 against a 512-cell reference, 30 timed frames at 1024x1024.
+    pub fn full() -> SweepConfig {
+        let mut configs = technique_grid(&FULL_SAMPLES, &[FULL_RELIEF_REFINE]);
+        configs.extend((0..=8).filter(|&r| r != FULL_RELIEF_REFINE).map(|refine_steps| TechniqueConfig {
+            technique: Technique::Relief,
+            samples: FULL_REFINE_SWEEP_SAMPLES,
+            refine_steps,
+        }));
+        SweepConfig {
+            configs,
+            views: FULL_VIEWS.to_vec(),
+            surfaces: vec![Surface::pattern(Pattern::Bumps), Surface::pattern(Pattern::Bricks)],
+            error_size: 256,
+            reference_grid: 512,
+            timing_size: 1024,
+            timing_frames: 30,
+        }
+    }
+
+    /// A smoke run: 2 counts, relief with 0 and 5 steps, 3 views, small frames, 10 timed frames.
+    pub fn quick() -> SweepConfig {
+        SweepConfig {
+            configs: technique_grid(&[8, 32], &[0, 5]),
+            views: vec![0.0, 60.0, 85.0],
+            error_size: 128,
+            reference_grid: 256,
+            timing_size: 256,
+            timing_frames: 10,
+            ..SweepConfig::full()
+        }
+    }
+
+    /// Number of rows the sweep produces.
+    pub fn len(&self) -> usize {
+        self.configs.len() * self.views.len() * self.surfaces.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// One measured permutation.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub config: TechniqueConfig,
+    pub view_deg: f32,
+    pub heightmap: String,
+    pub uv: UvError,
+    pub image_rmse: f32,
+    /// Median GPU time of the shaded permutation and of texture-only, in milliseconds.
+    pub time_ms: f64,
+    pub baseline_ms: f64,
+    pub time_ratio: f64,
+    pub fetches: f32,
+}
+
+/// A finished sweep.
+#[derive(Clone, Debug)]
+pub struct SweepResult {
+    pub rows: Vec<Row>,
+    /// `name (backend, device type, driver)`.
+    pub adapter: String,
+    pub duration: Duration,
+    pub config: SweepConfig,
+}
+
+/// The adapter as the reports name it.
+pub fn adapter_description(gpu: &Gpu) -> String {
+    let info = &gpu.adapter_info;
+    format!("{} ({:?}, {:?}, driver {} {})", info.name, info.backend, info.device_type, info.driver, info.driver_info)
+}
+
+fn render_frame(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, view: &View) -> Result<Frame, String> {
+    render::render_material(gpu, compiled, mesh, MODEL, view).map_err(|e| format!("{}: {e}", compiled.key()))
+}
+
+/// Median GPU time of `frames` draws, in ms; NaN where the adapter has no timestamps.
+fn time(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, view: &View, frames: u32) -> Result<f64, String> {
+    if !gpu.timestamps || frames == 0 {
+        return Ok(f64::NAN);
+    }
+    let textures = render::material::load_textures(compiled).map_err(|e| e.to_string())?;
+    let draw = PreparedDraw::new(compiled, &textures, mesh, MODEL, view, None).map_err(|e| e.to_string())?;
+    let times = time_draws(gpu, &draw.spec(compiled, view), frames).map_err(|e| format!("{}: {e}", compiled.key()))?;
+    Ok(median(&times) * 1e-6)
+}
+
+fn compile_for(config: &TechniqueConfig, surface: &Surface, output: Output) -> Result<Compiled, String> {
+    compile(&material_source(config, surface, output), surface).map_err(|e| format!("{}: {e}", config.label()))
+}
+
+/// Renders the unshifted uv and computes the ground truth of one view of one surface.
+pub fn ground_truth(gpu: &Gpu, surface: &Surface, view_deg: f32, size: u32) -> Result<GroundTruth, String> {
+    let field = surface.heightfield()?;
+    let quad = builtin("quad").expect("the quad is built in");
+    let view = scene::view(view_deg, size, TargetFormat::Rgba32Float)?;
+    let uv0 = render_frame(gpu, &compile_for(&TechniqueConfig::plain(Technique::Normal), surface, Output::Debug(DebugOutput::Uv))?, &quad, &view)?;
+    // Errors in texels of the sampled texture; a constant field is measured against 256 texels.
+    let texels = if field.width * field.height == 1 { Vec2::splat(256.0) } else { Vec2::new(field.width as f32, field.height as f32) };
+    Ok(GroundTruth::new(&uv0, &view.camera, &field, surface.scale, surface.bias, texels))
+}
+
+/// The uv error of one permutation against a ground truth of the same view and size.
+pub fn uv_error(gpu: &Gpu, config: &TechniqueConfig, surface: &Surface, view_deg: f32, truth: &GroundTruth) -> Result<(UvError, Frame), String> {
+    let quad = builtin("quad").expect("the quad is built in");
+    let view = scene::view(view_deg, truth.width, TargetFormat::Rgba32Float)?;
+    let frame = render_frame(gpu, &compile_for(config, surface, Output::Debug(DebugOutput::Uv))?, &quad, &view)?;
+    Ok((truth.errors(&frame)?, frame))
+}
+
+/// Runs the sweep; `progress` hears each finished row's label.
+pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> Result<SweepResult, String> {
+    let start = Instant::now();
+    let quad = builtin("quad").expect("the quad is built in");
+    let mut rows = Vec::with_capacity(config.len());
+    for surface in &config.surfaces {
+        let field = surface.heightfield()?;
+        let reference_mesh = scene::reference_mesh(config.reference_grid, &field, surface.scale, surface.bias);
+        let texture_only = compile(&texture_only_source(surface), surface).map_err(|e| e.to_string())?;
+        for &view_deg in &config.views {
+            let truth = ground_truth(gpu, surface, view_deg, config.error_size)?;
+            let shaded_view = scene::view(view_deg, config.error_size, TargetFormat::Rgba8)?;
+            let timing_view = scene::view(view_deg, config.timing_size, TargetFormat::Rgba8)?;
+            let reference = render_frame(gpu, &texture_only, &reference_mesh, &shaded_view)?;
+            for technique in &config.configs {
+                let (uv, _) = uv_error(gpu, technique, surface, view_deg, &truth)?;
+                let fetches = if technique.technique == Technique::Normal {
+                    0.0 // no height map at all
+                } else {
+                    let samples = compile_for(technique, surface, Output::Debug(DebugOutput::Samples))?;
+                    let view = scene::view(view_deg, config.error_size, TargetFormat::Rgba32Float)?;
+                    mean_fetches(&render_frame(gpu, &samples, &quad, &view)?)
+                };
+                let shaded = compile_for(technique, surface, Output::Shaded)?;
+                let image_rmse = render::rmse(&render_frame(gpu, &shaded, &quad, &shaded_view)?, &reference);
+                // The baseline is re-timed next to every permutation so drift hits both.
+                let baseline_ms = time(gpu, &texture_only, &quad, &timing_view, config.timing_frames)?;
+                let time_ms = time(gpu, &shaded, &quad, &timing_view, config.timing_frames)?;
+                let row = Row {
+                    config: *technique,
+                    view_deg,
+                    heightmap: surface.name(),
+                    uv,
+                    image_rmse,
+                    time_ms,
+                    baseline_ms,
+                    time_ratio: time_ms / baseline_ms,
+                    fetches,
+                };
+                progress(&format!("{} {} {view_deg}deg", row.heightmap, technique.label()));
+                rows.push(row);
+            }
+        }
+    }
+    Ok(SweepResult { rows, adapter: adapter_description(gpu), duration: start.elapsed(), config: config.clone() })
+}
+
+/// The CSV header; the first eleven columns are the contract.
+pub const CSV_HEADER: &str = "technique,samples,refine_steps,view_deg,heightmap,uv_err_mean,uv_err_p95,uv_err_max,image_rmse,time_ratio,fetches,uv_pixels,uv_no_hit,time_ms,baseline_ms";
+
+pub fn to_csv(result: &SweepResult) -> String {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for r in &result.rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.4},{:.3},{},{},{:.4},{:.4}",
+            r.config.technique.name(),
+            r.config.samples_column(),
+            r.config.refine_column(),
+            r.view_deg,
+            r.heightmap,
+            r.uv.mean,
+            r.uv.p95,
+            r.uv.max,
+            r.image_rmse,
+            r.time_ratio,
+            r.fetches,
+            r.uv.pixels,
+            r.uv.no_hit,
+            r.time_ms,
+            r.baseline_ms
+        );
+    }
+    s
+}
+
+/// A markdown report: what ran where, then every row.
+pub fn to_markdown(result: &SweepResult) -> String {
+    let c = &result.config;
+    let mut s = String::from("# relief sweep\n\n");
+    let _ = writeln!(s, "- adapter: {}", result.adapter);
+    let _ = writeln!(s, "- duration: {:.1} s, {} rows", result.duration.as_secs_f64(), result.rows.len());
+    let _ = writeln!(
+        s,
+        "- errors on {0}x{0} frames (orthographic, built-in quad), image reference: displaced grid of {1} cells; timing: median of {2} frames at {3}x{3}, shaded, over texture-only timed next to it",
+        c.error_size, c.reference_grid, c.timing_frames, c.timing_size
+    );
+    s.push_str("- uv errors in texels over all covered pixels (no pixel lacked a true intersection unless `no hit` says so); samples = layers (min = max), 0 = no march\n\n");
+    s.push_str("| technique | samples | refine | view | heightmap | uv mean | uv p95 | uv max | image RMSE | time ratio | fetches | no hit |\n");
+    s.push_str("|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in &result.rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.4} | {:.2} | {:.1} | {} |",
+            r.config.technique.name(),
+            r.config.samples_column(),
+            r.config.refine_column(),
+            r.view_deg,
+            r.heightmap,
+            r.uv.mean,
+            r.uv.p95,
+            r.uv.max,
+            r.image_rmse,
+            r.time_ratio,
+            r.fetches,
+            r.uv.no_hit
+        );
+    }
+    s
+}
+
+/// Relief's curve in the plot: the refinement count nearest 5 that the sweep has.
+fn plotted_refine(result: &SweepResult) -> u32 {
+    let steps: Vec<u32> = result.rows.iter().filter(|r| r.config.technique == Technique::Relief).map(|r| r.config.refine_steps).collect();
+    steps.iter().copied().min_by_key(|s| s.abs_diff(5)).unwrap_or(0)
+}
+
+/// uv error p95 against time ratio, log axes, one curve per technique (sample counts along it;
+/// relief at one refinement count), one panel per height map and view angle.
+pub fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let views = &result.config.views;
+    let maps: Vec<String> = result.config.surfaces.iter().map(Surface::name).collect();
+    let refine = plotted_refine(result);
+    let (cols, rows) = (views.len().max(1), maps.len().max(1));
+    let root = SVGBackend::new(path, (360 * cols as u32, 320 * rows as u32)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let panels = root.split_evenly((rows, cols));
+    let colours = [BLACK, RED, MAGENTA, BLUE, GREEN, CYAN];
+    let floor = 1e-3f64;
+    for (i, panel) in panels.iter().enumerate() {
+        let (map, view) = (&maps[i / cols], views[i % cols]);
+        let here: Vec<&Row> = result.rows.iter().filter(|r| &r.heightmap == map && r.view_deg == view).collect();
+        let finite = |v: f64| v.is_finite() && v > 0.0;
+        let xs: Vec<f64> = here.iter().map(|r| r.time_ratio).filter(|v| finite(*v)).collect();
+        let ys: Vec<f64> = here.iter().map(|r| f64::from(r.uv.p95).max(floor)).filter(|v| finite(*v)).collect();
+        let (x0, x1) = xs.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let (y0, y1) = ys.iter().fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+        let (x0, x1) = if x0 < x1 { (x0 / 1.1, x1 * 1.1) } else { (0.5, 2.0) };
+        let (y0, y1) = if y0 < y1 { (y0 / 1.5, y1 * 1.5) } else { (floor, 10.0) };
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("{map}, {view} deg"), ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(48)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(|e| err(&e))?;
+        chart.configure_mesh().x_desc("GPU time / texture-only").y_desc("uv error p95 (texels)").draw().map_err(|e| err(&e))?;
+        for (technique, colour) in Technique::ALL.iter().zip(colours) {
+            let mut points: Vec<(u32, f64, f64)> = here
+                .iter()
+                .filter(|r| r.config.technique == *technique && (*technique != Technique::Relief || r.config.refine_steps == refine))
+                .map(|r| (r.config.samples, r.time_ratio, f64::from(r.uv.p95).max(floor)))
+                .filter(|p| finite(p.1) && finite(p.2))
+                .collect();
+            points.sort_by_key(|p| p.0);
+            let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();
+            let label = if *technique == Technique::Relief { format!("relief (r={refine})") } else { technique.name().to_string() };
+            chart
+                .draw_series(LineSeries::new(xy.clone(), colour.stroke_width(2)))
+                .map_err(|e| err(&e))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+            chart.draw_series(xy.iter().map(|p| Circle::new(*p, 3, colour.filled()))).map_err(|e| err(&e))?;
+        }
+        if i == 0 {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 11))
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// Writes `sweep.csv`, `sweep.md` and `sweep.svg` into `dir` (created if missing).
+pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let write = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    write("sweep.csv", to_csv(result))?;
+    write("sweep.md", to_markdown(result))?;
+    write_svg(result, &dir.join("sweep.svg"))
+}
