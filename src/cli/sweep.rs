@@ -19,6 +19,12 @@ pub struct SweepArgs {
     /// 256x256 error frames against a 512-cell displaced grid, 30 timed frames at 1024x1024.
     #[arg(long)]
     pub quick: bool,
+    /// Edge of the square timed frames (default: 1024, or 256 with --quick).
+    #[arg(long, value_name = "PIXELS")]
+    pub timing_size: Option<u32>,
+    /// Frames timed per permutation and per baseline (default: 30, or 10 with --quick).
+    #[arg(long, value_name = "N")]
+    pub timing_frames: Option<u32>,
     /// Print the adapter (name, backend, driver) and exit without measuring.
     #[arg(long)]
     pub adapter: bool,
@@ -35,14 +41,33 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
     if !gpu.timestamps {
         eprintln!("warning: {} has no timestamp queries; time_ratio will be NaN", gpu.adapter_info.name);
     }
-    let config = if args.quick { SweepConfig::quick() } else { SweepConfig::full() };
+    let mut config = if args.quick { SweepConfig::quick() } else { SweepConfig::full() };
+    if let Some(size) = args.timing_size {
+        if !(16..=4096).contains(&size) {
+            return Err(format!("--timing-size {size} is outside 16..=4096"));
+        }
+        config.timing_size = size;
+    }
+    if let Some(frames) = args.timing_frames {
+        if !(1..=1000).contains(&frames) {
+            return Err(format!("--timing-frames {frames} is outside 1..=1000"));
+        }
+        config.timing_frames = frames;
+    }
     let bar = indicatif::ProgressBar::new(config.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} eta {eta} {msg}")
             .expect("a valid template")
             .progress_chars("=> "),
     );
+    // Without a terminal (nohup, CI) indicatif draws nothing: log each row instead.
+    let hidden = bar.is_hidden();
+    let mut done = 0;
     let result = sweep::run(&gpu, &config, |label| {
+        done += 1;
+        if hidden {
+            eprintln!("[{done}/{}] {label}", config.len());
+        }
         bar.set_message(label.to_string());
         bar.inc(1);
     });

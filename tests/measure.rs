@@ -1,0 +1,262 @@
+//! The measurement where the answer is known: flat fields, a tilted plane and a step, on the GPU
+//! (64x64 frames) and for the CPU ground truth alone.
+
+use std::path::PathBuf;
+
+use glam::{Vec2, Vec3};
+use relief::measure::ground_truth::summarise;
+use relief::measure::sweep::{self, CSV_HEADER, SweepConfig};
+use relief::measure::{HeightSource, Surface, Technique, TechniqueConfig, scene};
+use relief::render::{self, Gpu};
+use relief::surface::heightfield::Heightfield;
+use relief::surface::texture::Texture;
+
+const SIZE: u32 = 64;
+
+fn gpu() -> &'static Gpu {
+    let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
+    eprintln!("adapter: {}", sweep::adapter_description(gpu));
+    gpu
+}
+
+fn config(technique: Technique, samples: u32, refine_steps: u32) -> TechniqueConfig {
+    TechniqueConfig { technique, samples, refine_steps }
+}
+
+fn marching() -> Vec<TechniqueConfig> {
+    vec![
+        TechniqueConfig::plain(Technique::Parallax),
+        config(Technique::Steep, 8, 0),
+        config(Technique::Occlusion, 8, 0),
+        config(Technique::Relief, 8, 3),
+    ]
+}
+
+/// Float error of a uv found on the GPU: V comes from eye-to-surface vectors ~1000 long
+/// interpolated in f32 (relative error ~1e-6), which moves a uv offset of `|z| / V.z` by about
+/// 1e-6 of itself. In texels at 256 per uv, plus 1e-4 for the uv itself.
+fn float_bound(view_deg: f32, z: f32) -> f32 {
+    1e-4 + 2e-6 * z.abs() / view_deg.to_radians().cos() * 256.0
+}
+
+fn flat(value: f32, scale: f32, bias: f32) -> Surface {
+    Surface { source: HeightSource::Constant(value), scale, bias }
+}
+
+fn check_exact(surface: &Surface, configs: &[TechniqueConfig], views: &[f32]) {
+    let gpu = gpu();
+    let z = surface.scale * match surface.source {
+        HeightSource::Constant(c) => c,
+        _ => unreachable!("flat fields only"),
+    } + surface.bias;
+    for &view in views {
+        let truth = sweep::ground_truth(gpu, surface, view, SIZE).unwrap();
+        for config in configs {
+            let (error, _) = sweep::uv_error(gpu, config, surface, view, &truth).unwrap();
+            assert_eq!(error.pixels, (SIZE * SIZE) as usize, "{} at {view}: every pixel is covered", config.label());
+            assert!(error.max <= float_bound(view, z), "{} at {view} deg on {}: max uv error {} texels", config.label(), surface.name(), error.max);
+        }
+    }
+}
+
+#[test]
+fn flat_field_at_the_polygon_is_exact_for_every_technique() {
+    // z = 0.05 * 1 - 0.05 = 0: the surface is the polygon, so even no shift at all is exact.
+    let configs: Vec<_> = [TechniqueConfig::plain(Technique::Normal), TechniqueConfig::plain(Technique::ParallaxLimited)]
+        .into_iter()
+        .chain(marching())
+        .collect();
+    check_exact(&flat(1.0, 0.05, -0.05), &configs, &[0.0, 60.0, 85.0]);
+}
+
+#[test]
+fn flat_field_below_the_polygon_is_exact_for_every_uv_search() {
+    // z = -0.05, the bottom of the field: parallax is exact on any flat field, and the march
+    // ends on its last layer exactly there.
+    check_exact(&flat(0.0, 0.05, -0.05), &marching(), &[0.0, 60.0, 85.0]);
+    // Offset limiting drops 1 / V.z, which is 1 only head-on.
+    check_exact(&flat(0.0, 0.05, -0.05), &[TechniqueConfig::plain(Technique::ParallaxLimited)], &[0.0]);
+    // Scale 0 with a bias: every sample sits on the surface.
+    check_exact(&flat(0.5, 0.0, -0.03), &marching(), &[30.0, 75.0]);
+}
+
+#[test]
+fn flat_field_error_of_no_shift_is_the_parallax_offset() {
+    // Normal mapping ignores z = -0.05: its error is |z| tan(view) in texels, which shows the
+    // metric measures what it claims and is not trivially zero.
+    let gpu = gpu();
+    let surface = flat(0.0, 0.05, -0.05);
+    let truth = sweep::ground_truth(gpu, &surface, 60.0, SIZE).unwrap();
+    let (error, _) = sweep::uv_error(gpu, &TechniqueConfig::plain(Technique::Normal), &surface, 60.0, &truth).unwrap();
+    let expected = 0.05 * 60f32.to_radians().tan() * 256.0;
+    assert!((error.mean - expected).abs() < 0.01 * expected, "mean {} vs {expected}", error.mean);
+}
+
+/// A 256x256 8-bit grey ramp, row y = y / 255: bilinear filtering makes it the plane
+/// h(v) = (256 v - 0.5) / 255 between the first and last texel centres.
+fn ramp_png() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("relief-measure-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ramp.png");
+    let texels = (0..256 * 256).map(|k| {
+        let h = (k / 256) as f32 / 255.0;
+        [h, h, h, 1.0]
+    });
+    Texture::new(256, 256, 1, 8, texels.collect()).unwrap().save_png(&path, 8).unwrap();
+    path
+}
+
+/// Rays whose whole march stays on the plane: uv0.v in [0.01, 0.85] and the march spans
+/// `scale * tan(view)` <= 0.087 uv further down at 60 degrees, below the last texel centre.
+fn on_plane(uv0: Vec2) -> bool {
+    (0.01..=0.85).contains(&uv0.y)
+}
+
+#[test]
+fn parallax_occlusion_is_exact_on_a_tilted_plane() {
+    let gpu = gpu();
+    let surface = Surface { source: HeightSource::File(ramp_png()), scale: 0.05, bias: -0.05 };
+    let view = 60.0;
+    let truth = sweep::ground_truth(gpu, &surface, view, SIZE).unwrap();
+    let errors = |config: &TechniqueConfig| {
+        let (_, frame) = sweep::uv_error(gpu, config, &surface, view, &truth).unwrap();
+        let per_pixel = truth.pixel_errors(&frame).unwrap();
+        let kept: Vec<f32> = per_pixel.iter().zip(&truth.uv0).filter(|(_, uv)| uv.is_some_and(on_plane)).filter_map(|(e, _)| *e).collect();
+        assert!(kept.len() > (SIZE * SIZE / 2) as usize, "most pixels see the plane");
+        summarise(&kept, 0)
+    };
+    // POM intersects the ray with the segment between two samples on the plane: the segment is
+    // the plane, so only the samples' own error remains. llvmpipe filters unorm8 textures in
+    // 8-bit arithmetic, so a filtered height is rounded to the nearest k / 255 (|dh| <= 1/510;
+    // a GPU filtering in float gives ~1e-4 texel here). That moves the surface by
+    // dz = scale / 510, and the hit along v by dz / (cot(view) + dz/dv of the plane).
+    let (scale, slope) = (surface.scale, surface.scale * 256.0 / 255.0);
+    let bound = (scale / 510.0) / (1.0 / 60f32.to_radians().tan() + slope) * 256.0 + 1e-3;
+    let occlusion = errors(&config(Technique::Occlusion, 8, 0));
+    eprintln!("occlusion on the plane: {occlusion:?} (bound {bound})");
+    assert!(occlusion.max <= bound, "occlusion on a plane: max {} texels, bound {bound}", occlusion.max);
+    // Steep parallax on the same plane is quantised to a layer: the check can fail.
+    let steep = errors(&config(Technique::Steep, 8, 0));
+    assert!(steep.mean > 10.0 * occlusion.max.max(1e-3), "steep mean {} vs occlusion max {}", steep.mean, occlusion.max);
+}
+
+/// The ray of ARCHITECTURE.md: uv(z) = uv0 + z (V.x, -V.y) / V.z.
+fn ray(uv0: Vec2, v: Vec3, z: f32) -> Vec2 {
+    uv0 + z * Vec2::new(v.x, -v.y) / v.z
+}
+
+fn view_vector(deg_from_normal: f32, azimuth_deg: f32) -> Vec3 {
+    let (t, a) = (deg_from_normal.to_radians(), azimuth_deg.to_radians());
+    Vec3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos())
+}
+
+#[test]
+fn ground_truth_agrees_with_ray_plane_intersection() {
+    let field = Heightfield::from_fn(256, 256, |_, y| y as f32 / 255.0).unwrap();
+    let (s, b) = (0.05f32, -0.05f32);
+    let mut checked = 0;
+    for view in [0.0, 30.0, 60.0, 80.0] {
+        for azimuth in [90.0, 60.0, -90.0] {
+            let v = view_vector(view, azimuth);
+            for v0 in [0.2f32, 0.5, 0.7] {
+                let uv0 = Vec2::new(0.4, v0);
+                // z = s (256 v(z) - 0.5) / 255 + b with v(z) = v0 + k z, solved for z.
+                let k = -v.y / v.z;
+                let z = (s * (256.0 * v0 - 0.5) / 255.0 + b) / (1.0 - 256.0 * s * k / 255.0);
+                // Only rays that stay on the plane from the top of the field (z = 0) to the hit;
+                // beyond the first or last texel centre the repeat wrap is a cliff.
+                let plane = 0.5 / 256.0..=255.5 / 256.0;
+                if !(plane.contains(&v0) && plane.contains(&(v0 + k * z))) {
+                    continue;
+                }
+                checked += 1;
+                let expected = ray(uv0, v, z);
+                let found = field.first_intersection(uv0, v, s, b).unwrap();
+                assert!((found - expected).length() * 256.0 < 1e-3, "view {view} az {azimuth} v0 {v0}: {found} vs {expected}");
+            }
+        }
+    }
+    assert!(checked >= 30, "only {checked} rays stayed on the plane");
+}
+
+#[test]
+fn ground_truth_agrees_with_ray_step_intersection() {
+    // Low (0) left of column 128, high (1) from it: bilinear filtering makes the step a ramp
+    // over the texel between the centres 127.5 / 256 and 128.5 / 256.
+    let field = Heightfield::from_fn(256, 256, |x, _| if x < 128 { 0.0 } else { 1.0 }).unwrap();
+    let (s, b) = (0.05f32, -0.05f32);
+    let surface_z = |u: f32| s * (256.0 * u - 127.5).clamp(0.0, 1.0) + b;
+    for view in [20.0, 45.0, 70.0] {
+        for azimuth in [0.0, 180.0] {
+            let v = view_vector(view, azimuth);
+            let a = v.x / v.z;
+            for u0 in [0.3f32, 0.45, 0.49, 0.51, 0.6] {
+                let uv0 = Vec2::new(u0, 0.5);
+                // Candidates along the ray from the top: the top itself (on the high side), the
+                // ramp's line, the floor; the first one (largest z) that is valid is the hit.
+                let mut candidates = vec![s + b, b];
+                candidates.push((s * (256.0 * u0 - 127.5) + b) / (1.0 - 256.0 * s * a));
+                let z = candidates
+                    .into_iter()
+                    .filter(|&z| (b - 1e-6..=s + b + 1e-6).contains(&z) && (z - surface_z(u0 + a * z)).abs() < 1e-5)
+                    .fold(f32::MIN, f32::max);
+                // Nothing between the top and z may lie under the surface (first intersection).
+                assert!((0..1000).all(|i| {
+                    let zi = s + b - (s + b - z) * i as f32 / 1000.0;
+                    zi - surface_z(u0 + a * zi) > -1e-6
+                }));
+                let expected = ray(uv0, v, z);
+                let found = field.first_intersection(uv0, v, s, b).unwrap();
+                assert!((found - expected).length() * 256.0 < 1e-2, "view {view} az {azimuth} u0 {u0}: {found} vs {expected} (z {z})");
+            }
+        }
+    }
+}
+
+#[test]
+fn summary_statistics() {
+    let errors: Vec<f32> = (1..=100).map(|i| i as f32).collect();
+    let s = summarise(&errors, 3);
+    assert_eq!((s.mean, s.p95, s.max, s.pixels, s.no_hit), (50.5, 95.0, 100.0, 100, 3));
+    assert!(summarise(&[], 0).mean.is_nan());
+}
+
+#[test]
+fn a_tiny_sweep_writes_every_output() {
+    let gpu = gpu();
+    let config = SweepConfig {
+        configs: vec![TechniqueConfig::plain(Technique::Normal), config(Technique::Occlusion, 8, 0)],
+        views: vec![45.0],
+        surfaces: vec![Surface::pattern(relief::surface::procedural::Pattern::Bumps)],
+        error_size: 32,
+        reference_grid: 64,
+        timing_size: 32,
+        timing_frames: 2,
+        ..SweepConfig::quick()
+    };
+    let result = sweep::run(gpu, &config, |_| {}).unwrap();
+    let dir = std::env::temp_dir().join(format!("relief-sweep-{}", std::process::id()));
+    sweep::write_outputs(&result, &dir).unwrap();
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(CSV_HEADER));
+    assert!(CSV_HEADER.starts_with("technique,samples,refine_steps,view_deg,heightmap,uv_err_mean,uv_err_p95,uv_err_max,image_rmse,time_ratio,fetches"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0][0], rows[1][0], rows[1][1]), ("normal", "occlusion", "8"));
+    // Occlusion with 8 layers at 45 degrees beats no shift at all, and fetches 2..=9 heights.
+    let p95 = |r: &Vec<&str>| r[6].parse::<f32>().unwrap();
+    assert!(p95(&rows[1]) < p95(&rows[0]));
+    let fetches: f32 = rows[1][10].parse().unwrap();
+    assert!((2.0..=9.0).contains(&fetches), "fetches {fetches}");
+    assert!(std::fs::read_to_string(dir.join("sweep.svg")).unwrap().contains("<svg"));
+    assert!(std::fs::read_to_string(dir.join("sweep.md")).unwrap().contains(&result.adapter));
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    assert!(scene::camera(90.0).unwrap_err().contains("outside"));
+    assert!(scene::camera(-1.0).is_err());
+    let missing = Surface { source: HeightSource::File("/nonexistent/heights.png".into()), scale: 0.05, bias: 0.0 };
+    assert!(missing.heightfield().is_err());
+}
