@@ -36,6 +36,9 @@ enum Command {
     /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
     /// mapping of one surface at a frontal and a grazing view, labelled.
     Compare(cli::render::CompareArgs),
+    /// Measure every technique's uv error, image error, GPU time and height fetches against the
+    /// CPU ground truth; writes sweep.csv, sweep.md and sweep.svg.
+    Sweep(cli::sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Permutations(args) => Ok(cli::scene::permutations(args)),
         Command::Render(args) => cli::render::run_render(args).map(|()| true),
         Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
+        Command::Sweep(args) => cli::sweep::run(args).map(|_| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

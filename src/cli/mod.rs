@@ -4,5 +4,6 @@
 pub mod compile;
 pub mod lighting;
 pub mod render;
+pub mod sweep;
 pub mod tangents;
 pub mod scene;
