@@ -28,7 +28,6 @@ pub mod compose;
 pub mod emit;
 pub mod material;
 pub mod measure;
-pub mod permutations;
 pub mod plan;
 pub mod render;
 pub mod scene;
@@ -36,7 +35,7 @@ pub mod surface;
 
 use std::path::{Path, PathBuf};
 
-pub use permutations::all_structural_permutations;
+pub use plan::permutations::all_structural_permutations;
 pub use plan::SceneNeeds;
 
 /// Everything that can go wrong between a material file and a module.

@@ -1,4 +1,4 @@
-//! Every structural permutation of `relief::permutations` plans, composes and validates.
+//! Every structural permutation of `relief::plan::permutations` plans, composes and validates.
 
 use std::collections::BTreeSet;
 use std::time::Instant;
@@ -6,7 +6,7 @@ use std::time::Instant;
 #[test]
 fn every_structural_permutation_compiles() {
     let start = Instant::now();
-    let enumeration = relief::permutations::enumerate();
+    let enumeration = relief::plan::permutations::enumerate();
     assert!(!enumeration.rejected.is_empty(), "the enumeration must exercise the rules that reject by design");
     let permutations = relief::all_structural_permutations();
     assert_eq!(permutations.len(), enumeration.accepted.len());

@@ -4,6 +4,8 @@
 //! module; runtime values (scales, colours, shininess) live in [`Plan::params`] and never in the
 //! [`Plan::key`]. Planning never touches the GPU or the file system.
 
+pub mod permutations;
+
 use std::fmt::Write as _;
 
 use crate::material::*;
