@@ -4,7 +4,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 
-use crate::render::{self, Camera, Gpu, Light, PreparedDraw, Projection, TargetFormat, View};
+use crate::render::{self, Camera, Frame, Gpu, GpuImage, Light, PreparedDraw, Projection, TargetFormat, View};
+use crate::scene::{Environment, ScenePlan};
 use crate::surface::mesh::Mesh;
 use crate::surface::{BUILTIN_NAMES, builtin, ensure_tangents, load_gltf};
 use crate::{Compiled, SceneNeeds};
@@ -27,8 +28,13 @@ pub const COMPARE_SET: [(&str, &str, &str); 6] = [
 /// Arguments of `relief render`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct RenderArgs {
-    /// The material file (`.ron`).
-    pub material: PathBuf,
+    /// The material file (`.ron`); give this or `--scene`.
+    pub material: Option<PathBuf>,
+    /// Render a whole scene file instead (`scenes/*.ron`): every object with its own
+    /// permutation, transform and values, the scene's lights, camera and environment.
+    /// `--mesh`, `--view-angle` and `--light` come from the scene and cannot be given.
+    #[arg(long, value_name = "SCENE.ron", conflicts_with_all = ["material", "mesh", "view_angle", "lights"])]
+    pub scene: Option<PathBuf>,
     /// A built-in mesh (quad, cube, sphere, torus, and their `_mirrored` variants) or a
     /// .gltf/.glb file (its primitives, with their node transforms, drawn with this material).
     #[arg(long, default_value = "quad")]
@@ -43,7 +49,7 @@ pub struct RenderArgs {
     /// Image size in pixels.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
-    /// Output PNG (default: the material's file stem with `.png`, in the current folder).
+    /// Output PNG (default: the material's or scene's file stem with `.png`, in the current folder).
     #[arg(short = 'o', long = "output", value_name = "OUT.png")]
     pub output: Option<PathBuf>,
 }
@@ -147,7 +153,7 @@ pub fn framing_camera(mesh: &Mesh, view_deg: f32) -> Camera {
 /// Draws one compiled material on `mesh` into an 8-bit image.
 pub fn render_image(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, camera: Camera, lights: &[Light], (width, height): (u32, u32)) -> Result<image::RgbaImage, String> {
     let textures = render::material::load_textures(compiled).map_err(|e| e.to_string())?;
-    let view = View { clear: [0.05, 0.05, 0.06, 1.0], ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8) };
+    let view = View { clear: CLEAR, ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8) };
     let draw = PreparedDraw::new(compiled, &textures, mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
     let frame = render::render(gpu, &draw.spec(compiled, &view)).map_err(|e| e.to_string())?;
     Ok(frame.to_rgba8_image())
@@ -165,14 +171,20 @@ fn needs(lights: &[Light]) -> SceneNeeds {
 
 /// Runs `relief render`.
 pub fn run_render(args: &RenderArgs) -> Result<(), String> {
+    let material = match (&args.material, &args.scene) {
+        (Some(material), None) => material,
+        (None, Some(scene)) => return run_render_scene(scene, args),
+        (Some(_), Some(_)) => return Err("give either MATERIAL or --scene SCENE.ron, not both".into()),
+        (None, None) => return Err("nothing to render: give a MATERIAL file or --scene SCENE.ron".into()),
+    };
     let lights = default_lights(&args.lights);
-    let compiled = crate::compile_file(&args.material, needs(&lights)).map_err(|e| e.to_string())?;
+    let compiled = crate::compile_file(material, needs(&lights)).map_err(|e| e.to_string())?;
     let mesh = load_mesh(&args.mesh)?;
     let gpu = gpu()?;
-    eprintln!("rendering {} ({}) on {} at {} degrees, {}x{}", args.material.display(), compiled.key(), args.mesh, args.view_angle, args.size.0, args.size.1);
+    eprintln!("rendering {} ({}) on {} at {} degrees, {}x{}", material.display(), compiled.key(), args.mesh, args.view_angle, args.size.0, args.size.1);
     let image = render_image(gpu, &compiled, &mesh, framing_camera(&mesh, args.view_angle), &lights, args.size)?;
     let output = args.output.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("{}.png", args.material.file_stem().map_or("material".into(), |s| s.to_string_lossy())))
+        PathBuf::from(format!("{}.png", material.file_stem().map_or("material".into(), |s| s.to_string_lossy())))
     });
     image.save(&output).map_err(|e| format!("cannot write {}: {e}", output.display()))?;
     eprintln!("wrote {}", output.display());
@@ -224,5 +236,93 @@ pub fn run_compare(args: &CompareArgs) -> Result<(), String> {
     let image = compare_grid(gpu, &materials, &args.views, &lights, args.cell.max(8))?;
     image.save(&args.output).map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     eprintln!("wrote {} ({}x{})", args.output.display(), image.width(), image.height());
+    Ok(())
+}
+
+/// Background of scene renders and of `relief render`.
+const CLEAR: [f64; 4] = [0.05, 0.05, 0.06, 1.0];
+
+/// The renderer's camera for a scene camera: perspective, Y up.
+pub fn scene_camera(camera: &crate::scene::Camera) -> Camera {
+    let eye = Vec3::from(camera.position);
+    let target = Vec3::from(camera.target);
+    // Y up, unless the camera looks straight up or down.
+    let up = if (target - eye).normalize_or_zero().cross(Vec3::Y).length_squared() < 1e-6 { Vec3::NEG_Z } else { Vec3::Y };
+    Camera { eye, target, up, projection: Projection::Perspective { fov_y_deg: camera.fov } }
+}
+
+/// The scene's lights, in scene order (the module's light array takes them in that order).
+pub fn scene_lights(plan: &ScenePlan) -> Vec<Light> {
+    plan.lights
+        .iter()
+        .map(|l| Light { position: glam::Vec4::from_array(l.position), color: Vec3::new(l.color[0], l.color[1], l.color[2]) })
+        .collect()
+}
+
+/// The environment cube map: a built-in sky, or a PNG of six square faces stacked top to
+/// bottom (+X, -X, +Y, -Y, +Z, -Z) relative to the scene file.
+pub fn scene_environment(plan: &ScenePlan, base_dir: &Path) -> Result<Option<GpuImage>, String> {
+    match &plan.environment {
+        None => Ok(None),
+        Some(Environment::Sky(sky)) => Ok(Some(render::sky_cube(*sky, render::sky::SKY_FACE_SIZE))),
+        Some(Environment::CubeMap(file)) => {
+            let path = base_dir.join(file);
+            let texture = crate::surface::texture::load_png(&path).map_err(|e| e.to_string())?;
+            if texture.height != 6 * texture.width {
+                return Err(format!("{}: a cube map is six square faces stacked vertically (W x 6W), got {}x{}", path.display(), texture.width, texture.height));
+            }
+            let mut image = render::material::gpu_image(&texture);
+            image.height = texture.width;
+            Ok(Some(image))
+        }
+    }
+}
+
+/// Renders the objects `only` (all when `None`) of a planned scene through the scene's camera,
+/// lights and environment, into one target with one depth buffer. Meshes and environment
+/// files are relative to `base_dir` (the scene's folder).
+pub fn render_scene(gpu: &Gpu, plan: &ScenePlan, base_dir: &Path, (width, height): (u32, u32), format: TargetFormat, only: Option<&[usize]>) -> Result<Frame, String> {
+    let view = View {
+        clear: CLEAR,
+        environment: scene_environment(plan, base_dir)?,
+        ..View::new(scene_camera(&plan.camera), scene_lights(plan), width, height, format)
+    };
+    let mut draws = Vec::new();
+    for (i, object) in plan.objects.iter().enumerate() {
+        if only.is_some_and(|only| !only.contains(&i)) {
+            continue;
+        }
+        let mesh_name = if builtin(&object.mesh).is_some() { object.mesh.clone() } else { base_dir.join(&object.mesh).display().to_string() };
+        let mesh = load_mesh(&mesh_name).map_err(|e| format!("object {}: {e}", object.name))?;
+        let compiled = &plan.permutations[object.permutation].1;
+        let textures = render::material::load_slot_textures(&object.textures, &object.material_dir).map_err(|e| format!("object {}: {e}", object.name))?;
+        let params = (!object.params_bytes.is_empty()).then(|| object.params_bytes.clone());
+        let draw = PreparedDraw::new(compiled, &textures, &mesh, object.transform, &view, params).map_err(|e| format!("object {}: {e}", object.name))?;
+        draws.push((draw, compiled));
+    }
+    if draws.is_empty() {
+        return Err("no object to draw".into());
+    }
+    let specs: Vec<_> = draws.iter().map(|(draw, compiled)| draw.spec(compiled, &view)).collect();
+    render::render_all(gpu, &specs).map_err(|e| e.to_string())
+}
+
+fn run_render_scene(path: &Path, args: &RenderArgs) -> Result<(), String> {
+    let scene = crate::scene::load_scene(path).map_err(|e| crate::cli::compile::report(&e))?;
+    let plan = crate::scene::plan_scene(&scene).map_err(|e| crate::cli::compile::report(&e))?;
+    let gpu = gpu()?;
+    eprintln!(
+        "rendering scene {}: {} objects, {} permutations, {} lights, {}x{}",
+        plan.name,
+        plan.objects.len(),
+        plan.permutations.len(),
+        plan.lights.len(),
+        args.size.0,
+        args.size.1
+    );
+    let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, TargetFormat::Rgba8, None)?;
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", path.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
+    frame.save_png(&output).map_err(|e| format!("cannot write {}: {e}", output.display()))?;
+    eprintln!("wrote {}", output.display());
     Ok(())
 }

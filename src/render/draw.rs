@@ -90,14 +90,49 @@ pub fn render(gpu: &Gpu, spec: &DrawSpec) -> Result<Frame, RenderError> {
     })
 }
 
+/// Draws several specs into one colour target and one shared depth buffer, in order, and reads
+/// the colour back: a whole scene, one spec per object, each with its own module.
+///
+/// Every spec must have the same format and size. The first pass clears colour (to the first
+/// spec's `clear`) and depth; later passes load both, so depth testing works across objects.
+pub fn render_all(gpu: &Gpu, specs: &[DrawSpec]) -> Result<Frame, RenderError> {
+    let first = specs.first().ok_or_else(|| RenderError::InvalidSpec("render_all needs at least one draw".into()))?;
+    if let Some((i, spec)) = specs.iter().enumerate().find(|(_, s)| (s.format, s.width, s.height) != (first.format, first.width, first.height)) {
+        return Err(RenderError::InvalidSpec(format!(
+            "draw {i} renders into {:?} {}x{}, draw 0 into {:?} {}x{}: one target holds them all",
+            spec.format, spec.width, spec.height, first.format, first.width, first.height
+        )));
+    }
+    let (targets, commands, readback) = gpu.capture(|| {
+        let first_prepared = prepare(gpu, first)?;
+        let rest = specs[1..].iter().map(|spec| prepare_pass(gpu, spec)).collect::<Result<Vec<_>, _>>()?;
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief draws") });
+        first_prepared.encode_pass(&mut encoder, first.clear, None);
+        for pass in &rest {
+            pass.record(&mut encoder, &first_prepared.targets, None, None);
+        }
+        let readback = first_prepared.targets.encode_readback(gpu, &mut encoder);
+        Ok((first_prepared.targets, encoder.finish(), readback))
+    })?;
+    gpu.capture(|| {
+        gpu.queue.submit([commands]);
+        targets.finish_readback(gpu, &readback)
+    })
+}
+
 /// The GPU objects of a [`DrawSpec`], ready to record passes with.
 pub(crate) struct Prepared {
+    pass: PreparedPass,
+    pub targets: Targets,
+}
+
+/// A spec's pipeline and buffers, without targets: several draw into one target.
+pub(crate) struct PreparedPass {
     pipeline: wgpu::RenderPipeline,
     bind_groups: Vec<wgpu::BindGroup>,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
-    pub targets: Targets,
 }
 
 impl Prepared {
@@ -108,22 +143,39 @@ impl Prepared {
         clear: [f64; 4],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let [r, g, b, a] = clear;
+        self.pass.record(encoder, &self.targets, Some(clear), timestamp_writes);
+    }
+}
+
+impl PreparedPass {
+    /// Records one pass into `targets`: clears colour to `clear` and depth to 1 when `clear` is
+    /// given, otherwise loads both (a later object of a scene).
+    fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        clear: Option<[f64; 4]>,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let (color_load, depth_load) = match clear {
+            Some([r, g, b, a]) => (wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }), wgpu::LoadOp::Clear(1.0)),
+            None => (wgpu::LoadOp::Load, wgpu::LoadOp::Load),
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("relief pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.targets.color_view,
+                view: &targets.color_view,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    load: color_load,
                     store: wgpu::StoreOp::Store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.targets.depth_view,
+                view: &targets.depth_view,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: depth_load,
                     store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,
@@ -145,6 +197,12 @@ impl Prepared {
 /// Builds the pipeline and resources of `spec`. Call inside [`Gpu::capture`]: wgpu reports
 /// most mistakes as errors on the device, not as return values.
 pub(crate) fn prepare(gpu: &Gpu, spec: &DrawSpec) -> Result<Prepared, RenderError> {
+    let pass = prepare_pass(gpu, spec)?;
+    Ok(Prepared { pass, targets: Targets::new(gpu, spec.format, spec.width, spec.height) })
+}
+
+/// [`prepare`] without the targets.
+fn prepare_pass(gpu: &Gpu, spec: &DrawSpec) -> Result<PreparedPass, RenderError> {
     check_spec(spec)?;
     if spec.format == TargetFormat::Rgba32Float && !gpu.float32_target {
         return Err(RenderError::UnsupportedTarget {
@@ -234,13 +292,12 @@ pub(crate) fn prepare(gpu: &Gpu, spec: &DrawSpec) -> Result<Prepared, RenderErro
         contents: bytemuck::cast_slice(spec.indices),
         usage: wgpu::BufferUsages::INDEX,
     });
-    Ok(Prepared {
+    Ok(PreparedPass {
         pipeline,
         bind_groups,
         vertices,
         indices,
         index_count: spec.indices.len() as u32,
-        targets: Targets::new(gpu, spec.format, spec.width, spec.height),
     })
 }
 

@@ -102,15 +102,18 @@ impl View {
 
 /// Loads or generates the image of each of a module's texture slots, in binding order.
 pub fn load_textures(compiled: &Compiled) -> Result<Vec<Texture>, RenderError> {
-    compiled
-        .plan
-        .textures
+    load_slot_textures(&compiled.plan.textures, &compiled.base_dir)
+}
+
+/// Loads or generates the image of each slot; files are relative to `base_dir`.
+pub fn load_slot_textures(slots: &[crate::plan::TextureSlot], base_dir: &std::path::Path) -> Result<Vec<Texture>, RenderError> {
+    slots
         .iter()
         .map(|slot| match &slot.source {
             TextureSource::Procedural(p) => {
                 Ok(procedural::generate(p.pattern, p.output, p.size.unwrap_or(procedural::DEFAULT_SIZE)))
             }
-            TextureSource::File(file) => load_png(&compiled.base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string())),
+            TextureSource::File(file) => load_png(&base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string())),
         })
         .collect()
 }

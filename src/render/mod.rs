@@ -21,16 +21,19 @@ pub mod label;
 pub mod reference;
 mod target;
 mod texture;
+pub mod sky;
 mod timing;
 
 pub use compare::{ImageDiff, Tolerance, check_against_reference, diff, difference_image, rmse};
 pub use draw::{
     Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render,
+    render_all,
 };
 pub use gpu::{BACKEND_ENV, Gpu, shared};
 pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
 pub use label::{draw_text, grid};
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
+pub use sky::sky_cube;
 pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};
 pub use timing::{median, time_draws};
 

@@ -22,6 +22,11 @@ pub struct ObjectInstance {
     pub permutation: usize,
     /// The `MaterialParams` uniform: this object's material values with its overrides applied.
     pub params_bytes: Vec<u8>,
+    /// This object's images for the permutation's texture slots (same bindings and roles):
+    /// objects sharing a key may still use different images.
+    pub textures: Vec<crate::plan::TextureSlot>,
+    /// The folder this object's texture files are relative to (its material's).
+    pub material_dir: std::path::PathBuf,
 }
 
 /// A light as the `Frame` uniform's `Light` holds it (ARCHITECTURE.md, "Bind groups").
@@ -80,7 +85,10 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         let index = match permutations.iter().position(|(k, _)| *k == key) {
             Some(index) => index,
             None => {
-                permutations.push((key.clone(), crate::compile_plan(plan.clone())?));
+                let mut compiled = crate::compile_plan(plan.clone())?;
+                // Texture files are relative to the material, not to the scene or the cwd.
+                compiled.base_dir = checked.base_dir.clone();
+                permutations.push((key.clone(), compiled));
                 members.push(Vec::new());
                 permutations.len() - 1
             }
@@ -98,6 +106,8 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             transform: model_matrix(&object.transform),
             permutation: index,
             params_bytes,
+            textures: plan.textures.clone(),
+            material_dir: checked.base_dir.clone(),
         });
     }
     let features = permutations
