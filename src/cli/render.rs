@@ -240,7 +240,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<(), String> {
 }
 
 /// Background of scene renders and of `relief render`.
-const CLEAR: [f64; 4] = [0.05, 0.05, 0.06, 1.0];
+pub const CLEAR: [f64; 4] = [0.05, 0.05, 0.06, 1.0];
 
 /// The renderer's camera for a scene camera: perspective, Y up.
 pub fn scene_camera(camera: &crate::scene::Camera) -> Camera {
