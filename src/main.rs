@@ -26,12 +26,16 @@ enum Command {
     Tangents(cli::tangents::TangentsArgs),
     /// Measure GPU frame time of tangent- versus world-space lighting for 1 to 16 lights.
     LightingCost(cli::lighting::LightingCostArgs),
+    /// Measure GPU frame time of each material's minimal module against the uber shader
+    /// switched to the same technique.
+    PermutationCost(cli::permutation_cost::PermutationCostArgs),
     /// Build a scene: write only the modules its objects, lights and effects need (KEY.wgsl,
     /// KEY.layout.ron) and manifest.ron mapping each object to its module.
     Build(cli::scene::BuildArgs),
     /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
     Permutations(cli::scene::PermutationsArgs),
-    /// Render one material headless to a PNG (defaults: the quad, 30 degrees, one light, 512x512).
+    /// Render one material headless to a PNG (defaults: the quad, 30 degrees, one light,
+    /// 512x512), or a whole scene with --scene.
     Render(cli::render::RenderArgs),
     /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
     /// mapping of one surface at a frontal and a grazing view, labelled.
@@ -45,6 +49,7 @@ fn main() -> ExitCode {
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
         Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
         Command::LightingCost(args) => cli::lighting::run(args).map(|()| true),
+        Command::PermutationCost(args) => cli::permutation_cost::run(args).map(|()| true),
         Command::Build(args) => cli::scene::build(args),
         Command::Permutations(args) => Ok(cli::scene::permutations(args)),
         Command::Render(args) => cli::render::run_render(args).map(|()| true),

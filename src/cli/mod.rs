@@ -3,6 +3,7 @@
 
 pub mod compile;
 pub mod lighting;
+pub mod permutation_cost;
 pub mod render;
 pub mod tangents;
 pub mod scene;
