@@ -10,9 +10,10 @@ use crate::material::*;
 
 /// Lights up to this count are lit in tangent space by `LightingSpace::Auto` (when there are no
 /// reflections): each light costs one interpolated vector and one 3x3 transform per vertex,
-/// against one transform per pixel for world space. See `docs/lighting-space.md` for the
-/// frame-time measurement behind the value.
-pub const AUTO_TANGENT_SPACE_MAX_LIGHTS: u32 = 2;
+/// against per-pixel TBN and light-vector work for world space. 7 is where `relief
+/// lighting-cost` found tangent space faster on both a sparse and a dense mesh, on lavapipe;
+/// at 8 the dense mesh was slower (`docs/lighting-space.md`). A GPU may put the line lower.
+pub const AUTO_TANGENT_SPACE_MAX_LIGHTS: u32 = 7;
 
 /// What a scene asks of a material beyond the material itself.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
