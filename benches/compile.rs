@@ -27,13 +27,8 @@ fn representative() -> Vec<(String, String)> {
 }
 
 fn files() -> Vec<(String, String)> {
-    let mut files: Vec<_> = std::fs::read_dir("materials")
+    relief::material::ron_files(Path::new("materials"))
         .expect("run from the crate root: materials/ is read")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
-    files
         .into_iter()
         .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&p).unwrap()))
         .collect()
@@ -58,6 +53,16 @@ fn bench(c: &mut Criterion) {
         }
         group.finish();
     }
+    // The whole folder in one go: what `relief compile materials -o out` costs, less the I/O.
+    let all = files();
+    let mut group = c.benchmark_group("all_materials");
+    group.bench_function("wgsl", |b| {
+        b.iter(|| all.iter().map(|(name, source)| relief::compile_str(source, name, base, needs).expect("compiles").wgsl.len()).sum::<usize>())
+    });
+    group.bench_function("spirv", |b| {
+        b.iter(|| all.iter().map(|(name, source)| spirv(&relief::compile_str(source, name, base, needs).expect("compiles")).len()).sum::<usize>())
+    });
+    group.finish();
 }
 
 criterion_group!(benches, bench);
