@@ -7,7 +7,8 @@ use std::path::Path;
 fn rejection(path: &Path) -> relief::material::Diagnostics {
     let source = std::fs::read_to_string(path).unwrap();
     let file = format!("tests/bad/{}", path.file_name().unwrap().to_string_lossy());
-    match relief::material::parse_material(&source, &file, path.parent().unwrap()) {
+    // A relative folder, so that messages naming the folder do not depend on the checkout.
+    match relief::material::parse_material(&source, &file, Path::new("tests/bad")) {
         Ok(_) => panic!("{file} was accepted; every file in tests/bad must be rejected"),
         Err(diagnostics) => diagnostics,
     }
