@@ -186,7 +186,7 @@ pub fn run_render(args: &RenderArgs) -> Result<(), String> {
     let output = args.output.clone().unwrap_or_else(|| {
         PathBuf::from(format!("{}.png", material.file_stem().map_or("material".into(), |s| s.to_string_lossy())))
     });
-    image.save(&output).map_err(|e| format!("cannot write {}: {e}", output.display()))?;
+    save_png(&output, |path| image.save(path))?;
     eprintln!("wrote {}", output.display());
     Ok(())
 }
@@ -234,7 +234,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<(), String> {
     let gpu = gpu()?;
     eprintln!("comparing {} materials at {} views, cells {}x{}", materials.len(), args.views.len(), args.cell, args.cell);
     let image = compare_grid(gpu, &materials, &args.views, &lights, args.cell.max(8))?;
-    image.save(&args.output).map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
+    save_png(&args.output, |path| image.save(path))?;
     eprintln!("wrote {} ({}x{})", args.output.display(), image.width(), image.height());
     Ok(())
 }
@@ -322,7 +322,15 @@ fn run_render_scene(path: &Path, args: &RenderArgs) -> Result<(), String> {
     );
     let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, TargetFormat::Rgba8, None)?;
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", path.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
-    frame.save_png(&output).map_err(|e| format!("cannot write {}: {e}", output.display()))?;
+    save_png(&output, |path| frame.save_png(path))?;
     eprintln!("wrote {}", output.display());
     Ok(())
+}
+
+/// Writes a picture, creating its folder first (`-o out/figures/grid.png` on a fresh checkout).
+fn save_png(path: &Path, write: impl FnOnce(&Path) -> Result<(), image::ImageError>) -> Result<(), String> {
+    if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| format!("cannot create {}: {e}", folder.display()))?;
+    }
+    write(path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
