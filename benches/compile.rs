@@ -12,16 +12,28 @@ use relief::measure::{Output, Surface, Technique, TechniqueConfig, material_sour
 use relief::surface::procedural::Pattern;
 
 fn spirv(compiled: &relief::Compiled) -> Vec<u32> {
-    naga::back::spv::write_vec(&compiled.module, &compiled.info, &naga::back::spv::Options::default(), None)
-        .expect("a validated module writes SPIR-V")
+    naga::back::spv::write_vec(
+        &compiled.module,
+        &compiled.info,
+        &naga::back::spv::Options::default(),
+        None,
+    )
+    .expect("a validated module writes SPIR-V")
 }
 
 fn representative() -> Vec<(String, String)> {
     Technique::ALL
         .iter()
         .map(|&technique| {
-            let config = TechniqueConfig { technique, samples: 32, refine_steps: 5 };
-            (config.label(), material_source(&config, &Surface::pattern(Pattern::Bricks), Output::Shaded))
+            let config = TechniqueConfig {
+                technique,
+                samples: 32,
+                refine_steps: 5,
+            };
+            (
+                config.label(),
+                material_source(&config, &Surface::pattern(Pattern::Bricks), Output::Shaded),
+            )
         })
         .collect()
 }
@@ -30,7 +42,12 @@ fn files() -> Vec<(String, String)> {
     relief::material::ron_files(Path::new("materials"))
         .expect("run from the crate root: materials/ is read")
         .into_iter()
-        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&p).unwrap()))
+        .map(|p| {
+            (
+                p.file_stem().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -41,7 +58,12 @@ fn bench(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("{group_name}/wgsl"));
         for (name, source) in &set {
             group.bench_with_input(BenchmarkId::from_parameter(name), source, |b, source| {
-                b.iter(|| relief::compile_str(source, name, base, needs).expect("compiles").wgsl.len())
+                b.iter(|| {
+                    relief::compile_str(source, name, base, needs)
+                        .expect("compiles")
+                        .wgsl
+                        .len()
+                })
             });
         }
         group.finish();
@@ -57,10 +79,23 @@ fn bench(c: &mut Criterion) {
     let all = files();
     let mut group = c.benchmark_group("all_materials");
     group.bench_function("wgsl", |b| {
-        b.iter(|| all.iter().map(|(name, source)| relief::compile_str(source, name, base, needs).expect("compiles").wgsl.len()).sum::<usize>())
+        b.iter(|| {
+            all.iter()
+                .map(|(name, source)| {
+                    relief::compile_str(source, name, base, needs)
+                        .expect("compiles")
+                        .wgsl
+                        .len()
+                })
+                .sum::<usize>()
+        })
     });
     group.bench_function("spirv", |b| {
-        b.iter(|| all.iter().map(|(name, source)| spirv(&relief::compile_str(source, name, base, needs).expect("compiles")).len()).sum::<usize>())
+        b.iter(|| {
+            all.iter()
+                .map(|(name, source)| spirv(&relief::compile_str(source, name, base, needs).expect("compiles")).len())
+                .sum::<usize>()
+        })
     });
     group.finish();
 }

@@ -11,7 +11,10 @@ fn bench(c: &mut Criterion) {
         let mesh = displaced_grid(n, &field, 0.05, 0.0);
         let mut group = c.benchmark_group(format!("tangents_{label}"));
         group.sample_size(10);
-        for (name, method) in [("lengyel", TangentMethod::Lengyel), ("mikktspace", TangentMethod::MikkTSpace)] {
+        for (name, method) in [
+            ("lengyel", TangentMethod::Lengyel),
+            ("mikktspace", TangentMethod::MikkTSpace),
+        ] {
             group.bench_function(name, |b| b.iter(|| generate_tangents(&mesh, method).unwrap()));
         }
         group.finish();

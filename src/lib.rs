@@ -35,8 +35,8 @@ pub mod surface;
 
 use std::path::{Path, PathBuf};
 
-pub use plan::permutations::all_structural_permutations;
 pub use plan::SceneNeeds;
+pub use plan::permutations::all_structural_permutations;
 
 /// Everything that can go wrong between a material file and a module.
 #[derive(Debug, thiserror::Error)]
@@ -84,14 +84,18 @@ impl Compiled {
     /// Bytes of the `MaterialParams` uniform filled with the material's runtime values (empty
     /// when the module has no such uniform).
     pub fn material_params_bytes(&self) -> Vec<u8> {
-        let Some(block) = self.material_block() else { return Vec::new() };
+        let Some(block) = self.material_block() else {
+            return Vec::new();
+        };
         let mut bytes = vec![0u8; block.size as usize];
         for param in &self.plan.params {
             let values: &[f32] = match &param.value {
                 plan::ParamValue::F32(v) => std::slice::from_ref(v),
                 plan::ParamValue::Vec4(v) => v,
             };
-            block.write(&mut bytes, param.name, values).expect("plan params are the block's fields");
+            block
+                .write(&mut bytes, param.name, values)
+                .expect("plan params are the block's fields");
         }
         bytes
     }
@@ -99,7 +103,10 @@ impl Compiled {
 
 /// Compiles a checked material for a scene's needs.
 pub fn compile_checked(checked: &material::CheckedMaterial, needs: SceneNeeds, file: &str) -> Result<Compiled, Error> {
-    let plan = plan::plan(checked, needs).map_err(|error| Error::Plan { file: file.to_string(), error })?;
+    let plan = plan::plan(checked, needs).map_err(|error| Error::Plan {
+        file: file.to_string(),
+        error,
+    })?;
     let mut compiled = compile_plan(plan)?;
     compiled.base_dir = checked.base_dir.clone();
     Ok(compiled)
@@ -112,7 +119,15 @@ pub fn compile_plan(plan: plan::Plan) -> Result<Compiled, Error> {
     let (module, info) = emit::build_module(&composed, &key).map_err(|e| Error::Internal(e.to_string()))?;
     let wgsl = emit::write_wgsl(&module, &info, &key).map_err(|e| Error::Internal(e.to_string()))?;
     let layout = emit::reflect(&module);
-    Ok(Compiled { plan, composed, module, info, wgsl, layout, base_dir: PathBuf::new() })
+    Ok(Compiled {
+        plan,
+        composed,
+        module,
+        info,
+        wgsl,
+        layout,
+        base_dir: PathBuf::new(),
+    })
 }
 
 /// Parses, checks and compiles material text. `file` names it in errors; texture files are

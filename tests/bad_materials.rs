@@ -44,9 +44,24 @@ fn bad_materials_cover_at_least_fifteen_kinds_of_mistake() {
         for error in rejection(&path).errors {
             kinds.insert(error.kind);
             // The message shape without numbers and names: one per kind of mistake.
-            messages.insert(error.message.split(|c: char| c == '"' || c.is_ascii_digit()).next().unwrap().to_string());
+            messages.insert(
+                error
+                    .message
+                    .split(|c: char| c == '"' || c.is_ascii_digit())
+                    .next()
+                    .unwrap()
+                    .to_string(),
+            );
         }
     }
-    eprintln!("{files} bad files, {} error kinds, {} distinct messages", kinds.len(), messages.len());
-    assert!(files >= 15 && messages.len() >= 15, "{files} files, {} distinct messages", messages.len());
+    eprintln!(
+        "{files} bad files, {} error kinds, {} distinct messages",
+        kinds.len(),
+        messages.len()
+    );
+    assert!(
+        files >= 15 && messages.len() >= 15,
+        "{files} files, {} distinct messages",
+        messages.len()
+    );
 }

@@ -18,7 +18,11 @@ fn check(source: &str) -> Result<relief::Compiled, Error> {
 fn material_errors(result: Result<relief::Compiled, Error>) -> Vec<MaterialError> {
     match result {
         Err(Error::Material(d)) => {
-            assert!(d.render().contains("caps.ron:"), "rendered text names the file: {}", d.render());
+            assert!(
+                d.render().contains("caps.ron:"),
+                "rendered text names the file: {}",
+                d.render()
+            );
             d.errors
         }
         Err(other) => panic!("expected a material error, got {other}"),
@@ -29,7 +33,9 @@ fn material_errors(result: Result<relief::Compiled, Error>) -> Vec<MaterialError
 fn assert_rejected(result: Result<relief::Compiled, Error>, kind: ErrorKind, field: &str, cap: &str) {
     let errors = material_errors(result);
     assert!(
-        errors.iter().any(|e| e.kind == kind && e.field.starts_with(field) && e.message.contains(cap)),
+        errors
+            .iter()
+            .any(|e| e.kind == kind && e.field.starts_with(field) && e.message.contains(cap)),
         "expected {kind:?} on {field} naming {cap}, got {errors:#?}"
     );
 }
@@ -45,15 +51,30 @@ fn relief_source(min: u32, max: u32, steps: u32) -> String {
 fn samples_cap() {
     assert_eq!(MAX_SAMPLES, 256);
     check(&relief_source(1, 256, 5)).expect("256 samples is the cap");
-    assert_rejected(check(&relief_source(1, 257, 5)), ErrorKind::OutOfRange, "samples.max", "256");
-    assert_rejected(check(&relief_source(257, 257, 5)), ErrorKind::OutOfRange, "samples.min", "256");
+    assert_rejected(
+        check(&relief_source(1, 257, 5)),
+        ErrorKind::OutOfRange,
+        "samples.max",
+        "256",
+    );
+    assert_rejected(
+        check(&relief_source(257, 257, 5)),
+        ErrorKind::OutOfRange,
+        "samples.min",
+        "256",
+    );
 }
 
 #[test]
 fn refine_steps_cap() {
     assert_eq!(MAX_REFINE_STEPS, 16);
     check(&relief_source(8, 32, 16)).expect("16 steps is the cap");
-    assert_rejected(check(&relief_source(8, 32, 17)), ErrorKind::OutOfRange, "refine_steps", "16");
+    assert_rejected(
+        check(&relief_source(8, 32, 17)),
+        ErrorKind::OutOfRange,
+        "refine_steps",
+        "16",
+    );
 }
 
 fn plan_error(result: Result<relief::Compiled, Error>, cap: &str) {
@@ -71,23 +92,64 @@ fn plan_error(result: Result<relief::Compiled, Error>, cap: &str) {
 fn lights_cap() {
     assert_eq!(MAX_LIGHTS, 16);
     let world = r#"(mode: TextureOnly, textures: { "a": Procedural(pattern: Bricks, output: Albedo) }, albedo: "a", lighting: (space: World))"#;
-    let compiled = check_in(world, Path::new("."), SceneNeeds { lights: 16, reflections: false }).expect("16 lights is the cap");
+    let compiled = check_in(
+        world,
+        Path::new("."),
+        SceneNeeds {
+            lights: 16,
+            reflections: false,
+        },
+    )
+    .expect("16 lights is the cap");
     assert_eq!(compiled.plan.lights, 16);
-    plan_error(check_in(world, Path::new("."), SceneNeeds { lights: 17, reflections: false }), "16");
+    plan_error(
+        check_in(
+            world,
+            Path::new("."),
+            SceneNeeds {
+                lights: 17,
+                reflections: false,
+            },
+        ),
+        "16",
+    );
 }
 
 #[test]
 fn tangent_space_lights_cap() {
     assert_eq!(MAX_TANGENT_SPACE_LIGHTS, 8);
     let tangent = r#"(mode: NormalMap, textures: { "n": Procedural(pattern: Bricks, output: Normal) }, normal_map: (texture: "n"), lighting: (space: Tangent))"#;
-    let compiled = check_in(tangent, Path::new("."), SceneNeeds { lights: 8, reflections: false }).expect("8 tangent-space lights is the cap");
+    let compiled = check_in(
+        tangent,
+        Path::new("."),
+        SceneNeeds {
+            lights: 8,
+            reflections: false,
+        },
+    )
+    .expect("8 tangent-space lights is the cap");
     assert_eq!(compiled.plan.lighting, LightingSpace::Tangent);
-    plan_error(check_in(tangent, Path::new("."), SceneNeeds { lights: 9, reflections: false }), "8");
+    plan_error(
+        check_in(
+            tangent,
+            Path::new("."),
+            SceneNeeds {
+                lights: 9,
+                reflections: false,
+            },
+        ),
+        "8",
+    );
 }
 
 fn textures_source(count: usize) -> String {
-    let textures: Vec<String> = (0..count).map(|i| format!(r#""t{i}": Procedural(pattern: Bricks, output: Albedo)"#)).collect();
-    format!(r#"(mode: TextureOnly, textures: {{ {} }}, albedo: "t0")"#, textures.join(", "))
+    let textures: Vec<String> = (0..count)
+        .map(|i| format!(r#""t{i}": Procedural(pattern: Bricks, output: Albedo)"#))
+        .collect();
+    format!(
+        r#"(mode: TextureOnly, textures: {{ {} }}, albedo: "t0")"#,
+        textures.join(", ")
+    )
 }
 
 #[test]
@@ -101,15 +163,27 @@ fn textures_per_material_cap() {
 }
 
 fn procedural_size(size: u32) -> String {
-    format!(r#"(mode: TextureOnly, textures: {{ "a": Procedural(pattern: Bricks, output: Albedo, size: {size}) }}, albedo: "a")"#)
+    format!(
+        r#"(mode: TextureOnly, textures: {{ "a": Procedural(pattern: Bricks, output: Albedo, size: {size}) }}, albedo: "a")"#
+    )
 }
 
 #[test]
 fn procedural_texture_size_cap() {
     assert_eq!(MAX_TEXTURE_SIZE, 4096);
     check(&procedural_size(4096)).expect("4096 is the cap");
-    assert_rejected(check(&procedural_size(4097)), ErrorKind::TooLarge, "textures.\"a\"", "4096");
-    assert_rejected(check(&procedural_size(0)), ErrorKind::OutOfRange, "textures.\"a\"", "4096");
+    assert_rejected(
+        check(&procedural_size(4097)),
+        ErrorKind::TooLarge,
+        "textures.\"a\"",
+        "4096",
+    );
+    assert_rejected(
+        check(&procedural_size(0)),
+        ErrorKind::OutOfRange,
+        "textures.\"a\"",
+        "4096",
+    );
 }
 
 #[test]
@@ -127,14 +201,19 @@ fn png_texture_size_cap() {
     at_cap.expect("a 4096-texel edge is the cap");
     let errors = material_errors(over);
     assert!(
-        errors.iter().any(|e| e.kind == ErrorKind::TooLarge && e.message.contains("4096") && e.message.contains("over_cap.png") && e.message.contains("1x4097")),
+        errors.iter().any(|e| e.kind == ErrorKind::TooLarge
+            && e.message.contains("4096")
+            && e.message.contains("over_cap.png")
+            && e.message.contains("1x4097")),
         "{errors:#?}"
     );
 }
 
 /// A valid material padded with a comment to exactly `bytes` bytes.
 fn padded(bytes: usize) -> String {
-    let mut source = String::from(r#"(mode: TextureOnly, textures: { "a": Procedural(pattern: Bricks, output: Albedo) }, albedo: "a")"#);
+    let mut source = String::from(
+        r#"(mode: TextureOnly, textures: { "a": Procedural(pattern: Bricks, output: Albedo) }, albedo: "a")"#,
+    );
     source.push_str("\n//");
     while source.len() < bytes {
         source.push('x');
@@ -158,13 +237,18 @@ fn material_size_cap() {
     let _ = std::fs::remove_dir_all(&dir);
     at_cap.expect("a 64 KiB file is the cap");
     match over {
-        Err(e @ Error::Io { .. }) => assert!(e.to_string().contains("65536") && e.to_string().contains("over_cap.ron"), "{e}"),
+        Err(e @ Error::Io { .. }) => assert!(
+            e.to_string().contains("65536") && e.to_string().contains("over_cap.ron"),
+            "{e}"
+        ),
         other => panic!("expected an I/O error naming the cap, got {other:?}"),
     }
 }
 
 fn height_source(scale: f32, bias: f32) -> String {
-    format!(r#"(mode: Parallax, textures: {{ "h": Procedural(pattern: Bumps, output: Height) }}, height: (source: Texture(texture: "h"), scale: {scale:?}, bias: {bias:?}))"#)
+    format!(
+        r#"(mode: Parallax, textures: {{ "h": Procedural(pattern: Bumps, output: Height) }}, height: (source: Texture(texture: "h"), scale: {scale:?}, bias: {bias:?}))"#
+    )
 }
 
 #[test]
@@ -173,16 +257,45 @@ fn height_scale_and_bias_bounds() {
     let above = f32::from_bits(1.0f32.to_bits() + 1);
     check(&height_source(1.0, 1.0)).expect("scale and bias at the cap");
     check(&height_source(0.0, -1.0)).expect("scale 0 and bias -1 at the bounds");
-    assert_rejected(check(&height_source(above, 0.0)), ErrorKind::OutOfRange, "height.scale", "[0, 1]");
-    assert_rejected(check(&height_source(-0.01, 0.0)), ErrorKind::OutOfRange, "height.scale", "[0, 1]");
-    assert_rejected(check(&height_source(0.05, above)), ErrorKind::OutOfRange, "height.bias", "[-1, 1]");
-    assert_rejected(check(&height_source(0.05, -above)), ErrorKind::OutOfRange, "height.bias", "[-1, 1]");
+    assert_rejected(
+        check(&height_source(above, 0.0)),
+        ErrorKind::OutOfRange,
+        "height.scale",
+        "[0, 1]",
+    );
+    assert_rejected(
+        check(&height_source(-0.01, 0.0)),
+        ErrorKind::OutOfRange,
+        "height.scale",
+        "[0, 1]",
+    );
+    assert_rejected(
+        check(&height_source(0.05, above)),
+        ErrorKind::OutOfRange,
+        "height.bias",
+        "[-1, 1]",
+    );
+    assert_rejected(
+        check(&height_source(0.05, -above)),
+        ErrorKind::OutOfRange,
+        "height.bias",
+        "[-1, 1]",
+    );
 }
 
 #[test]
 fn shininess_cap() {
     assert_eq!(MAX_SHININESS, 4096.0);
-    let source = |s: f32| format!(r#"(mode: TextureOnly, textures: {{ "a": Procedural(pattern: Bricks, output: Albedo) }}, albedo: "a", lighting: (shininess: {s:?}))"#);
+    let source = |s: f32| {
+        format!(
+            r#"(mode: TextureOnly, textures: {{ "a": Procedural(pattern: Bricks, output: Albedo) }}, albedo: "a", lighting: (shininess: {s:?}))"#
+        )
+    };
     check(&source(4096.0)).expect("4096 is the cap");
-    assert_rejected(check(&source(4097.0)), ErrorKind::OutOfRange, "lighting.shininess", "4096");
+    assert_rejected(
+        check(&source(4097.0)),
+        ErrorKind::OutOfRange,
+        "lighting.shininess",
+        "4096",
+    );
 }

@@ -3,7 +3,10 @@
 use std::process::Command;
 
 fn relief(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_relief")).args(args).output().expect("relief runs")
+    Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(args)
+        .output()
+        .expect("relief runs")
 }
 
 fn scratch(name: &str) -> std::path::PathBuf {
@@ -15,7 +18,13 @@ fn scratch(name: &str) -> std::path::PathBuf {
 #[test]
 fn compile_writes_wgsl_and_layout_for_each_material() {
     let out = scratch("cli-compile");
-    let output = relief(&["compile", "materials/normal_map.ron", "materials/steep.ron", "-o", out.to_str().unwrap()]);
+    let output = relief(&[
+        "compile",
+        "materials/normal_map.ron",
+        "materials/steep.ron",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     for name in ["normal_map", "steep"] {
         let wgsl = std::fs::read_to_string(out.join(format!("{name}.wgsl"))).unwrap();
@@ -28,20 +37,37 @@ fn compile_writes_wgsl_and_layout_for_each_material() {
 #[test]
 fn compile_can_write_json_layouts() {
     let out = scratch("cli-json");
-    let output = relief(&["compile", "materials/parallax.ron", "-o", out.to_str().unwrap(), "--layout-format", "json"]);
+    let output = relief(&[
+        "compile",
+        "materials/parallax.ron",
+        "-o",
+        out.to_str().unwrap(),
+        "--layout-format",
+        "json",
+    ]);
     assert!(output.status.success());
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("parallax.layout.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("parallax.layout.json")).unwrap()).unwrap();
     assert_eq!(json["name"], "parallax");
 }
 
 #[test]
 fn bad_material_exits_1_with_position_and_good_ones_still_compile() {
     let out = scratch("cli-bad");
-    let output = relief(&["compile", "tests/bad/min_above_max.ron", "materials/texture_only.ron", "-o", out.to_str().unwrap()]);
+    let output = relief(&[
+        "compile",
+        "tests/bad/min_above_max.ron",
+        "materials/texture_only.ron",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("tests/bad/min_above_max.ron:5:15"), "{stderr}");
-    assert!(out.join("texture_only.wgsl").exists(), "one bad material does not stop the others");
+    assert!(
+        out.join("texture_only.wgsl").exists(),
+        "one bad material does not stop the others"
+    );
 }
 
 #[test]

@@ -27,14 +27,26 @@ const PERTURBED_CASES: u32 = 4_000;
 /// What one input did: `ok` or the first error kind.
 fn outcome(source: &str) -> Result<String, String> {
     let start = Instant::now();
-    let result = catch_unwind(AssertUnwindSafe(|| relief::compile_str(source, FILE, Path::new("materials"), Default::default())))
-        .map_err(|panic| format!("panicked: {}", panic.downcast_ref::<String>().cloned().or(panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default()))?;
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        relief::compile_str(source, FILE, Path::new("materials"), Default::default())
+    }))
+    .map_err(|panic| {
+        format!(
+            "panicked: {}",
+            panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or(panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default()
+        )
+    })?;
     if start.elapsed() > CASE_LIMIT {
         return Err(format!("took {:?}", start.elapsed()));
     }
     match result {
         Ok(compiled) => {
-            let module = naga::front::wgsl::parse_str(&compiled.wgsl).map_err(|e| format!("accepted, but its WGSL does not re-parse: {e}"))?;
+            let module = naga::front::wgsl::parse_str(&compiled.wgsl)
+                .map_err(|e| format!("accepted, but its WGSL does not re-parse: {e}"))?;
             relief::emit::validate(&module).map_err(|e| format!("accepted, but its WGSL does not re-validate: {e}"))?;
             Ok("ok".into())
         }
@@ -45,7 +57,11 @@ fn outcome(source: &str) -> Result<String, String> {
             let text = d.render();
             for e in &d.errors {
                 if e.span.start > e.span.end || e.span.end > source.len() {
-                    return Err(format!("span {:?} outside the source ({} bytes): {e:?}", e.span, source.len()));
+                    return Err(format!(
+                        "span {:?} outside the source ({} bytes): {e:?}",
+                        e.span,
+                        source.len()
+                    ));
                 }
                 if e.kind != ErrorKind::Syntax && e.field.is_empty() && e.kind != ErrorKind::TooLarge {
                     return Err(format!("{:?} error without a field name: {e:?}", e.kind));
@@ -66,7 +82,10 @@ struct Tally {
     kinds: BTreeMap<String, usize>,
 }
 
-static TALLY: Mutex<Tally> = Mutex::new(Tally { cases: 0, kinds: BTreeMap::new() });
+static TALLY: Mutex<Tally> = Mutex::new(Tally {
+    cases: 0,
+    kinds: BTreeMap::new(),
+});
 
 fn record(source: &str) -> Result<(), TestCaseError> {
     match outcome(source) {
@@ -81,12 +100,21 @@ fn record(source: &str) -> Result<(), TestCaseError> {
 }
 
 fn runner(cases: u32) -> TestRunner {
-    TestRunner::new(Config { cases, failure_persistence: None, ..Config::default() })
+    TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    })
 }
 
 fn print_tally(what: &str, start: Instant) {
     let t = TALLY.lock().unwrap_or_else(|e| e.into_inner());
-    println!("{what}: {} cases so far in this binary, {:.1?}; outcomes: {:?}", t.cases, start.elapsed(), t.kinds);
+    println!(
+        "{what}: {} cases so far in this binary, {:.1?}; outcomes: {:?}",
+        t.cases,
+        start.elapsed(),
+        t.kinds
+    );
 }
 
 fn examples() -> Vec<String> {
@@ -94,11 +122,54 @@ fn examples() -> Vec<String> {
     paths.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect()
 }
 
-const EXTREMES: [&str; 9] = ["0", "-1", "1e30", "NaN", "257", "4294967296", "-0.0", "inf", "1.0000001"];
+const EXTREMES: [&str; 9] = [
+    "0",
+    "-1",
+    "1e30",
+    "NaN",
+    "257",
+    "4294967296",
+    "-0.0",
+    "inf",
+    "1.0000001",
+];
 const WORDS: [&str; 36] = [
-    "mode", "textures", "albedo", "height", "normal_map", "offset_map", "shading_normal", "samples", "refine_steps", "lighting",
-    "debug", "Relief", "Steep", "NormalMap", "TextureOnly", "Texture", "Constant", "File", "Procedural", "Some", "None", "R", "A",
-    "Tangent", "World", "Object", "Depth", "Uv", "Samples", "min", "max", "space", "channel", "true", "scale", "bias",
+    "mode",
+    "textures",
+    "albedo",
+    "height",
+    "normal_map",
+    "offset_map",
+    "shading_normal",
+    "samples",
+    "refine_steps",
+    "lighting",
+    "debug",
+    "Relief",
+    "Steep",
+    "NormalMap",
+    "TextureOnly",
+    "Texture",
+    "Constant",
+    "File",
+    "Procedural",
+    "Some",
+    "None",
+    "R",
+    "A",
+    "Tangent",
+    "World",
+    "Object",
+    "Depth",
+    "Uv",
+    "Samples",
+    "min",
+    "max",
+    "space",
+    "channel",
+    "true",
+    "scale",
+    "bias",
 ];
 
 #[derive(Clone, Debug)]
@@ -163,14 +234,22 @@ fn apply(text: &mut Vec<u8>, m: &Mutation) {
         Mutation::Swap(..) => {}
         Mutation::Truncate(p) => text.truncate(p % len),
         Mutation::Number(n, e) => {
-            let numbers = tokens(text, |c| c.is_ascii_digit(), |c| c.is_ascii_digit() || c == b'.' || c == b'e');
+            let numbers = tokens(
+                text,
+                |c| c.is_ascii_digit(),
+                |c| c.is_ascii_digit() || c == b'.' || c == b'e',
+            );
             if !numbers.is_empty() {
                 let (s, t) = numbers[n % numbers.len()];
                 text.splice(s..t, EXTREMES[e].bytes());
             }
         }
         Mutation::Word(n, w) => {
-            let words = tokens(text, |c| c.is_ascii_alphabetic(), |c| c.is_ascii_alphanumeric() || c == b'_');
+            let words = tokens(
+                text,
+                |c| c.is_ascii_alphabetic(),
+                |c| c.is_ascii_alphanumeric() || c == b'_',
+            );
             if !words.is_empty() {
                 let (s, t) = words[n % words.len()];
                 text.splice(s..t, WORDS[w].bytes());
@@ -184,20 +263,38 @@ fn mutated_example_texts() {
     let sources = examples();
     let n = sources.len();
     runner(TEXT_CASES)
-        .run(&(0..n, prop::collection::vec(mutation(), 1..5)), |(index, mutations)| {
-            let mut bytes = sources[index].clone().into_bytes();
-            for m in &mutations {
-                apply(&mut bytes, m);
-            }
-            record(&String::from_utf8_lossy(&bytes))
-        })
+        .run(
+            &(0..n, prop::collection::vec(mutation(), 1..5)),
+            |(index, mutations)| {
+                let mut bytes = sources[index].clone().into_bytes();
+                for m in &mutations {
+                    apply(&mut bytes, m);
+                }
+                record(&String::from_utf8_lossy(&bytes))
+            },
+        )
         .unwrap();
     print_tally("mutated example texts", start);
 }
 
 fn float() -> impl Strategy<Value = f32> {
     prop_oneof![
-        prop::sample::select(vec![0.0f32, -1.0, 0.05, 0.5, 1.0, 1.0000001, 16.0, 64.0, 4096.0, 4097.0, 1e30, f32::NAN, f32::INFINITY, -0.0]),
+        prop::sample::select(vec![
+            0.0f32,
+            -1.0,
+            0.05,
+            0.5,
+            1.0,
+            1.0000001,
+            16.0,
+            64.0,
+            4096.0,
+            4097.0,
+            1e30,
+            f32::NAN,
+            f32::INFINITY,
+            -0.0
+        ]),
         -2.0f32..2.0,
     ]
 }
@@ -231,21 +328,46 @@ fn texture() -> impl Strategy<Value = TextureSource> {
 fn material() -> impl Strategy<Value = Material> {
     let channel = prop::sample::select(vec![Channel::R, Channel::G, Channel::B, Channel::A]);
     let height = (
-        prop_oneof![(name(), channel).prop_map(|(texture, channel)| HeightSource::Texture(TextureChannel { texture, channel })), float().prop_map(HeightSource::Constant)],
+        prop_oneof![
+            (name(), channel).prop_map(|(texture, channel)| HeightSource::Texture(TextureChannel { texture, channel })),
+            float().prop_map(HeightSource::Constant)
+        ],
         prop::sample::select(vec![HeightMapKind::Height, HeightMapKind::Depth]),
         float(),
         float(),
     )
-        .prop_map(|(source, kind, scale, bias)| HeightInput { source, kind, scale, bias });
+        .prop_map(|(source, kind, scale, bias)| HeightInput {
+            source,
+            kind,
+            scale,
+            bias,
+        });
     let normal_map = (
         name(),
         prop::sample::select(vec![NormalSpace::Tangent, NormalSpace::Object, NormalSpace::World]),
         prop::sample::select(vec![NormalFormat::Rgb, NormalFormat::Rg]),
         prop::sample::select(vec![GreenAxis::Up, GreenAxis::Down]),
     )
-        .prop_map(|(texture, space, format, green)| NormalMapInput { texture, space, format, green });
-    let lighting = (prop::sample::select(vec![LightingSpace::Tangent, LightingSpace::World, LightingSpace::Auto]), float(), float(), float(), float())
-        .prop_map(|(space, ambient, specular, shininess, reflectivity)| Lighting { space, ambient, specular, shininess, reflectivity });
+        .prop_map(|(texture, space, format, green)| NormalMapInput {
+            texture,
+            space,
+            format,
+            green,
+        });
+    let lighting = (
+        prop::sample::select(vec![LightingSpace::Tangent, LightingSpace::World, LightingSpace::Auto]),
+        float(),
+        float(),
+        float(),
+        float(),
+    )
+        .prop_map(|(space, ambient, specular, shininess, reflectivity)| Lighting {
+            space,
+            ambient,
+            specular,
+            shininess,
+            reflectivity,
+        });
     (
         (
             prop::option::of(prop::sample::select(vec!["ok", "", "../up", "a b"]).prop_map(String::from)),
@@ -258,28 +380,41 @@ fn material() -> impl Strategy<Value = Material> {
         ),
         (
             prop::option::of((name(), float()).prop_map(|(texture, strength)| OffsetMapInput { texture, strength })),
-            prop::option::of(prop::sample::select(vec![ShadingNormal::NormalMap, ShadingNormal::FromHeight, ShadingNormal::Geometric])),
+            prop::option::of(prop::sample::select(vec![
+                ShadingNormal::NormalMap,
+                ShadingNormal::FromHeight,
+                ShadingNormal::Geometric,
+            ])),
             prop::option::of((count(), count()).prop_map(|(min, max)| Samples { min, max })),
             prop::option::of(count()),
             lighting,
-            prop::option::of(prop::sample::select(vec![DebugOutput::Uv, DebugOutput::Normal, DebugOutput::Samples])),
+            prop::option::of(prop::sample::select(vec![
+                DebugOutput::Uv,
+                DebugOutput::Normal,
+                DebugOutput::Samples,
+            ])),
         ),
     )
-        .prop_map(|((name, mode, textures, albedo, base_color, height, normal_map), (offset_map, shading_normal, samples, refine_steps, lighting, debug))| Material {
-            name,
-            mode,
-            textures,
-            albedo,
-            base_color,
-            height,
-            normal_map,
-            offset_map,
-            shading_normal,
-            samples,
-            refine_steps,
-            lighting,
-            debug,
-        })
+        .prop_map(
+            |(
+                (name, mode, textures, albedo, base_color, height, normal_map),
+                (offset_map, shading_normal, samples, refine_steps, lighting, debug),
+            )| Material {
+                name,
+                mode,
+                textures,
+                albedo,
+                base_color,
+                height,
+                normal_map,
+                offset_map,
+                shading_normal,
+                samples,
+                refine_steps,
+                lighting,
+                debug,
+            },
+        )
 }
 
 fn random_schema_values() {
@@ -297,22 +432,29 @@ fn random_schema_values() {
 /// compile, so this reaches planning, composition and naga far more often than random values.
 fn perturbed_permutations() {
     let start = Instant::now();
-    let materials: Vec<Material> = relief::all_structural_permutations().into_iter().step_by(7).map(|(_, c, _)| c.material).collect();
+    let materials: Vec<Material> = relief::all_structural_permutations()
+        .into_iter()
+        .step_by(7)
+        .map(|(_, c, _)| c.material)
+        .collect();
     let n = materials.len();
     runner(PERTURBED_CASES)
-        .run(&(0..n, 0..6usize, count(), count(), float(), material()), |(i, field, a, b, x, other)| {
-            let mut m = materials[i].clone();
-            match field {
-                0 => m.samples = Some(Samples { min: a, max: b }),
-                1 => m.refine_steps = Some(a),
-                2 => m.lighting = other.lighting,
-                3 => m.debug = other.debug,
-                4 => m.height.iter_mut().for_each(|h| h.scale = x),
-                _ => m.shading_normal = other.shading_normal,
-            }
-            let text = to_ron(&m).map_err(|e| TestCaseError::fail(format!("cannot serialise {m:?}: {e}")))?;
-            record(&text)
-        })
+        .run(
+            &(0..n, 0..6usize, count(), count(), float(), material()),
+            |(i, field, a, b, x, other)| {
+                let mut m = materials[i].clone();
+                match field {
+                    0 => m.samples = Some(Samples { min: a, max: b }),
+                    1 => m.refine_steps = Some(a),
+                    2 => m.lighting = other.lighting,
+                    3 => m.debug = other.debug,
+                    4 => m.height.iter_mut().for_each(|h| h.scale = x),
+                    _ => m.shading_normal = other.shading_normal,
+                }
+                let text = to_ron(&m).map_err(|e| TestCaseError::fail(format!("cannot serialise {m:?}: {e}")))?;
+                record(&text)
+            },
+        )
         .unwrap();
     print_tally("perturbed permutations", start);
 }
@@ -326,9 +468,21 @@ fn fuzz_texts_and_schema() {
     perturbed_permutations();
     let t = TALLY.lock().unwrap_or_else(|e| e.into_inner());
     let kinds: BTreeSet<&String> = t.kinds.keys().collect();
-    println!("fuzz total: {} cases, {} distinct outcomes: {:?}", t.cases, kinds.len(), kinds);
+    println!(
+        "fuzz total: {} cases, {} distinct outcomes: {:?}",
+        t.cases,
+        kinds.len(),
+        kinds
+    );
     assert!(t.cases >= 10_000, "only {} cases ran", t.cases);
-    for needed in ["ok", "Syntax", "OutOfRange", "UnknownTexture", "MissingInput", "UnusedInput"] {
+    for needed in [
+        "ok",
+        "Syntax",
+        "OutOfRange",
+        "UnknownTexture",
+        "MissingInput",
+        "UnusedInput",
+    ] {
         assert!(t.kinds.contains_key(needed), "no case ended in {needed}: {:?}", t.kinds);
     }
 }
@@ -340,7 +494,16 @@ fn regressions() {
     assert!(!paths.is_empty());
     for path in &paths {
         let source = std::fs::read_to_string(path).unwrap();
-        let expected = source.lines().next().and_then(|l| l.strip_prefix("// expect: ")).unwrap_or_else(|| panic!("{}: first line must be `// expect: ok` or `// expect: KIND`", path.display()));
+        let expected = source
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("// expect: "))
+            .unwrap_or_else(|| {
+                panic!(
+                    "{}: first line must be `// expect: ok` or `// expect: KIND`",
+                    path.display()
+                )
+            });
         let got = outcome(&source).unwrap_or_else(|why| panic!("{}: {why}", path.display()));
         assert_eq!(got, expected.trim(), "{}", path.display());
     }

@@ -20,7 +20,11 @@ fn gpu() -> &'static Gpu {
 }
 
 fn config(technique: Technique, samples: u32, refine_steps: u32) -> TechniqueConfig {
-    TechniqueConfig { technique, samples, refine_steps }
+    TechniqueConfig {
+        technique,
+        samples,
+        refine_steps,
+    }
 }
 
 fn marching() -> Vec<TechniqueConfig> {
@@ -40,21 +44,38 @@ fn float_bound(view_deg: f32, z: f32) -> f32 {
 }
 
 fn flat(value: f32, scale: f32, bias: f32) -> Surface {
-    Surface { source: HeightSource::Constant(value), scale, bias }
+    Surface {
+        source: HeightSource::Constant(value),
+        scale,
+        bias,
+    }
 }
 
 fn check_exact(surface: &Surface, configs: &[TechniqueConfig], views: &[f32]) {
     let gpu = gpu();
-    let z = surface.scale * match surface.source {
-        HeightSource::Constant(c) => c,
-        _ => unreachable!("flat fields only"),
-    } + surface.bias;
+    let z = surface.scale
+        * match surface.source {
+            HeightSource::Constant(c) => c,
+            _ => unreachable!("flat fields only"),
+        }
+        + surface.bias;
     for &view in views {
         let truth = sweep::ground_truth(gpu, surface, view, SIZE).unwrap();
         for config in configs {
             let (error, _) = sweep::uv_error(gpu, config, surface, view, &truth).unwrap();
-            assert_eq!(error.pixels, (SIZE * SIZE) as usize, "{} at {view}: every pixel is covered", config.label());
-            assert!(error.max <= float_bound(view, z), "{} at {view} deg on {}: max uv error {} texels", config.label(), surface.name(), error.max);
+            assert_eq!(
+                error.pixels,
+                (SIZE * SIZE) as usize,
+                "{} at {view}: every pixel is covered",
+                config.label()
+            );
+            assert!(
+                error.max <= float_bound(view, z),
+                "{} at {view} deg on {}: max uv error {} texels",
+                config.label(),
+                surface.name(),
+                error.max
+            );
         }
     }
 }
@@ -62,10 +83,13 @@ fn check_exact(surface: &Surface, configs: &[TechniqueConfig], views: &[f32]) {
 #[test]
 fn flat_field_at_the_polygon_is_exact_for_every_technique() {
     // z = 0.05 * 1 - 0.05 = 0: the surface is the polygon, so even no shift at all is exact.
-    let configs: Vec<_> = [TechniqueConfig::plain(Technique::Normal), TechniqueConfig::plain(Technique::ParallaxLimited)]
-        .into_iter()
-        .chain(marching())
-        .collect();
+    let configs: Vec<_> = [
+        TechniqueConfig::plain(Technique::Normal),
+        TechniqueConfig::plain(Technique::ParallaxLimited),
+    ]
+    .into_iter()
+    .chain(marching())
+    .collect();
     check_exact(&flat(1.0, 0.05, -0.05), &configs, &[0.0, 60.0, 85.0]);
 }
 
@@ -75,7 +99,11 @@ fn flat_field_below_the_polygon_is_exact_for_every_uv_search() {
     // ends on its last layer exactly there.
     check_exact(&flat(0.0, 0.05, -0.05), &marching(), &[0.0, 60.0, 85.0]);
     // Offset limiting drops 1 / V.z, which is 1 only head-on.
-    check_exact(&flat(0.0, 0.05, -0.05), &[TechniqueConfig::plain(Technique::ParallaxLimited)], &[0.0]);
+    check_exact(
+        &flat(0.0, 0.05, -0.05),
+        &[TechniqueConfig::plain(Technique::ParallaxLimited)],
+        &[0.0],
+    );
     // Scale 0 with a bias: every sample sits on the surface.
     check_exact(&flat(0.5, 0.0, -0.03), &marching(), &[30.0, 75.0]);
 }
@@ -89,7 +117,11 @@ fn flat_field_error_of_no_shift_is_the_parallax_offset() {
     let truth = sweep::ground_truth(gpu, &surface, 60.0, SIZE).unwrap();
     let (error, _) = sweep::uv_error(gpu, &TechniqueConfig::plain(Technique::Normal), &surface, 60.0, &truth).unwrap();
     let expected = 0.05 * 60f32.to_radians().tan() * 256.0;
-    assert!((error.mean - expected).abs() < 0.01 * expected, "mean {} vs {expected}", error.mean);
+    assert!(
+        (error.mean - expected).abs() < 0.01 * expected,
+        "mean {} vs {expected}",
+        error.mean
+    );
 }
 
 /// A 256x256 8-bit grey ramp, row y = y / 255: bilinear filtering makes it the plane
@@ -102,7 +134,10 @@ fn ramp_png() -> PathBuf {
         let h = (k / 256) as f32 / 255.0;
         [h, h, h, 1.0]
     });
-    Texture::new(256, 256, 1, 8, texels.collect()).unwrap().save_png(&path, 8).unwrap();
+    Texture::new(256, 256, 1, 8, texels.collect())
+        .unwrap()
+        .save_png(&path, 8)
+        .unwrap();
     path
 }
 
@@ -115,13 +150,22 @@ fn on_plane(uv0: Vec2) -> bool {
 #[test]
 fn parallax_occlusion_is_exact_on_a_tilted_plane() {
     let gpu = gpu();
-    let surface = Surface { source: HeightSource::File(ramp_png()), scale: 0.05, bias: -0.05 };
+    let surface = Surface {
+        source: HeightSource::File(ramp_png()),
+        scale: 0.05,
+        bias: -0.05,
+    };
     let view = 60.0;
     let truth = sweep::ground_truth(gpu, &surface, view, SIZE).unwrap();
     let errors = |config: &TechniqueConfig| {
         let (_, frame) = sweep::uv_error(gpu, config, &surface, view, &truth).unwrap();
         let per_pixel = truth.pixel_errors(&frame).unwrap();
-        let kept: Vec<f32> = per_pixel.iter().zip(&truth.uv0).filter(|(_, uv)| uv.is_some_and(on_plane)).filter_map(|(e, _)| *e).collect();
+        let kept: Vec<f32> = per_pixel
+            .iter()
+            .zip(&truth.uv0)
+            .filter(|(_, uv)| uv.is_some_and(on_plane))
+            .filter_map(|(e, _)| *e)
+            .collect();
         assert!(kept.len() > (SIZE * SIZE / 2) as usize, "most pixels see the plane");
         summarise(&kept, 0)
     };
@@ -134,10 +178,19 @@ fn parallax_occlusion_is_exact_on_a_tilted_plane() {
     let bound = (scale / 510.0) / (1.0 / 60f32.to_radians().tan() + slope) * 256.0 + 1e-3;
     let occlusion = errors(&config(Technique::Occlusion, 8, 0));
     eprintln!("occlusion on the plane: {occlusion:?} (bound {bound})");
-    assert!(occlusion.max <= bound, "occlusion on a plane: max {} texels, bound {bound}", occlusion.max);
+    assert!(
+        occlusion.max <= bound,
+        "occlusion on a plane: max {} texels, bound {bound}",
+        occlusion.max
+    );
     // Steep parallax on the same plane is quantised to a layer: the check can fail.
     let steep = errors(&config(Technique::Steep, 8, 0));
-    assert!(steep.mean > 10.0 * occlusion.max.max(1e-3), "steep mean {} vs occlusion max {}", steep.mean, occlusion.max);
+    assert!(
+        steep.mean > 10.0 * occlusion.max.max(1e-3),
+        "steep mean {} vs occlusion max {}",
+        steep.mean,
+        occlusion.max
+    );
 }
 
 /// The ray of ARCHITECTURE.md: uv(z) = uv0 + z (V.x, -V.y) / V.z.
@@ -172,7 +225,10 @@ fn ground_truth_agrees_with_ray_plane_intersection() {
                 checked += 1;
                 let expected = ray(uv0, v, z);
                 let found = field.first_intersection(uv0, v, s, b).unwrap();
-                assert!((found - expected).length() * 256.0 < 1e-3, "view {view} az {azimuth} v0 {v0}: {found} vs {expected}");
+                assert!(
+                    (found - expected).length() * 256.0 < 1e-3,
+                    "view {view} az {azimuth} v0 {v0}: {found} vs {expected}"
+                );
             }
         }
     }
@@ -207,7 +263,10 @@ fn ground_truth_agrees_with_ray_step_intersection() {
                 }));
                 let expected = ray(uv0, v, z);
                 let found = field.first_intersection(uv0, v, s, b).unwrap();
-                assert!((found - expected).length() * 256.0 < 1e-2, "view {view} az {azimuth} u0 {u0}: {found} vs {expected} (z {z})");
+                assert!(
+                    (found - expected).length() * 256.0 < 1e-2,
+                    "view {view} az {azimuth} u0 {u0}: {found} vs {expected} (z {z})"
+                );
             }
         }
     }
@@ -225,7 +284,10 @@ fn summary_statistics() {
 fn a_tiny_sweep_writes_every_output() {
     let gpu = gpu();
     let config = SweepConfig {
-        configs: vec![TechniqueConfig::plain(Technique::Normal), config(Technique::Occlusion, 8, 0)],
+        configs: vec![
+            TechniqueConfig::plain(Technique::Normal),
+            config(Technique::Occlusion, 8, 0),
+        ],
         views: vec![45.0],
         surfaces: vec![Surface::pattern(relief::surface::procedural::Pattern::Bumps)],
         error_size: 32,
@@ -250,13 +312,21 @@ fn a_tiny_sweep_writes_every_output() {
     let fetches: f32 = rows[1][10].parse().unwrap();
     assert!((2.0..=9.0).contains(&fetches), "fetches {fetches}");
     assert!(std::fs::read_to_string(dir.join("sweep.svg")).unwrap().contains("<svg"));
-    assert!(std::fs::read_to_string(dir.join("sweep.md")).unwrap().contains(&result.adapter));
+    assert!(
+        std::fs::read_to_string(dir.join("sweep.md"))
+            .unwrap()
+            .contains(&result.adapter)
+    );
 }
 
 #[test]
 fn bad_input_is_an_error() {
     assert!(scene::camera(90.0).unwrap_err().contains("outside"));
     assert!(scene::camera(-1.0).is_err());
-    let missing = Surface { source: HeightSource::File("/nonexistent/heights.png".into()), scale: 0.05, bias: 0.0 };
+    let missing = Surface {
+        source: HeightSource::File("/nonexistent/heights.png".into()),
+        scale: 0.05,
+        bias: 0.0,
+    };
     assert!(missing.heightfield().is_err());
 }

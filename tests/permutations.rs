@@ -7,7 +7,10 @@ use std::time::Instant;
 fn every_structural_permutation_compiles() {
     let start = Instant::now();
     let enumeration = relief::plan::permutations::enumerate();
-    assert!(!enumeration.rejected.is_empty(), "the enumeration must exercise the rules that reject by design");
+    assert!(
+        !enumeration.rejected.is_empty(),
+        "the enumeration must exercise the rules that reject by design"
+    );
     let permutations = relief::all_structural_permutations();
     assert_eq!(permutations.len(), enumeration.accepted.len());
     let mut keys = BTreeSet::new();
@@ -20,10 +23,32 @@ fn every_structural_permutation_compiles() {
             Err(error) => failures.push(format!("{description}: {error}")),
         }
     }
-    assert!(failures.is_empty(), "{} of {} permutations failed:\n{}", failures.len(), permutations.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} permutations failed:\n{}",
+        failures.len(),
+        permutations.len(),
+        failures.join("\n")
+    );
     // Every axis must reach the plan: far fewer keys than permutations would mean a lost axis.
-    for needle in [".nmap-os-rg-gd", ".nmap-ws", ".hconst", "-depth", ".lt", ".lw3", ".refl", ".dbg-uv", ".dbg-normal", ".dbg-samples", "relief-", "offset."] {
-        assert!(keys.iter().any(|k| k.contains(needle)), "no permutation key contains {needle}");
+    for needle in [
+        ".nmap-os-rg-gd",
+        ".nmap-ws",
+        ".hconst",
+        "-depth",
+        ".lt",
+        ".lw3",
+        ".refl",
+        ".dbg-uv",
+        ".dbg-normal",
+        ".dbg-samples",
+        "relief-",
+        "offset.",
+    ] {
+        assert!(
+            keys.iter().any(|k| k.contains(needle)),
+            "no permutation key contains {needle}"
+        );
     }
     println!(
         "covered {} permutations ({} distinct keys), {} rejected by design, in {:.1?}",

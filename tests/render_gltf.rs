@@ -86,19 +86,28 @@ fn hemisphere_centre(normals: &Frame, x: f32, y: f32) -> (f32, f32) {
     }
     assert!(n > 50, "no hemisphere near ({x}, {y})");
     let (px, py) = (sx / n as f32, sy / n as f32);
-    ((px - WIDTH as f32 / 2.0) / scale + CENTRE.x, CENTRE.y - (py - HEIGHT as f32 / 2.0) / scale)
+    (
+        (px - WIDTH as f32 / 2.0) / scale + CENTRE.x,
+        CENTRE.y - (py - HEIGHT as f32 / 2.0) / scale,
+    )
 }
 
 /// Max over rows and normal-mapped cells of the largest quadrant difference to the real cell.
 fn check_model(dir: &str, file: &str, groups: &[(f32, usize)]) -> f32 {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/gltf").join(dir).join("glTF").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/assets/gltf")
+        .join(dir)
+        .join("glTF")
+        .join(file);
     let primitives = load_gltf(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(primitives.len(), 1, "{file}: one primitive expected");
     let primitive = &primitives[0];
     let supplied = primitive.mesh.tangents.is_some();
     // Supplied tangents are kept; missing ones are generated with MikkTSpace.
-    let mesh = ensure_tangents(primitive.mesh.clone(), None).unwrap_or_else(|e| panic!("{e}")).mesh;
+    let mesh = ensure_tangents(primitive.mesh.clone(), None)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .mesh;
     let camera = Camera {
         eye: CENTRE + Vec3::Z * 4.0,
         target: CENTRE,
@@ -117,40 +126,72 @@ fn check_model(dir: &str, file: &str, groups: &[(f32, usize)]) -> f32 {
             .collect()
     };
     // Pass 1: world-space shading normals, to find each cell's hemisphere.
-    let debug = MATERIAL.replace("specular: 0.0", "space: World").replace("lighting:", "debug: Normal, lighting:");
+    let debug = MATERIAL
+        .replace("specular: 0.0", "space: World")
+        .replace("lighting:", "debug: Normal, lighting:");
     let compiled = compile_str(&debug, file, Path::new("."), SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
     let view = View::new(camera, vec![], WIDTH, HEIGHT, TargetFormat::Rgba32Float);
     // This module reads no material value, so naga compacts `MaterialParams` away and
     // `Compiled::material_params_bytes` has no block to fill: bind a dummy 16 bytes.
-    let draw = PreparedDraw::new(&compiled, &textures_for(&compiled), &mesh, primitive.transform, &view, Some(vec![0; 16])).unwrap_or_else(|e| panic!("{e}"));
+    let draw = PreparedDraw::new(
+        &compiled,
+        &textures_for(&compiled),
+        &mesh,
+        primitive.transform,
+        &view,
+        Some(vec![0; 16]),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     let normals = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
     let centres: Vec<Vec<(f32, f32)>> = ROWS
         .iter()
         .map(|&row| {
-            groups.iter().flat_map(|&(x0, cells)| (0..cells).map(move |c| (x0 + c as f32 * PITCH, row))).map(|(x, y)| hemisphere_centre(&normals, x, y)).collect()
+            groups
+                .iter()
+                .flat_map(|&(x0, cells)| (0..cells).map(move |c| (x0 + c as f32 * PITCH, row)))
+                .map(|(x, y)| hemisphere_centre(&normals, x, y))
+                .collect()
         })
         .collect();
     let mut worst = 0.0f32;
     for space in [LightingSpace::Tangent, LightingSpace::World] {
         let text = MATERIAL.replace("specular: 0.0", &format!("specular: 0.0, space: {space:?}"));
-        let compiled = compile_str(&text, file, Path::new("."), SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
+        let compiled =
+            compile_str(&text, file, Path::new("."), SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
         let textures = textures_for(&compiled);
         // Two raking lights from opposite quadrants: a flipped x or y moves the bright side.
         for toward in [Vec3::new(0.6, 0.5, 0.6), Vec3::new(-0.5, -0.6, 0.6)] {
-            let view = View::new(camera, vec![Light::directional(toward, Vec3::ONE)], WIDTH, HEIGHT, TargetFormat::Rgba32Float);
-            let draw = PreparedDraw::new(&compiled, &textures, &mesh, primitive.transform, &view, None).unwrap_or_else(|e| panic!("{e}"));
+            let view = View::new(
+                camera,
+                vec![Light::directional(toward, Vec3::ONE)],
+                WIDTH,
+                HEIGHT,
+                TargetFormat::Rgba32Float,
+            );
+            let draw = PreparedDraw::new(&compiled, &textures, &mesh, primitive.transform, &view, None)
+                .unwrap_or_else(|e| panic!("{e}"));
             let frame = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
             for (r, &row) in ROWS.iter().enumerate() {
-                let mut line = format!("{file} ({}) {space:?} light {toward} row y={row:+.1}:", if supplied { "supplied tangents" } else { "MikkTSpace" });
+                let mut line = format!(
+                    "{file} ({}) {space:?} light {toward} row y={row:+.1}:",
+                    if supplied { "supplied tangents" } else { "MikkTSpace" }
+                );
                 let mut row_worst = 0.0f32;
                 let mut first = 0;
                 for &(x0, cells) in groups {
                     let at = |c: usize| centres[r][first + c];
                     let real = quadrants(&frame, at(0).0, at(0).1);
-                    assert!(real.iter().any(|&q| q > 0.2), "{file}: the real cell at ({x0}, {row}) is dark: {real:?}");
+                    assert!(
+                        real.iter().any(|&q| q > 0.2),
+                        "{file}: the real cell at ({x0}, {row}) is dark: {real:?}"
+                    );
                     for cell in 1..cells {
                         let mapped = quadrants(&frame, at(cell).0, at(cell).1);
-                        let d = real.iter().zip(&mapped).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+                        let d = real
+                            .iter()
+                            .zip(&mapped)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0f32, f32::max);
                         row_worst = row_worst.max(d);
                         line.push_str(&format!(" {x0:+.2}+{cell}: {d:.3}"));
                     }
@@ -174,12 +215,26 @@ const TOLERANCE: f32 = 0.05;
 
 #[test]
 fn generated_tangents_shade_like_geometry() {
-    let worst = check_model("NormalTangentTest", "NormalTangentTest.gltf", &[(-0.96, 2), (-0.16, 2), (0.64, 2)]);
-    assert!(worst <= TOLERANCE, "NormalTangentTest: a normal-mapped cell differs from its row's geometry by {worst}");
+    let worst = check_model(
+        "NormalTangentTest",
+        "NormalTangentTest.gltf",
+        &[(-0.96, 2), (-0.16, 2), (0.64, 2)],
+    );
+    assert!(
+        worst <= TOLERANCE,
+        "NormalTangentTest: a normal-mapped cell differs from its row's geometry by {worst}"
+    );
 }
 
 #[test]
 fn supplied_tangents_shade_like_geometry() {
-    let worst = check_model("NormalTangentMirrorTest", "NormalTangentMirrorTest.gltf", &[(-1.275, 4), (0.3, 4)]);
-    assert!(worst <= TOLERANCE, "NormalTangentMirrorTest: a normal-mapped cell differs from its row's geometry by {worst}");
+    let worst = check_model(
+        "NormalTangentMirrorTest",
+        "NormalTangentMirrorTest.gltf",
+        &[(-1.275, 4), (0.3, 4)],
+    );
+    assert!(
+        worst <= TOLERANCE,
+        "NormalTangentMirrorTest: a normal-mapped cell differs from its row's geometry by {worst}"
+    );
 }

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use relief::render::{
-    self, Binding, DrawSpec, Frame, Gpu, GpuImage, RenderError, TargetFormat, Tolerance,
-    VERTEX_ATTRIBUTES, VERTEX_STRIDE,
+    self, Binding, DrawSpec, Frame, Gpu, GpuImage, RenderError, TargetFormat, Tolerance, VERTEX_ATTRIBUTES,
+    VERTEX_STRIDE,
 };
 
 /// Vertex stage shared by every test shader: ARCHITECTURE.md's layout (position, normal, uv at
@@ -60,24 +60,17 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> { return vec4<f32>(in.col
 fn gpu() -> &'static Gpu {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     let info = &gpu.adapter_info;
-    eprintln!(
-        "adapter: {} ({:?}, {})",
-        info.name, info.backend, info.driver_info
-    );
+    eprintln!("adapter: {} ({:?}, {})", info.name, info.backend, info.driver_info);
     gpu
 }
 
 /// Parses and validates the vertex stage plus `fragment`.
 fn module(fragment: &str) -> naga::Module {
     let source = format!("{VERTEX_WGSL}\n{fragment}");
-    let module = naga::front::wgsl::parse_str(&source)
+    let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|err| panic!("{}", err.emit_to_string(&source)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
         .unwrap_or_else(|err| panic!("{}", err.emit_to_string(&source)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|err| panic!("{}", err.emit_to_string(&source)));
     module
 }
 
@@ -177,22 +170,13 @@ fn uniform_colour_fills_every_pixel_of_both_formats() {
         let Some(frame) = render_or_expected_refusal(gpu, &draw) else {
             continue;
         };
-        assert_eq!(
-            (frame.width, frame.height, frame.pixels.len()),
-            (67, 13, 67 * 13)
-        );
+        assert_eq!((frame.width, frame.height, frame.pixels.len()), (67, 13, 67 * 13));
         let expected = match format {
             TargetFormat::Rgba8 => color.map(|c| (c * 255.0).round() / 255.0),
             TargetFormat::Rgba32Float => color,
         };
         for (i, pixel) in frame.pixels.iter().enumerate() {
-            assert_eq!(
-                *pixel,
-                expected,
-                "{format:?} pixel ({}, {})",
-                i % 67,
-                i / 67
-            );
+            assert_eq!(*pixel, expected, "{format:?} pixel ({}, {})", i % 67, i / 67);
         }
     }
 }
@@ -245,12 +229,7 @@ fn bilinear_repeat(texels: &[[u8; 4]], size: (u32, u32), uv: [f32; 2]) -> ([f32;
         texel(x0, y0 + 1),
         texel(x0 + 1, y0 + 1),
     ];
-    let weights = [
-        (1.0 - fx) * (1.0 - fy),
-        fx * (1.0 - fy),
-        (1.0 - fx) * fy,
-        fx * fy,
-    ];
+    let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
     let mut out = [0.0f32; 4];
     let mut spread = 0.0f32;
     for c in 0..4 {
@@ -357,30 +336,15 @@ fn depth_test_keeps_the_nearer_triangle() {
         ([1.0, 1.0, 0.75], far, [0.0; 2]),
     ]);
     let indices = [0, 1, 2, 3, 4, 5];
-    let draw = spec(
-        &module,
-        &vertices,
-        &indices,
-        vec![],
-        TargetFormat::Rgba8,
-        (32, 32),
-    );
+    let draw = spec(&module, &vertices, &indices, vec![], TargetFormat::Rgba8, (32, 32));
     let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
     assert_eq!(
         frame.pixel(16, 18),
         [1.0, 0.0, 0.0, 1.0],
         "overlap shows the near triangle"
     );
-    assert_eq!(
-        frame.pixel(30, 2),
-        [0.0, 1.0, 0.0, 1.0],
-        "far triangle alone"
-    );
-    assert_eq!(
-        frame.pixel(1, 2),
-        [1.0, 0.0, 1.0, 1.0],
-        "clear colour outside both"
-    );
+    assert_eq!(frame.pixel(30, 2), [0.0, 1.0, 0.0, 1.0], "far triangle alone");
+    assert_eq!(frame.pixel(1, 2), [1.0, 0.0, 1.0, 1.0], "clear colour outside both");
 }
 
 #[test]
@@ -393,14 +357,7 @@ fn texture_bound_where_shader_wants_a_uniform_is_an_error() {
         image: GpuImage::rgba8(1, 1, vec![255; 4]),
         cube: false,
     }];
-    let draw = spec(
-        &module,
-        &vertices,
-        &indices,
-        wrong,
-        TargetFormat::Rgba8,
-        (8, 8),
-    );
+    let draw = spec(&module, &vertices, &indices, wrong, TargetFormat::Rgba8, (8, 8));
     match render::render(gpu, &draw) {
         Err(RenderError::Wgpu(message)) => eprintln!("wgpu said: {message}"),
         other => panic!("expected a wgpu validation error, got {other:?}"),
@@ -415,9 +372,7 @@ fn texture_bound_where_shader_wants_a_uniform_is_an_error() {
         (8, 8),
     );
     assert_eq!(
-        render::render(gpu, &right)
-            .expect("a valid draw")
-            .pixel(4, 4),
+        render::render(gpu, &right).expect("a valid draw").pixel(4, 4),
         [0.0, 1.0, 0.0, 1.0]
     );
 }
@@ -513,8 +468,7 @@ fn diff_rmse_and_reference_checks() {
         render::check_against_reference(&a, &reference, Tolerance::EXACT),
         Ok(render::ImageDiff::default())
     );
-    let message =
-        render::check_against_reference(&b, &reference, Tolerance::EXACT).expect_err("a mismatch");
+    let message = render::check_against_reference(&b, &reference, Tolerance::EXACT).expect_err("a mismatch");
     eprintln!("{message}");
     assert!(dir.join("quad-actual.png").exists() && dir.join("quad-difference.png").exists());
     let loose = Tolerance {
@@ -525,17 +479,13 @@ fn diff_rmse_and_reference_checks() {
         differing_fraction: 0.0,
     };
     assert!(render::check_against_reference(&b, &reference, loose).is_ok());
-    assert!(
-        !dir.join("quad-actual.png").exists(),
-        "a pass removes stale outputs"
-    );
+    assert!(!dir.join("quad-actual.png").exists(), "a pass removes stale outputs");
     std::fs::remove_dir_all(&dir).expect("clean up");
 }
 
 #[test]
 fn grid_tiles_cells_with_captions_and_row_labels() {
-    let cell =
-        |shade: u8| image::RgbaImage::from_pixel(40, 30, image::Rgba([shade, shade, 255, 255]));
+    let cell = |shade: u8| image::RgbaImage::from_pixel(40, 30, image::Rgba([shade, shade, 255, 255]));
     let cells = vec![
         ("bump".to_string(), cell(40)),
         ("normal".to_string(), cell(90)),
@@ -545,15 +495,11 @@ fn grid_tiles_cells_with_captions_and_row_labels() {
     let figure = render::grid(&cells, 2, &labels);
     // Scale 1 (cells under 128 px); label column 8 * 5 + 4; two rows of 30 + 8 + 8.
     let label_w = 8 * 5 + 4;
-    assert_eq!(
-        figure.dimensions(),
-        (label_w + 2 * (40 + 4) + 4, 2 * (30 + 8 + 8) + 4)
-    );
+    assert_eq!(figure.dimensions(), (label_w + 2 * (40 + 4) + 4, 2 * (30 + 8 + 8) + 4));
     let is_text = |x: u32, y: u32| figure.get_pixel(x, y).0 == render::label::GRID_TEXT;
     // The caption band under the first cell holds text, the cell itself is untouched.
     let (left, top) = (label_w + 4, 4);
-    let caption_band =
-        (left..left + 40).flat_map(|x| (top + 30..top + 30 + 12).map(move |y| (x, y)));
+    let caption_band = (left..left + 40).flat_map(|x| (top + 30..top + 30 + 12).map(move |y| (x, y)));
     assert!(caption_band.filter(|&(x, y)| is_text(x, y)).count() > 10);
     assert_eq!(figure.get_pixel(left + 20, top + 15).0, [40, 40, 255, 255]);
     // Row labels are drawn left of the cells.
@@ -603,14 +549,7 @@ fn float_cube_faces_are_uploaded_in_order() {
         },
         Binding::Sampler { binding: 2 },
     ];
-    let draw = spec(
-        &module,
-        &vertices,
-        &indices,
-        bindings,
-        TargetFormat::Rgba8,
-        (16, 8),
-    );
+    let draw = spec(&module, &vertices, &indices, bindings, TargetFormat::Rgba8, (16, 8));
     let frame = render::render(gpu, &draw).unwrap_or_else(|err| panic!("{err}"));
     assert_eq!(frame.pixel(3, 4), face_colors[0], "+X face");
     assert_eq!(frame.pixel(12, 4), face_colors[5], "-Z face");

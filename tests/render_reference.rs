@@ -39,7 +39,10 @@ fn compare(gpu: &render::Frame, cpu: &reference::ReferenceFrame) -> Stats {
     }
     d.sort_by(f32::total_cmp);
     if d.is_empty() {
-        return Stats { coverage_mismatch: mismatch, ..Stats::default() };
+        return Stats {
+            coverage_mismatch: mismatch,
+            ..Stats::default()
+        };
     }
     let rank = ((0.99 * d.len() as f64).ceil() as usize).clamp(1, d.len());
     Stats {
@@ -72,7 +75,10 @@ fn compare(gpu: &render::Frame, cpu: &reference::ReferenceFrame) -> Stats {
 /// - Debug `Samples` output counts (integers), so a flipped layer changes a value by >= 1:
 ///   mean 0.05, p99 1 in count units.
 fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
-    let marching = matches!(plan.uv_search, UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. });
+    let marching = matches!(
+        plan.uv_search,
+        UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
+    );
     let single_step = matches!(plan.uv_search, UvSearch::Parallax | UvSearch::ParallaxLimited);
     if plan.debug == Some(relief::material::DebugOutput::Samples) {
         return (0.05, 1.0, None);
@@ -93,7 +99,8 @@ fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
 fn every_material_matches_the_cpu_reference() {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     eprintln!("adapter: {} ({:?})", gpu.adapter_info.name, gpu.adapter_info.backend);
-    let files = relief::material::ron_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("materials")).expect("materials/");
+    let files =
+        relief::material::ron_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("materials")).expect("materials/");
     assert!(!files.is_empty());
     let quad = relief::surface::builtin("quad").expect("built-in quad");
     // A raking light from the upper right, so normal perturbations change the shading.
@@ -104,11 +111,19 @@ fn every_material_matches_the_cpu_reference() {
         let mut checked = load_material(file).unwrap_or_else(|e| panic!("{e}"));
         for space in [LightingSpace::World, LightingSpace::Tangent] {
             checked.material.lighting.space = space;
-            let Ok(compiled) = compile_checked(&checked, SceneNeeds::default(), &file.display().to_string()) else { continue };
+            let Ok(compiled) = compile_checked(&checked, SceneNeeds::default(), &file.display().to_string()) else {
+                continue;
+            };
             // Object- and world-space maps are lit in world space only (the validator refuses
             // them with tangent-space lighting).
             if space == LightingSpace::Tangent
-                && matches!(compiled.plan.normal, NormalSource::Map { space: NormalSpace::Object | NormalSpace::World, .. })
+                && matches!(
+                    compiled.plan.normal,
+                    NormalSource::Map {
+                        space: NormalSpace::Object | NormalSpace::World,
+                        ..
+                    }
+                )
             {
                 continue;
             }
@@ -117,7 +132,8 @@ fn every_material_matches_the_cpu_reference() {
                 let camera = Camera::tilted(view_deg, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
                 let mut view = View::new(camera, lights.clone(), SIZE, SIZE, TargetFormat::Rgba32Float);
                 view.clear = [0.0; 4];
-                let draw = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).unwrap_or_else(|e| panic!("{e}"));
+                let draw = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None)
+                    .unwrap_or_else(|e| panic!("{e}"));
                 let frame = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
                 let cpu = reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
                 let stats = compare(&frame, &cpu);
@@ -141,7 +157,10 @@ fn every_material_matches_the_cpu_reference() {
                     && stats.p99 <= p99
                     && max.is_none_or(|m| stats.max <= m);
                 if !ok {
-                    failures.push(format!("{} {:?} {view_deg} deg: {stats:?}", checked.name, compiled.plan.lighting));
+                    failures.push(format!(
+                        "{} {:?} {view_deg} deg: {stats:?}",
+                        checked.name, compiled.plan.lighting
+                    ));
                 }
             }
         }

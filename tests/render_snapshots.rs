@@ -43,10 +43,14 @@ fn every_material_renders_like_its_reference() {
         for view_deg in VIEWS_DEG {
             let camera = Camera::tilted(view_deg as f32, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
             let view = View::new(camera, lights.clone(), SIZE, SIZE, TargetFormat::Rgba8);
-            let frame = render::render_material(gpu, &compiled, &quad, Mat4::IDENTITY, &view).unwrap_or_else(|e| panic!("{stem}: {e}"));
+            let frame = render::render_material(gpu, &compiled, &quad, Mat4::IDENTITY, &view)
+                .unwrap_or_else(|e| panic!("{stem}: {e}"));
             let reference = root.join(format!("snapshots/renders/{stem}@{view_deg}.png"));
             match render::check_against_reference(&frame, &reference, TOLERANCE) {
-                Ok(diff) => eprintln!("{stem}@{view_deg}: mean {:.2e} p99 {:.2e} max {:.2e}", diff.mean, diff.p99, diff.max),
+                Ok(diff) => eprintln!(
+                    "{stem}@{view_deg}: mean {:.2e} p99 {:.2e} max {:.2e}",
+                    diff.mean, diff.p99, diff.max
+                ),
                 Err(message) => failures.push(message),
             }
         }

@@ -22,18 +22,24 @@ fn scene_files() -> Vec<PathBuf> {
 }
 
 fn plan_text(text: &str, path: &Path) -> ScenePlan {
-    let scene = scene::parse_scene(text, path, Path::new("scenes")).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let scene =
+        scene::parse_scene(text, path, Path::new("scenes")).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     scene::plan_scene(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 fn draw(plan: &ScenePlan, only: Option<&[usize]>) -> Frame {
     let gpu = render::shared().expect("an adapter (lavapipe in CI)");
-    render_scene(gpu, plan, Path::new("scenes"), SIZE, TargetFormat::Rgba32Float, only).unwrap_or_else(|e| panic!("{}: {e}", plan.name))
+    render_scene(gpu, plan, Path::new("scenes"), SIZE, TargetFormat::Rgba32Float, only)
+        .unwrap_or_else(|e| panic!("{}: {e}", plan.name))
 }
 
 /// Pixels an object drawn alone covers: anything but the clear colour of the empty frame.
 fn coverage(frame: &Frame, background: [f32; 4]) -> Vec<bool> {
-    frame.pixels.iter().map(|p| p.iter().zip(background).any(|(a, b)| (a - b).abs() > 1e-6)).collect()
+    frame
+        .pixels
+        .iter()
+        .map(|p| p.iter().zip(background).any(|(a, b)| (a - b).abs() > 1e-6))
+        .collect()
 }
 
 #[test]
@@ -45,13 +51,20 @@ fn every_scene_renders_and_every_object_shows() {
         let plan = plan_text(&text, &path);
         let name = path.display();
         let full = draw(&plan, None);
-        assert!(full.pixels.iter().flatten().all(|v| v.is_finite()), "{name}: NaN or Inf in the render");
+        assert!(
+            full.pixels.iter().flatten().all(|v| v.is_finite()),
+            "{name}: NaN or Inf in the render"
+        );
         let background = CLEAR.map(|c| c as f32);
         let mut covering = vec![0u32; full.pixels.len()];
         let mut alone_frames = Vec::new();
         for (i, object) in plan.objects.iter().enumerate() {
             let alone = draw(&plan, Some(&[i]));
-            assert!(alone.pixels.iter().flatten().all(|v| v.is_finite()), "{name}: {} alone: NaN or Inf", object.name);
+            assert!(
+                alone.pixels.iter().flatten().all(|v| v.is_finite()),
+                "{name}: {} alone: NaN or Inf",
+                object.name
+            );
             let covered = coverage(&alone, background);
             let count = covered.iter().filter(|&&c| c).count();
             assert!(count >= 16, "{name}: object {} covers {count} pixels", object.name);
@@ -65,11 +78,21 @@ fn every_scene_renders_and_every_object_shows() {
         for (p, &n) in covering.iter().enumerate() {
             let expected = match n {
                 0 => background,
-                1 => alone_frames.iter().find(|(_, covered)| covered[p]).expect("one covers").0.pixels[p],
+                1 => {
+                    alone_frames
+                        .iter()
+                        .find(|(_, covered)| covered[p])
+                        .expect("one covers")
+                        .0
+                        .pixels[p]
+                }
                 _ => continue,
             };
             let got = full.pixels[p];
-            assert!(got.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-5), "{name}: pixel {p} is {got:?}, expected {expected:?} ({n} objects)");
+            assert!(
+                got.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-5),
+                "{name}: pixel {p} is {got:?}, expected {expected:?} ({n} objects)"
+            );
         }
     }
 }
@@ -97,10 +120,23 @@ fn room_reflections_change_the_reflective_objects() {
     }
     let masked: Vec<usize> = (0..mask.len()).filter(|&p| mask[p]).collect();
     assert!(masked.len() > a.pixels.len() / 4, "the room fills the frame");
-    let changed = masked.iter().filter(|&&p| (0..3).any(|c| (a.pixels[p][c] - b.pixels[p][c]).abs() > 0.01)).count();
-    assert!(changed * 10 > masked.len() * 9, "{changed} of {} object pixels change with reflections", masked.len());
+    let changed = masked
+        .iter()
+        .filter(|&&p| (0..3).any(|c| (a.pixels[p][c] - b.pixels[p][c]).abs() > 0.01))
+        .count();
+    assert!(
+        changed * 10 > masked.len() * 9,
+        "{changed} of {} object pixels change with reflections",
+        masked.len()
+    );
     // The reflection is added light: the reflective pixels are brighter on average.
-    let mean = |f: &Frame| masked.iter().map(|&p| f.pixels[p][..3].iter().sum::<f32>()).sum::<f32>() / masked.len() as f32;
+    let mean = |f: &Frame| {
+        masked
+            .iter()
+            .map(|&p| f.pixels[p][..3].iter().sum::<f32>())
+            .sum::<f32>()
+            / masked.len() as f32
+    };
     assert!(mean(&a) > mean(&b) + 0.05, "with {} vs without {}", mean(&a), mean(&b));
     // Background pixels do not change: only objects reflect.
     for p in (0..mask.len()).filter(|&p| !mask[p]) {
@@ -110,16 +146,33 @@ fn room_reflections_change_the_reflective_objects() {
 
 #[test]
 fn render_takes_a_material_or_a_scene() {
-    let relief = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_relief")).args(args).output().expect("relief runs");
+    let relief = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_relief"))
+            .args(args)
+            .output()
+            .expect("relief runs")
+    };
     let neither = relief(&["render"]);
     assert!(!neither.status.success());
     assert!(String::from_utf8_lossy(&neither.stderr).contains("give a MATERIAL file or --scene"));
     let both = relief(&["render", "materials/normal_map.ron", "--scene", "scenes/wall.ron"]);
     assert!(!both.status.success());
-    assert!(String::from_utf8_lossy(&both.stderr).contains("cannot be used with"), "{}", String::from_utf8_lossy(&both.stderr));
+    assert!(
+        String::from_utf8_lossy(&both.stderr).contains("cannot be used with"),
+        "{}",
+        String::from_utf8_lossy(&both.stderr)
+    );
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scene-render-wall.png");
     let _ = std::fs::remove_file(&out);
-    let ok = relief(&["render", "--scene", "scenes/wall.ron", "--size", "64x48", "-o", out.to_str().expect("utf-8 path")]);
+    let ok = relief(&[
+        "render",
+        "--scene",
+        "scenes/wall.ron",
+        "--size",
+        "64x48",
+        "-o",
+        out.to_str().expect("utf-8 path"),
+    ]);
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     let image = image::open(&out).expect("a PNG").to_rgba8();
     assert_eq!(image.dimensions(), (64, 48));

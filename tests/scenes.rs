@@ -14,12 +14,16 @@ fn ron_files(dir: &str) -> Vec<PathBuf> {
 }
 
 fn stem(path: &Path) -> String {
-    path.file_stem().and_then(|s| s.to_str()).expect("file stem").to_string()
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .expect("file stem")
+        .to_string()
 }
 
 /// Plans scene text as if it were a file in `scenes/` (material paths `../materials/..`).
 fn plan_text(text: &str) -> ScenePlan {
-    let scene = scene::parse_scene(text, Path::new("scenes/inline.ron"), Path::new("scenes")).unwrap_or_else(|e| panic!("{e}"));
+    let scene =
+        scene::parse_scene(text, Path::new("scenes/inline.ron"), Path::new("scenes")).unwrap_or_else(|e| panic!("{e}"));
     scene::plan_scene(&scene).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -40,7 +44,8 @@ fn has_loop(block: &Block) -> bool {
 }
 
 fn module_loops(c: &Compiled) -> bool {
-    c.module.functions.iter().any(|(_, f)| has_loop(&f.body)) || c.module.entry_points.iter().any(|e| has_loop(&e.function.body))
+    c.module.functions.iter().any(|(_, f)| has_loop(&f.body))
+        || c.module.entry_points.iter().any(|e| has_loop(&e.function.body))
 }
 
 fn texture_names(c: &Compiled) -> Vec<&str> {
@@ -48,15 +53,29 @@ fn texture_names(c: &Compiled) -> Vec<&str> {
 }
 
 fn varyings(c: &Compiled) -> Vec<String> {
-    c.layout.varyings.iter().map(|v| v.split(": ").nth(1).expect("location: name").to_string()).collect()
+    c.layout
+        .varyings
+        .iter()
+        .map(|v| v.split(": ").nth(1).expect("location: name").to_string())
+        .collect()
 }
 
 fn frame_fields(c: &Compiled) -> Vec<&str> {
-    c.layout.uniforms.iter().find(|u| u.variable == "frame").expect("frame block").fields.iter().map(|f| f.name.as_str()).collect()
+    c.layout
+        .uniforms
+        .iter()
+        .find(|u| u.variable == "frame")
+        .expect("frame block")
+        .fields
+        .iter()
+        .map(|f| f.name.as_str())
+        .collect()
 }
 
 fn material_fields(c: &Compiled) -> Vec<&str> {
-    scene::material_block(c).map(|b| b.fields.iter().map(|f| f.name.as_str()).collect()).unwrap_or_default()
+    scene::material_block(c)
+        .map(|b| b.fields.iter().map(|f| f.name.as_str()).collect())
+        .unwrap_or_default()
 }
 
 /// Every module a scene needs has exactly what its plan asks for: each feature's code,
@@ -65,24 +84,67 @@ fn assert_minimal(key: &str, c: &Compiled) {
     let plan = &c.plan;
     let textures = texture_names(c);
     let has_height_texture = matches!(plan.height, Some(HeightRead::Texture { .. }));
-    assert_eq!(textures.contains(&"t_height"), has_height_texture, "{key}: height binding");
-    assert_eq!(textures.contains(&"t_environment"), plan.reflections, "{key}: environment binding");
+    assert_eq!(
+        textures.contains(&"t_height"),
+        has_height_texture,
+        "{key}: height binding"
+    );
+    assert_eq!(
+        textures.contains(&"t_environment"),
+        plan.reflections,
+        "{key}: environment binding"
+    );
     assert_eq!(c.wgsl.contains("reflect("), plan.reflections, "{key}: reflection code");
-    assert_eq!(material_fields(c).contains(&"reflectivity"), plan.reflections, "{key}: reflectivity field");
-    assert_eq!(textures.contains(&"t_albedo"), plan.albedo.is_some(), "{key}: albedo binding");
-    assert_eq!(c.layout.samplers.iter().any(|s| s.variable == "s_material"), !plan.textures.is_empty(), "{key}: material sampler");
-    let marches = matches!(plan.uv_search, UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. });
+    assert_eq!(
+        material_fields(c).contains(&"reflectivity"),
+        plan.reflections,
+        "{key}: reflectivity field"
+    );
+    assert_eq!(
+        textures.contains(&"t_albedo"),
+        plan.albedo.is_some(),
+        "{key}: albedo binding"
+    );
+    assert_eq!(
+        c.layout.samplers.iter().any(|s| s.variable == "s_material"),
+        !plan.textures.is_empty(),
+        "{key}: material sampler"
+    );
+    let marches = matches!(
+        plan.uv_search,
+        UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
+    );
     let light_loop = plan.lighting == LightingSpace::World && plan.lights > 1;
     assert_eq!(module_loops(c), marches || light_loop, "{key}: loops");
     let has_tangent = c.layout.vertex_attributes.iter().any(|a| a.name == "tangent");
     assert_eq!(has_tangent, plan.tangent_frame, "{key}: tangent attribute");
     let v = varyings(c);
-    assert_eq!(v.iter().any(|n| n == "world_tangent"), plan.tangent_frame && plan.lighting == LightingSpace::World, "{key}: tangent varying");
+    assert_eq!(
+        v.iter().any(|n| n == "world_tangent"),
+        plan.tangent_frame && plan.lighting == LightingSpace::World,
+        "{key}: tangent varying"
+    );
     let light_ts = v.iter().filter(|n| n.starts_with("light_ts_")).count() as u32;
-    assert_eq!(light_ts, if plan.lighting == LightingSpace::Tangent { plan.lights } else { 0 }, "{key}: light varyings");
+    assert_eq!(
+        light_ts,
+        if plan.lighting == LightingSpace::Tangent {
+            plan.lights
+        } else {
+            0
+        },
+        "{key}: light varyings"
+    );
     let frame = frame_fields(c);
-    assert_eq!(frame.iter().any(|f| f.starts_with("lights[")), plan.lights > 1, "{key}: light array");
-    assert_eq!(frame.iter().any(|f| f.starts_with("light.")), plan.lights == 1, "{key}: single light");
+    assert_eq!(
+        frame.iter().any(|f| f.starts_with("lights[")),
+        plan.lights > 1,
+        "{key}: light array"
+    );
+    assert_eq!(
+        frame.iter().any(|f| f.starts_with("light.")),
+        plan.lights == 1,
+        "{key}: single light"
+    );
     // Every surviving material field is a planned parameter: nothing unplanned is bound.
     for field in material_fields(c) {
         assert!(plan.param(field).is_some(), "{key}: unplanned material field {field}");
@@ -102,7 +164,12 @@ fn every_scene_manifest_and_minimal_modules() {
         for object in &plan.objects {
             let (_, compiled) = &plan.permutations[object.permutation];
             let size = scene::material_block(compiled).map_or(0, |b| b.size as usize);
-            assert_eq!(object.params_bytes.len(), size, "{}: params bytes fill the block", object.name);
+            assert_eq!(
+                object.params_bytes.len(),
+                size,
+                "{}: params bytes fill the block",
+                object.name
+            );
         }
         let manifest = relief::cli::scene::manifest_text(&scene, &plan, "ron").expect("manifest");
         insta::with_settings!({snapshot_path => "../snapshots/scenes", prepend_module_to_snapshot => false}, {
@@ -140,8 +207,12 @@ const WALL: &str = r#"(
 )"#;
 
 fn wall(lights: usize, overrides: &str, effects: &str) -> String {
-    let lights: Vec<String> = (0..lights).map(|i| format!("Point(name: \"l{i}\", position: ({i}.0, 1.0, 2.0))")).collect();
-    WALL.replace("OVERRIDES", overrides).replace("LIGHTS", &lights.join(", ")).replace("EFFECTS", effects)
+    let lights: Vec<String> = (0..lights)
+        .map(|i| format!("Point(name: \"l{i}\", position: ({i}.0, 1.0, 2.0))"))
+        .collect();
+    WALL.replace("OVERRIDES", overrides)
+        .replace("LIGHTS", &lights.join(", "))
+        .replace("EFFECTS", effects)
 }
 
 #[test]
@@ -165,7 +236,11 @@ fn one_light_scene_has_no_light_array() {
     assert!(!c.wgsl.contains("LIGHT_COUNT") && !c.wgsl.contains("array<Light"));
     // The same material under two lights does get an array: the check above can fail.
     let plan = plan_text(&wall(2, "", ""));
-    assert!(frame_fields(&plan.permutations[0].1).iter().any(|f| f.starts_with("lights[1]")));
+    assert!(
+        frame_fields(&plan.permutations[0].1)
+            .iter()
+            .any(|f| f.starts_with("lights[1]"))
+    );
 }
 
 #[test]
@@ -180,7 +255,11 @@ fn runtime_values_reuse_the_permutation() {
         }
     }
     let plain = plan_text(&wall(1, "", ""));
-    let tinted = plan_text(&wall(1, ", overrides: (base_color: (0.2, 0.4, 0.6), shininess: 8.0, specular: 0.9)", ""));
+    let tinted = plan_text(&wall(
+        1,
+        ", overrides: (base_color: (0.2, 0.4, 0.6), shininess: 8.0, specular: 0.9)",
+        "",
+    ));
     assert_eq!(plain.permutations[0].0, tinted.permutations[0].0);
     assert_eq!(plain.permutations[0].1.wgsl, tinted.permutations[0].1.wgsl);
     let block = scene::material_block(&tinted.permutations[0].1).expect("lit modules read the material");
@@ -208,10 +287,17 @@ fn more_lights_than_the_auto_limit_go_to_world_space() {
     for lights in 1..=AUTO_TANGENT_SPACE_MAX_LIGHTS as usize + 1 {
         let plan = plan_text(&wall(lights, "", ""));
         let c = &plan.permutations[0].1;
-        let expected = if lights as u32 > AUTO_TANGENT_SPACE_MAX_LIGHTS { LightingSpace::World } else { LightingSpace::Tangent };
+        let expected = if lights as u32 > AUTO_TANGENT_SPACE_MAX_LIGHTS {
+            LightingSpace::World
+        } else {
+            LightingSpace::Tangent
+        };
         assert_eq!(c.plan.lighting, expected, "{lights} lights");
         let light_varyings = varyings(c).iter().filter(|v| v.starts_with("light_ts_")).count();
-        assert_eq!(light_varyings, if expected == LightingSpace::Tangent { lights } else { 0 });
+        assert_eq!(
+            light_varyings,
+            if expected == LightingSpace::Tangent { lights } else { 0 }
+        );
     }
 }
 
@@ -249,7 +335,9 @@ fn objects_scene(objects: usize, lights: usize) -> String {
     let objects: Vec<String> = (0..objects)
         .map(|i| format!("(name: \"o{i}\", mesh: \"cube\", material: \"../materials/normal_map.ron\", transform: (translation: ({i}.0, 0.0, 0.0)))"))
         .collect();
-    let lights: Vec<String> = (0..lights).map(|i| format!("Point(name: \"l{i}\", position: ({i}.0, 1.0, 2.0))")).collect();
+    let lights: Vec<String> = (0..lights)
+        .map(|i| format!("Point(name: \"l{i}\", position: ({i}.0, 1.0, 2.0))"))
+        .collect();
     format!(
         "(camera: (position: (0.0, 0.0, 3.0), target: (0.0, 0.0, 0.0)), objects: [{}], lights: [{}])",
         objects.join(",\n"),
@@ -316,10 +404,17 @@ fn garbage_never_panics() {
 fn size_table_is_documented() {
     let (uber, uber_wgsl) = scene::size::uber().expect("the uber shader validates");
     let uber_size = scene::size::module_size(&uber);
-    let rows = scene::size::material_sizes(Path::new("materials"), relief::SceneNeeds::default()).expect("materials compile");
+    let rows =
+        scene::size::material_sizes(Path::new("materials"), relief::SceneNeeds::default()).expect("materials compile");
     assert!(rows.len() >= 16);
     for row in &rows {
-        assert!(row.size.expressions < uber_size.expressions, "{}: {:?} vs uber {:?}", row.material, row.size, uber_size);
+        assert!(
+            row.size.expressions < uber_size.expressions,
+            "{}: {:?} vs uber {:?}",
+            row.material,
+            row.size,
+            uber_size
+        );
         assert!(row.wgsl_bytes < uber_wgsl.len(), "{}", row.material);
     }
     let table = scene::size::size_table(&rows, uber_size, uber_wgsl.len());
@@ -332,5 +427,8 @@ fn size_table_is_documented() {
         std::fs::write(doc_path, format!("{}{table}{}", &doc[..start], &doc[end..])).expect("write docs");
     }
     let doc = std::fs::read_to_string(doc_path).expect("docs/permutations.md");
-    assert!(doc.contains(&table), "docs/permutations.md is out of date: run with RELIEF_UPDATE_DOCS=1\n{table}");
+    assert!(
+        doc.contains(&table),
+        "docs/permutations.md is out of date: run with RELIEF_UPDATE_DOCS=1\n{table}"
+    );
 }

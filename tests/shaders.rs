@@ -5,7 +5,11 @@ use std::path::Path;
 
 fn compile(path: &Path) -> relief::Compiled {
     relief::compile_file(path, relief::SceneNeeds::default()).unwrap_or_else(|error| {
-        panic!("{} does not compile:\n{}", path.display(), relief::cli::compile::report(&error))
+        panic!(
+            "{} does not compile:\n{}",
+            path.display(),
+            relief::cli::compile::report(&error)
+        )
     })
 }
 

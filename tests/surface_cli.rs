@@ -4,7 +4,11 @@ use relief::cli::tangents::{CSV_HEADER, TangentsArgs, run, tangents_csv};
 use relief::surface::{BUILTIN_NAMES, TangentMethod};
 
 fn args(mesh: &str, method: Option<TangentMethod>) -> TangentsArgs {
-    TangentsArgs { mesh: mesh.to_owned(), method, output: None }
+    TangentsArgs {
+        mesh: mesh.to_owned(),
+        method,
+        output: None,
+    }
 }
 
 /// Runs the subcommand and parses the CSV: returns the rows as numbers.
@@ -13,8 +17,13 @@ fn check(mesh: &str, method: Option<TangentMethod>) -> Vec<Vec<f32>> {
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some(CSV_HEADER));
     assert_eq!(CSV_HEADER, "px,py,pz,nx,ny,nz,u,v,tx,ty,tz,tw");
-    let rows: Vec<Vec<f32>> =
-        lines.map(|l| l.split(',').map(|f| f.parse::<f32>().unwrap_or_else(|e| panic!("{l}: {e}"))).collect()).collect();
+    let rows: Vec<Vec<f32>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|f| f.parse::<f32>().unwrap_or_else(|e| panic!("{l}: {e}")))
+                .collect()
+        })
+        .collect();
     assert_eq!(rows.len(), summary.vertices);
     assert!(rows.iter().all(|r| r.len() == 12 && (r[11] == 1.0 || r[11] == -1.0)));
     rows
@@ -38,12 +47,19 @@ fn quad_mirrored_has_some_w_minus_one() {
 
 #[test]
 fn gltf_file_works_and_output_file_is_written() {
-    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/assets/gltf/NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf");
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/assets/gltf/NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf"
+    );
     let rows = check(model, None);
     assert_eq!(rows.len(), 2770, "supplied tangents kept, no split");
     assert!(rows.iter().any(|r| r[11] == -1.0));
     let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tangents_quad.csv");
-    run(&TangentsArgs { output: Some(out.display().to_string()), ..args("quad", None) }).unwrap();
+    run(&TangentsArgs {
+        output: Some(out.display().to_string()),
+        ..args("quad", None)
+    })
+    .unwrap();
     let written = std::fs::read_to_string(&out).unwrap();
     assert_eq!(written.lines().count(), 5);
 }

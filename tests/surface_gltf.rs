@@ -44,7 +44,11 @@ fn agreement(mesh: &Mesh, method: TangentMethod) -> (f64, f32, usize) {
         let (s, t): (Vec4, Vec4) = (supplied[o], generated[g]);
         let diff = (s.truncate() - t.truncate()).abs().max_element();
         let ok = diff <= 1e-3 && s.w.signum() == t.w.signum();
-        let score = if s.w.signum() == t.w.signum() { diff } else { f32::INFINITY };
+        let score = if s.w.signum() == t.w.signum() {
+            diff
+        } else {
+            f32::INFINITY
+        };
         if score > worst.0 {
             worst = (score, o);
         }
@@ -58,14 +62,23 @@ fn agreement(mesh: &Mesh, method: TangentMethod) -> (f64, f32, usize) {
 fn normal_tangent_test_loads_and_gets_sound_tangents() {
     let prims = check_load("NormalTangentTest");
     for p in &prims {
-        assert!(p.mesh.tangents.is_none(), "NormalTangentTest carries no TANGENT attribute");
+        assert!(
+            p.mesh.tangents.is_none(),
+            "NormalTangentTest carries no TANGENT attribute"
+        );
         for method in [TangentMethod::Lengyel, TangentMethod::MikkTSpace] {
             let out = generate_tangents(&p.mesh, method).unwrap();
             let m = &out.mesh;
             for (i, (t, n)) in m.tangents.as_ref().unwrap().iter().zip(&m.normals).enumerate() {
                 let n = n.normalize();
-                assert!(t.is_finite() && (t.truncate().length() - 1.0).abs() < 1e-5, "{method:?} vertex {i}: {t}");
-                assert!(t.truncate().dot(n).abs() < 1e-5 && t.w.abs() == 1.0, "{method:?} vertex {i}: {t}");
+                assert!(
+                    t.is_finite() && (t.truncate().length() - 1.0).abs() < 1e-5,
+                    "{method:?} vertex {i}: {t}"
+                );
+                assert!(
+                    t.truncate().dot(n).abs() < 1e-5 && t.w.abs() == 1.0,
+                    "{method:?} vertex {i}: {t}"
+                );
             }
         }
     }
@@ -83,7 +96,10 @@ fn mirror_test_mikktspace_reproduces_supplied_tangents() {
             p.mesh.positions.len()
         );
         let (fraction_l, worst_l, vertex_l) = agreement(&p.mesh, TangentMethod::Lengyel);
-        println!("{}: Lengyel vs supplied: {fraction_l:.4} within 1e-3; worst vertex {vertex_l}: {worst_l:e}", p.name);
+        println!(
+            "{}: Lengyel vs supplied: {fraction_l:.4} within 1e-3; worst vertex {vertex_l}: {worst_l:e}",
+            p.name
+        );
         // Measured: 1.0000 (all 2770 vertices; worst 4.4e-5) when MikkTSpace is fed v' = 1 - v,
         // and 0.0000 (every w flipped) when fed v. The margin (0.995, ~14 vertices) only absorbs
         // float reordering in a future bevy_mikktspace; a convention error fails it outright.
@@ -91,7 +107,11 @@ fn mirror_test_mikktspace_reproduces_supplied_tangents() {
         assert!(worst < 1e-2, "{}: worst vertex {vertex} differs by {worst}", p.name);
         // Lengyel is a different frame (no MikkTSpace welding/angle rules); measured 0.90 within
         // 1e-3 and no w mismatch, so only require that handedness always agrees.
-        assert!(worst_l.is_finite(), "{}: Lengyel disagrees on w at vertex {vertex_l}", p.name);
+        assert!(
+            worst_l.is_finite(),
+            "{}: Lengyel disagrees on w at vertex {vertex_l}",
+            p.name
+        );
     }
 }
 

@@ -8,9 +8,14 @@ use relief::surface::{MIN_VIEW_COS, displaced_grid};
 
 /// Ground truth against an expected uv, within `tol` (max abs component).
 fn check(field: &Heightfield, uv0: Vec2, view: Vec3, scale: f32, bias: f32, expected: Vec2, tol: f32) {
-    let got = field.first_intersection(uv0, view, scale, bias).expect("an intersection");
+    let got = field
+        .first_intersection(uv0, view, scale, bias)
+        .expect("an intersection");
     let err = (got - expected).abs().max_element();
-    assert!(err <= tol, "uv0 {uv0} view {view} scale {scale} bias {bias}: got {got}, expected {expected} (error {err:e})");
+    assert!(
+        err <= tol,
+        "uv0 {uv0} view {view} scale {scale} bias {bias}: got {got}, expected {expected} (error {err:e})"
+    );
 }
 
 /// `offset per unit height` of the convention: (V.x, -V.y) / max(V.z, MIN_VIEW_COS).
@@ -65,7 +70,10 @@ fn height_normals_of_flat_and_tilted_planes_are_exact() {
     // i.e. the normal leans up the image, which is what green-up maps store.
     let down = Heightfield::from_fn(4, 64, |_, y| (y as f32 + 0.5) / 64.0).unwrap();
     let n = down.normal_from_heights(Vec2::new(0.5, 0.5), scale);
-    assert!((n - Vec3::new(0.0, scale, 1.0).normalize()).abs().max_element() < 1e-6, "{n}");
+    assert!(
+        (n - Vec3::new(0.0, scale, 1.0).normalize()).abs().max_element() < 1e-6,
+        "{n}"
+    );
 }
 
 #[test]
@@ -102,7 +110,11 @@ fn displaced_grid_positions_follow_the_surface() {
 fn first_intersection_on_a_flat_plane_is_the_ray_plane_intersection() {
     let field = Heightfield::from_fn(8, 8, |_, _| 0.6).unwrap();
     let uv0 = Vec2::new(0.4, 0.55);
-    for view in [Vec3::new(0.3, 0.2, 1.0), Vec3::new(-0.7, 0.4, 0.3), Vec3::new(0.0, -1.0, 0.2)] {
+    for view in [
+        Vec3::new(0.3, 0.2, 1.0),
+        Vec3::new(-0.7, 0.4, 0.3),
+        Vec3::new(0.0, -1.0, 0.2),
+    ] {
         for (scale, bias) in [(0.1, -0.05), (0.04, 0.0), (0.2, -0.2)] {
             let z = scale * 0.6 + bias;
             check(&field, uv0, view, scale, bias, uv0 + z * offset(view), 1e-5);
@@ -110,7 +122,15 @@ fn first_intersection_on_a_flat_plane_is_the_ray_plane_intersection() {
     }
     // Edge-on: V.z = 0 is clamped to MIN_VIEW_COS, the answer stays finite.
     check(&field, uv0, Vec3::X, 0.01, -0.006, uv0 + 0.0 * offset(Vec3::X), 1e-5);
-    check(&field, uv0, Vec3::X, 0.01, -0.005, uv0 + Vec2::new(0.001 / MIN_VIEW_COS, 0.0), 1e-5);
+    check(
+        &field,
+        uv0,
+        Vec3::X,
+        0.01,
+        -0.005,
+        uv0 + Vec2::new(0.001 / MIN_VIEW_COS, 0.0),
+        1e-5,
+    );
 }
 
 #[test]
@@ -121,7 +141,10 @@ fn first_intersection_special_cases_are_exact() {
     assert_eq!(field.first_intersection(uv0, Vec3::Z, 0.1, -0.05), Some(uv0));
     // scale = 0: the surface is the plane z = bias.
     let view = Vec3::new(0.5, 0.5, 0.7);
-    assert_eq!(field.first_intersection(uv0, view, 0.0, -0.03), Some(uv0 + (-0.03 * offset(view).as_dvec2()).as_vec2()));
+    assert_eq!(
+        field.first_intersection(uv0, view, 0.0, -0.03),
+        Some(uv0 + (-0.03 * offset(view).as_dvec2()).as_vec2())
+    );
     assert_eq!(field.first_intersection(Vec2::NAN, view, 0.1, 0.0), None);
     assert_eq!(field.first_intersection(uv0, Vec3::ZERO, 0.1, 0.0), None);
 }
@@ -132,7 +155,11 @@ fn first_intersection_on_a_tilted_plane_is_the_ray_plane_intersection() {
     // z = (s a + s k u0 + b) / (1 - s k dx).
     let (a, k) = (0.1f32, 0.8f32);
     let field = ramp_u(128, a, k);
-    for view in [Vec3::new(0.3, 0.2, 1.0), Vec3::new(-0.5, 0.1, 0.6), Vec3::new(0.2, -0.6, 0.5)] {
+    for view in [
+        Vec3::new(0.3, 0.2, 1.0),
+        Vec3::new(-0.5, 0.1, 0.6),
+        Vec3::new(0.2, -0.6, 0.5),
+    ] {
         for (s, b) in [(0.1f32, -0.05f32), (0.05, 0.0)] {
             let uv0 = Vec2::new(0.5, 0.5);
             let d = offset(view);
@@ -156,7 +183,10 @@ fn first_intersection_hits_the_face_of_a_single_step() {
         let d = offset(view);
         let z = slope * (u_b - uv0.x) / (1.0 + slope * d.x);
         let hit = uv0 + z * d;
-        assert!(hit.x > u_a && hit.x < u_b && z < scale, "fixture must hit the ramp: {hit} z {z}");
+        assert!(
+            hit.x > u_a && hit.x < u_b && z < scale,
+            "fixture must hit the ramp: {hit} z {z}"
+        );
         check(&field, uv0, view, scale, bias, hit, 1e-4);
     }
 }
@@ -167,7 +197,13 @@ fn normal_codec_round_trips_within_one_level() {
     assert_eq!(unorm8_to_signed(255), 1.0);
     assert_eq!(encode_unorm8(Vec3::new(-1.0, 1.0, 0.0)), [0, 255, 128]);
     let mid = decode_unorm8([128, 128, 255]);
-    assert!((mid - Vec3::new(1.0 / 255.0, 1.0 / 255.0, 1.0).normalize()).abs().max_element() < 1e-6, "{mid}");
+    assert!(
+        (mid - Vec3::new(1.0 / 255.0, 1.0 / 255.0, 1.0).normalize())
+            .abs()
+            .max_element()
+            < 1e-6,
+        "{mid}"
+    );
     let mut worst = 0.0f32;
     for i in 0..40 {
         for j in 0..20 {
@@ -192,7 +228,10 @@ fn shader_decode_reconstructs_two_channel_and_flips_green() {
     let two = decode(rg, true, false);
     assert!((two - n.normalize()).abs().max_element() < 1e-6, "{two}");
     // x^2 + y^2 > 1 (rounding or filtering) clamps z to 0 instead of NaN.
-    assert_eq!(decode(Vec3::new(1.0, 1.0, 0.0), true, false), Vec3::new(1.0, 1.0, 0.0).normalize());
+    assert_eq!(
+        decode(Vec3::new(1.0, 1.0, 0.0), true, false),
+        Vec3::new(1.0, 1.0, 0.0).normalize()
+    );
     let flipped = decode(rgb, false, true);
     assert!((flipped - Vec3::new(n.x, -n.y, n.z).normalize()).abs().max_element() < 1e-6);
     assert_eq!(decode(Vec3::splat(0.5), false, false), Vec3::Z);
@@ -211,21 +250,51 @@ fn procedural_outputs_are_consistent_deterministic_and_tileable() {
             ProceduralOutput::Offset,
         ] {
             let t = procedural::generate(pattern, output, 64);
-            assert_eq!((t.width, t.height, t.channels, t.bits), (64, 64, output.channels(), 8), "{pattern:?} {output:?}");
+            assert_eq!(
+                (t.width, t.height, t.channels, t.bits),
+                (64, 64, output.channels(), 8),
+                "{pattern:?} {output:?}"
+            );
             assert_eq!(t, procedural::generate(pattern, output, 64), "deterministic");
-            assert!(t.texels.iter().flatten().all(|c| (c * 255.0 - (c * 255.0).round()).abs() < 1e-4), "8-bit values");
+            assert!(
+                t.texels
+                    .iter()
+                    .flatten()
+                    .all(|c| (c * 255.0 - (c * 255.0).round()).abs() < 1e-4),
+                "8-bit values"
+            );
         }
         let height = procedural::generate(pattern, ProceduralOutput::Height, 64);
-        assert_eq!(Heightfield::from_texture(&height, 0, false).unwrap(), field, "{pattern:?}");
+        assert_eq!(
+            Heightfield::from_texture(&height, 0, false).unwrap(),
+            field,
+            "{pattern:?}"
+        );
         let depth = procedural::generate(pattern, ProceduralOutput::Depth, 64);
         let from_depth = Heightfield::from_texture(&depth, 0, true).unwrap();
-        assert!(from_depth.heights.iter().zip(&field.heights).all(|(a, b)| (a - b).abs() < 1e-6));
+        assert!(
+            from_depth
+                .heights
+                .iter()
+                .zip(&field.heights)
+                .all(|(a, b)| (a - b).abs() < 1e-6)
+        );
         let albedo = procedural::generate(pattern, ProceduralOutput::Albedo, 64);
-        assert_eq!(Heightfield::from_texture(&albedo, 3, false).unwrap(), field, "height in alpha");
-        assert_eq!(procedural::generate(pattern, ProceduralOutput::Normal, 64), field.blinn_normal_map(DEFAULT_NORMAL_SCALE));
+        assert_eq!(
+            Heightfield::from_texture(&albedo, 3, false).unwrap(),
+            field,
+            "height in alpha"
+        );
+        assert_eq!(
+            procedural::generate(pattern, ProceduralOutput::Normal, 64),
+            field.blinn_normal_map(DEFAULT_NORMAL_SCALE)
+        );
         // Tileable: the step across the wrap is no larger than the largest step inside.
         let (inside, across) = steps(&field);
-        assert!(across <= inside + 1e-6, "{pattern:?}: seam {across} > interior {inside}");
+        assert!(
+            across <= inside + 1e-6,
+            "{pattern:?}: seam {across} > interior {inside}"
+        );
     }
 }
 
@@ -239,8 +308,16 @@ fn steps(f: &Heightfield) -> (f32, f32) {
         for x in 0..w {
             let dx = (f.fetch(x + 1, y) - f.fetch(x, y)).abs();
             let dy = (f.fetch(x, y + 1) - f.fetch(x, y)).abs();
-            if x == w - 1 { across = across.max(dx) } else { inside = inside.max(dx) }
-            if y == h - 1 { across = across.max(dy) } else { inside = inside.max(dy) }
+            if x == w - 1 {
+                across = across.max(dx)
+            } else {
+                inside = inside.max(dx)
+            }
+            if y == h - 1 {
+                across = across.max(dy)
+            } else {
+                inside = inside.max(dy)
+            }
         }
     }
     (inside, across)
@@ -250,7 +327,13 @@ fn steps(f: &Heightfield) -> (f32, f32) {
 fn procedural_patterns_have_their_character() {
     let bricks = procedural::heightfield(Pattern::Bricks, 256);
     // Sharp: only mortar or brick heights exist, so every edge is a one-texel step.
-    assert!(bricks.heights.iter().all(|&h| (h - 64.0 / 255.0).abs() < 1e-6 || h >= 0.79), "no ramps in bricks");
+    assert!(
+        bricks
+            .heights
+            .iter()
+            .all(|&h| (h - 64.0 / 255.0).abs() < 1e-6 || h >= 0.79),
+        "no ramps in bricks"
+    );
     assert!(steps(&bricks).0 >= 0.5);
     // Smooth: the analytic steepest slope of the bumps is 0.5 * (0.6 * 4 + 0.4 * 6) * 2 pi / 256
     // = 0.059 per texel; 8-bit rounding adds at most one level.
@@ -258,13 +341,22 @@ fn procedural_patterns_have_their_character() {
     // Bevelled tiles: grout, a ramp of intermediate heights, flat tops.
     let tiles = procedural::heightfield(Pattern::Tiles, 256);
     let mid = tiles.heights.iter().filter(|&&h| h > 0.3 && h < 0.85).count();
-    assert!(mid > 1000 && steps(&tiles).0 < 0.2, "bevel: {mid} ramp texels, step {}", steps(&tiles).0);
+    assert!(
+        mid > 1000 && steps(&tiles).0 < 0.2,
+        "bevel: {mid} ramp texels, step {}",
+        steps(&tiles).0
+    );
     // Rounded cobbles: many distinct heights, no cliff larger than a quarter of the range.
     let cobbles = procedural::heightfield(Pattern::Cobbles, 256);
     let mut levels: Vec<u32> = cobbles.heights.iter().map(|h| (h * 255.0).round() as u32).collect();
     levels.sort_unstable();
     levels.dedup();
-    assert!(levels.len() > 100 && steps(&cobbles).0 < 0.35, "{} levels, step {}", levels.len(), steps(&cobbles).0);
+    assert!(
+        levels.len() > 100 && steps(&cobbles).0 < 0.35,
+        "{} levels, step {}",
+        levels.len(),
+        steps(&cobbles).0
+    );
 }
 
 #[test]
@@ -275,7 +367,10 @@ fn offset_map_is_the_unnormalised_height_normal() {
         let uv = Vec2::new((k % 32) as f32 + 0.5, (k / 32) as f32 + 0.5) / 32.0;
         let n = field.normal_from_heights(uv, 0.01);
         let b = Vec2::new(t[0], t[1]) * 2.0 - Vec2::ONE;
-        assert!((b - n.truncate() / n.z).abs().max_element() <= 1.0 / 255.0 + 1e-6, "texel {k}");
+        assert!(
+            (b - n.truncate() / n.z).abs().max_element() <= 1.0 / 255.0 + 1e-6,
+            "texel {k}"
+        );
         assert_eq!(t[2], 0.0);
     }
 }

@@ -23,13 +23,22 @@ fn check(mesh: &Mesh, method: TangentMethod) -> TangentOutput {
         // A split copy has the original's position, normal and uv.
         let (a, b) = (*a as usize, *b as usize);
         assert!(b == a || b >= mesh.positions.len(), "corner {k}: {a} -> {b}");
-        assert_eq!((m.positions[b], m.uvs[b], m.normals[b]), (mesh.positions[a], mesh.uvs[a], mesh.normals[a]));
+        assert_eq!(
+            (m.positions[b], m.uvs[b], m.normals[b]),
+            (mesh.positions[a], mesh.uvs[a], mesh.normals[a])
+        );
     }
     for (i, (t, n)) in t.iter().zip(&m.normals).enumerate() {
         let n = n.normalize();
         assert!(t.is_finite(), "{method:?} vertex {i}: {t}");
-        assert!((t.truncate().length() - 1.0).abs() < 1e-5, "{method:?} vertex {i} not unit: {t}");
-        assert!(t.truncate().dot(n).abs() < 1e-5, "{method:?} vertex {i} not orthogonal to {n}: {t}");
+        assert!(
+            (t.truncate().length() - 1.0).abs() < 1e-5,
+            "{method:?} vertex {i} not unit: {t}"
+        );
+        assert!(
+            t.truncate().dot(n).abs() < 1e-5,
+            "{method:?} vertex {i} not orthogonal to {n}: {t}"
+        );
         assert!(t.w == 1.0 || t.w == -1.0, "{method:?} vertex {i}: w = {}", t.w);
     }
     out
@@ -70,9 +79,16 @@ fn quad_plus(p: [Vec3; 3], uv: [Vec2; 3]) -> Mesh {
 fn zero_area_triangle_contributes_nothing() {
     for method in METHODS {
         let p = [Vec3::ZERO, Vec3::new(-1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
-        let out = check(&quad_plus(p, [Vec2::ZERO, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.5)]), method);
+        let out = check(
+            &quad_plus(p, [Vec2::ZERO, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.5)]),
+            method,
+        );
         assert_eq!(out.degenerate_triangles, 1, "{method:?}");
-        assert!(close(tangent(&out, 0).truncate(), Vec3::X, 1e-6), "{method:?}: {}", tangent(&out, 0));
+        assert!(
+            close(tangent(&out, 0).truncate(), Vec3::X, 1e-6),
+            "{method:?}: {}",
+            tangent(&out, 0)
+        );
     }
 }
 
@@ -81,11 +97,19 @@ fn uv_determinant_zero_and_1e_12_contribute_nothing() {
     for det in [0.0f32, 1e-12] {
         for method in METHODS {
             // uv (0,0), (1,0), (1, det): the uv triangle's determinant is `det`.
-            let p = [Vec3::new(-1.0, 1.0, 0.0), Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.5, 0.9, 0.0)];
+            let p = [
+                Vec3::new(-1.0, 1.0, 0.0),
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.5, 0.9, 0.0),
+            ];
             let uv = [Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::new(1.0, det)];
             let out = check(&quad_plus(p, uv), method);
             assert_eq!(out.degenerate_triangles, 1, "det {det} {method:?}");
-            assert!(close(tangent(&out, 0).truncate(), Vec3::X, 1e-6), "det {det} {method:?}: {}", tangent(&out, 0));
+            assert!(
+                close(tangent(&out, 0).truncate(), Vec3::X, 1e-6),
+                "det {det} {method:?}: {}",
+                tangent(&out, 0)
+            );
         }
     }
 }
@@ -109,7 +133,11 @@ fn mirrored_half_of_quad_mirrored_has_w_minus_one() {
         let m = &out.mesh;
         for tri in m.indices.chunks_exact(3) {
             let centre_x: f32 = tri.iter().map(|&i| m.positions[i as usize].x).sum::<f32>() / 3.0;
-            let (w, t) = if centre_x < 0.0 { (-1.0, Vec3::NEG_X) } else { (1.0, Vec3::X) };
+            let (w, t) = if centre_x < 0.0 {
+                (-1.0, Vec3::NEG_X)
+            } else {
+                (1.0, Vec3::X)
+            };
             for &i in tri {
                 let tan = tangent(&out, i as usize);
                 assert_eq!(tan.w, w, "{method:?} vertex {i}");
@@ -126,7 +154,9 @@ fn vertex_shared_by_mirrored_and_unmirrored_triangles_is_split() {
         let out = check(&mesh, method);
         // The two centre-line vertices (x = 0) each get one copy.
         assert_eq!(out.split_vertices, 2, "{method:?}");
-        let centre: Vec<usize> = (0..out.mesh.positions.len()).filter(|&v| out.mesh.positions[v].x == 0.0).collect();
+        let centre: Vec<usize> = (0..out.mesh.positions.len())
+            .filter(|&v| out.mesh.positions[v].x == 0.0)
+            .collect();
         assert_eq!(centre.len(), 4, "{method:?}");
         let ws: Vec<f32> = centre.iter().map(|&v| tangent(&out, v).w).collect();
         assert_eq!(ws.iter().filter(|&&w| w == 1.0).count(), 2, "{method:?}: {ws:?}");
@@ -150,7 +180,11 @@ fn tangent_parallel_to_normal_after_projection_falls_back_orthogonally() {
         }
         if method == TangentMethod::Lengyel {
             // B survives (+Y), so T = w * cross(B, N) = -Z, deterministic.
-            assert!(close(tangent(&out, 0).truncate(), Vec3::NEG_Z, 1e-6), "{}", tangent(&out, 0));
+            assert!(
+                close(tangent(&out, 0).truncate(), Vec3::NEG_Z, 1e-6),
+                "{}",
+                tangent(&out, 0)
+            );
         }
     }
 }
@@ -177,7 +211,10 @@ fn tiny_and_huge_coordinates_give_the_unit_scale_tangents() {
                 mesh.positions.iter_mut().for_each(|p| *p *= scale);
                 let scaled = check(&mesh, method);
                 assert_eq!(scaled.split_vertices, unit.split_vertices, "{name} {method:?} x{scale}");
-                let (a, b) = (unit.mesh.tangents.as_ref().unwrap(), scaled.mesh.tangents.as_ref().unwrap());
+                let (a, b) = (
+                    unit.mesh.tangents.as_ref().unwrap(),
+                    scaled.mesh.tangents.as_ref().unwrap(),
+                );
                 let mut worst = 0.0f32;
                 for (v, (a, b)) in a.iter().zip(b).enumerate() {
                     assert_eq!(a.w, b.w, "{name} {method:?} x{scale} v{v}");
@@ -222,7 +259,13 @@ fn nan_and_inf_are_errors_naming_the_vertex() {
     }
     let mut mesh = builtin("quad").unwrap();
     mesh.normals[1] = Vec3::new(f32::NAN, 0.0, 1.0);
-    assert_eq!(ensure_tangents(mesh, None).unwrap_err(), TangentError::NonFinite { vertex: 1, attribute: "normal" });
+    assert_eq!(
+        ensure_tangents(mesh, None).unwrap_err(),
+        TangentError::NonFinite {
+            vertex: 1,
+            attribute: "normal"
+        }
+    );
 }
 
 #[test]
@@ -234,11 +277,21 @@ fn malformed_indices_are_errors() {
     let mut mesh = builtin("quad").unwrap();
     mesh.indices[4] = 9;
     let err = generate_tangents(&mesh, TangentMethod::MikkTSpace).unwrap_err();
-    assert_eq!(err, TangentError::IndexOutOfRange { triangle: 1, index: 9, vertex_count: 4 });
+    assert_eq!(
+        err,
+        TangentError::IndexOutOfRange {
+            triangle: 1,
+            index: 9,
+            vertex_count: 4
+        }
+    );
     assert!(err.to_string().contains("triangle 1 uses vertex 9"), "{err}");
     let mut mesh = builtin("quad").unwrap();
     mesh.uvs.pop();
-    assert!(matches!(generate_tangents(&mesh, TangentMethod::Lengyel), Err(TangentError::AttributeCount { .. })));
+    assert!(matches!(
+        generate_tangents(&mesh, TangentMethod::Lengyel),
+        Err(TangentError::AttributeCount { .. })
+    ));
 }
 
 /// The analytic tangent (dP/du of the surface parameter, times w) and the expected w, or `None`
@@ -273,7 +326,11 @@ fn analytic(name: &str, p: Vec3, n: Vec3) -> Option<(Vec3, f32)> {
         _ => unreachable!(),
     };
     let on_mirror_line = mirrored && {
-        let off = if base == "sphere" || base == "torus" { p.x.abs() } else { p.dot(t).abs() };
+        let off = if base == "sphere" || base == "torus" {
+            p.x.abs()
+        } else {
+            p.dot(t).abs()
+        };
         off < 1e-4
     };
     if on_mirror_line {
@@ -291,15 +348,23 @@ fn builtin_meshes_match_their_analytic_frames() {
             let m = &out.mesh;
             let mut checked = 0;
             for (v, t) in m.tangents.as_ref().unwrap().iter().enumerate() {
-                let Some((expected, w)) = analytic(name, m.positions[v], m.normals[v]) else { continue };
+                let Some((expected, w)) = analytic(name, m.positions[v], m.normals[v]) else {
+                    continue;
+                };
                 assert_eq!(t.w, w, "{name} {method:?} vertex {v} at {}", m.positions[v]);
                 // Flat faces are exact. On the tessellated sphere and torus a vertex on the uv
                 // seam sees triangles on one side only, whose chords lean by half a segment
                 // (360/32/2 = 5.6 degrees, cos = 0.9952): allow 6 degrees (0.9945).
-                assert!(t.truncate().dot(expected) > 0.9945, "{name} {method:?} vertex {v}: {t} vs {expected}");
+                assert!(
+                    t.truncate().dot(expected) > 0.9945,
+                    "{name} {method:?} vertex {v}: {t} vs {expected}"
+                );
                 checked += 1;
             }
-            assert!(checked * 2 >= m.positions.len(), "{name}: only {checked} vertices checked");
+            assert!(
+                checked * 2 >= m.positions.len(),
+                "{name}: only {checked} vertices checked"
+            );
         }
     }
 }
@@ -310,10 +375,20 @@ fn mirrored_builtins_split_only_on_the_mirror_line() {
         let out = check(&builtin(name).unwrap(), TangentMethod::Lengyel);
         for v in builtin(name).unwrap().positions.len()..out.mesh.positions.len() {
             let p = out.mesh.positions[v];
-            assert!(analytic(name, p, out.mesh.normals[v]).is_none() || p.x.abs() < 1e-4, "{name}: split at {p}");
+            assert!(
+                analytic(name, p, out.mesh.normals[v]).is_none() || p.x.abs() < 1e-4,
+                "{name}: split at {p}"
+            );
         }
         assert!(out.split_vertices > 0, "{name}");
-        assert_eq!(check(&builtin(name.trim_end_matches("_mirrored")).unwrap(), TangentMethod::Lengyel).split_vertices, 0);
+        assert_eq!(
+            check(
+                &builtin(name.trim_end_matches("_mirrored")).unwrap(),
+                TangentMethod::Lengyel
+            )
+            .split_vertices,
+            0
+        );
     }
 }
 
@@ -330,5 +405,11 @@ fn supplied_tangents_are_kept_unless_regeneration_is_asked_for() {
     let generated = ensure_tangents(mesh.clone(), None).unwrap();
     assert_eq!(generated.mesh.tangents.unwrap()[0], Vec4::new(1.0, 0.0, 0.0, 1.0));
     mesh.tangents = Some(vec![Vec4::X; 3]);
-    assert!(matches!(ensure_tangents(mesh, None), Err(TangentError::AttributeCount { attribute: "tangents", .. })));
+    assert!(matches!(
+        ensure_tangents(mesh, None),
+        Err(TangentError::AttributeCount {
+            attribute: "tangents",
+            ..
+        })
+    ));
 }

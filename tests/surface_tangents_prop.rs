@@ -14,8 +14,21 @@ fn check(mesh: &Mesh, method: TangentMethod) -> Result<Vec<Vec4>, TestCaseError>
         let n = n.as_dvec3().normalize();
         let t3 = t.truncate().as_dvec3();
         prop_assert!(t.is_finite(), "{:?} vertex {}: {}", method, i, t);
-        prop_assert!((t3.length() - 1.0).abs() < 1e-5, "{:?} vertex {}: not unit {}", method, i, t);
-        prop_assert!(t3.dot(n).abs() < 1e-5, "{:?} vertex {}: {} not orthogonal to {}", method, i, t, n);
+        prop_assert!(
+            (t3.length() - 1.0).abs() < 1e-5,
+            "{:?} vertex {}: not unit {}",
+            method,
+            i,
+            t
+        );
+        prop_assert!(
+            t3.dot(n).abs() < 1e-5,
+            "{:?} vertex {}: {} not orthogonal to {}",
+            method,
+            i,
+            t,
+            n
+        );
         prop_assert!(t.w == 1.0 || t.w == -1.0, "{:?} vertex {}: w {}", method, i, t.w);
     }
     Ok(tangents)
@@ -37,7 +50,11 @@ fn degenerate_mesh() -> impl Strategy<Value = Mesh> {
     )
         .prop_flat_map(|(pool, uv_pool, corners, exp)| {
             let n = corners.len();
-            (Just((pool, uv_pool, corners, exp)), prop::collection::vec(vec3(1.0), n), prop::collection::vec(0u32..64, n * 3))
+            (
+                Just((pool, uv_pool, corners, exp)),
+                prop::collection::vec(vec3(1.0), n),
+                prop::collection::vec(0u32..64, n * 3),
+            )
         })
         .prop_map(|((pool, uv_pool, corners, exp), normals, indices)| {
             let scale = 10f32.powi(exp);
@@ -46,7 +63,11 @@ fn degenerate_mesh() -> impl Strategy<Value = Mesh> {
                 let a = pool[p % pool.len()];
                 let b = pool[(p + 1) % pool.len()];
                 // Collinear: a point on the segment between two pool points.
-                let pos = if *collinear { a + (b - a) * (*t as f32 / 16.0) } else { a };
+                let pos = if *collinear {
+                    a + (b - a) * (*t as f32 / 16.0)
+                } else {
+                    a
+                };
                 mesh.positions.push(pos * scale);
                 let uv = uv_pool[u % uv_pool.len()];
                 mesh.uvs.push(Vec2::new(uv.0, uv.1));
@@ -69,7 +90,9 @@ fn regular_mesh() -> impl Strategy<Value = Mesh> {
         (-1.5f32..1.5, -1.5f32..1.5, -1.5f32..1.5, -1.5f32..1.5),
         prop::collection::vec(vec3(0.3), 36),
     )
-        .prop_filter("uv map well conditioned", |(_, _, _, (a, b, c, d), _)| (a * d - b * c).abs() >= 0.3)
+        .prop_filter("uv map well conditioned", |(_, _, _, (a, b, c, d), _)| {
+            (a * d - b * c).abs() >= 0.3
+        })
         .prop_map(|(nx, ny, jitter, (a, b, c, d), tilt)| {
             let uv_map = Mat2::from_cols(Vec2::new(a, c), Vec2::new(b, d));
             let mut mesh = Mesh::default();
@@ -87,7 +110,8 @@ fn regular_mesh() -> impl Strategy<Value = Mesh> {
             for j in 0..ny {
                 for i in 0..nx {
                     let v = j * row + i;
-                    mesh.indices.extend_from_slice(&[v, v + 1, v + row, v + 1, v + row + 1, v + row]);
+                    mesh.indices
+                        .extend_from_slice(&[v, v + 1, v + row, v + 1, v + row + 1, v + row]);
                 }
             }
             mesh
@@ -103,9 +127,15 @@ fn reference_lengyel(mesh: &Mesh) -> Vec<Vec4> {
     let mut b_sum = vec![DVec3::ZERO; n];
     for tri in mesh.indices.chunks_exact(3) {
         let p: Vec<DVec3> = tri.iter().map(|&i| mesh.positions[i as usize].as_dvec3()).collect();
-        let uv: Vec<(f64, f64)> = tri.iter().map(|&i| (mesh.uvs[i as usize].x as f64, 1.0 - mesh.uvs[i as usize].y as f64)).collect();
+        let uv: Vec<(f64, f64)> = tri
+            .iter()
+            .map(|&i| (mesh.uvs[i as usize].x as f64, 1.0 - mesh.uvs[i as usize].y as f64))
+            .collect();
         // [s1 t1; s2 t2] [T; B] = [Q1; Q2]  =>  [T; B] = inverse * [Q1; Q2].
-        let m = [[uv[1].0 - uv[0].0, uv[1].1 - uv[0].1], [uv[2].0 - uv[0].0, uv[2].1 - uv[0].1]];
+        let m = [
+            [uv[1].0 - uv[0].0, uv[1].1 - uv[0].1],
+            [uv[2].0 - uv[0].0, uv[2].1 - uv[0].1],
+        ];
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         let inv = [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]];
         let (q1, q2) = (p[1] - p[0], p[2] - p[0]);

@@ -16,7 +16,10 @@ fn check(name: &str, texture: &Texture, bits: u8) {
     let path = temp_dir().join(format!("{name}.png"));
     texture.save_png(&path, bits).unwrap_or_else(|e| panic!("{e}"));
     let back = load_png(&path).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((back.width, back.height, back.channels, back.bits), (texture.width, texture.height, texture.channels, bits));
+    assert_eq!(
+        (back.width, back.height, back.channels, back.bits),
+        (texture.width, texture.height, texture.channels, bits)
+    );
     assert_eq!(back.texels, texture.texels, "{name}");
 }
 
@@ -63,15 +66,26 @@ fn eight_bit_values_are_exactly_k_over_255() {
 
 #[test]
 fn bilinear_sampling_is_the_gpu_linear_repeat_sampler() {
-    let texels = vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]];
+    let texels = vec![
+        [0.0, 0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ];
     let t = Texture::new(2, 2, 4, 8, texels).unwrap();
     // Texel centres return the texel.
     assert_eq!(t.sample_bilinear(Vec2::new(0.75, 0.25)), Vec4::new(1.0, 0.0, 0.0, 1.0));
     // The image centre is the mean of all four.
-    assert_eq!(t.sample_bilinear(Vec2::new(0.5, 0.5)), Vec4::new(0.25, 0.25, 0.25, 0.75));
+    assert_eq!(
+        t.sample_bilinear(Vec2::new(0.5, 0.5)),
+        Vec4::new(0.25, 0.25, 0.25, 0.75)
+    );
     // uv (0, 0) lies between the four corner texels through the wrap: also the mean.
     assert_eq!(t.sample_bilinear(Vec2::ZERO), Vec4::new(0.25, 0.25, 0.25, 0.75));
-    assert_eq!(t.sample_bilinear(Vec2::new(-1.25, 3.25)), t.sample_bilinear(Vec2::new(0.75, 0.25)));
+    assert_eq!(
+        t.sample_bilinear(Vec2::new(-1.25, 3.25)),
+        t.sample_bilinear(Vec2::new(0.75, 0.25))
+    );
     assert_eq!(t.fetch(-1, 2), Vec4::new(1.0, 0.0, 0.0, 1.0));
 }
 
@@ -79,15 +93,23 @@ fn bilinear_sampling_is_the_gpu_linear_repeat_sampler() {
 fn check_error(path: &Path, expected: fn(&TextureError) -> bool) {
     let err = load_png(path).unwrap_err();
     assert!(expected(&err), "{path:?}: unexpected {err:?}");
-    assert!(err.to_string().contains(&path.display().to_string()), "message must name the file: {err}");
+    assert!(
+        err.to_string().contains(&path.display().to_string()),
+        "message must name the file: {err}"
+    );
 }
 
 #[test]
 fn missing_corrupt_unsupported_and_oversize_files_are_errors_naming_the_file() {
     let dir = temp_dir();
-    check_error(&dir.join("does_not_exist.png"), |e| matches!(e, TextureError::Missing { .. }));
+    check_error(&dir.join("does_not_exist.png"), |e| {
+        matches!(e, TextureError::Missing { .. })
+    });
     let corrupt = dir.join("corrupt.png");
-    let mut bytes = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/textures/bevy_parallax_example/cube_depth.png")).unwrap();
+    let mut bytes = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/textures/bevy_parallax_example/cube_depth.png"),
+    )
+    .unwrap();
     bytes.truncate(200);
     std::fs::write(&corrupt, &bytes).unwrap();
     check_error(&corrupt, |e| matches!(e, TextureError::Corrupt { .. }));
@@ -97,7 +119,10 @@ fn missing_corrupt_unsupported_and_oversize_files_are_errors_naming_the_file() {
     // An oversize image is refused from its header (a 1-row image keeps the file small).
     let big = dir.join("oversize.png");
     image::GrayImage::new(MAX_TEXTURE_SIZE + 1, 1).save(&big).unwrap();
-    check_error(&big, |e| matches!(e, TextureError::TooLarge { width, .. } if *width == MAX_TEXTURE_SIZE + 1));
+    check_error(
+        &big,
+        |e| matches!(e, TextureError::TooLarge { width, .. } if *width == MAX_TEXTURE_SIZE + 1),
+    );
 }
 
 #[test]

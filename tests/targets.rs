@@ -47,7 +47,10 @@ fn run_parallel(jobs: &[Job]) -> Vec<String> {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
-                    let output = Command::new(job.program).args(&job.args).output().expect("the tool ran a moment ago");
+                    let output = Command::new(job.program)
+                        .args(&job.args)
+                        .output()
+                        .expect("the tool ran a moment ago");
                     if !output.status.success() {
                         failures.lock().unwrap().push(format!(
                             "{} rejected {}:\n{}{}",
@@ -66,7 +69,13 @@ fn run_parallel(jobs: &[Job]) -> Vec<String> {
 
 /// Writes every target of `compiled` into `dir` as `stem` + suffix and checks WGSL, HLSL and
 /// MSL in-process; returns the external jobs for SPIR-V and GLSL.
-fn write_and_check(compiled: &relief::Compiled, what: &str, dir: &Path, stem: &str, external: bool) -> Result<Vec<Job>, String> {
+fn write_and_check(
+    compiled: &relief::Compiled,
+    what: &str,
+    dir: &Path,
+    stem: &str,
+    external: bool,
+) -> Result<Vec<Job>, String> {
     let mut jobs = Vec::new();
     for target in Target::ALL {
         let files = write_target(compiled, target).map_err(|e| format!("{what}: {target:?}: {e}"))?;
@@ -75,8 +84,10 @@ fn write_and_check(compiled: &relief::Compiled, what: &str, dir: &Path, stem: &s
             match target {
                 Target::Wgsl => {
                     let text = String::from_utf8(bytes).map_err(|e| format!("{what}: WGSL is not UTF-8: {e}"))?;
-                    let module = naga::front::wgsl::parse_str(&text).map_err(|e| format!("{what}: naga re-parse of the WGSL: {}", e.emit_to_string(&text)))?;
-                    relief::emit::validate(&module).map_err(|e| format!("{what}: naga re-validation of the WGSL: {}", e.emit_to_string(&text)))?;
+                    let module = naga::front::wgsl::parse_str(&text)
+                        .map_err(|e| format!("{what}: naga re-parse of the WGSL: {}", e.emit_to_string(&text)))?;
+                    relief::emit::validate(&module)
+                        .map_err(|e| format!("{what}: naga re-validation of the WGSL: {}", e.emit_to_string(&text)))?;
                 }
                 Target::Hlsl | Target::Msl => {
                     let text = String::from_utf8(bytes).map_err(|e| format!("{what}: {target:?} is not UTF-8: {e}"))?;
@@ -92,14 +103,20 @@ fn write_and_check(compiled: &relief::Compiled, what: &str, dir: &Path, stem: &s
                     let file = path.display().to_string();
                     let what = format!("{what} ({file})");
                     jobs.push(if target == Target::Spirv {
-                        Job { what, program: "spirv-val", args: vec!["--target-env".into(), "vulkan1.0".into(), file] }
+                        Job {
+                            what,
+                            program: "spirv-val",
+                            args: vec!["--target-env".into(), "vulkan1.0".into(), file],
+                        }
                     } else {
                         let stage = if suffix.starts_with(".vert") { "vert" } else { "frag" };
                         let spv = format!("{file}.spv");
                         Job {
                             what,
                             program: "glslangValidator",
-                            args: ["-V", "--target-env", "vulkan1.0", "-S", stage, &file, "-o", &spv].map(String::from).to_vec(),
+                            args: ["-V", "--target-env", "vulkan1.0", "-S", stage, &file, "-o", &spv]
+                                .map(String::from)
+                                .to_vec(),
                         }
                     });
                 }
@@ -146,9 +163,16 @@ fn every_target_validates() {
     let materials = relief::material::ron_files("materials".as_ref()).unwrap();
     assert!(materials.len() >= 16, "the example materials are missing");
     for path in &materials {
-        let compiled = relief::compile_file(path, Default::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let compiled =
+            relief::compile_file(path, Default::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let stem = format!("material-{}", compiled.plan.name);
-        match write_and_check(&compiled, &format!("{} [{}]", path.display(), compiled.key()), &dir, &stem, true) {
+        match write_and_check(
+            &compiled,
+            &format!("{} [{}]", path.display(), compiled.key()),
+            &dir,
+            &stem,
+            true,
+        ) {
             Ok(more) => jobs.extend(more),
             Err(e) => failures.push(e),
         }
@@ -160,7 +184,9 @@ fn every_target_validates() {
     for (description, checked, needs) in &permutations {
         match relief::compile_checked(checked, *needs, "permutation.ron") {
             Ok(compiled) => {
-                by_key.entry(compiled.key()).or_insert_with(|| (description.clone(), compiled));
+                by_key
+                    .entry(compiled.key())
+                    .or_insert_with(|| (description.clone(), compiled));
             }
             Err(e) => failures.push(format!("{description}: {e}")),
         }
@@ -168,7 +194,13 @@ fn every_target_validates() {
     let keys: BTreeSet<String> = by_key.keys().cloned().collect();
     let subset = if all { keys.clone() } else { stratified(&keys) };
     for (i, (key, (description, compiled))) in by_key.iter().enumerate() {
-        match write_and_check(compiled, &format!("permutation {key} ({description})"), &dir, &format!("p{i}"), subset.contains(key)) {
+        match write_and_check(
+            compiled,
+            &format!("permutation {key} ({description})"),
+            &dir,
+            &format!("p{i}"),
+            subset.contains(key),
+        ) {
             Ok(more) => jobs.extend(more),
             Err(e) => failures.push(e),
         }
@@ -178,7 +210,12 @@ fn every_target_validates() {
     let glsl_jobs = jobs.len() - spirv_jobs;
     failures.extend(run_parallel(&jobs));
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     println!(
         "{} materials + {} permutations ({} distinct keys) x 5 targets written; WGSL re-validated, HLSL and MSL written for all {} modules ({:.1?})",
         materials.len(),
@@ -200,7 +237,11 @@ fn every_target_validates() {
 fn stratified_subset_covers_every_key_component() {
     let keys: BTreeSet<String> = ["a.x.lt1", "a.x.lt3", "a.y.lt1", "a.y.lt3"].map(String::from).into();
     let subset = stratified(&keys);
-    let parts = |set: &BTreeSet<String>| set.iter().flat_map(|k| k.split(['.', '-']).map(String::from).collect::<Vec<_>>()).collect::<BTreeSet<_>>();
+    let parts = |set: &BTreeSet<String>| {
+        set.iter()
+            .flat_map(|k| k.split(['.', '-']).map(String::from).collect::<Vec<_>>())
+            .collect::<BTreeSet<_>>()
+    };
     assert_eq!(parts(&subset), parts(&keys));
     assert!(subset.len() < keys.len());
 }

@@ -37,11 +37,15 @@ fn snapshot(name: &str, text: &str) {
 }
 
 fn height_material(file: &str) -> String {
-    format!("(\n    mode: HeightField,\n    textures: {{ \"heights\": File(\"{file}\") }},\n    height: (source: Texture(texture: \"heights\")),\n)\n")
+    format!(
+        "(\n    mode: HeightField,\n    textures: {{ \"heights\": File(\"{file}\") }},\n    height: (source: Texture(texture: \"heights\")),\n)\n"
+    )
 }
 
 fn normal_material(file: &str) -> String {
-    format!("(\n    mode: NormalMap,\n    textures: {{ \"normals\": File(\"{file}\") }},\n    normal_map: (texture: \"normals\"),\n)\n")
+    format!(
+        "(\n    mode: NormalMap,\n    textures: {{ \"normals\": File(\"{file}\") }},\n    normal_map: (texture: \"normals\"),\n)\n"
+    )
 }
 
 #[test]
@@ -49,7 +53,10 @@ fn missing_file() {
     let dir = folder("missing");
     let (kinds, text) = rejection(&dir, &height_material("nowhere/heights.png"));
     assert_eq!(kinds, [ErrorKind::TextureFile]);
-    assert!(text.contains("nowhere/heights.png") && text.contains("inputs.ron:3:17"), "{text}");
+    assert!(
+        text.contains("nowhere/heights.png") && text.contains("inputs.ron:3:17"),
+        "{text}"
+    );
     snapshot("missing_file", &text);
 }
 
@@ -86,7 +93,10 @@ fn not_a_png() {
     std::fs::write(dir.join("actually_gif.png"), b"GIF89a\x01\x00\x01\x00\x00\x00\x00;").unwrap();
     let (kinds, text) = rejection(&dir, &height_material("actually_gif.png"));
     assert_eq!(kinds, [ErrorKind::TextureFile]);
-    assert!(text.contains("actually_gif.png") && text.contains("not a PNG"), "{text}");
+    assert!(
+        text.contains("actually_gif.png") && text.contains("not a PNG"),
+        "{text}"
+    );
     snapshot("gif_named_png", &text);
     std::fs::write(dir.join("heights.txt"), "0 1 0\n1 0 1\n").unwrap();
     let (kinds, text) = rejection(&dir, &height_material("heights.txt"));
@@ -102,12 +112,16 @@ fn sixteen_bit_pngs_are_accepted() {
     image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(8, 8, |x, y| image::Luma([(x * 8000 + y * 100) as u16]))
         .save(dir.join("heights16.png"))
         .unwrap();
-    image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::from_pixel(8, 8, image::Rgb([32768, 32768, 65535])).save(dir.join("normals16.png")).unwrap();
+    image::ImageBuffer::<image::Rgb<u16>, Vec<u16>>::from_pixel(8, 8, image::Rgb([32768, 32768, 65535]))
+        .save(dir.join("normals16.png"))
+        .unwrap();
     let compiled = compile(&dir, &height_material("heights16.png")).expect("a 16-bit grey height map");
     assert!(compiled.key().starts_with("heightfield"), "{}", compiled.key());
     compile(&dir, &normal_material("normals16.png")).expect("a 16-bit RGB normal map");
     // A 16-bit grey normal map is still grey: the depth never stands in for channels.
-    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(8, 8).save(dir.join("grey16.png")).unwrap();
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(8, 8)
+        .save(dir.join("grey16.png"))
+        .unwrap();
     let (kinds, _) = rejection(&dir, &normal_material("grey16.png"));
     assert_eq!(kinds, [ErrorKind::MissingChannel]);
 }
@@ -118,7 +132,10 @@ fn grey_png_as_normal_map() {
     image::GrayImage::new(8, 8).save(dir.join("grey.png")).unwrap();
     let (kinds, text) = rejection(&dir, &normal_material("grey.png"));
     assert_eq!(kinds, [ErrorKind::MissingChannel]);
-    assert!(text.contains("\"normals\"") && text.contains("grey.png") && text.contains("needs R, G and B"), "{text}");
+    assert!(
+        text.contains("\"normals\"") && text.contains("grey.png") && text.contains("needs R, G and B"),
+        "{text}"
+    );
     snapshot("grey_as_normal_map", &text);
     // A grey image has no alpha to read heights from either.
     let source = "(\n    mode: HeightField,\n    textures: { \"heights\": File(\"grey.png\") },\n    height: (source: Texture(texture: \"heights\", channel: A)),\n)\n";
@@ -134,6 +151,9 @@ fn too_large_png() {
     image::GrayImage::new(4097, 2).save(dir.join("wide.png")).unwrap();
     let (kinds, text) = rejection(&dir, &height_material("wide.png"));
     assert_eq!(kinds, [ErrorKind::TooLarge]);
-    assert!(text.contains("wide.png") && text.contains("4097x2") && text.contains("4096"), "{text}");
+    assert!(
+        text.contains("wide.png") && text.contains("4097x2") && text.contains("4096"),
+        "{text}"
+    );
     snapshot("too_large", &text);
 }

@@ -18,7 +18,12 @@ fn materials() -> Vec<PathBuf> {
 }
 
 fn mean_abs(a: &Frame, b: &Frame) -> f32 {
-    let sum: f32 = a.pixels.iter().zip(&b.pixels).map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).sum::<f32>()).sum();
+    let sum: f32 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).sum::<f32>())
+        .sum();
     sum / (3 * a.pixels.len()) as f32
 }
 
@@ -29,24 +34,53 @@ fn uber_renders_each_material_like_its_minimal_module() {
     let view = cost_view(64);
     let quad = relief::surface::builtin("quad").expect("quad");
     let (vertices, indices) = render::material::vertex_bytes(&quad, true).expect("vertices");
-    let needs = relief::SceneNeeds { lights: 1, reflections: false };
+    let needs = relief::SceneNeeds {
+        lights: 1,
+        reflections: false,
+    };
     let mut differences = Vec::new();
     for path in materials() {
         let compiled = relief::compile_file(&path, needs).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let textures = render::material::load_textures(&compiled).expect("textures");
-        let minimal = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).expect("minimal draw");
+        let minimal =
+            PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).expect("minimal draw");
         let a = render::render(gpu, &minimal.spec(&compiled, &view)).expect("minimal renders");
-        let groups = uber.bind_groups(&compiled, &textures, Mat4::IDENTITY, &view).expect("uber bindings");
+        let groups = uber
+            .bind_groups(&compiled, &textures, Mat4::IDENTITY, &view)
+            .expect("uber bindings");
         let b = render::render(gpu, &uber_spec(&uber, &vertices, &indices, groups, &view)).expect("uber renders");
         let d = mean_abs(&a, &b);
-        println!("{}: mean |minimal - uber| = {d:.5} centre {:?} {:?}", path.display(), a.pixel(32, 32), b.pixel(32, 32));
-        differences.push((path, d, mean_abs(&a, &Frame { pixels: vec![[0.0; 4]; a.pixels.len()], ..a.clone() })));
+        println!(
+            "{}: mean |minimal - uber| = {d:.5} centre {:?} {:?}",
+            path.display(),
+            a.pixel(32, 32),
+            b.pixel(32, 32)
+        );
+        differences.push((
+            path,
+            d,
+            mean_abs(
+                &a,
+                &Frame {
+                    pixels: vec![[0.0; 4]; a.pixels.len()],
+                    ..a.clone()
+                },
+            ),
+        ));
     }
     for (path, d, brightness) in &differences {
         // Same maths; only the lighting space may differ (uber is always world space), which
         // 8-bit rounding mostly hides.
-        assert!(*d < 0.005, "{}: uber differs from the minimal module by {d} on average", path.display());
+        assert!(
+            *d < 0.005,
+            "{}: uber differs from the minimal module by {d} on average",
+            path.display()
+        );
         // Not a black frame on both sides, which would agree trivially.
-        assert!(*brightness > 0.05, "{}: the minimal module renders something ({brightness})", path.display());
+        assert!(
+            *brightness > 0.05,
+            "{}: the minimal module renders something ({brightness})",
+            path.display()
+        );
     }
 }

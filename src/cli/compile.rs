@@ -25,7 +25,10 @@ pub struct NeedsArgs {
 
 impl NeedsArgs {
     pub fn needs(&self) -> SceneNeeds {
-        SceneNeeds { lights: self.lights, reflections: self.reflections }
+        SceneNeeds {
+            lights: self.lights,
+            reflections: self.reflections,
+        }
     }
 }
 
@@ -119,7 +122,12 @@ pub fn compile(args: &CompileArgs) -> Result<usize, String> {
                     written.push(file_path.display().to_string());
                 }
                 write(&layout_path, layout.as_bytes())?;
-                eprintln!("compiled {} -> {} ({})", path.display(), written.join(", "), compiled.key());
+                eprintln!(
+                    "compiled {} -> {} ({})",
+                    path.display(),
+                    written.join(", "),
+                    compiled.key()
+                );
             }
             Err(error) => {
                 failed += 1;
@@ -194,16 +202,21 @@ pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<S
             .params
             .iter()
             .map(|p| {
-                (p.name, match p.value {
-                    crate::plan::ParamValue::F32(v) => vec![v],
-                    crate::plan::ParamValue::Vec4(v) => v.to_vec(),
-                })
+                (
+                    p.name,
+                    match p.value {
+                        crate::plan::ParamValue::F32(v) => vec![v],
+                        crate::plan::ParamValue::Vec4(v) => v.to_vec(),
+                    },
+                )
             })
             .collect(),
         layout: &compiled.layout,
     };
     match format {
-        LayoutFormat::Ron => ron::ser::to_string_pretty(&file, ron::ser::PrettyConfig::default()).map_err(|e| e.to_string()),
+        LayoutFormat::Ron => {
+            ron::ser::to_string_pretty(&file, ron::ser::PrettyConfig::default()).map_err(|e| e.to_string())
+        }
         LayoutFormat::Json => serde_json::to_string_pretty(&file).map_err(|e| e.to_string()),
     }
 }

@@ -38,18 +38,32 @@ const MATERIAL: &str = r#"(
 /// Median GPU time in milliseconds of the normal-mapped grid lit by `lights` point lights.
 fn median_ms(gpu: &render::Gpu, space: &str, lights: u32, args: &LightingCostArgs) -> Result<f64, String> {
     let source = MATERIAL.replace("SPACE", space);
-    let needs = crate::SceneNeeds { lights, reflections: false };
-    let compiled = crate::compile_str(&source, "lighting-cost.ron", std::path::Path::new("."), needs).map_err(|e| e.to_string())?;
+    let needs = crate::SceneNeeds {
+        lights,
+        reflections: false,
+    };
+    let compiled = crate::compile_str(&source, "lighting-cost.ron", std::path::Path::new("."), needs)
+        .map_err(|e| e.to_string())?;
     let lights: Vec<Light> = (0..lights)
         .map(|i| {
             let angle = i as f32 * std::f32::consts::TAU / lights as f32;
-            Light::point(Vec3::new(angle.cos() * 1.5, angle.sin() * 1.5, 1.0), Vec3::splat(1.0 / lights as f32))
+            Light::point(
+                Vec3::new(angle.cos() * 1.5, angle.sin() * 1.5, 1.0),
+                Vec3::splat(1.0 / lights as f32),
+            )
         })
         .collect();
-    let view = View::new(Camera::tilted(0.0, 3.0, Projection::Orthographic { height: 2.0 }), lights, args.size, args.size, TargetFormat::Rgba8);
+    let view = View::new(
+        Camera::tilted(0.0, 3.0, Projection::Orthographic { height: 2.0 }),
+        lights,
+        args.size,
+        args.size,
+        TargetFormat::Rgba8,
+    );
     let textures = load_textures(&compiled).map_err(|e| e.to_string())?;
     let mesh = crate::surface::mesh::grid(args.grid);
-    let draw = PreparedDraw::new(&compiled, &textures, &mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
+    let draw =
+        PreparedDraw::new(&compiled, &textures, &mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
     let times = render::time_draws(gpu, &draw.spec(&compiled, &view), args.frames).map_err(|e| e.to_string())?;
     Ok(render::median(&times) / 1e6)
 }
@@ -72,7 +86,11 @@ pub fn run(args: &LightingCostArgs) -> Result<(), String> {
         let world = median_ms(gpu, "World", lights, args)?;
         if lights <= MAX_TANGENT_SPACE_LIGHTS {
             let tangent = median_ms(gpu, "Tangent", lights, args)?;
-            let _ = writeln!(table, "| {lights} | {tangent:.3} | {world:.3} | {:.3} |", tangent / world);
+            let _ = writeln!(
+                table,
+                "| {lights} | {tangent:.3} | {world:.3} | {:.3} |",
+                tangent / world
+            );
         } else {
             let _ = writeln!(table, "| {lights} | (no room for {lights} varyings) | {world:.3} | |");
         }

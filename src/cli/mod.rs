@@ -5,6 +5,6 @@ pub mod compile;
 pub mod lighting;
 pub mod permutation_cost;
 pub mod render;
+pub mod scene;
 pub mod sweep;
 pub mod tangents;
-pub mod scene;

@@ -10,7 +10,10 @@ use crate::Compiled;
 use crate::emit::{Layout, UniformBlock};
 use crate::material::{Channel, DebugOutput, GreenAxis, NormalFormat, NormalSpace};
 use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, TextureRole, UvSearch};
-use crate::render::{self, Binding, DrawSpec, GpuImage, Light, PreparedDraw, Projection, TargetFormat, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, View};
+use crate::render::{
+    self, Binding, DrawSpec, GpuImage, Light, PreparedDraw, Projection, TargetFormat, VERTEX_ATTRIBUTES_WITH_TANGENT,
+    VERTEX_STRIDE, View,
+};
 use crate::surface::texture::Texture;
 
 #[derive(Clone, Debug, clap::Args)]
@@ -43,27 +46,60 @@ impl Uber {
     }
 
     fn block(&self, name: &str) -> Result<&UniformBlock, String> {
-        self.layout.uniforms.iter().find(|u| u.variable == name).ok_or_else(|| format!("the uber shader has no `{name}` uniform"))
+        self.layout
+            .uniforms
+            .iter()
+            .find(|u| u.variable == name)
+            .ok_or_else(|| format!("the uber shader has no `{name}` uniform"))
     }
 
     /// The uber shader's bind groups for `compiled`'s technique: its switches set from the
     /// plan, its runtime values from the plan's params, the material's images in the roles
     /// they serve and a 1x1 placeholder in every role the material does not use.
-    pub fn bind_groups(&self, compiled: &Compiled, textures: &[Texture], model: Mat4, view: &View) -> Result<Vec<Vec<Binding>>, String> {
+    pub fn bind_groups(
+        &self,
+        compiled: &Compiled,
+        textures: &[Texture],
+        model: Mat4,
+        view: &View,
+    ) -> Result<Vec<Vec<Binding>>, String> {
         let plan = &compiled.plan;
         let frame = self.block("frame")?;
         let mut frame_bytes = vec![0u8; frame.size as usize];
         let aspect = view.width as f32 / view.height.max(1) as f32;
-        frame.write(&mut frame_bytes, "view_proj", &view.camera.view_proj(aspect).to_cols_array())?;
-        frame.write(&mut frame_bytes, "camera_position", &view.camera.eye.extend(1.0).to_array())?;
+        frame.write(
+            &mut frame_bytes,
+            "view_proj",
+            &view.camera.view_proj(aspect).to_cols_array(),
+        )?;
+        frame.write(
+            &mut frame_bytes,
+            "camera_position",
+            &view.camera.eye.extend(1.0).to_array(),
+        )?;
         let lights = plan.lights.min(view.lights.len() as u32);
         frame.write(&mut frame_bytes, "light_count", &[f32::from_bits(lights)])?;
-        frame.write(&mut frame_bytes, "reflections", &[f32::from_bits(u32::from(plan.reflections))])?;
+        frame.write(
+            &mut frame_bytes,
+            "reflections",
+            &[f32::from_bits(u32::from(plan.reflections))],
+        )?;
         for (i, light) in view.lights.iter().take(lights as usize).enumerate() {
-            frame.write(&mut frame_bytes, &format!("lights[{i}].position"), &light.position.to_array())?;
-            frame.write(&mut frame_bytes, &format!("lights[{i}].color"), &light.color.extend(1.0).to_array())?;
+            frame.write(
+                &mut frame_bytes,
+                &format!("lights[{i}].position"),
+                &light.position.to_array(),
+            )?;
+            frame.write(
+                &mut frame_bytes,
+                &format!("lights[{i}].color"),
+                &light.color.extend(1.0).to_array(),
+            )?;
         }
-        let environment = view.environment.clone().unwrap_or_else(|| GpuImage::rgba8(1, 1, vec![0; 24]));
+        let environment = view
+            .environment
+            .clone()
+            .unwrap_or_else(|| GpuImage::rgba8(1, 1, vec![0; 24]));
 
         let material = self.block("material")?;
         let mut material_bytes = vec![0u8; material.size as usize];
@@ -78,21 +114,57 @@ impl Uber {
             material.write(&mut material_bytes, name, &[f32::from_bits(value)])?;
         }
         if textures.len() != plan.textures.len() {
-            return Err(format!("{} textures given for {} slots", textures.len(), plan.textures.len()));
+            return Err(format!(
+                "{} textures given for {} slots",
+                textures.len(),
+                plan.textures.len()
+            ));
         }
         let image_for = |role: TextureRole| {
             plan.textures
                 .iter()
                 .zip(textures)
                 .find(|(slot, _)| slot.roles.contains(&role))
-                .map_or_else(|| GpuImage::rgba8(1, 1, vec![128, 128, 255, 255]), |(_, t)| render::material::gpu_image(t))
+                .map_or_else(
+                    || GpuImage::rgba8(1, 1, vec![128, 128, 255, 255]),
+                    |(_, t)| render::material::gpu_image(t),
+                )
         };
-        let roles = [(2, TextureRole::Albedo), (3, TextureRole::Height), (4, TextureRole::Normal), (5, TextureRole::Offset)];
-        let mut material_group = vec![Binding::Uniform { binding: 0, bytes: material_bytes }, Binding::Sampler { binding: 1 }];
-        material_group.extend(roles.map(|(binding, role)| Binding::Texture { binding, image: image_for(role), cube: false }));
+        let roles = [
+            (2, TextureRole::Albedo),
+            (3, TextureRole::Height),
+            (4, TextureRole::Normal),
+            (5, TextureRole::Offset),
+        ];
+        let mut material_group = vec![
+            Binding::Uniform {
+                binding: 0,
+                bytes: material_bytes,
+            },
+            Binding::Sampler { binding: 1 },
+        ];
+        material_group.extend(roles.map(|(binding, role)| Binding::Texture {
+            binding,
+            image: image_for(role),
+            cube: false,
+        }));
         Ok(vec![
-            vec![Binding::Uniform { binding: 0, bytes: frame_bytes }, Binding::Texture { binding: 1, image: environment, cube: true }, Binding::Sampler { binding: 2 }],
-            vec![Binding::Uniform { binding: 0, bytes: render::material::object_bytes(model) }],
+            vec![
+                Binding::Uniform {
+                    binding: 0,
+                    bytes: frame_bytes,
+                },
+                Binding::Texture {
+                    binding: 1,
+                    image: environment,
+                    cube: true,
+                },
+                Binding::Sampler { binding: 2 },
+            ],
+            vec![Binding::Uniform {
+                binding: 0,
+                bytes: render::material::object_bytes(model),
+            }],
             material_group,
         ])
     }
@@ -166,13 +238,25 @@ pub fn cost_view(size: u32) -> View {
     let tilt = 30.0f32;
     // Orthographic: a 2x2 quad tilted by `tilt` spans 2 cos(tilt) vertically; a view volume
     // that high (and as wide) shows only quad, every pixel shaded.
-    let camera = render::Camera::tilted(tilt, 3.0, Projection::Orthographic { height: 2.0 * tilt.to_radians().cos() });
+    let camera = render::Camera::tilted(
+        tilt,
+        3.0,
+        Projection::Orthographic {
+            height: 2.0 * tilt.to_radians().cos(),
+        },
+    );
     let light = Light::directional(Vec3::from_array(crate::cli::render::DEFAULT_LIGHT), Vec3::ONE);
     View::new(camera, vec![light], size, size, TargetFormat::Rgba8)
 }
 
 /// A uber draw's spec over the built-in quad (tangents in the vertex buffer, as uber reads them).
-pub fn uber_spec<'a>(uber: &'a Uber, vertices: &'a [u8], indices: &'a [u32], bind_groups: Vec<Vec<Binding>>, view: &View) -> DrawSpec<'a> {
+pub fn uber_spec<'a>(
+    uber: &'a Uber,
+    vertices: &'a [u8],
+    indices: &'a [u32],
+    bind_groups: Vec<Vec<Binding>>,
+    view: &View,
+) -> DrawSpec<'a> {
     DrawSpec {
         module: &uber.module,
         vertex_entry: &uber.layout.vertex_entry,
@@ -206,7 +290,10 @@ pub fn run(args: &PermutationCostArgs) -> Result<(), String> {
     let view = cost_view(args.size);
     let quad = crate::surface::builtin("quad").expect("the built-in quad");
     let (vertices, indices) = render::material::vertex_bytes(&quad, true).map_err(|e| e.to_string())?;
-    let needs = crate::SceneNeeds { lights: 1, reflections: false };
+    let needs = crate::SceneNeeds {
+        lights: 1,
+        reflections: false,
+    };
     let mut table = format!(
         "Adapter: {} ({:?}). {}x{} target, the built-in quad filling it at 30 degrees, one light, \
          median of {} frames; minimal and uber timed back to back per material.\n\n\
@@ -220,18 +307,30 @@ pub fn run(args: &PermutationCostArgs) -> Result<(), String> {
         eprint!("\r{:2}/{} {name:40}", i + 1, files.len());
         let compiled = crate::compile_file(path, needs).map_err(|e| e.to_string())?;
         let textures = render::material::load_textures(&compiled).map_err(|e| e.to_string())?;
-        let minimal = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
-        let minimal_times = render::time_draws(gpu, &minimal.spec(&compiled, &view), args.frames).map_err(|e| e.to_string())?;
+        let minimal =
+            PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
+        let minimal_times =
+            render::time_draws(gpu, &minimal.spec(&compiled, &view), args.frames).map_err(|e| e.to_string())?;
         let groups = uber.bind_groups(&compiled, &textures, Mat4::IDENTITY, &view)?;
-        let uber_times = render::time_draws(gpu, &uber_spec(&uber, &vertices, &indices, groups, &view), args.frames).map_err(|e| e.to_string())?;
+        let uber_times = render::time_draws(gpu, &uber_spec(&uber, &vertices, &indices, groups, &view), args.frames)
+            .map_err(|e| e.to_string())?;
         let (m, u) = (render::median(&minimal_times) / 1e6, render::median(&uber_times) / 1e6);
         ratios.push(m / u);
-        let _ = writeln!(table, "| {name} | `{}` | {m:.3} | {u:.3} | {:.2} |", compiled.key(), m / u);
+        let _ = writeln!(
+            table,
+            "| {name} | `{}` | {m:.3} | {u:.3} | {:.2} |",
+            compiled.key(),
+            m / u
+        );
     }
     eprintln!();
     ratios.sort_by(f64::total_cmp);
     if let (Some(lo), Some(hi)) = (ratios.first(), ratios.last()) {
-        let _ = writeln!(table, "\nminimal / uber ranges from {lo:.2} to {hi:.2} (median {:.2}).", render::median(&ratios));
+        let _ = writeln!(
+            table,
+            "\nminimal / uber ranges from {lo:.2} to {hi:.2} (median {:.2}).",
+            render::median(&ratios)
+        );
     }
     print!("{table}");
     if let Some(path) = &args.output {

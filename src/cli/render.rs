@@ -17,12 +17,32 @@ pub const DEFAULT_LIGHT: [f32; 3] = [0.8, 0.35, 0.45];
 /// The comparison figure's default columns: the same bricks, the same surface (scale 0.05
 /// below the polygon), only the technique differs. (caption, file name, RON text)
 pub const COMPARE_SET: [(&str, &str, &str); 6] = [
-    ("texture", "texture.ron", include_str!("../../materials/compare/texture.ron")),
-    ("normal", "normal.ron", include_str!("../../materials/compare/normal.ron")),
-    ("parallax", "parallax.ron", include_str!("../../materials/compare/parallax.ron")),
+    (
+        "texture",
+        "texture.ron",
+        include_str!("../../materials/compare/texture.ron"),
+    ),
+    (
+        "normal",
+        "normal.ron",
+        include_str!("../../materials/compare/normal.ron"),
+    ),
+    (
+        "parallax",
+        "parallax.ron",
+        include_str!("../../materials/compare/parallax.ron"),
+    ),
     ("steep", "steep.ron", include_str!("../../materials/compare/steep.ron")),
-    ("POM", "occlusion.ron", include_str!("../../materials/compare/occlusion.ron")),
-    ("relief", "relief.ron", include_str!("../../materials/compare/relief.ron")),
+    (
+        "POM",
+        "occlusion.ron",
+        include_str!("../../materials/compare/occlusion.ron"),
+    ),
+    (
+        "relief",
+        "relief.ron",
+        include_str!("../../materials/compare/relief.ron"),
+    ),
 ];
 
 /// Arguments of `relief render`.
@@ -92,7 +112,9 @@ fn parse_light(text: &str) -> Result<Light, String> {
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| format!("expected WxH, got {text:?}"))?;
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WxH, got {text:?}"))?;
     let parse = |s: &str| s.trim().parse::<u32>().ok().filter(|&v| (1..=8192).contains(&v));
     match (parse(w), parse(h)) {
         (Some(w), Some(h)) => Ok((w, h)),
@@ -101,7 +123,11 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 }
 
 fn default_lights(lights: &[Light]) -> Vec<Light> {
-    if lights.is_empty() { vec![Light::directional(Vec3::from_array(DEFAULT_LIGHT), Vec3::ONE)] } else { lights.to_vec() }
+    if lights.is_empty() {
+        vec![Light::directional(Vec3::from_array(DEFAULT_LIGHT), Vec3::ONE)]
+    } else {
+        lights.to_vec()
+    }
 }
 
 /// A built-in mesh, or every primitive of a glTF file merged into one mesh in world space
@@ -111,22 +137,38 @@ pub fn load_mesh(name: &str) -> Result<Mesh, String> {
         return Ok(mesh);
     }
     if !(name.ends_with(".gltf") || name.ends_with(".glb")) {
-        return Err(format!("unknown mesh '{name}': expected a .gltf/.glb file or one of {}", BUILTIN_NAMES.join(", ")));
+        return Err(format!(
+            "unknown mesh '{name}': expected a .gltf/.glb file or one of {}",
+            BUILTIN_NAMES.join(", ")
+        ));
     }
-    let mut merged = Mesh { tangents: Some(Vec::new()), ..Mesh::default() };
+    let mut merged = Mesh {
+        tangents: Some(Vec::new()),
+        ..Mesh::default()
+    };
     for primitive in load_gltf(Path::new(name)).map_err(|e| e.to_string())? {
-        let mesh = ensure_tangents(primitive.mesh, None).map_err(|e| format!("{}: {e}", primitive.name))?.mesh;
+        let mesh = ensure_tangents(primitive.mesh, None)
+            .map_err(|e| format!("{}: {e}", primitive.name))?
+            .mesh;
         let m = primitive.transform;
         let normal_matrix = m.inverse().transpose();
         let base = merged.positions.len() as u32;
-        merged.positions.extend(mesh.positions.iter().map(|p| m.transform_point3(*p)));
-        merged.normals.extend(mesh.normals.iter().map(|n| normal_matrix.transform_vector3(*n).normalize_or_zero()));
+        merged
+            .positions
+            .extend(mesh.positions.iter().map(|p| m.transform_point3(*p)));
+        merged.normals.extend(
+            mesh.normals
+                .iter()
+                .map(|n| normal_matrix.transform_vector3(*n).normalize_or_zero()),
+        );
         merged.uvs.extend_from_slice(&mesh.uvs);
         let tangents = mesh.tangents.as_deref().unwrap_or(&[]);
         // A mirroring transform flips the handedness of the frame.
         let flip = if m.determinant() < 0.0 { -1.0 } else { 1.0 };
         merged.tangents.as_mut().expect("set above").extend(
-            tangents.iter().map(|t| m.transform_vector3(t.truncate()).normalize_or_zero().extend(t.w * flip)),
+            tangents
+                .iter()
+                .map(|t| m.transform_vector3(t.truncate()).normalize_or_zero().extend(t.w * flip)),
         );
         merged.indices.extend(mesh.indices.iter().map(|i| i + base));
     }
@@ -139,7 +181,12 @@ pub fn load_mesh(name: &str) -> Result<Mesh, String> {
 /// A perspective camera (45 degree field of view) that frames `mesh`'s bounding sphere, tilted
 /// `view_deg` from +Z toward +Y around its centre.
 pub fn framing_camera(mesh: &Mesh, view_deg: f32) -> Camera {
-    let (lo, hi) = mesh.positions.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let (lo, hi) = mesh
+        .positions
+        .iter()
+        .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
     let centre = (lo + hi) * 0.5;
     let radius = ((hi - lo) * 0.5).length().max(1e-3);
     let fov_y_deg = 45.0f32;
@@ -151,9 +198,19 @@ pub fn framing_camera(mesh: &Mesh, view_deg: f32) -> Camera {
 }
 
 /// Draws one compiled material on `mesh` into an 8-bit image.
-pub fn render_image(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, camera: Camera, lights: &[Light], (width, height): (u32, u32)) -> Result<image::RgbaImage, String> {
+pub fn render_image(
+    gpu: &Gpu,
+    compiled: &Compiled,
+    mesh: &Mesh,
+    camera: Camera,
+    lights: &[Light],
+    (width, height): (u32, u32),
+) -> Result<image::RgbaImage, String> {
     let textures = render::material::load_textures(compiled).map_err(|e| e.to_string())?;
-    let view = View { clear: CLEAR, ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8) };
+    let view = View {
+        clear: CLEAR,
+        ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8)
+    };
     let draw = PreparedDraw::new(compiled, &textures, mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
     let frame = render::render(gpu, &draw.spec(compiled, &view)).map_err(|e| e.to_string())?;
     Ok(frame.to_rgba8_image())
@@ -166,7 +223,10 @@ fn gpu() -> Result<&'static Gpu, String> {
 }
 
 fn needs(lights: &[Light]) -> SceneNeeds {
-    SceneNeeds { lights: lights.len() as u32, reflections: false }
+    SceneNeeds {
+        lights: lights.len() as u32,
+        reflections: false,
+    }
 }
 
 /// Runs `relief render`.
@@ -181,10 +241,28 @@ pub fn run_render(args: &RenderArgs) -> Result<(), String> {
     let compiled = crate::compile_file(material, needs(&lights)).map_err(|e| e.to_string())?;
     let mesh = load_mesh(&args.mesh)?;
     let gpu = gpu()?;
-    eprintln!("rendering {} ({}) on {} at {} degrees, {}x{}", material.display(), compiled.key(), args.mesh, args.view_angle, args.size.0, args.size.1);
-    let image = render_image(gpu, &compiled, &mesh, framing_camera(&mesh, args.view_angle), &lights, args.size)?;
+    eprintln!(
+        "rendering {} ({}) on {} at {} degrees, {}x{}",
+        material.display(),
+        compiled.key(),
+        args.mesh,
+        args.view_angle,
+        args.size.0,
+        args.size.1
+    );
+    let image = render_image(
+        gpu,
+        &compiled,
+        &mesh,
+        framing_camera(&mesh, args.view_angle),
+        &lights,
+        args.size,
+    )?;
     let output = args.output.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("{}.png", material.file_stem().map_or("material".into(), |s| s.to_string_lossy())))
+        PathBuf::from(format!(
+            "{}.png",
+            material.file_stem().map_or("material".into(), |s| s.to_string_lossy())
+        ))
     });
     save_png(&output, |path| image.save(path))?;
     eprintln!("wrote {}", output.display());
@@ -192,7 +270,13 @@ pub fn run_render(args: &RenderArgs) -> Result<(), String> {
 }
 
 /// The comparison grid: one column per material, one row per view angle.
-pub fn compare_grid(gpu: &Gpu, materials: &[(String, Compiled)], views: &[f32], lights: &[Light], cell: u32) -> Result<image::RgbaImage, String> {
+pub fn compare_grid(
+    gpu: &Gpu,
+    materials: &[(String, Compiled)],
+    views: &[f32],
+    lights: &[Light],
+    cell: u32,
+) -> Result<image::RgbaImage, String> {
     let quad = builtin("quad").expect("the built-in quad");
     let mut cells = Vec::new();
     for &view_deg in views {
@@ -219,20 +303,32 @@ pub fn run_compare(args: &CompareArgs) -> Result<(), String> {
         COMPARE_SET
             .iter()
             .map(|(caption, file, text)| {
-                crate::compile_str(text, file, Path::new("."), needs(&lights)).map(|c| (caption.to_string(), c)).map_err(|e| e.to_string())
+                crate::compile_str(text, file, Path::new("."), needs(&lights))
+                    .map(|c| (caption.to_string(), c))
+                    .map_err(|e| e.to_string())
             })
             .collect::<Result<_, _>>()?
     } else {
         args.materials
             .iter()
             .map(|path| {
-                let caption = path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned());
-                crate::compile_file(path, needs(&lights)).map(|c| (caption, c)).map_err(|e| e.to_string())
+                let caption = path
+                    .file_stem()
+                    .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned());
+                crate::compile_file(path, needs(&lights))
+                    .map(|c| (caption, c))
+                    .map_err(|e| e.to_string())
             })
             .collect::<Result<_, _>>()?
     };
     let gpu = gpu()?;
-    eprintln!("comparing {} materials at {} views, cells {}x{}", materials.len(), args.views.len(), args.cell, args.cell);
+    eprintln!(
+        "comparing {} materials at {} views, cells {}x{}",
+        materials.len(),
+        args.views.len(),
+        args.cell,
+        args.cell
+    );
     let image = compare_grid(gpu, &materials, &args.views, &lights, args.cell.max(8))?;
     save_png(&args.output, |path| image.save(path))?;
     eprintln!("wrote {} ({}x{})", args.output.display(), image.width(), image.height());
@@ -247,15 +343,27 @@ pub fn scene_camera(camera: &crate::scene::Camera) -> Camera {
     let eye = Vec3::from(camera.position);
     let target = Vec3::from(camera.target);
     // Y up, unless the camera looks straight up or down.
-    let up = if (target - eye).normalize_or_zero().cross(Vec3::Y).length_squared() < 1e-6 { Vec3::NEG_Z } else { Vec3::Y };
-    Camera { eye, target, up, projection: Projection::Perspective { fov_y_deg: camera.fov } }
+    let up = if (target - eye).normalize_or_zero().cross(Vec3::Y).length_squared() < 1e-6 {
+        Vec3::NEG_Z
+    } else {
+        Vec3::Y
+    };
+    Camera {
+        eye,
+        target,
+        up,
+        projection: Projection::Perspective { fov_y_deg: camera.fov },
+    }
 }
 
 /// The scene's lights, in scene order (the module's light array takes them in that order).
 pub fn scene_lights(plan: &ScenePlan) -> Vec<Light> {
     plan.lights
         .iter()
-        .map(|l| Light { position: glam::Vec4::from_array(l.position), color: Vec3::new(l.color[0], l.color[1], l.color[2]) })
+        .map(|l| Light {
+            position: glam::Vec4::from_array(l.position),
+            color: Vec3::new(l.color[0], l.color[1], l.color[2]),
+        })
         .collect()
 }
 
@@ -269,7 +377,12 @@ pub fn scene_environment(plan: &ScenePlan, base_dir: &Path) -> Result<Option<Gpu
             let path = base_dir.join(file);
             let texture = crate::surface::texture::load_png(&path).map_err(|e| e.to_string())?;
             if texture.height != 6 * texture.width {
-                return Err(format!("{}: a cube map is six square faces stacked vertically (W x 6W), got {}x{}", path.display(), texture.width, texture.height));
+                return Err(format!(
+                    "{}: a cube map is six square faces stacked vertically (W x 6W), got {}x{}",
+                    path.display(),
+                    texture.width,
+                    texture.height
+                ));
             }
             let mut image = render::material::gpu_image(&texture);
             image.height = texture.width;
@@ -281,7 +394,14 @@ pub fn scene_environment(plan: &ScenePlan, base_dir: &Path) -> Result<Option<Gpu
 /// Renders the objects `only` (all when `None`) of a planned scene through the scene's camera,
 /// lights and environment, into one target with one depth buffer. Meshes and environment
 /// files are relative to `base_dir` (the scene's folder).
-pub fn render_scene(gpu: &Gpu, plan: &ScenePlan, base_dir: &Path, (width, height): (u32, u32), format: TargetFormat, only: Option<&[usize]>) -> Result<Frame, String> {
+pub fn render_scene(
+    gpu: &Gpu,
+    plan: &ScenePlan,
+    base_dir: &Path,
+    (width, height): (u32, u32),
+    format: TargetFormat,
+    only: Option<&[usize]>,
+) -> Result<Frame, String> {
     let view = View {
         clear: CLEAR,
         environment: scene_environment(plan, base_dir)?,
@@ -292,18 +412,27 @@ pub fn render_scene(gpu: &Gpu, plan: &ScenePlan, base_dir: &Path, (width, height
         if only.is_some_and(|only| !only.contains(&i)) {
             continue;
         }
-        let mesh_name = if builtin(&object.mesh).is_some() { object.mesh.clone() } else { base_dir.join(&object.mesh).display().to_string() };
+        let mesh_name = if builtin(&object.mesh).is_some() {
+            object.mesh.clone()
+        } else {
+            base_dir.join(&object.mesh).display().to_string()
+        };
         let mesh = load_mesh(&mesh_name).map_err(|e| format!("object {}: {e}", object.name))?;
         let compiled = &plan.permutations[object.permutation].1;
-        let textures = render::material::load_slot_textures(&object.textures, &object.material_dir).map_err(|e| format!("object {}: {e}", object.name))?;
+        let textures = render::material::load_slot_textures(&object.textures, &object.material_dir)
+            .map_err(|e| format!("object {}: {e}", object.name))?;
         let params = (!object.params_bytes.is_empty()).then(|| object.params_bytes.clone());
-        let draw = PreparedDraw::new(compiled, &textures, &mesh, object.transform, &view, params).map_err(|e| format!("object {}: {e}", object.name))?;
+        let draw = PreparedDraw::new(compiled, &textures, &mesh, object.transform, &view, params)
+            .map_err(|e| format!("object {}: {e}", object.name))?;
         draws.push((draw, compiled));
     }
     if draws.is_empty() {
         return Err("no object to draw".into());
     }
-    let specs: Vec<_> = draws.iter().map(|(draw, compiled)| draw.spec(compiled, &view)).collect();
+    let specs: Vec<_> = draws
+        .iter()
+        .map(|(draw, compiled)| draw.spec(compiled, &view))
+        .collect();
     render::render_all(gpu, &specs).map_err(|e| e.to_string())
 }
 
@@ -321,7 +450,12 @@ fn run_render_scene(path: &Path, args: &RenderArgs) -> Result<(), String> {
         args.size.1
     );
     let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, TargetFormat::Rgba8, None)?;
-    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", path.file_stem().map_or("scene".into(), |s| s.to_string_lossy()))));
+    let output = args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "{}.png",
+            path.file_stem().map_or("scene".into(), |s| s.to_string_lossy())
+        ))
+    });
     save_png(&output, |path| frame.save_png(path))?;
     eprintln!("wrote {}", output.display());
     Ok(())

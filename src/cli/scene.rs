@@ -53,7 +53,10 @@ pub fn build(args: &BuildArgs) -> Result<bool, String> {
     let manifest = plan.manifest(&scene, extension);
     for ((_, compiled), entry) in plan.permutations.iter().zip(&manifest.permutations) {
         write(&args.output.join(&entry.module), compiled.wgsl.as_bytes())?;
-        write(&args.output.join(&entry.layout), layout_text(compiled, args.layout_format)?.as_bytes())?;
+        write(
+            &args.output.join(&entry.layout),
+            layout_text(compiled, args.layout_format)?.as_bytes(),
+        )?;
         eprintln!("module {} for {}", entry.module, entry.objects.join(", "));
     }
     let text = manifest_text(&scene, &plan, extension)?;
@@ -70,9 +73,19 @@ pub fn build(args: &BuildArgs) -> Result<bool, String> {
 
 /// The permutation report: each key, its objects, and per feature who needs it.
 pub fn permutations_text(plan: &ScenePlan) -> String {
-    let mut out = format!("scene {}: {} objects, {} permutations\n", plan.name, plan.objects.len(), plan.permutations.len());
+    let mut out = format!(
+        "scene {}: {} objects, {} permutations\n",
+        plan.name,
+        plan.objects.len(),
+        plan.permutations.len()
+    );
     for (p, (key, _)) in plan.permutations.iter().enumerate() {
-        let objects: Vec<&str> = plan.objects.iter().filter(|o| o.permutation == p).map(|o| o.name.as_str()).collect();
+        let objects: Vec<&str> = plan
+            .objects
+            .iter()
+            .filter(|o| o.permutation == p)
+            .map(|o| o.name.as_str())
+            .collect();
         out.push_str(&format!("\n{key}\n  objects: {}\n", objects.join(", ")));
         for feature in &plan.features[p] {
             out.push_str(&format!("  {}: {}\n", feature.feature, feature.needed_by.join("; ")));

@@ -39,9 +39,16 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
         return Ok(args.output.clone());
     }
     if !gpu.timestamps {
-        eprintln!("warning: {} has no timestamp queries; time_ratio will be NaN", gpu.adapter_info.name);
+        eprintln!(
+            "warning: {} has no timestamp queries; time_ratio will be NaN",
+            gpu.adapter_info.name
+        );
     }
-    let mut config = if args.quick { SweepConfig::quick() } else { SweepConfig::full() };
+    let mut config = if args.quick {
+        SweepConfig::quick()
+    } else {
+        SweepConfig::full()
+    };
     if let Some(size) = args.timing_size {
         if !(16..=4096).contains(&size) {
             return Err(format!("--timing-size {size} is outside 16..=4096"));

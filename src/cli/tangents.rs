@@ -52,7 +52,11 @@ pub fn tangents_csv(args: &TangentsArgs) -> Result<(String, TangentsSummary), St
     let meshes = if let Some(mesh) = builtin(&args.mesh) {
         vec![(args.mesh.clone(), mesh)]
     } else if args.mesh.ends_with(".gltf") || args.mesh.ends_with(".glb") {
-        load_gltf(Path::new(&args.mesh)).map_err(|e| e.to_string())?.into_iter().map(|p| (p.name, p.mesh)).collect()
+        load_gltf(Path::new(&args.mesh))
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .map(|p| (p.name, p.mesh))
+            .collect()
     } else {
         return Err(format!(
             "unknown mesh '{}': expected a .gltf/.glb file or one of the built-in meshes: {}",
@@ -64,8 +68,11 @@ pub fn tangents_csv(args: &TangentsArgs) -> Result<(String, TangentsSummary), St
     csv.push('\n');
     let mut summary = TangentsSummary::default();
     for (name, mesh) in meshes {
-        let TangentOutput { mesh, split_vertices, degenerate_triangles } =
-            ensure_tangents(mesh, args.method).map_err(|e| format!("{name}: {e}"))?;
+        let TangentOutput {
+            mesh,
+            split_vertices,
+            degenerate_triangles,
+        } = ensure_tangents(mesh, args.method).map_err(|e| format!("{name}: {e}"))?;
         let tangents = mesh.tangents.as_deref().unwrap_or(&[]);
         for (((p, n), uv), t) in mesh.positions.iter().zip(&mesh.normals).zip(&mesh.uvs).zip(tangents) {
             // `{}` on f32 prints the shortest string that parses back to the same value.

@@ -10,7 +10,7 @@ mod preprocess;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
-use crate::material::{DebugOutput, LightingSpace, NormalFormat, NormalSpace, GreenAxis};
+use crate::material::{DebugOutput, GreenAxis, LightingSpace, NormalFormat, NormalSpace};
 use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, TextureRole, UvSearch};
 
 pub use preprocess::{PreprocessError, preprocess};
@@ -21,16 +21,52 @@ const TEMPLATES: &[(&str, &str, Option<&str>)] = &[
     ("header.wgsl", include_str!("../../templates/header.wgsl"), None),
     ("common.wgsl", include_str!("../../templates/common.wgsl"), None),
     ("textures.wgsl", include_str!("../../templates/textures.wgsl"), None),
-    ("parallax.wgsl", include_str!("../../templates/parallax.wgsl"), Some("UV_PARALLAX")),
-    ("parallax_limited.wgsl", include_str!("../../templates/parallax_limited.wgsl"), Some("UV_LIMITED")),
+    (
+        "parallax.wgsl",
+        include_str!("../../templates/parallax.wgsl"),
+        Some("UV_PARALLAX"),
+    ),
+    (
+        "parallax_limited.wgsl",
+        include_str!("../../templates/parallax_limited.wgsl"),
+        Some("UV_LIMITED"),
+    ),
     ("march.wgsl", include_str!("../../templates/march.wgsl"), Some("MARCH")),
-    ("steep.wgsl", include_str!("../../templates/steep.wgsl"), Some("UV_STEEP")),
-    ("occlusion.wgsl", include_str!("../../templates/occlusion.wgsl"), Some("UV_OCCLUSION")),
-    ("relief.wgsl", include_str!("../../templates/relief.wgsl"), Some("UV_RELIEF")),
-    ("normal_map.wgsl", include_str!("../../templates/normal_map.wgsl"), Some("NORMAL_MAP")),
-    ("height_normal.wgsl", include_str!("../../templates/height_normal.wgsl"), Some("NORMAL_HEIGHT")),
-    ("offset_vector.wgsl", include_str!("../../templates/offset_vector.wgsl"), Some("NORMAL_OFFSET")),
-    ("lighting.wgsl", include_str!("../../templates/lighting.wgsl"), Some("LIT")),
+    (
+        "steep.wgsl",
+        include_str!("../../templates/steep.wgsl"),
+        Some("UV_STEEP"),
+    ),
+    (
+        "occlusion.wgsl",
+        include_str!("../../templates/occlusion.wgsl"),
+        Some("UV_OCCLUSION"),
+    ),
+    (
+        "relief.wgsl",
+        include_str!("../../templates/relief.wgsl"),
+        Some("UV_RELIEF"),
+    ),
+    (
+        "normal_map.wgsl",
+        include_str!("../../templates/normal_map.wgsl"),
+        Some("NORMAL_MAP"),
+    ),
+    (
+        "height_normal.wgsl",
+        include_str!("../../templates/height_normal.wgsl"),
+        Some("NORMAL_HEIGHT"),
+    ),
+    (
+        "offset_vector.wgsl",
+        include_str!("../../templates/offset_vector.wgsl"),
+        Some("NORMAL_OFFSET"),
+    ),
+    (
+        "lighting.wgsl",
+        include_str!("../../templates/lighting.wgsl"),
+        Some("LIT"),
+    ),
     ("vertex.wgsl", include_str!("../../templates/vertex.wgsl"), None),
     ("fragment.wgsl", include_str!("../../templates/fragment.wgsl"), None),
 ];
@@ -48,7 +84,12 @@ pub fn flags(plan: &Plan) -> BTreeSet<&'static str> {
     let uv_search = plan.uv_search != UvSearch::None;
     let tangent_source = matches!(
         plan.normal,
-        NormalSource::Offset | NormalSource::Height | NormalSource::Map { space: NormalSpace::Tangent, .. }
+        NormalSource::Offset
+            | NormalSource::Height
+            | NormalSource::Map {
+                space: NormalSpace::Tangent,
+                ..
+            }
     );
     let debug_normal = plan.debug == Some(DebugOutput::Normal);
 
@@ -58,8 +99,14 @@ pub fn flags(plan: &Plan) -> BTreeSet<&'static str> {
     set("HAS_PARAMS", !plan.params.is_empty());
     set("ALBEDO_TEXTURE", plan.albedo.is_some());
     set("NEEDS_HEIGHT", plan.height.is_some());
-    set("HEIGHT_TEXTURE", matches!(plan.height, Some(HeightRead::Texture { .. })));
-    set("HEIGHT_DEPTH", matches!(plan.height, Some(HeightRead::Texture { depth: true, .. })));
+    set(
+        "HEIGHT_TEXTURE",
+        matches!(plan.height, Some(HeightRead::Texture { .. })),
+    );
+    set(
+        "HEIGHT_DEPTH",
+        matches!(plan.height, Some(HeightRead::Texture { depth: true, .. })),
+    );
     // Declared whenever the samples view is: `fragment.wgsl` reads it, and modes that read no
     // heights report 0 fetches (found by tests/permutations.rs: TextureOnly + debug Samples).
     set("COUNT_FETCHES", plan.debug == Some(DebugOutput::Samples));
@@ -70,8 +117,17 @@ pub fn flags(plan: &Plan) -> BTreeSet<&'static str> {
     set("UV_STEEP", matches!(plan.uv_search, UvSearch::Steep { .. }));
     set("UV_OCCLUSION", matches!(plan.uv_search, UvSearch::Occlusion { .. }));
     set("UV_RELIEF", matches!(plan.uv_search, UvSearch::Relief { .. }));
-    set("MARCH", matches!(plan.uv_search, UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }));
-    set("NEEDS_VIEW_OFFSET", uv_search && plan.uv_search != UvSearch::ParallaxLimited);
+    set(
+        "MARCH",
+        matches!(
+            plan.uv_search,
+            UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
+        ),
+    );
+    set(
+        "NEEDS_VIEW_OFFSET",
+        uv_search && plan.uv_search != UvSearch::ParallaxLimited,
+    );
 
     if let NormalSource::Map { space, format, green } = plan.normal {
         set("NORMAL_MAP", true);
@@ -98,7 +154,10 @@ pub fn flags(plan: &Plan) -> BTreeSet<&'static str> {
     set("NEEDS_WORLD_POSITION", world && (lit || uv_search));
     let world_normal_varying = world && (lit || plan.tangent_frame || debug_normal);
     set("WORLD_NORMAL_VARYING", world_normal_varying);
-    set("NEEDS_WORLD_NORMAL", world_normal_varying || (!world && plan.tangent_frame));
+    set(
+        "NEEDS_WORLD_NORMAL",
+        world_normal_varying || (!world && plan.tangent_frame),
+    );
     set("DEBUG_UV", plan.debug == Some(DebugOutput::Uv));
     set("DEBUG_NORMAL", debug_normal);
     set("DEBUG_SAMPLES", plan.debug == Some(DebugOutput::Samples));
@@ -130,7 +189,9 @@ fn variables(plan: &Plan, flags: &BTreeSet<&'static str>) -> BTreeMap<&'static s
     vars.insert("NAME", plan.name.clone());
     vars.insert("KEY", plan.key());
     let (min, max) = match plan.uv_search {
-        UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } | UvSearch::Relief { min, max, .. } => (min, max),
+        UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } | UvSearch::Relief { min, max, .. } => {
+            (min, max)
+        }
         _ => (0, 0),
     };
     vars.insert("MIN_SAMPLES", min.to_string());
@@ -164,7 +225,11 @@ fn variables(plan: &Plan, flags: &BTreeSet<&'static str>) -> BTreeMap<&'static s
     }
     vars.insert("TEXTURE_BINDINGS", bindings.trim_end().to_string());
     let role_variable = |role: TextureRole| {
-        plan.textures.iter().find(|s| s.roles.contains(&role)).map(|s| s.variable()).unwrap_or_default()
+        plan.textures
+            .iter()
+            .find(|s| s.roles.contains(&role))
+            .map(|s| s.variable())
+            .unwrap_or_default()
     };
     vars.insert("ALBEDO_TEXTURE", role_variable(TextureRole::Albedo));
     vars.insert("HEIGHT_TEXTURE", role_variable(TextureRole::Height));
@@ -184,7 +249,12 @@ fn variables(plan: &Plan, flags: &BTreeSet<&'static str>) -> BTreeMap<&'static s
     );
     vars.insert(
         "LAYERS_EXPR",
-        if flags.contains("MARCH") { "f32(layer_count(view_ts))" } else { "0.0" }.to_string(),
+        if flags.contains("MARCH") {
+            "f32(layer_count(view_ts))"
+        } else {
+            "0.0"
+        }
+        .to_string(),
     );
 
     // Varyings get consecutive locations, only for what the fragment stage reads.
@@ -213,7 +283,13 @@ fn variables(plan: &Plan, flags: &BTreeSet<&'static str>) -> BTreeMap<&'static s
     }
     vars.insert("VERTEX_OUTPUT_FIELDS", fields.trim_end().to_string());
 
-    let light = |i: u32| if plan.lights == 1 { "frame.light".to_string() } else { format!("frame.lights[{i}]") };
+    let light = |i: u32| {
+        if plan.lights == 1 {
+            "frame.light".to_string()
+        } else {
+            format!("frame.lights[{i}]")
+        }
+    };
     let mut vertex = String::new();
     let mut lights = String::new();
     if plan.debug.is_none() {

@@ -18,7 +18,11 @@ pub fn preprocess(
     flags: &BTreeSet<&str>,
     vars: &BTreeMap<&str, String>,
 ) -> Result<String, PreprocessError> {
-    let error = |line: usize, message: String| PreprocessError { file: file.to_string(), line, message };
+    let error = |line: usize, message: String| PreprocessError {
+        file: file.to_string(),
+        line,
+        message,
+    };
     // Each open `#if`: (this branch is taken, the enclosing region is active).
     let mut stack: Vec<(bool, bool)> = Vec::new();
     let mut out = String::new();
@@ -29,7 +33,9 @@ pub fn preprocess(
         if let Some(condition) = trimmed.strip_prefix("#if ") {
             stack.push((evaluate(condition, flags).map_err(|m| error(number, m))?, active));
         } else if trimmed == "#else" {
-            let top = stack.last_mut().ok_or_else(|| error(number, "#else without #if".into()))?;
+            let top = stack
+                .last_mut()
+                .ok_or_else(|| error(number, "#else without #if".into()))?;
             top.0 = !top.0;
         } else if trimmed == "#endif" {
             stack.pop().ok_or_else(|| error(number, "#endif without #if".into()))?;

@@ -44,10 +44,16 @@ impl UniformBlock {
 
     /// Writes `values` (f32s, as many as the field holds) into `bytes` at the field's offset.
     pub fn write(&self, bytes: &mut [u8], name: &str, values: &[f32]) -> Result<(), String> {
-        let field = self.field(name).ok_or_else(|| format!("{} has no field `{name}`", self.struct_name))?;
+        let field = self
+            .field(name)
+            .ok_or_else(|| format!("{} has no field `{name}`", self.struct_name))?;
         let size = values.len() * 4;
         if size as u32 > field.size {
-            return Err(format!("{} values do not fit `{name}` ({} bytes)", values.len(), field.size));
+            return Err(format!(
+                "{} values do not fit `{name}` ({} bytes)",
+                values.len(),
+                field.size
+            ));
         }
         let start = field.offset as usize;
         bytes[start..start + size].copy_from_slice(bytemuck::cast_slice(values));
@@ -115,7 +121,9 @@ pub fn reflect(module: &naga::Module) -> Layout {
             ShaderStage::Vertex => {
                 layout.vertex_entry = entry.name.clone();
                 for argument in &entry.function.arguments {
-                    for (name, ty, binding) in io_members(module, argument.ty, argument.name.as_deref(), argument.binding.as_ref()) {
+                    for (name, ty, binding) in
+                        io_members(module, argument.ty, argument.name.as_deref(), argument.binding.as_ref())
+                    {
                         if let Some(Binding::Location { location, .. }) = binding {
                             layout.vertex_attributes.push(VertexAttribute {
                                 location,
@@ -157,7 +165,14 @@ pub fn reflect(module: &naga::Module) -> Layout {
                     fields,
                 });
             }
-            (AddressSpace::Handle, TypeInner::Image { dim, class: ImageClass::Sampled { .. }, .. }) => {
+            (
+                AddressSpace::Handle,
+                TypeInner::Image {
+                    dim,
+                    class: ImageClass::Sampled { .. },
+                    ..
+                },
+            ) => {
                 layout.textures.push(TextureBinding {
                     group: binding.group,
                     binding: binding.binding,
@@ -170,7 +185,11 @@ pub fn reflect(module: &naga::Module) -> Layout {
                 });
             }
             (AddressSpace::Handle, TypeInner::Sampler { .. }) => {
-                layout.samplers.push(SamplerBinding { group: binding.group, binding: binding.binding, variable });
+                layout.samplers.push(SamplerBinding {
+                    group: binding.group,
+                    binding: binding.binding,
+                    variable,
+                });
             }
             _ => {}
         }
@@ -203,11 +222,19 @@ fn flatten(module: &naga::Module, ty: naga::Handle<naga::Type>, prefix: &str, ba
         TypeInner::Struct { members, .. } => {
             for member in members {
                 let name = member.name.clone().unwrap_or_default();
-                let path = if prefix.is_empty() { name } else { format!("{prefix}.{name}") };
+                let path = if prefix.is_empty() {
+                    name
+                } else {
+                    format!("{prefix}.{name}")
+                };
                 flatten(module, member.ty, &path, base + member.offset, out);
             }
         }
-        TypeInner::Array { base: element, size: naga::ArraySize::Constant(count), stride } => {
+        TypeInner::Array {
+            base: element,
+            size: naga::ArraySize::Constant(count),
+            stride,
+        } => {
             for i in 0..count.get() {
                 flatten(module, *element, &format!("{prefix}[{i}]"), base + i * stride, out);
             }
@@ -232,7 +259,11 @@ fn wgsl_type(inner: &TypeInner) -> String {
     match inner {
         TypeInner::Scalar(s) => scalar(s.kind).to_string(),
         TypeInner::Vector { size, scalar: s } => format!("vec{}<{}>", n(size), scalar(s.kind)),
-        TypeInner::Matrix { columns, rows, scalar: s } => format!("mat{}x{}<{}>", n(columns), n(rows), scalar(s.kind)),
+        TypeInner::Matrix {
+            columns,
+            rows,
+            scalar: s,
+        } => format!("mat{}x{}<{}>", n(columns), n(rows), scalar(s.kind)),
         other => format!("{other:?}"),
     }
 }

@@ -24,7 +24,11 @@ pub struct EmitError {
 
 /// Parses and validates WGSL, compacts it, and validates again.
 pub fn build_module(wgsl: &str, key: &str) -> Result<(naga::Module, ModuleInfo), EmitError> {
-    let fail = |stage, message| EmitError { key: key.to_string(), stage, message };
+    let fail = |stage, message| EmitError {
+        key: key.to_string(),
+        stage,
+        message,
+    };
     let mut module = naga::front::wgsl::parse_str(wgsl).map_err(|e| fail("WGSL parsing", e.emit_to_string(wgsl)))?;
     validate(&module).map_err(|e| fail("validation", e.emit_to_string(wgsl)))?;
     naga::compact::compact(&mut module, naga::compact::KeepUnused::No);
@@ -39,6 +43,9 @@ pub fn validate(module: &naga::Module) -> Result<ModuleInfo, naga::WithSpan<naga
 
 /// naga's WGSL writer: the canonical text users and snapshots see.
 pub fn write_wgsl(module: &naga::Module, info: &ModuleInfo, key: &str) -> Result<String, EmitError> {
-    naga::back::wgsl::write_string(module, info, naga::back::wgsl::WriterFlags::empty())
-        .map_err(|e| EmitError { key: key.to_string(), stage: "WGSL writing", message: e.to_string() })
+    naga::back::wgsl::write_string(module, info, naga::back::wgsl::WriterFlags::empty()).map_err(|e| EmitError {
+        key: key.to_string(),
+        stage: "WGSL writing",
+        message: e.to_string(),
+    })
 }

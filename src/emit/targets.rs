@@ -51,13 +51,18 @@ pub const HLSL_SHADER_MODEL: naga::back::hlsl::ShaderModel = naga::back::hlsl::S
 /// MSL version written.
 pub const MSL_VERSION: (u8, u8) = (2, 0);
 /// Names of the two entry points every module has (see `templates/vertex.wgsl`, `fragment.wgsl`).
-pub const ENTRY_POINTS: [(ShaderStage, &str); 2] = [(ShaderStage::Vertex, "vs_main"), (ShaderStage::Fragment, "fs_main")];
+pub const ENTRY_POINTS: [(ShaderStage, &str); 2] =
+    [(ShaderStage::Vertex, "vs_main"), (ShaderStage::Fragment, "fs_main")];
 
 /// Writes `target` from the validated module of `compiled`: a list of (file suffix, bytes),
 /// e.g. `(".vert.glsl", ..)`, to be written as `NAME` + suffix.
 pub fn write_target(compiled: &crate::Compiled, target: Target) -> Result<Vec<(String, Vec<u8>)>, EmitError> {
     let key = compiled.key();
-    let fail = |stage: &'static str, message: String| EmitError { key: key.clone(), stage, message };
+    let fail = |stage: &'static str, message: String| EmitError {
+        key: key.clone(),
+        stage,
+        message,
+    };
     let (module, info) = (&compiled.module, &compiled.info);
     match target {
         Target::Wgsl => Ok(vec![(".wgsl".into(), compiled.wgsl.clone().into_bytes())]),
@@ -71,15 +76,24 @@ pub fn write_target(compiled: &crate::Compiled, target: Target) -> Result<Vec<(S
                 fake_missing_bindings: true,
                 ..Default::default()
             };
-            let words = naga::back::spv::write_vec(module, info, &options, None).map_err(|e| fail("SPIR-V writing", e.to_string()))?;
-            Ok(vec![(".spv".into(), words.iter().flat_map(|w| w.to_le_bytes()).collect())])
+            let words = naga::back::spv::write_vec(module, info, &options, None)
+                .map_err(|e| fail("SPIR-V writing", e.to_string()))?;
+            Ok(vec![(
+                ".spv".into(),
+                words.iter().flat_map(|w| w.to_le_bytes()).collect(),
+            )])
         }
         Target::Glsl => {
             let mut binding_map = naga::back::glsl::BindingMap::default();
             for (_, global) in module.global_variables.iter() {
                 if let Some(rb) = global.binding {
                     let flat = 16 * rb.group + rb.binding;
-                    let flat = u8::try_from(flat).map_err(|_| fail("GLSL writing", format!("binding {rb:?} does not fit a flattened GLSL binding")))?;
+                    let flat = u8::try_from(flat).map_err(|_| {
+                        fail(
+                            "GLSL writing",
+                            format!("binding {rb:?} does not fit a flattened GLSL binding"),
+                        )
+                    })?;
                     binding_map.insert(rb, flat);
                 }
             }
@@ -91,18 +105,39 @@ pub fn write_target(compiled: &crate::Compiled, target: Target) -> Result<Vec<(S
             };
             let mut files = Vec::new();
             for (stage, entry_point) in ENTRY_POINTS {
-                let pipeline = naga::back::glsl::PipelineOptions { shader_stage: stage, entry_point: entry_point.into(), multiview: None };
+                let pipeline = naga::back::glsl::PipelineOptions {
+                    shader_stage: stage,
+                    entry_point: entry_point.into(),
+                    multiview: None,
+                };
                 let mut text = String::new();
-                let mut writer = naga::back::glsl::Writer::new(&mut text, module, info, &options, &pipeline, naga::proc::BoundsCheckPolicies::default())
+                let mut writer = naga::back::glsl::Writer::new(
+                    &mut text,
+                    module,
+                    info,
+                    &options,
+                    &pipeline,
+                    naga::proc::BoundsCheckPolicies::default(),
+                )
+                .map_err(|e| fail("GLSL writing", format!("{entry_point}: {e}")))?;
+                writer
+                    .write()
                     .map_err(|e| fail("GLSL writing", format!("{entry_point}: {e}")))?;
-                writer.write().map_err(|e| fail("GLSL writing", format!("{entry_point}: {e}")))?;
-                let suffix = if stage == ShaderStage::Vertex { ".vert.glsl" } else { ".frag.glsl" };
+                let suffix = if stage == ShaderStage::Vertex {
+                    ".vert.glsl"
+                } else {
+                    ".frag.glsl"
+                };
                 files.push((suffix.to_string(), text.into_bytes()));
             }
             Ok(files)
         }
         Target::Hlsl => {
-            let options = naga::back::hlsl::Options { shader_model: HLSL_SHADER_MODEL, fake_missing_bindings: true, ..Default::default() };
+            let options = naga::back::hlsl::Options {
+                shader_model: HLSL_SHADER_MODEL,
+                fake_missing_bindings: true,
+                ..Default::default()
+            };
             let pipeline = naga::back::hlsl::PipelineOptions::default();
             let mut text = String::new();
             let reflection = naga::back::hlsl::Writer::new(&mut text, &options, &pipeline)
@@ -117,13 +152,17 @@ pub fn write_target(compiled: &crate::Compiled, target: Target) -> Result<Vec<(S
             let resources = msl_resources(module);
             let options = naga::back::msl::Options {
                 lang_version: MSL_VERSION,
-                per_entry_point_map: ENTRY_POINTS.iter().map(|(_, name)| (name.to_string(), resources.clone())).collect(),
+                per_entry_point_map: ENTRY_POINTS
+                    .iter()
+                    .map(|(_, name)| (name.to_string(), resources.clone()))
+                    .collect(),
                 // Every binding is mapped above; a missing one is a bug, not a slot 0.
                 fake_missing_bindings: false,
                 ..Default::default()
             };
-            let (text, translation) = naga::back::msl::write_string(module, info, &options, &naga::back::msl::PipelineOptions::default())
-                .map_err(|e| fail("MSL writing", e.to_string()))?;
+            let (text, translation) =
+                naga::back::msl::write_string(module, info, &options, &naga::back::msl::PipelineOptions::default())
+                    .map_err(|e| fail("MSL writing", e.to_string()))?;
             for name in translation.entry_point_names {
                 name.map_err(|e| fail("MSL writing", e.to_string()))?;
             }
@@ -135,8 +174,11 @@ pub fn write_target(compiled: &crate::Compiled, target: Target) -> Result<Vec<(S
 /// MSL argument-table slots: buffers, textures and samplers each counted in (group, binding) order.
 fn msl_resources(module: &naga::Module) -> naga::back::msl::EntryPointResources {
     use naga::back::msl::{BindSamplerTarget, BindTarget};
-    let mut bound: Vec<(naga::ResourceBinding, &naga::TypeInner)> =
-        module.global_variables.iter().filter_map(|(_, g)| g.binding.map(|b| (b, &module.types[g.ty].inner))).collect();
+    let mut bound: Vec<(naga::ResourceBinding, &naga::TypeInner)> = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, g)| g.binding.map(|b| (b, &module.types[g.ty].inner)))
+        .collect();
     bound.sort_by_key(|(b, _)| (b.group, b.binding));
     let (mut buffers, mut textures, mut samplers) = (0u8, 0u8, 0u8);
     let mut resources = naga::back::msl::EntryPointResources::default();

@@ -13,10 +13,10 @@ pub const MAX_TANGENT_SPACE_LIGHTS: u32 = 8;
 pub const MAX_MATERIAL_BYTES: usize = 64 * 1024;
 /// Most textures one material may declare.
 pub const MAX_TEXTURES: usize = 8;
-/// Largest edge of a texture, in texels (the texture loader enforces the same cap).
-pub use crate::surface::texture::MAX_TEXTURE_SIZE;
 /// Smallest edge of a procedural texture (its patterns need a few texels per feature).
 pub use crate::surface::procedural::MIN_SIZE as MIN_PROCEDURAL_SIZE;
+/// Largest edge of a texture, in texels (the texture loader enforces the same cap).
+pub use crate::surface::texture::MAX_TEXTURE_SIZE;
 /// Largest absolute value of a height scale or bias, in uv units.
 pub const MAX_HEIGHT_SCALE: f32 = 1.0;
 /// Largest Blinn-Phong exponent.

@@ -68,10 +68,7 @@ impl Diagnostics {
         for error in &self.errors {
             let (line, column) = line_column(&self.source, error.span.start);
             let mut diagnostic = Diagnostic::error()
-                .with_message(format!(
-                    "{}:{line}:{column}: {}",
-                    self.file, error.message
-                ))
+                .with_message(format!("{}:{line}:{column}: {}", self.file, error.message))
                 .with_labels(vec![Label::primary((), clamp_span(&error.span, &self.source))]);
             if let Some(help) = &error.help {
                 diagnostic = diagnostic.with_notes(vec![format!("help: {help}")]);

@@ -37,13 +37,22 @@ pub fn parse_material(source: &str, file: &str, base_dir: &Path) -> Result<Check
         return Err(fail(vec![MaterialError {
             kind: ErrorKind::TooLarge,
             field: String::new(),
-            message: format!("material file is {} bytes, more than the cap of {MAX_MATERIAL_BYTES}", source.len()),
+            message: format!(
+                "material file is {} bytes, more than the cap of {MAX_MATERIAL_BYTES}",
+                source.len()
+            ),
             help: Some("a material is a short description; split it or remove what is unused".into()),
             span: 0..0,
         }]));
     }
-    let material: Material = ron_options().from_str(source).map_err(|e| fail(vec![syntax_error(source, &e)]))?;
-    let stem = Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or("material").to_string();
+    let material: Material = ron_options()
+        .from_str(source)
+        .map_err(|e| fail(vec![syntax_error(source, &e)]))?;
+    let stem = Path::new(file)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("material")
+        .to_string();
     validate::check(material, stem, source, base_dir).map_err(fail)
 }
 
@@ -69,12 +78,17 @@ pub fn load_material(path: &Path) -> Result<CheckedMaterial, crate::Error> {
 }
 
 fn read_capped(path: &Path) -> Result<String, crate::Error> {
-    let io = |error: std::io::Error| crate::Error::Io { path: path.to_path_buf(), error };
+    let io = |error: std::io::Error| crate::Error::Io {
+        path: path.to_path_buf(),
+        error,
+    };
     let size = std::fs::metadata(path).map_err(io)?.len();
     if size > MAX_MATERIAL_BYTES as u64 {
         return Err(crate::Error::Io {
             path: path.to_path_buf(),
-            error: std::io::Error::other(format!("{size} bytes is more than the cap of {MAX_MATERIAL_BYTES} bytes for a material")),
+            error: std::io::Error::other(format!(
+                "{size} bytes is more than the cap of {MAX_MATERIAL_BYTES} bytes for a material"
+            )),
         });
     }
     std::fs::read_to_string(path).map_err(io)
@@ -102,13 +116,20 @@ pub(crate) fn syntax_error(source: &str, error: &ron::error::SpannedError) -> Ma
         end = (start + 1).min(source.len());
     }
     let help = match &error.code {
-        ron::Error::NoSuchStructField { expected, found, .. } | ron::Error::NoSuchEnumVariant { expected, found, .. } => {
+        ron::Error::NoSuchStructField { expected, found, .. }
+        | ron::Error::NoSuchEnumVariant { expected, found, .. } => {
             closest(found, expected).map(|name| format!("did you mean `{name}`?"))
         }
         ron::Error::MissingStructField { field, .. } => Some(format!("add `{field}: ...`")),
         _ => None,
     };
-    MaterialError { kind: ErrorKind::Syntax, field: String::new(), message: error.code.to_string(), help, span: start..end }
+    MaterialError {
+        kind: ErrorKind::Syntax,
+        field: String::new(),
+        message: error.code.to_string(),
+        help,
+        span: start..end,
+    }
 }
 
 /// The expected word nearest to a misspelt one, if it is near enough to be a typo.

@@ -4,10 +4,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use super::CheckedMaterial;
 use super::caps::*;
 use super::diagnostic::{ErrorKind, MaterialError, locate};
 use super::schema::*;
-use super::CheckedMaterial;
 
 struct Checker<'a> {
     source: &'a str,
@@ -104,10 +104,22 @@ pub(super) fn check(
     source: &str,
     base_dir: &Path,
 ) -> Result<CheckedMaterial, Vec<MaterialError>> {
-    let mut c = Checker { source, errors: Vec::new() };
+    let mut c = Checker {
+        source,
+        errors: Vec::new(),
+    };
     let name = material.name.clone().unwrap_or(stem);
-    if name.is_empty() || !name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
-        c.error(ErrorKind::OutOfRange, "name", format!("name \"{name}\" is not a plain file name"), "use letters, digits, `_` and `-` only");
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+    {
+        c.error(
+            ErrorKind::OutOfRange,
+            "name",
+            format!("name \"{name}\" is not a plain file name"),
+            "use letters, digits, `_` and `-` only",
+        );
     }
 
     // Textures: their channel counts decide which channel choices are valid.
@@ -115,7 +127,10 @@ pub(super) fn check(
         c.error(
             ErrorKind::TooLarge,
             "textures",
-            format!("{} textures declared, more than the cap of {MAX_TEXTURES}", material.textures.len()),
+            format!(
+                "{} textures declared, more than the cap of {MAX_TEXTURES}",
+                material.textures.len()
+            ),
             "a material reads at most an albedo, a height, a normal and an offset map",
         );
     }
@@ -128,8 +143,17 @@ pub(super) fn check(
                     && !(MIN_PROCEDURAL_SIZE..=MAX_TEXTURE_SIZE).contains(&size)
                 {
                     // Above the cap is `TooLarge`, like every other cap; too small is a plain range error.
-                    let kind = if size > MAX_TEXTURE_SIZE { ErrorKind::TooLarge } else { ErrorKind::OutOfRange };
-                    c.error(kind, &field, format!("procedural size {size} is outside [{MIN_PROCEDURAL_SIZE}, {MAX_TEXTURE_SIZE}]"), "use a size such as 256 or 512");
+                    let kind = if size > MAX_TEXTURE_SIZE {
+                        ErrorKind::TooLarge
+                    } else {
+                        ErrorKind::OutOfRange
+                    };
+                    c.error(
+                        kind,
+                        &field,
+                        format!("procedural size {size} is outside [{MIN_PROCEDURAL_SIZE}, {MAX_TEXTURE_SIZE}]"),
+                        "use a size such as 256 or 512",
+                    );
                 }
                 channels.insert(key.clone(), p.output.channels());
             }
@@ -137,7 +161,11 @@ pub(super) fn check(
                 Ok((width, height, count)) => {
                     if width == 0 || height == 0 || width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
                         c.error(
-                            if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE { ErrorKind::TooLarge } else { ErrorKind::TextureFile },
+                            if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
+                                ErrorKind::TooLarge
+                            } else {
+                                ErrorKind::TextureFile
+                            },
                             &field,
                             format!("\"{file}\" is {width}x{height}; each side must be in [1, {MAX_TEXTURE_SIZE}]"),
                             "resize the image",
@@ -145,12 +173,21 @@ pub(super) fn check(
                     }
                     channels.insert(key.clone(), count);
                 }
-                Err(why) => c.error(ErrorKind::TextureFile, &field, format!("cannot use \"{file}\": {why}"), "give the path of a PNG file, relative to the material file"),
+                Err(why) => c.error(
+                    ErrorKind::TextureFile,
+                    &field,
+                    format!("cannot use \"{file}\": {why}"),
+                    "give the path of a PNG file, relative to the material file",
+                ),
             },
         }
     }
     let known = |c: &mut Checker, name: &str, field: &str| {
-        if material.textures.contains_key(name) { channels.get(name).copied() } else { c.texture(name, field, &channels) }
+        if material.textures.contains_key(name) {
+            channels.get(name).copied()
+        } else {
+            c.texture(name, field, &channels)
+        }
     };
 
     let mode = material.mode;
@@ -158,7 +195,12 @@ pub(super) fn check(
     if let Some(albedo) = &material.albedo {
         known(&mut c, albedo, "albedo");
     } else if mode == Mode::TextureOnly {
-        c.error(ErrorKind::MissingInput, "mode", "mode TextureOnly needs an albedo texture", "add `albedo: \"name\"` naming a texture in `textures`");
+        c.error(
+            ErrorKind::MissingInput,
+            "mode",
+            "mode TextureOnly needs an albedo texture",
+            "add `albedo: \"name\"` naming a texture in `textures`",
+        );
     }
     let heightfield_mode = mode == Mode::HeightField || mode.shifts_uv();
     match &material.height {
@@ -178,20 +220,48 @@ pub(super) fn check(
                         c.error(
                             ErrorKind::MissingChannel,
                             "height.source.channel",
-                            format!("texture {} has no channel {:?}; it has {}", label(&material.textures, &tc.texture), tc.channel, channel_names(count)),
+                            format!(
+                                "texture {} has no channel {:?}; it has {}",
+                                label(&material.textures, &tc.texture),
+                                tc.channel,
+                                channel_names(count)
+                            ),
                             "choose a channel the image has",
                         );
                     }
                 }
                 HeightSource::Constant(value) => {
-                    c.range(*value, "height.source", 0.0, 1.0, "a constant height is a normalised sample in [0, 1]");
+                    c.range(
+                        *value,
+                        "height.source",
+                        0.0,
+                        1.0,
+                        "a constant height is a normalised sample in [0, 1]",
+                    );
                     if mode == Mode::HeightField {
-                        c.error(ErrorKind::Conflict, "height.source", "a constant height has no slope, so HeightField has nothing to shade", "use a height texture, or mode TextureOnly");
+                        c.error(
+                            ErrorKind::Conflict,
+                            "height.source",
+                            "a constant height has no slope, so HeightField has nothing to shade",
+                            "use a height texture, or mode TextureOnly",
+                        );
                     }
                 }
             }
-            c.range(height.scale, "height.scale", 0.0, MAX_HEIGHT_SCALE, "a height scale in uv units, e.g. 0.05; use `kind: Depth` rather than a negative scale");
-            c.range(height.bias, "height.bias", -MAX_HEIGHT_SCALE, MAX_HEIGHT_SCALE, "a bias in uv units, e.g. -scale / 2 for Kaneko's sea level");
+            c.range(
+                height.scale,
+                "height.scale",
+                0.0,
+                MAX_HEIGHT_SCALE,
+                "a height scale in uv units, e.g. 0.05; use `kind: Depth` rather than a negative scale",
+            );
+            c.range(
+                height.bias,
+                "height.bias",
+                -MAX_HEIGHT_SCALE,
+                MAX_HEIGHT_SCALE,
+                "a bias in uv units, e.g. -scale / 2 for Kaneko's sea level",
+            );
         }
         None => {}
     }
@@ -227,7 +297,12 @@ pub(super) fn check(
             );
         }
     } else if mode == Mode::NormalMap {
-        c.error(ErrorKind::MissingInput, "mode", "mode NormalMap needs a normal map", "add `normal_map: (texture: \"name\")`");
+        c.error(
+            ErrorKind::MissingInput,
+            "mode",
+            "mode NormalMap needs a normal map",
+            "add `normal_map: (texture: \"name\")`",
+        );
     }
 
     match &material.offset_map {
@@ -238,22 +313,38 @@ pub(super) fn check(
                 c.error(
                     ErrorKind::MissingChannel,
                     "offset_map.texture",
-                    format!("offset map {} has {}; offsets need R and G", label(&material.textures, &map.texture), channel_names(count)),
+                    format!(
+                        "offset map {} has {}; offsets need R and G",
+                        label(&material.textures, &map.texture),
+                        channel_names(count)
+                    ),
                     "use an RGB image with bu in R and bv in G",
                 );
             }
-            c.range(map.strength, "offset_map.strength", 0.0, 64.0, "a multiplier of the decoded offsets, e.g. 1.0");
+            c.range(
+                map.strength,
+                "offset_map.strength",
+                0.0,
+                64.0,
+                "a multiplier of the decoded offsets, e.g. 1.0",
+            );
         }
         Some(_) => c.unused(&material.offset_map, "offset_map", mode, "OffsetVector"),
-        None if mode == Mode::OffsetVector => {
-            c.error(ErrorKind::MissingInput, "mode", "mode OffsetVector needs an offset map", "add `offset_map: (texture: \"name\")`")
-        }
+        None if mode == Mode::OffsetVector => c.error(
+            ErrorKind::MissingInput,
+            "mode",
+            "mode OffsetVector needs an offset map",
+            "add `offset_map: (texture: \"name\")`",
+        ),
         None => {}
     }
 
     // The shading normal of the parallax family.
     if mode.shifts_uv() {
-        let height_texture = matches!(material.height.as_ref().map(|h| &h.source), Some(HeightSource::Texture(_)));
+        let height_texture = matches!(
+            material.height.as_ref().map(|h| &h.source),
+            Some(HeightSource::Texture(_))
+        );
         let resolved = material.shading_normal.unwrap_or(if material.normal_map.is_some() {
             ShadingNormal::NormalMap
         } else if height_texture {
@@ -288,17 +379,30 @@ pub(super) fn check(
     if mode.marches() {
         let samples = *material.samples.get_or_insert(Samples { min: 8, max: 32 });
         if samples.min == 0 || samples.min > MAX_SAMPLES {
-            c.error(ErrorKind::OutOfRange, "samples.min", format!("`samples.min` is {}, outside [1, {MAX_SAMPLES}]", samples.min), "use at least 1 layer, e.g. 8");
+            c.error(
+                ErrorKind::OutOfRange,
+                "samples.min",
+                format!("`samples.min` is {}, outside [1, {MAX_SAMPLES}]", samples.min),
+                "use at least 1 layer, e.g. 8",
+            );
         }
         if samples.max == 0 || samples.max > MAX_SAMPLES {
-            c.error(ErrorKind::OutOfRange, "samples.max", format!("`samples.max` is {}, outside [1, {MAX_SAMPLES}]", samples.max), format!("use at most {MAX_SAMPLES} layers, e.g. 32"));
+            c.error(
+                ErrorKind::OutOfRange,
+                "samples.max",
+                format!("`samples.max` is {}, outside [1, {MAX_SAMPLES}]", samples.max),
+                format!("use at most {MAX_SAMPLES} layers, e.g. 32"),
+            );
         }
         let in_range = |n: u32| (1..=MAX_SAMPLES).contains(&n);
         if in_range(samples.min) && in_range(samples.max) && samples.min > samples.max {
             c.error(
                 ErrorKind::Conflict,
                 "samples.min",
-                format!("`samples.min` ({}) is above `samples.max` ({})", samples.min, samples.max),
+                format!(
+                    "`samples.min` ({}) is above `samples.max` ({})",
+                    samples.min, samples.max
+                ),
                 "min is the count at normal incidence and max at grazing angles: min <= max",
             );
         }
@@ -308,7 +412,12 @@ pub(super) fn check(
     if mode == Mode::Relief {
         let steps = *material.refine_steps.get_or_insert(5);
         if steps > MAX_REFINE_STEPS {
-            c.error(ErrorKind::OutOfRange, "refine_steps", format!("`refine_steps` is {steps}, above the cap of {MAX_REFINE_STEPS}"), "5 to 8 binary-search steps reach sub-texel accuracy");
+            c.error(
+                ErrorKind::OutOfRange,
+                "refine_steps",
+                format!("`refine_steps` is {steps}, above the cap of {MAX_REFINE_STEPS}"),
+                "5 to 8 binary-search steps reach sub-texel accuracy",
+            );
         }
     } else {
         c.unused(&material.refine_steps, "refine_steps", mode, "Relief");
@@ -316,15 +425,41 @@ pub(super) fn check(
 
     // Runtime values.
     for (i, component) in material.base_color.iter().enumerate() {
-        c.range(*component, &format!("base_color.{i}"), 0.0, 64.0, "a linear RGB multiplier, e.g. (1.0, 1.0, 1.0)");
+        c.range(
+            *component,
+            &format!("base_color.{i}"),
+            0.0,
+            64.0,
+            "a linear RGB multiplier, e.g. (1.0, 1.0, 1.0)",
+        );
     }
     let lighting = &material.lighting;
-    c.range(lighting.ambient, "lighting.ambient", 0.0, 16.0, "a small fraction, e.g. 0.1");
+    c.range(
+        lighting.ambient,
+        "lighting.ambient",
+        0.0,
+        16.0,
+        "a small fraction, e.g. 0.1",
+    );
     c.range(lighting.specular, "lighting.specular", 0.0, 16.0, "e.g. 0.3");
     if !(lighting.shininess.is_finite() && lighting.shininess > 0.0 && lighting.shininess <= MAX_SHININESS) {
-        c.error(ErrorKind::OutOfRange, "lighting.shininess", format!("`lighting.shininess` is {}, outside (0, {MAX_SHININESS}]", lighting.shininess), "a Blinn-Phong exponent such as 32");
+        c.error(
+            ErrorKind::OutOfRange,
+            "lighting.shininess",
+            format!(
+                "`lighting.shininess` is {}, outside (0, {MAX_SHININESS}]",
+                lighting.shininess
+            ),
+            "a Blinn-Phong exponent such as 32",
+        );
     }
-    c.range(lighting.reflectivity, "lighting.reflectivity", 0.0, 1.0, "a weight in [0, 1]");
+    c.range(
+        lighting.reflectivity,
+        "lighting.reflectivity",
+        0.0,
+        1.0,
+        "a weight in [0, 1]",
+    );
 
     // Declared textures that nothing reads would be dead bindings: say so.
     let mut used: Vec<&str> = Vec::new();
@@ -336,12 +471,22 @@ pub(super) fn check(
     used.extend(material.offset_map.as_ref().map(|m| m.texture.as_str()));
     for key in material.textures.keys() {
         if !used.contains(&key.as_str()) {
-            c.error(ErrorKind::UnusedInput, &format!("textures.\"{key}\""), format!("texture \"{key}\" is declared but no input reads it"), "remove it, or name it in albedo, height, normal_map or offset_map");
+            c.error(
+                ErrorKind::UnusedInput,
+                &format!("textures.\"{key}\""),
+                format!("texture \"{key}\" is declared but no input reads it"),
+                "remove it, or name it in albedo, height, normal_map or offset_map",
+            );
         }
     }
 
     if c.errors.is_empty() {
-        Ok(CheckedMaterial { name, material, base_dir: base_dir.to_path_buf(), texture_channels: channels })
+        Ok(CheckedMaterial {
+            name,
+            material,
+            base_dir: base_dir.to_path_buf(),
+            texture_channels: channels,
+        })
     } else {
         c.errors.sort_by_key(|e| e.span.start);
         Err(c.errors)

@@ -48,9 +48,19 @@ pub fn covered(pixel: [f32; 4]) -> bool {
 impl GroundTruth {
     /// The truth for every covered pixel of `uv0_frame` (a `debug: Uv` render without uv
     /// search), seen by `camera`, on `scale * field + bias`. Uses every core.
-    pub fn new(uv0_frame: &Frame, camera: &Camera, field: &Heightfield, scale: f32, bias: f32, texels: Vec2) -> GroundTruth {
-        let uv0: Vec<Option<Vec2>> =
-            uv0_frame.pixels.iter().map(|p| covered(*p).then(|| Vec2::new(p[0], p[1]))).collect();
+    pub fn new(
+        uv0_frame: &Frame,
+        camera: &Camera,
+        field: &Heightfield,
+        scale: f32,
+        bias: f32,
+        texels: Vec2,
+    ) -> GroundTruth {
+        let uv0: Vec<Option<Vec2>> = uv0_frame
+            .pixels
+            .iter()
+            .map(|p| covered(*p).then(|| Vec2::new(p[0], p[1])))
+            .collect();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).max(1);
         let chunk = uv0.len().div_ceil(threads).max(1);
         let mut truth = vec![None; uv0.len()];
@@ -63,7 +73,13 @@ impl GroundTruth {
                 });
             }
         });
-        GroundTruth { width: uv0_frame.width, height: uv0_frame.height, uv0, truth, texels }
+        GroundTruth {
+            width: uv0_frame.width,
+            height: uv0_frame.height,
+            uv0,
+            truth,
+            texels,
+        }
     }
 
     /// Per-pixel error in texels of a technique's `debug: Uv` frame (`None` where the pixel is
@@ -92,7 +108,12 @@ impl GroundTruth {
     /// Mean, 95th percentile and maximum of [`GroundTruth::pixel_errors`].
     pub fn errors(&self, frame: &Frame) -> Result<UvError, String> {
         let errors: Vec<f32> = self.pixel_errors(frame)?.into_iter().flatten().collect();
-        let no_hit = self.uv0.iter().zip(&self.truth).filter(|(u, t)| u.is_some() && t.is_none()).count();
+        let no_hit = self
+            .uv0
+            .iter()
+            .zip(&self.truth)
+            .filter(|(u, t)| u.is_some() && t.is_none())
+            .count();
         Ok(summarise(&errors, no_hit))
     }
 }
@@ -100,17 +121,33 @@ impl GroundTruth {
 /// Mean, nearest-rank 95th percentile and maximum; NaN for no values.
 pub fn summarise(errors: &[f32], no_hit: usize) -> UvError {
     if errors.is_empty() {
-        return UvError { mean: f32::NAN, p95: f32::NAN, max: f32::NAN, pixels: 0, no_hit };
+        return UvError {
+            mean: f32::NAN,
+            p95: f32::NAN,
+            max: f32::NAN,
+            pixels: 0,
+            no_hit,
+        };
     }
     let mut sorted = errors.to_vec();
     sorted.sort_by(f32::total_cmp);
     let rank = ((0.95 * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
     let mean = (sorted.iter().map(|&e| f64::from(e)).sum::<f64>() / sorted.len() as f64) as f32;
-    UvError { mean, p95: sorted[rank - 1], max: sorted[sorted.len() - 1], pixels: sorted.len(), no_hit }
+    UvError {
+        mean,
+        p95: sorted[rank - 1],
+        max: sorted[sorted.len() - 1],
+        pixels: sorted.len(),
+        no_hit,
+    }
 }
 
 /// Mean of the R channel (height fetches) of a `debug: Samples` frame over covered pixels.
 pub fn mean_fetches(frame: &Frame) -> f32 {
-    let (sum, n) = frame.pixels.iter().filter(|p| covered(**p)).fold((0.0f64, 0usize), |(s, n), p| (s + f64::from(p[0]), n + 1));
+    let (sum, n) = frame
+        .pixels
+        .iter()
+        .filter(|p| covered(**p))
+        .fold((0.0f64, 0usize), |(s, n), p| (s + f64::from(p[0]), n + 1));
     if n == 0 { f32::NAN } else { (sum / n as f64) as f32 }
 }

@@ -33,8 +33,14 @@ pub enum Technique {
 }
 
 impl Technique {
-    pub const ALL: [Technique; 6] =
-        [Technique::Normal, Technique::Parallax, Technique::ParallaxLimited, Technique::Steep, Technique::Occlusion, Technique::Relief];
+    pub const ALL: [Technique; 6] = [
+        Technique::Normal,
+        Technique::Parallax,
+        Technique::ParallaxLimited,
+        Technique::Steep,
+        Technique::Occlusion,
+        Technique::Relief,
+    ];
 
     /// The name in CSV files and tables (the material mode's key).
     pub const fn name(self) -> &'static str {
@@ -76,7 +82,11 @@ pub struct TechniqueConfig {
 
 impl TechniqueConfig {
     pub const fn plain(technique: Technique) -> TechniqueConfig {
-        TechniqueConfig { technique, samples: 0, refine_steps: 0 }
+        TechniqueConfig {
+            technique,
+            samples: 0,
+            refine_steps: 0,
+        }
     }
 
     /// Layer count as the CSV writes it: 0 for techniques that do not march.
@@ -86,7 +96,11 @@ impl TechniqueConfig {
 
     /// Refinement steps as the CSV writes it: 0 except for relief.
     pub fn refine_column(&self) -> u32 {
-        if self.technique == Technique::Relief { self.refine_steps } else { 0 }
+        if self.technique == Technique::Relief {
+            self.refine_steps
+        } else {
+            0
+        }
     }
 
     /// A short unique label, e.g. `relief-s32-r5`.
@@ -126,7 +140,11 @@ impl Surface {
     /// A procedural pattern at the sweep's scale, pushed down so its top is the polygon
     /// (bias = -scale, Policarpo's convention: rays enter the field at the polygon).
     pub fn pattern(pattern: Pattern) -> Surface {
-        Surface { source: HeightSource::Pattern(pattern), scale: SWEEP_SCALE, bias: -SWEEP_SCALE }
+        Surface {
+            source: HeightSource::Pattern(pattern),
+            scale: SWEEP_SCALE,
+            bias: -SWEEP_SCALE,
+        }
     }
 
     /// The short name used in CSV files: `bumps`, `bricks`, `const0.50`, or the file stem.
@@ -134,7 +152,9 @@ impl Surface {
         match &self.source {
             HeightSource::Pattern(p) => format!("{p:?}").to_lowercase(),
             HeightSource::Constant(c) => format!("const{c:.2}"),
-            HeightSource::File(path) => path.file_stem().map_or("file".into(), |s| s.to_string_lossy().into_owned()),
+            HeightSource::File(path) => path
+                .file_stem()
+                .map_or("file".into(), |s| s.to_string_lossy().into_owned()),
         }
     }
 
@@ -147,7 +167,11 @@ impl Surface {
                 let texture = load_png(path).map_err(|e| e.to_string())?;
                 if texture.bits > 8 {
                     // The renderer uploads deeper PNGs as half floats: the truth would not be k / 255.
-                    return Err(format!("{}: measurements need an 8-bit height PNG, this one has {} bits", path.display(), texture.bits));
+                    return Err(format!(
+                        "{}: measurements need an 8-bit height PNG, this one has {} bits",
+                        path.display(),
+                        texture.bits
+                    ));
                 }
                 Heightfield::from_texture(&texture, 0, false).map_err(|e| format!("{}: {e}", path.display()))
             }
@@ -182,13 +206,23 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
         ),
         HeightSource::Constant(_) => (None, None, "Procedural(pattern: Bumps, output: Normal)".to_string()),
         HeightSource::File(path) => {
-            let file = path.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
-            (Some(format!("File({file:?})")), None, "Procedural(pattern: Bumps, output: Normal)".to_string())
+            let file = path
+                .file_name()
+                .map_or(String::new(), |f| f.to_string_lossy().into_owned());
+            (
+                Some(format!("File({file:?})")),
+                None,
+                "Procedural(pattern: Bumps, output: Normal)".to_string(),
+            )
         }
     };
     let technique = config.technique;
     let shaded = output == Output::Shaded;
-    let mut s = format!("(\n    name: Some({:?}),\n    mode: {},\n    textures: {{\n", config.label(), technique.mode());
+    let mut s = format!(
+        "(\n    name: Some({:?}),\n    mode: {},\n    textures: {{\n",
+        config.label(),
+        technique.mode()
+    );
     if technique == Technique::Normal {
         let _ = writeln!(s, "        \"normals\": {normals},");
     } else if let Some(t) = &height_texture {
@@ -208,9 +242,17 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
             HeightSource::Constant(c) => format!("Constant({c:?})"),
             _ => "Texture(texture: \"heights\")".to_string(),
         };
-        let _ = writeln!(s, "    height: (source: {source}, scale: {:?}, bias: {:?}),", surface.scale, surface.bias);
+        let _ = writeln!(
+            s,
+            "    height: (source: {source}, scale: {:?}, bias: {:?}),",
+            surface.scale, surface.bias
+        );
         // A constant field has no slope to shade with.
-        let normal = if height_texture.is_some() && shaded { "FromHeight" } else { "Geometric" };
+        let normal = if height_texture.is_some() && shaded {
+            "FromHeight"
+        } else {
+            "Geometric"
+        };
         let _ = writeln!(s, "    shading_normal: {normal},");
     }
     if technique.marches() {

@@ -29,7 +29,11 @@ pub fn camera(view_deg: f32) -> Result<Camera, String> {
     }
     // A hair smaller than the quad so no edge pixel is half covered.
     let height = 2.0 * view_deg.to_radians().cos() * 0.999;
-    Ok(Camera::tilted(view_deg, CAMERA_DISTANCE, Projection::Orthographic { height }))
+    Ok(Camera::tilted(
+        view_deg,
+        CAMERA_DISTANCE,
+        Projection::Orthographic { height },
+    ))
 }
 
 /// A square view of `size` pixels; the clear colour has alpha 0 so uncovered pixels are masked.
@@ -61,7 +65,8 @@ pub fn reference_mesh(n: u32, field: &Heightfield, scale: f32, bias: f32) -> Mes
     let mut mesh = Mesh::default();
     for dy in [-2.0f32, 0.0, 2.0] {
         let base = mesh.positions.len() as u32;
-        mesh.positions.extend(tile.positions.iter().map(|p| *p + Vec3::new(0.0, dy, 0.0)));
+        mesh.positions
+            .extend(tile.positions.iter().map(|p| *p + Vec3::new(0.0, dy, 0.0)));
         mesh.normals.extend_from_slice(&tile.normals);
         mesh.uvs.extend_from_slice(&tile.uvs);
         mesh.indices.extend(tile.indices.iter().map(|i| i + base));

@@ -7,11 +7,11 @@ use std::time::{Duration, Instant};
 
 use glam::Vec2;
 
+use crate::Compiled;
 use crate::material::DebugOutput;
 use crate::render::{self, Frame, Gpu, PreparedDraw, TargetFormat, View, median, time_draws};
 use crate::surface::mesh::{Mesh, builtin};
 use crate::surface::procedural::Pattern;
-use crate::Compiled;
 
 use super::ground_truth::{GroundTruth, UvError, mean_fetches};
 use super::scene::{self, MODEL};
@@ -47,13 +47,22 @@ pub const FULL_RELIEF_REFINE: u32 = 5;
 
 /// Every technique at every sample count; relief at every count with each of `refine` steps.
 pub fn technique_grid(samples: &[u32], refine: &[u32]) -> Vec<TechniqueConfig> {
-    let mut configs: Vec<TechniqueConfig> =
-        [Technique::Normal, Technique::Parallax, Technique::ParallaxLimited].map(TechniqueConfig::plain).to_vec();
+    let mut configs: Vec<TechniqueConfig> = [Technique::Normal, Technique::Parallax, Technique::ParallaxLimited]
+        .map(TechniqueConfig::plain)
+        .to_vec();
     for technique in [Technique::Steep, Technique::Occlusion] {
-        configs.extend(samples.iter().map(|&samples| TechniqueConfig { technique, samples, refine_steps: 0 }));
+        configs.extend(samples.iter().map(|&samples| TechniqueConfig {
+            technique,
+            samples,
+            refine_steps: 0,
+        }));
     }
     for &samples in samples {
-        configs.extend(refine.iter().map(|&refine_steps| TechniqueConfig { technique: Technique::Relief, samples, refine_steps }));
+        configs.extend(refine.iter().map(|&refine_steps| TechniqueConfig {
+            technique: Technique::Relief,
+            samples,
+            refine_steps,
+        }));
     }
     configs
 }
@@ -64,11 +73,15 @@ impl SweepConfig {
     /// at 256x256 against a 512-cell reference, 30 timed frames at 1024x1024.
     pub fn full() -> SweepConfig {
         let mut configs = technique_grid(&FULL_SAMPLES, &[FULL_RELIEF_REFINE]);
-        configs.extend((0..=8).filter(|&r| r != FULL_RELIEF_REFINE).map(|refine_steps| TechniqueConfig {
-            technique: Technique::Relief,
-            samples: FULL_REFINE_SWEEP_SAMPLES,
-            refine_steps,
-        }));
+        configs.extend(
+            (0..=8)
+                .filter(|&r| r != FULL_RELIEF_REFINE)
+                .map(|refine_steps| TechniqueConfig {
+                    technique: Technique::Relief,
+                    samples: FULL_REFINE_SWEEP_SAMPLES,
+                    refine_steps,
+                }),
+        );
         SweepConfig {
             configs,
             views: FULL_VIEWS.to_vec(),
@@ -131,7 +144,10 @@ pub struct SweepResult {
 /// The adapter as the reports name it.
 pub fn adapter_description(gpu: &Gpu) -> String {
     let info = &gpu.adapter_info;
-    format!("{} ({:?}, {:?}, driver {} {})", info.name, info.backend, info.device_type, info.driver, info.driver_info)
+    format!(
+        "{} ({:?}, {:?}, driver {} {})",
+        info.name, info.backend, info.device_type, info.driver, info.driver_info
+    )
 }
 
 fn render_frame(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, view: &View) -> Result<Frame, String> {
@@ -158,17 +174,48 @@ pub fn ground_truth(gpu: &Gpu, surface: &Surface, view_deg: f32, size: u32) -> R
     let field = surface.heightfield()?;
     let quad = builtin("quad").expect("the quad is built in");
     let view = scene::view(view_deg, size, TargetFormat::Rgba32Float)?;
-    let uv0 = render_frame(gpu, &compile_for(&TechniqueConfig::plain(Technique::Normal), surface, Output::Debug(DebugOutput::Uv))?, &quad, &view)?;
+    let uv0 = render_frame(
+        gpu,
+        &compile_for(
+            &TechniqueConfig::plain(Technique::Normal),
+            surface,
+            Output::Debug(DebugOutput::Uv),
+        )?,
+        &quad,
+        &view,
+    )?;
     // Errors in texels of the sampled texture; a constant field is measured against 256 texels.
-    let texels = if field.width * field.height == 1 { Vec2::splat(256.0) } else { Vec2::new(field.width as f32, field.height as f32) };
-    Ok(GroundTruth::new(&uv0, &view.camera, &field, surface.scale, surface.bias, texels))
+    let texels = if field.width * field.height == 1 {
+        Vec2::splat(256.0)
+    } else {
+        Vec2::new(field.width as f32, field.height as f32)
+    };
+    Ok(GroundTruth::new(
+        &uv0,
+        &view.camera,
+        &field,
+        surface.scale,
+        surface.bias,
+        texels,
+    ))
 }
 
 /// The uv error of one permutation against a ground truth of the same view and size.
-pub fn uv_error(gpu: &Gpu, config: &TechniqueConfig, surface: &Surface, view_deg: f32, truth: &GroundTruth) -> Result<(UvError, Frame), String> {
+pub fn uv_error(
+    gpu: &Gpu,
+    config: &TechniqueConfig,
+    surface: &Surface,
+    view_deg: f32,
+    truth: &GroundTruth,
+) -> Result<(UvError, Frame), String> {
     let quad = builtin("quad").expect("the quad is built in");
     let view = scene::view(view_deg, truth.width, TargetFormat::Rgba32Float)?;
-    let frame = render_frame(gpu, &compile_for(config, surface, Output::Debug(DebugOutput::Uv))?, &quad, &view)?;
+    let frame = render_frame(
+        gpu,
+        &compile_for(config, surface, Output::Debug(DebugOutput::Uv))?,
+        &quad,
+        &view,
+    )?;
     Ok((truth.errors(&frame)?, frame))
 }
 
@@ -216,7 +263,12 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
             }
         }
     }
-    Ok(SweepResult { rows, adapter: adapter_description(gpu), duration: start.elapsed(), config: config.clone() })
+    Ok(SweepResult {
+        rows,
+        adapter: adapter_description(gpu),
+        duration: start.elapsed(),
+        config: config.clone(),
+    })
 }
 
 /// The CSV header; the first eleven columns are the contract.
@@ -254,7 +306,12 @@ pub fn to_markdown(result: &SweepResult) -> String {
     let c = &result.config;
     let mut s = String::from("# relief sweep\n\n");
     let _ = writeln!(s, "- adapter: {}", result.adapter);
-    let _ = writeln!(s, "- duration: {:.1} s, {} rows", result.duration.as_secs_f64(), result.rows.len());
+    let _ = writeln!(
+        s,
+        "- duration: {:.1} s, {} rows",
+        result.duration.as_secs_f64(),
+        result.rows.len()
+    );
     let _ = writeln!(
         s,
         "- errors on {0}x{0} frames (orthographic, built-in quad), image reference: displaced grid of {1} cells; timing: median of {2} frames at {3}x{3}, shaded, over texture-only timed next to it",
@@ -286,7 +343,12 @@ pub fn to_markdown(result: &SweepResult) -> String {
 
 /// Relief's curve in the plot: the refinement count nearest 5 that the sweep has.
 fn plotted_refine(result: &SweepResult) -> u32 {
-    let steps: Vec<u32> = result.rows.iter().filter(|r| r.config.technique == Technique::Relief).map(|r| r.config.refine_steps).collect();
+    let steps: Vec<u32> = result
+        .rows
+        .iter()
+        .filter(|r| r.config.technique == Technique::Relief)
+        .map(|r| r.config.refine_steps)
+        .collect();
     steps.iter().copied().min_by_key(|s| s.abs_diff(5)).unwrap_or(0)
 }
 
@@ -306,10 +368,18 @@ pub fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
     let floor = 1e-3f64;
     for (i, panel) in panels.iter().enumerate() {
         let (map, view) = (&maps[i / cols], views[i % cols]);
-        let here: Vec<&Row> = result.rows.iter().filter(|r| &r.heightmap == map && r.view_deg == view).collect();
+        let here: Vec<&Row> = result
+            .rows
+            .iter()
+            .filter(|r| &r.heightmap == map && r.view_deg == view)
+            .collect();
         let finite = |v: f64| v.is_finite() && v > 0.0;
         let xs: Vec<f64> = here.iter().map(|r| r.time_ratio).filter(|v| finite(*v)).collect();
-        let ys: Vec<f64> = here.iter().map(|r| f64::from(r.uv.p95).max(floor)).filter(|v| finite(*v)).collect();
+        let ys: Vec<f64> = here
+            .iter()
+            .map(|r| f64::from(r.uv.p95).max(floor))
+            .filter(|v| finite(*v))
+            .collect();
         let (x0, x1) = xs.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         let (y0, y1) = ys.iter().fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
         let (x0, x1) = if x0 < x1 { (x0 / 1.1, x1 * 1.1) } else { (0.5, 2.0) };
@@ -321,23 +391,37 @@ pub fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
             .y_label_area_size(48)
             .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(|e| err(&e))?;
-        chart.configure_mesh().x_desc("GPU time / texture-only").y_desc("uv error p95 (texels)").draw().map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("GPU time / texture-only")
+            .y_desc("uv error p95 (texels)")
+            .draw()
+            .map_err(|e| err(&e))?;
         for (technique, colour) in Technique::ALL.iter().zip(colours) {
             let mut points: Vec<(u32, f64, f64)> = here
                 .iter()
-                .filter(|r| r.config.technique == *technique && (*technique != Technique::Relief || r.config.refine_steps == refine))
+                .filter(|r| {
+                    r.config.technique == *technique
+                        && (*technique != Technique::Relief || r.config.refine_steps == refine)
+                })
                 .map(|r| (r.config.samples, r.time_ratio, f64::from(r.uv.p95).max(floor)))
                 .filter(|p| finite(p.1) && finite(p.2))
                 .collect();
             points.sort_by_key(|p| p.0);
             let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();
-            let label = if *technique == Technique::Relief { format!("relief (r={refine})") } else { technique.name().to_string() };
+            let label = if *technique == Technique::Relief {
+                format!("relief (r={refine})")
+            } else {
+                technique.name().to_string()
+            };
             chart
                 .draw_series(LineSeries::new(xy.clone(), colour.stroke_width(2)))
                 .map_err(|e| err(&e))?
                 .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
-            chart.draw_series(xy.iter().map(|p| Circle::new(*p, 3, colour.filled()))).map_err(|e| err(&e))?;
+            chart
+                .draw_series(xy.iter().map(|p| Circle::new(*p, 3, colour.filled())))
+                .map_err(|e| err(&e))?;
         }
         if i == 0 {
             chart

@@ -28,7 +28,10 @@ pub struct SceneNeeds {
 
 impl Default for SceneNeeds {
     fn default() -> Self {
-        SceneNeeds { lights: 1, reflections: false }
+        SceneNeeds {
+            lights: 1,
+            reflections: false,
+        }
     }
 }
 
@@ -49,7 +52,11 @@ pub enum NormalSource {
     Geometric,
     Offset,
     Height,
-    Map { space: NormalSpace, format: NormalFormat, green: GreenAxis },
+    Map {
+        space: NormalSpace,
+        format: NormalFormat,
+        green: GreenAxis,
+    },
 }
 
 /// Where heights are read.
@@ -171,14 +178,22 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
             match m.mode {
                 Mode::Steep => UvSearch::Steep { min: s.min, max: s.max },
                 Mode::Occlusion => UvSearch::Occlusion { min: s.min, max: s.max },
-                _ => UvSearch::Relief { min: s.min, max: s.max, refine_steps: m.refine_steps.unwrap_or(0) },
+                _ => UvSearch::Relief {
+                    min: s.min,
+                    max: s.max,
+                    refine_steps: m.refine_steps.unwrap_or(0),
+                },
             }
         }
         _ => UvSearch::None,
     };
     let map_source = |m: &Material| {
         let map = m.normal_map.as_ref().expect("validated: a normal map");
-        NormalSource::Map { space: map.space, format: map.format, green: map.green }
+        NormalSource::Map {
+            space: map.space,
+            format: map.format,
+            green: map.green,
+        }
     };
     let normal = match m.mode {
         Mode::TextureOnly => NormalSource::Geometric,
@@ -235,10 +250,21 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
         slot_for(&m.offset_map.as_ref().expect("validated").texture, TextureRole::Offset);
     }
 
-    let world_only_map = matches!(normal, NormalSource::Map { space: NormalSpace::Object | NormalSpace::World, .. });
+    let world_only_map = matches!(
+        normal,
+        NormalSource::Map {
+            space: NormalSpace::Object | NormalSpace::World,
+            ..
+        }
+    );
     let tangent_normal = matches!(
         normal,
-        NormalSource::Offset | NormalSource::Height | NormalSource::Map { space: NormalSpace::Tangent, .. }
+        NormalSource::Offset
+            | NormalSource::Height
+            | NormalSource::Map {
+                space: NormalSpace::Tangent,
+                ..
+            }
     );
     // Tangent-space lighting only pays when a tangent frame exists anyway: with a geometric
     // normal and no uv search it would add a tangent attribute and a TBN just to light.
@@ -264,7 +290,9 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
         if lights > MAX_TANGENT_SPACE_LIGHTS {
             return Err(PlanError {
                 field: "lighting.space",
-                message: format!("{lights} lights do not fit tangent-space lighting (at most {MAX_TANGENT_SPACE_LIGHTS} interpolated light vectors)"),
+                message: format!(
+                    "{lights} lights do not fit tangent-space lighting (at most {MAX_TANGENT_SPACE_LIGHTS} interpolated light vectors)"
+                ),
                 help: "use `space: World` or `space: Auto`".into(),
             });
         }
@@ -287,12 +315,17 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
     if let (Some(h), Some(read)) = (&m.height, height) {
         push("height_scale", ParamValue::F32(h.scale));
         push("height_bias", ParamValue::F32(h.bias));
-        if read == HeightRead::Constant && let HeightSource::Constant(value) = h.source {
+        if read == HeightRead::Constant
+            && let HeightSource::Constant(value) = h.source
+        {
             push("height_constant", ParamValue::F32(value));
         }
     }
     if normal == NormalSource::Offset {
-        push("offset_strength", ParamValue::F32(m.offset_map.as_ref().expect("validated").strength));
+        push(
+            "offset_strength",
+            ParamValue::F32(m.offset_map.as_ref().expect("validated").strength),
+        );
     }
     drop(push);
 
@@ -354,7 +387,12 @@ impl Plan {
         }
         match self.height {
             Some(HeightRead::Texture { slot, channel, depth }) => {
-                let _ = write!(key, ".h{slot}{}{}", channel.swizzle(), if depth { "-depth" } else { "" });
+                let _ = write!(
+                    key,
+                    ".h{slot}{}{}",
+                    channel.swizzle(),
+                    if depth { "-depth" } else { "" }
+                );
             }
             Some(HeightRead::Constant) => key.push_str(".hconst"),
             None => {}

@@ -61,7 +61,12 @@ pub fn enumerate() -> Enumeration {
     for space in [NormalSpace::Tangent, NormalSpace::Object, NormalSpace::World] {
         for format in [NormalFormat::Rgb, NormalFormat::Rg] {
             for green in [GreenAxis::Up, GreenAxis::Down] {
-                maps.push(NormalMapInput { texture: "normals".into(), space, format, green });
+                maps.push(NormalMapInput {
+                    texture: "normals".into(),
+                    space,
+                    format,
+                    green,
+                });
             }
         }
     }
@@ -76,7 +81,10 @@ pub fn enumerate() -> Enumeration {
             Mode::NormalMap => shapes.extend(maps.iter().map(|m| (None, Some(m.clone()), None))),
             _ => {
                 for h in heights {
-                    shapes.extend(maps.iter().map(|m| (Some(ShadingNormal::NormalMap), Some(m.clone()), Some(h))));
+                    shapes.extend(
+                        maps.iter()
+                            .map(|m| (Some(ShadingNormal::NormalMap), Some(m.clone()), Some(h))),
+                    );
                     shapes.push((Some(ShadingNormal::FromHeight), None, Some(h)));
                     shapes.push((Some(ShadingNormal::Geometric), None, Some(h)));
                 }
@@ -84,16 +92,25 @@ pub fn enumerate() -> Enumeration {
         }
         for (shading, map, height) in shapes {
             for lighting in [LightingSpace::Tangent, LightingSpace::World, LightingSpace::Auto] {
-                for debug in [None, Some(DebugOutput::Uv), Some(DebugOutput::Normal), Some(DebugOutput::Samples)] {
+                for debug in [
+                    None,
+                    Some(DebugOutput::Uv),
+                    Some(DebugOutput::Normal),
+                    Some(DebugOutput::Samples),
+                ] {
                     let material = build(mode, shading, map.clone(), height, lighting, debug);
                     let description = describe(&material, height);
                     let expect_conflict = (height == Some(Height::Constant)
                         && (mode == Mode::HeightField || shading == Some(ShadingNormal::FromHeight)))
-                        || (lighting == LightingSpace::Tangent && map.as_ref().is_some_and(|m| m.space != NormalSpace::Tangent));
+                        || (lighting == LightingSpace::Tangent
+                            && map.as_ref().is_some_and(|m| m.space != NormalSpace::Tangent));
                     let text = to_ron(&material).expect("a Material serialises");
                     let checked = match parse_material(&text, "permutation.ron", Path::new(".")) {
                         Ok(checked) => {
-                            assert!(!expect_conflict, "{description}: accepted, but the rules reject it by design");
+                            assert!(
+                                !expect_conflict,
+                                "{description}: accepted, but the rules reject it by design"
+                            );
                             checked
                         }
                         Err(diagnostics) => {
@@ -103,25 +120,39 @@ pub fn enumerate() -> Enumeration {
                                 "{description}: rejected unexpectedly:\n{}\n{text}",
                                 diagnostics.render()
                             );
-                            rejected.push(Rejected { description, reason: format!("{:?}", ErrorKind::Conflict) });
+                            rejected.push(Rejected {
+                                description,
+                                reason: format!("{:?}", ErrorKind::Conflict),
+                            });
                             continue;
                         }
                     };
                     let scenes: &[(u32, bool)] = if debug.is_some() { &scenes[1..2] } else { &scenes };
                     for &(lights, reflections) in scenes {
                         let needs = SceneNeeds { lights, reflections };
-                        let description = format!("{description}/lights={lights}{}", if reflections { "/refl" } else { "" });
+                        let description = format!(
+                            "{description}/lights={lights}{}",
+                            if reflections { "/refl" } else { "" }
+                        );
                         match crate::plan::plan(&checked, needs) {
                             Ok(_) => {
-                                assert!(!(lighting == LightingSpace::Tangent && reflections && debug.is_none()), "{description}: planned, but tangent-space reflections are rejected by design");
+                                assert!(
+                                    !(lighting == LightingSpace::Tangent && reflections && debug.is_none()),
+                                    "{description}: planned, but tangent-space reflections are rejected by design"
+                                );
                                 accepted.push((description, checked.clone(), needs));
                             }
                             Err(error) => {
                                 assert!(
-                                    lighting == LightingSpace::Tangent && reflections && error.field == "lighting.space",
+                                    lighting == LightingSpace::Tangent
+                                        && reflections
+                                        && error.field == "lighting.space",
                                     "{description}: plan rejected unexpectedly: {error}"
                                 );
-                                rejected.push(Rejected { description, reason: format!("plan:{}", error.field) });
+                                rejected.push(Rejected {
+                                    description,
+                                    reason: format!("plan:{}", error.field),
+                                });
                             }
                         }
                     }
@@ -133,7 +164,11 @@ pub fn enumerate() -> Enumeration {
 }
 
 fn procedural(output: ProceduralOutput) -> TextureSource {
-    TextureSource::Procedural(ProceduralTexture { pattern: Pattern::Bricks, output, size: Some(64) })
+    TextureSource::Procedural(ProceduralTexture {
+        pattern: Pattern::Bricks,
+        output,
+        size: Some(64),
+    })
 }
 
 fn build(
@@ -150,25 +185,50 @@ fn build(
         let source = match h {
             Height::GreyR => {
                 textures.insert("heights".into(), procedural(ProceduralOutput::Height));
-                HeightSource::Texture(TextureChannel { texture: "heights".into(), channel: Channel::R })
+                HeightSource::Texture(TextureChannel {
+                    texture: "heights".into(),
+                    channel: Channel::R,
+                })
             }
-            Height::AlbedoA => HeightSource::Texture(TextureChannel { texture: "albedo".into(), channel: Channel::A }),
+            Height::AlbedoA => HeightSource::Texture(TextureChannel {
+                texture: "albedo".into(),
+                channel: Channel::A,
+            }),
             Height::Depth => {
                 textures.insert("depths".into(), procedural(ProceduralOutput::Depth));
-                HeightSource::Texture(TextureChannel { texture: "depths".into(), channel: Channel::R })
+                HeightSource::Texture(TextureChannel {
+                    texture: "depths".into(),
+                    channel: Channel::R,
+                })
             }
             Height::Constant => HeightSource::Constant(0.5),
         };
-        let kind = if h == Height::Depth { HeightMapKind::Depth } else { HeightMapKind::Height };
-        HeightInput { source, kind, scale: 0.05, bias: -0.025 }
+        let kind = if h == Height::Depth {
+            HeightMapKind::Depth
+        } else {
+            HeightMapKind::Height
+        };
+        HeightInput {
+            source,
+            kind,
+            scale: 0.05,
+            bias: -0.025,
+        }
     });
     if let Some(map) = &normal_map {
-        let output = if map.format == NormalFormat::Rg { ProceduralOutput::NormalRg } else { ProceduralOutput::Normal };
+        let output = if map.format == NormalFormat::Rg {
+            ProceduralOutput::NormalRg
+        } else {
+            ProceduralOutput::Normal
+        };
         textures.insert("normals".into(), procedural(output));
     }
     let offset_map = (mode == Mode::OffsetVector).then(|| {
         textures.insert("offsets".into(), procedural(ProceduralOutput::Offset));
-        OffsetMapInput { texture: "offsets".into(), strength: 1.0 }
+        OffsetMapInput {
+            texture: "offsets".into(),
+            strength: 1.0,
+        }
     });
     Material {
         name: Some("permutation".into()),
@@ -182,7 +242,10 @@ fn build(
         shading_normal,
         samples: mode.marches().then_some(Samples { min: 8, max: 32 }),
         refine_steps: (mode == Mode::Relief).then_some(5),
-        lighting: Lighting { space, ..Lighting::default() },
+        lighting: Lighting {
+            space,
+            ..Lighting::default()
+        },
         debug,
     }
 }
@@ -198,6 +261,10 @@ fn describe(m: &Material, height: Option<Height>) -> String {
     if let Some(h) = height {
         d.push_str(&format!("/height={h:?}"));
     }
-    d.push_str(&format!("/lighting={:?}/debug={}", m.lighting.space, m.debug.map_or("none".into(), |x| format!("{x:?}"))));
+    d.push_str(&format!(
+        "/lighting={:?}/debug={}",
+        m.lighting.space,
+        m.debug.map_or("none".into(), |x| format!("{x:?}"))
+    ));
     d
 }

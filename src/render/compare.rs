@@ -81,8 +81,7 @@ pub fn diff_with_threshold(a: &Frame, b: &Frame, threshold: f32) -> ImageDiff {
         }
         per_pixel.push(pixel_max);
     }
-    let mean =
-        (per_pixel.iter().map(|&d| f64::from(d)).sum::<f64>() / per_pixel.len() as f64) as f32;
+    let mean = (per_pixel.iter().map(|&d| f64::from(d)).sum::<f64>() / per_pixel.len() as f64) as f32;
     per_pixel.sort_by(f32::total_cmp);
     let rank = ((0.99 * per_pixel.len() as f64).ceil() as usize).clamp(1, per_pixel.len());
     ImageDiff {
@@ -136,11 +135,7 @@ pub fn difference_image(a: &Frame, b: &Frame) -> image::RgbaImage {
 /// - Reference missing, `CI` set: fails.
 /// - Out of `tol` (or a different size): fails, writing `NAME-actual.png` and
 ///   `NAME-difference.png` beside the reference (git-ignored); a pass removes stale ones.
-pub fn check_against_reference(
-    actual: &Frame,
-    reference_png: &Path,
-    tol: Tolerance,
-) -> Result<ImageDiff, String> {
+pub fn check_against_reference(actual: &Frame, reference_png: &Path, tol: Tolerance) -> Result<ImageDiff, String> {
     let actual = Frame::from_rgba8_image(&actual.to_rgba8_image());
     let actual_path = sibling(reference_png, "actual");
     let difference_path = sibling(reference_png, "difference");
@@ -152,8 +147,7 @@ pub fn check_against_reference(
             ));
         }
         if let Some(parent) = reference_png.parent() {
-            std::fs::create_dir_all(parent)
-                .map_err(|err| format!("creating {}: {err}", parent.display()))?;
+            std::fs::create_dir_all(parent).map_err(|err| format!("creating {}: {err}", parent.display()))?;
         }
         actual
             .save_png(reference_png)

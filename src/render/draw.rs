@@ -26,11 +26,7 @@ pub enum Binding {
     /// A uniform buffer holding `bytes` (zero-padded to a multiple of 16).
     Uniform { binding: u32, bytes: Vec<u8> },
     /// A sampled texture: `Float { filterable: true }`, `D2`, or `Cube` when `cube`.
-    Texture {
-        binding: u32,
-        image: GpuImage,
-        cube: bool,
-    },
+    Texture { binding: u32, image: GpuImage, cube: bool },
     /// A filtering sampler: linear min/mag, repeat addressing, no mipmaps.
     Sampler { binding: u32 },
 }
@@ -39,9 +35,9 @@ impl Binding {
     /// The binding index inside its group.
     pub fn index(&self) -> u32 {
         match *self {
-            Binding::Uniform { binding, .. }
-            | Binding::Texture { binding, .. }
-            | Binding::Sampler { binding } => binding,
+            Binding::Uniform { binding, .. } | Binding::Texture { binding, .. } | Binding::Sampler { binding } => {
+                binding
+            }
         }
     }
 }
@@ -75,11 +71,9 @@ pub struct DrawSpec<'a> {
 pub fn render(gpu: &Gpu, spec: &DrawSpec) -> Result<Frame, RenderError> {
     let (prepared, commands, readback) = gpu.capture(|| {
         let prepared = prepare(gpu, spec)?;
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("relief draw"),
-            });
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("relief draw"),
+        });
         prepared.encode_pass(&mut encoder, spec.clear, None);
         let readback = prepared.targets.encode_readback(gpu, &mut encoder);
         Ok((prepared, encoder.finish(), readback))
@@ -96,8 +90,14 @@ pub fn render(gpu: &Gpu, spec: &DrawSpec) -> Result<Frame, RenderError> {
 /// Every spec must have the same format and size. The first pass clears colour (to the first
 /// spec's `clear`) and depth; later passes load both, so depth testing works across objects.
 pub fn render_all(gpu: &Gpu, specs: &[DrawSpec]) -> Result<Frame, RenderError> {
-    let first = specs.first().ok_or_else(|| RenderError::InvalidSpec("render_all needs at least one draw".into()))?;
-    if let Some((i, spec)) = specs.iter().enumerate().find(|(_, s)| (s.format, s.width, s.height) != (first.format, first.width, first.height)) {
+    let first = specs
+        .first()
+        .ok_or_else(|| RenderError::InvalidSpec("render_all needs at least one draw".into()))?;
+    if let Some((i, spec)) = specs
+        .iter()
+        .enumerate()
+        .find(|(_, s)| (s.format, s.width, s.height) != (first.format, first.width, first.height))
+    {
         return Err(RenderError::InvalidSpec(format!(
             "draw {i} renders into {:?} {}x{}, draw 0 into {:?} {}x{}: one target holds them all",
             spec.format, spec.width, spec.height, first.format, first.width, first.height
@@ -105,8 +105,13 @@ pub fn render_all(gpu: &Gpu, specs: &[DrawSpec]) -> Result<Frame, RenderError> {
     }
     let (targets, commands, readback) = gpu.capture(|| {
         let first_prepared = prepare(gpu, first)?;
-        let rest = specs[1..].iter().map(|spec| prepare_pass(gpu, spec)).collect::<Result<Vec<_>, _>>()?;
-        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("relief draws") });
+        let rest = specs[1..]
+            .iter()
+            .map(|spec| prepare_pass(gpu, spec))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("relief draws"),
+        });
         first_prepared.encode_pass(&mut encoder, first.clear, None);
         for pass in &rest {
             pass.record(&mut encoder, &first_prepared.targets, None, None);
@@ -158,7 +163,10 @@ impl PreparedPass {
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let (color_load, depth_load) = match clear {
-            Some([r, g, b, a]) => (wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }), wgpu::LoadOp::Clear(1.0)),
+            Some([r, g, b, a]) => (
+                wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                wgpu::LoadOp::Clear(1.0),
+            ),
             None => (wgpu::LoadOp::Load, wgpu::LoadOp::Load),
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -198,7 +206,10 @@ impl PreparedPass {
 /// most mistakes as errors on the device, not as return values.
 pub(crate) fn prepare(gpu: &Gpu, spec: &DrawSpec) -> Result<Prepared, RenderError> {
     let pass = prepare_pass(gpu, spec)?;
-    Ok(Prepared { pass, targets: Targets::new(gpu, spec.format, spec.width, spec.height) })
+    Ok(Prepared {
+        pass,
+        targets: Targets::new(gpu, spec.format, spec.width, spec.height),
+    })
 }
 
 /// [`prepare`] without the targets.
@@ -304,10 +315,7 @@ fn prepare_pass(gpu: &Gpu, spec: &DrawSpec) -> Result<PreparedPass, RenderError>
 fn check_spec(spec: &DrawSpec) -> Result<(), RenderError> {
     let invalid = |message: String| Err(RenderError::InvalidSpec(message));
     if spec.width == 0 || spec.height == 0 {
-        return invalid(format!(
-            "target size {}x{} is empty",
-            spec.width, spec.height
-        ));
+        return invalid(format!("target size {}x{} is empty", spec.width, spec.height));
     }
     if spec.vertex_stride == 0 || spec.vertices.is_empty() {
         return invalid("no vertices (or a zero vertex stride)".into());
@@ -321,10 +329,7 @@ fn check_spec(spec: &DrawSpec) -> Result<(), RenderError> {
     }
     let vertex_count = spec.vertices.len() as u64 / spec.vertex_stride;
     if spec.indices.is_empty() || !spec.indices.len().is_multiple_of(3) {
-        return invalid(format!(
-            "{} indices do not make a triangle list",
-            spec.indices.len()
-        ));
+        return invalid(format!("{} indices do not make a triangle list", spec.indices.len()));
     }
     if let Some(&index) = spec.indices.iter().find(|&&i| u64::from(i) >= vertex_count) {
         return invalid(format!("index {index} is past the {vertex_count} vertices"));
@@ -348,13 +353,11 @@ fn build_group(
             Binding::Uniform { bytes, .. } => {
                 let mut contents = bytes.clone();
                 contents.resize(bytes.len().div_ceil(16).max(1) * 16, 0);
-                buffers.push(
-                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("relief uniform"),
-                        contents: &contents,
-                        usage: wgpu::BufferUsages::UNIFORM,
-                    }),
-                );
+                buffers.push(device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("relief uniform"),
+                    contents: &contents,
+                    usage: wgpu::BufferUsages::UNIFORM,
+                }));
                 wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: false,
@@ -373,9 +376,7 @@ fn build_group(
                     multisampled: false,
                 }
             }
-            Binding::Sampler { .. } => {
-                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)
-            }
+            Binding::Sampler { .. } => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
         };
         layout_entries.push(wgpu::BindGroupLayoutEntry {
             binding: binding.index(),
@@ -395,10 +396,7 @@ fn build_group(
         .map(|binding| wgpu::BindGroupEntry {
             binding: binding.index(),
             resource: match binding {
-                Binding::Uniform { .. } => buffers
-                    .next()
-                    .expect("one buffer per uniform")
-                    .as_entire_binding(),
+                Binding::Uniform { .. } => buffers.next().expect("one buffer per uniform").as_entire_binding(),
                 Binding::Texture { .. } => {
                     wgpu::BindingResource::TextureView(views.next().expect("one view per texture"))
                 }

@@ -56,10 +56,7 @@ impl Gpu {
     ///
     /// wgpu reports most API mistakes on the device rather than as return values; outside a
     /// scope they reach the uncaptured-error handler, which panics.
-    pub fn capture<T>(
-        &self,
-        work: impl FnOnce() -> Result<T, RenderError>,
-    ) -> Result<T, RenderError> {
+    pub fn capture<T>(&self, work: impl FnOnce() -> Result<T, RenderError>) -> Result<T, RenderError> {
         let out_of_memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -15,14 +15,7 @@ pub const GRID_TEXT: [u8; 4] = [0, 0, 0, 255];
 /// Draws `text` with its top-left corner at (`x`, `y`), each font pixel a `scale x scale`
 /// square (scale 0 is treated as 1). Characters without a glyph draw as `?`; `\n` starts a new
 /// line; whatever falls outside the image is clipped.
-pub fn draw_text(
-    img: &mut image::RgbaImage,
-    x: u32,
-    y: u32,
-    text: &str,
-    scale: u32,
-    color: [u8; 4],
-) {
+pub fn draw_text(img: &mut image::RgbaImage, x: u32, y: u32, text: &str, scale: u32, color: [u8; 4]) {
     let scale = scale.max(1);
     let advance = GLYPH_SIZE * scale;
     let (mut pen_x, mut pen_y) = (x, y);
@@ -71,11 +64,7 @@ pub fn text_width(text: &str, scale: u32) -> u32 {
 ///
 /// # Panics
 /// If `columns` is 0 or the images differ in size.
-pub fn grid(
-    cells: &[(String, image::RgbaImage)],
-    columns: u32,
-    row_labels: &[String],
-) -> image::RgbaImage {
+pub fn grid(cells: &[(String, image::RgbaImage)], columns: u32, row_labels: &[String]) -> image::RgbaImage {
     assert!(columns > 0, "a grid needs at least one column");
     let (cell_w, cell_h) = cells.first().map_or((0, 0), |(_, img)| img.dimensions());
     for (caption, img) in cells {
@@ -87,9 +76,7 @@ pub fn grid(
     }
     let scale = if cell_w >= 128 { 2 } else { 1 };
     let caption_h = GLYPH_SIZE * scale + GRID_PADDING;
-    let rows = (cells.len() as u32)
-        .div_ceil(columns)
-        .max(row_labels.len() as u32);
+    let rows = (cells.len() as u32).div_ceil(columns).max(row_labels.len() as u32);
     let label_w = row_labels
         .iter()
         .map(|label| text_width(label, scale) + GRID_PADDING)
@@ -114,14 +101,7 @@ pub fn grid(
         let fits = (cell_w / (GLYPH_SIZE * scale)) as usize;
         let caption: String = caption.chars().take(fits).collect();
         let x = left + (cell_w - text_width(&caption, scale)) / 2;
-        draw_text(
-            &mut out,
-            x,
-            top + cell_h + GRID_PADDING / 2,
-            &caption,
-            scale,
-            GRID_TEXT,
-        );
+        draw_text(&mut out, x, top + cell_h + GRID_PADDING / 2, &caption, scale, GRID_TEXT);
     }
     out
 }

@@ -74,10 +74,16 @@ pub struct Light {
 
 impl Light {
     pub fn directional(toward_light: Vec3, color: Vec3) -> Light {
-        Light { position: toward_light.normalize_or_zero().extend(0.0), color }
+        Light {
+            position: toward_light.normalize_or_zero().extend(0.0),
+            color,
+        }
     }
     pub fn point(at: Vec3, color: Vec3) -> Light {
-        Light { position: at.extend(1.0), color }
+        Light {
+            position: at.extend(1.0),
+            color,
+        }
     }
 }
 
@@ -96,7 +102,15 @@ pub struct View {
 
 impl View {
     pub fn new(camera: Camera, lights: Vec<Light>, width: u32, height: u32, format: TargetFormat) -> View {
-        View { camera, lights, width, height, format, clear: [0.0, 0.0, 0.0, 1.0], environment: None }
+        View {
+            camera,
+            lights,
+            width,
+            height,
+            format,
+            clear: [0.0, 0.0, 0.0, 1.0],
+            environment: None,
+        }
     }
 }
 
@@ -106,14 +120,21 @@ pub fn load_textures(compiled: &Compiled) -> Result<Vec<Texture>, RenderError> {
 }
 
 /// Loads or generates the image of each slot; files are relative to `base_dir`.
-pub fn load_slot_textures(slots: &[crate::plan::TextureSlot], base_dir: &std::path::Path) -> Result<Vec<Texture>, RenderError> {
+pub fn load_slot_textures(
+    slots: &[crate::plan::TextureSlot],
+    base_dir: &std::path::Path,
+) -> Result<Vec<Texture>, RenderError> {
     slots
         .iter()
         .map(|slot| match &slot.source {
-            TextureSource::Procedural(p) => {
-                Ok(procedural::generate(p.pattern, p.output, p.size.unwrap_or(procedural::DEFAULT_SIZE)))
+            TextureSource::Procedural(p) => Ok(procedural::generate(
+                p.pattern,
+                p.output,
+                p.size.unwrap_or(procedural::DEFAULT_SIZE),
+            )),
+            TextureSource::File(file) => {
+                load_png(&base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string()))
             }
-            TextureSource::File(file) => load_png(&base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string())),
         })
         .collect()
 }
@@ -131,7 +152,9 @@ pub fn gpu_image(texture: &Texture) -> GpuImage {
 /// when the module reads them and the mesh has none.
 pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32>), RenderError> {
     let mesh = if with_tangent && mesh.tangents.is_none() {
-        ensure_tangents(mesh.clone(), None).map_err(|e| RenderError::InvalidSpec(e.to_string()))?.mesh
+        ensure_tangents(mesh.clone(), None)
+            .map_err(|e| RenderError::InvalidSpec(e.to_string()))?
+            .mesh
     } else {
         mesh.clone()
     };
@@ -148,22 +171,46 @@ pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32
 
 /// The `Frame` uniform of a module for a view, filled through the reflected field offsets.
 pub fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderError> {
-    let block = compiled.layout.uniforms.iter().find(|u| u.variable == "frame").ok_or_else(|| RenderError::InvalidSpec("module has no frame uniform".into()))?;
+    let block = compiled
+        .layout
+        .uniforms
+        .iter()
+        .find(|u| u.variable == "frame")
+        .ok_or_else(|| RenderError::InvalidSpec("module has no frame uniform".into()))?;
     let mut bytes = vec![0u8; block.size as usize];
     let invalid = RenderError::InvalidSpec;
     let aspect = view.width as f32 / view.height.max(1) as f32;
-    block.write(&mut bytes, "view_proj", &view.camera.view_proj(aspect).to_cols_array()).map_err(invalid)?;
+    block
+        .write(&mut bytes, "view_proj", &view.camera.view_proj(aspect).to_cols_array())
+        .map_err(invalid)?;
     if block.field("camera_position").is_some() {
-        block.write(&mut bytes, "camera_position", &view.camera.eye.extend(1.0).to_array()).map_err(invalid)?;
+        block
+            .write(&mut bytes, "camera_position", &view.camera.eye.extend(1.0).to_array())
+            .map_err(invalid)?;
     }
     let lights = compiled.plan.lights as usize;
     if lights > 0 && view.lights.len() < lights {
-        return Err(RenderError::InvalidSpec(format!("the module is compiled for {lights} lights; the view has {}", view.lights.len())));
+        return Err(RenderError::InvalidSpec(format!(
+            "the module is compiled for {lights} lights; the view has {}",
+            view.lights.len()
+        )));
     }
     for (i, light) in view.lights.iter().take(lights).enumerate() {
-        let prefix = if lights == 1 { "light".to_string() } else { format!("lights[{i}]") };
-        block.write(&mut bytes, &format!("{prefix}.position"), &light.position.to_array()).map_err(invalid)?;
-        block.write(&mut bytes, &format!("{prefix}.color"), &light.color.extend(1.0).to_array()).map_err(invalid)?;
+        let prefix = if lights == 1 {
+            "light".to_string()
+        } else {
+            format!("lights[{i}]")
+        };
+        block
+            .write(&mut bytes, &format!("{prefix}.position"), &light.position.to_array())
+            .map_err(invalid)?;
+        block
+            .write(
+                &mut bytes,
+                &format!("{prefix}.color"),
+                &light.color.extend(1.0).to_array(),
+            )
+            .map_err(invalid)?;
     }
     Ok(bytes)
 }
@@ -198,29 +245,56 @@ impl PreparedDraw {
     ) -> Result<PreparedDraw, RenderError> {
         let with_tangent = compiled.layout.vertex_attributes.iter().any(|a| a.location == 3);
         let (vertices, indices) = vertex_bytes(mesh, with_tangent)?;
-        let mut frame_group = vec![Binding::Uniform { binding: 0, bytes: frame_bytes(compiled, view)? }];
+        let mut frame_group = vec![Binding::Uniform {
+            binding: 0,
+            bytes: frame_bytes(compiled, view)?,
+        }];
         if compiled.plan.reflections {
-            let environment = view.environment.clone().ok_or_else(|| RenderError::InvalidSpec("the module reflects an environment; the view has none".into()))?;
-            frame_group.push(Binding::Texture { binding: 1, image: environment, cube: true });
+            let environment = view.environment.clone().ok_or_else(|| {
+                RenderError::InvalidSpec("the module reflects an environment; the view has none".into())
+            })?;
+            frame_group.push(Binding::Texture {
+                binding: 1,
+                image: environment,
+                cube: true,
+            });
             frame_group.push(Binding::Sampler { binding: 2 });
         }
         let mut material_group = Vec::new();
         if compiled.material_block().is_some() {
-            material_group.push(Binding::Uniform { binding: 0, bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()) });
+            material_group.push(Binding::Uniform {
+                binding: 0,
+                bytes: material_params.unwrap_or_else(|| compiled.material_params_bytes()),
+            });
         }
         if !compiled.plan.textures.is_empty() {
             material_group.push(Binding::Sampler { binding: 1 });
         }
         if textures.len() != compiled.plan.textures.len() {
-            return Err(RenderError::InvalidSpec(format!("{} textures given for {} slots", textures.len(), compiled.plan.textures.len())));
+            return Err(RenderError::InvalidSpec(format!(
+                "{} textures given for {} slots",
+                textures.len(),
+                compiled.plan.textures.len()
+            )));
         }
         for (slot, texture) in compiled.plan.textures.iter().zip(textures) {
-            material_group.push(Binding::Texture { binding: slot.binding, image: gpu_image(texture), cube: false });
+            material_group.push(Binding::Texture {
+                binding: slot.binding,
+                image: gpu_image(texture),
+                cube: false,
+            });
         }
         Ok(PreparedDraw {
             vertices,
             indices,
-            bind_groups: vec![frame_group, vec![Binding::Uniform { binding: 0, bytes: object_bytes(model) }], material_group],
+            bind_groups: vec![
+                frame_group,
+                vec![Binding::Uniform {
+                    binding: 0,
+                    bytes: object_bytes(model),
+                }],
+                material_group,
+            ],
             with_tangent,
         })
     }
@@ -230,7 +304,11 @@ impl PreparedDraw {
             module: &compiled.module,
             vertex_entry: &compiled.layout.vertex_entry,
             fragment_entry: &compiled.layout.fragment_entry,
-            vertex_attributes: if self.with_tangent { &VERTEX_ATTRIBUTES_WITH_TANGENT } else { &VERTEX_ATTRIBUTES },
+            vertex_attributes: if self.with_tangent {
+                &VERTEX_ATTRIBUTES_WITH_TANGENT
+            } else {
+                &VERTEX_ATTRIBUTES
+            },
             vertex_stride: VERTEX_STRIDE,
             vertices: &self.vertices,
             indices: &self.indices,
@@ -245,7 +323,13 @@ impl PreparedDraw {
 }
 
 /// Draws one mesh with one compiled material and reads the pixels back.
-pub fn render_material(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, model: Mat4, view: &View) -> Result<Frame, RenderError> {
+pub fn render_material(
+    gpu: &Gpu,
+    compiled: &Compiled,
+    mesh: &Mesh,
+    model: Mat4,
+    view: &View,
+) -> Result<Frame, RenderError> {
     let textures = load_textures(compiled)?;
     let draw = PreparedDraw::new(compiled, &textures, mesh, model, view, None)?;
     super::render(gpu, &draw.spec(compiled, view))

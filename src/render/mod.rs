@@ -16,24 +16,23 @@
 pub mod compare;
 mod draw;
 mod gpu;
-pub mod material;
 pub mod label;
+pub mod material;
 pub mod reference;
+pub mod sky;
 mod target;
 mod texture;
-pub mod sky;
 mod timing;
 
 pub use compare::{ImageDiff, Tolerance, check_against_reference, diff, difference_image, rmse};
 pub use draw::{
-    Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render,
-    render_all,
+    Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render, render_all,
 };
 pub use gpu::{BACKEND_ENV, Gpu, shared};
-pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
 pub use label::{draw_text, grid};
-pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
+pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
 pub use sky::sky_cube;
+pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
 pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};
 pub use timing::{median, time_draws};
 
@@ -55,10 +54,7 @@ pub enum RenderError {
     #[error("invalid draw: {0}")]
     InvalidSpec(String),
     #[error("adapter {adapter} cannot render into {format:?}")]
-    UnsupportedTarget {
-        format: TargetFormat,
-        adapter: String,
-    },
+    UnsupportedTarget { format: TargetFormat, adapter: String },
     #[error("adapter {0} does not support timestamp queries")]
     NoTimestamps(String),
 }

@@ -44,7 +44,13 @@ pub struct Fragment {
 /// Renders the built-in quad (model matrix `model`) with `plan`'s shader on the CPU.
 /// `textures` are the plan's slots in binding order (as [`super::material::load_textures`]
 /// returns them); `params` are the `MaterialParams` values (`None`: the plan's own).
-pub fn render_quad(plan: &Plan, textures: &[Texture], model: Mat4, view: &View, params: Option<&[(&str, f32)]>) -> ReferenceFrame {
+pub fn render_quad(
+    plan: &Plan,
+    textures: &[Texture],
+    model: Mat4,
+    view: &View,
+    params: Option<&[(&str, f32)]>,
+) -> ReferenceFrame {
     let shader = Shader::new(plan, textures, model, view, params);
     let aspect = view.width as f32 / view.height.max(1) as f32;
     let inverse = view.camera.view_proj(aspect).inverse();
@@ -60,7 +66,10 @@ pub fn render_quad(plan: &Plan, textures: &[Texture], model: Mat4, view: &View, 
             let near = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
             let far = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
             // The ray in the quad's own coordinates, where the quad is z = 0, |x|, |y| <= 1.
-            let (a, b) = (model_inverse.transform_point3(near), model_inverse.transform_point3(far));
+            let (a, b) = (
+                model_inverse.transform_point3(near),
+                model_inverse.transform_point3(far),
+            );
             let hit = if (b.z - a.z).abs() > 0.0 {
                 let s = -a.z / (b.z - a.z);
                 let p = a + (b - a) * s;
@@ -88,13 +97,24 @@ pub fn render_quad(plan: &Plan, textures: &[Texture], model: Mat4, view: &View, 
             }
         }
     }
-    ReferenceFrame { frame: Frame { width: view.width, height: view.height, pixels }, covered }
+    ReferenceFrame {
+        frame: Frame {
+            width: view.width,
+            height: view.height,
+            pixels,
+        },
+        covered,
+    }
 }
 
 /// common.wgsl `safe_normalize`.
 pub fn safe_normalize(v: Vec3) -> Vec3 {
     let length_squared = v.dot(v);
-    if length_squared > 1e-24 { v * length_squared.sqrt().recip() } else { Vec3::Z }
+    if length_squared > 1e-24 {
+        v * length_squared.sqrt().recip()
+    } else {
+        Vec3::Z
+    }
 }
 
 /// common.wgsl `sign_not_zero`.
@@ -123,8 +143,19 @@ pub struct Shader<'a> {
 }
 
 impl<'a> Shader<'a> {
-    pub fn new(plan: &'a Plan, textures: &'a [Texture], model: Mat4, view: &View, params: Option<&[(&str, f32)]>) -> Shader<'a> {
-        let role = |role: TextureRole| plan.textures.iter().position(|s| s.roles.contains(&role)).map(|i| &textures[i]);
+    pub fn new(
+        plan: &'a Plan,
+        textures: &'a [Texture],
+        model: Mat4,
+        view: &View,
+        params: Option<&[(&str, f32)]>,
+    ) -> Shader<'a> {
+        let role = |role: TextureRole| {
+            plan.textures
+                .iter()
+                .position(|s| s.roles.contains(&role))
+                .map(|i| &textures[i])
+        };
         let scalar = |name: &str| -> f32 {
             if let Some(value) = params.and_then(|p| p.iter().find(|(n, _)| *n == name)) {
                 return value.1;
@@ -239,8 +270,14 @@ impl<'a> Shader<'a> {
         };
         let n = if world {
             match plan.normal {
-                NormalSource::Map { space: NormalSpace::Object, .. } => safe_normalize(self.normal_matrix * n_ts),
-                NormalSource::Map { space: NormalSpace::World, .. } => n_ts,
+                NormalSource::Map {
+                    space: NormalSpace::Object,
+                    ..
+                } => safe_normalize(self.normal_matrix * n_ts),
+                NormalSource::Map {
+                    space: NormalSpace::World,
+                    ..
+                } => n_ts,
                 NormalSource::Geometric => ng,
                 _ => safe_normalize(t * n_ts.x + b * n_ts.y + ng * n_ts.z),
             }
@@ -254,12 +291,16 @@ impl<'a> Shader<'a> {
             Some(DebugOutput::Normal) => return n.extend(1.0),
             Some(DebugOutput::Samples) => {
                 let layers = match plan.uv_search {
-                    UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } | UvSearch::Relief { min, max, .. } => {
-                        layer_count(view_ts, min, max) as f32
-                    }
+                    UvSearch::Steep { min, max }
+                    | UvSearch::Occlusion { min, max }
+                    | UvSearch::Relief { min, max, .. } => layer_count(view_ts, min, max) as f32,
                     _ => 0.0,
                 };
-                let counted = if plan.height.is_some() { fetches.get() as f32 } else { 0.0 };
+                let counted = if plan.height.is_some() {
+                    fetches.get() as f32
+                } else {
+                    0.0
+                };
                 return Vec4::new(counted, layers, 0.0, 1.0);
             }
             None => {}
@@ -309,13 +350,20 @@ impl<'a> Shader<'a> {
             z -= dz;
             gap = z - height_at(uv0 + z * dir);
         }
-        March { z_above, gap_above, z_below: z, gap_below: gap }
+        March {
+            z_above,
+            gap_above,
+            z_below: z,
+            gap_below: gap,
+        }
     }
 
     /// normal_map.wgsl `decode_normal_map` (the same steps as [`normal_map::decode`]).
     fn decode_normal_map(&self, uv: Vec2) -> Vec3 {
         let texel = self.normal.expect("the plan has a normal map").sample_bilinear(uv);
-        let NormalSource::Map { format, green, .. } = self.plan.normal else { return Vec3::Z };
+        let NormalSource::Map { format, green, .. } = self.plan.normal else {
+            return Vec3::Z;
+        };
         let n = normal_map::decode(texel.xyz(), format == NormalFormat::Rg, green == GreenAxis::Down);
         // The shader renormalises with safe_normalize; `decode` already returns a unit vector
         // (or +Z for a zero one, as safe_normalize does).
@@ -324,7 +372,9 @@ impl<'a> Shader<'a> {
 
     /// height_normal.wgsl `normal_from_height`.
     fn normal_from_height(&self, uv: Vec2) -> Vec3 {
-        let texture = self.height.map_or(Vec2::ONE, |t| Vec2::new(t.width as f32, t.height as f32));
+        let texture = self
+            .height
+            .map_or(Vec2::ONE, |t| Vec2::new(t.width as f32, t.height as f32));
         let texel = Vec2::ONE / texture;
         let du = Vec2::new(texel.x, 0.0);
         let dv = Vec2::new(0.0, texel.y);
@@ -345,7 +395,11 @@ impl<'a> Shader<'a> {
         let self_shadow = (4.0 * geometric_cos).clamp(0.0, 1.0);
         let n_dot_l = n.dot(l).max(0.0);
         let h = safe_normalize(l + v);
-        let specular = if n_dot_l > 0.0 { n.dot(h).max(0.0).powf(self.shininess) } else { 0.0 };
+        let specular = if n_dot_l > 0.0 {
+            n.dot(h).max(0.0).powf(self.shininess)
+        } else {
+            0.0
+        };
         radiance * self_shadow * (albedo * n_dot_l + Vec3::splat(self.specular * specular))
     }
 }

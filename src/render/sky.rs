@@ -86,7 +86,11 @@ pub fn sky_cube(sky: Sky, size: u32) -> GpuImage {
     for face in 0..6 {
         for y in 0..size {
             for x in 0..size {
-                texels.push(sky_radiance(sky, cube_direction(face, x, y, size)).extend(1.0).to_array());
+                texels.push(
+                    sky_radiance(sky, cube_direction(face, x, y, size))
+                        .extend(1.0)
+                        .to_array(),
+                );
             }
         }
     }
@@ -102,7 +106,10 @@ mod tests {
         let axes = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z];
         for (face, axis) in axes.iter().enumerate() {
             // Size 1: the one texel is the face centre.
-            assert!(cube_direction(face as u32, 0, 0, 1).distance(*axis) < 1e-6, "face {face}");
+            assert!(
+                cube_direction(face as u32, 0, 0, 1).distance(*axis) < 1e-6,
+                "face {face}"
+            );
         }
         // Top row of a side face looks up.
         assert!(cube_direction(4, 8, 0, 16).y > 0.5);
@@ -113,7 +120,10 @@ mod tests {
         for sky in [Sky::Day, Sky::Sunset, Sky::Studio] {
             let p = palette(sky);
             assert!(sky_radiance(sky, p.sun).max_element() > 1.0, "{sky:?} sun");
-            assert!(sky_radiance(sky, Vec3::NEG_Y).max_element() < sky_radiance(sky, Vec3::Y).max_element(), "{sky:?} ground darker");
+            assert!(
+                sky_radiance(sky, Vec3::NEG_Y).max_element() < sky_radiance(sky, Vec3::Y).max_element(),
+                "{sky:?} ground darker"
+            );
         }
         assert_ne!(sky_cube(Sky::Day, 4), sky_cube(Sky::Sunset, 4));
         assert_eq!(sky_cube(Sky::Day, 4), sky_cube(Sky::Day, 4));

@@ -56,8 +56,7 @@ impl Frame {
         for pixel in &self.pixels {
             bytes.extend(pixel.map(unorm8));
         }
-        image::RgbaImage::from_raw(self.width, self.height, bytes)
-            .expect("a frame holds width * height pixels")
+        image::RgbaImage::from_raw(self.width, self.height, bytes).expect("a frame holds width * height pixels")
     }
 
     /// The frame of an 8-bit image, channels as `k / 255`.
@@ -65,10 +64,7 @@ impl Frame {
         Frame {
             width: image.width(),
             height: image.height(),
-            pixels: image
-                .pixels()
-                .map(|p| p.0.map(|k| f32::from(k) / 255.0))
-                .collect(),
+            pixels: image.pixels().map(|p| p.0.map(|k| f32::from(k) / 255.0)).collect(),
         }
     }
 
@@ -182,9 +178,7 @@ impl Targets {
                         .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0)),
                 ),
                 TargetFormat::Rgba32Float => pixels.extend(row.chunks_exact(16).map(|p| {
-                    [0, 1, 2, 3].map(|c| {
-                        f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().expect("4 bytes"))
-                    })
+                    [0, 1, 2, 3].map(|c| f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().expect("4 bytes")))
                 })),
             }
         }

@@ -78,10 +78,7 @@ pub fn upload_texture(
     cube: bool,
 ) -> Result<(wgpu::Texture, wgpu::TextureView), RenderError> {
     let layers = if cube { 6 } else { 1 };
-    let expected = u64::from(image.width)
-        * u64::from(image.height)
-        * u64::from(image.bytes_per_texel())
-        * layers;
+    let expected = u64::from(image.width) * u64::from(image.height) * u64::from(image.bytes_per_texel()) * layers;
     if image.width == 0 || image.height == 0 || image.bytes().len() as u64 != expected {
         return Err(RenderError::InvalidSpec(format!(
             "texture of {}x{}{} needs {expected} bytes of texels, got {}",
@@ -161,8 +158,7 @@ pub fn f32_to_f16(value: f32) -> u16 {
         return sign | round_shift(full, shift) as u16;
     }
     // A carry out of the mantissa rounds up into the exponent, as it should.
-    sign | ((half_exponent as u32) << 10 | mantissa >> 13).wrapping_add(round_bit(mantissa, 13))
-        as u16
+    sign | ((half_exponent as u32) << 10 | mantissa >> 13).wrapping_add(round_bit(mantissa, 13)) as u16
 }
 
 fn round_shift(value: u32, shift: u32) -> u32 {

@@ -46,11 +46,9 @@ pub fn time_draws(gpu: &Gpu, spec: &DrawSpec, frames: u32) -> Result<Vec<f64>, R
 
     let ticks = gpu.capture(|| {
         for frame in 0..frames {
-            let mut encoder = gpu
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("relief timed draw"),
-                });
+            let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("relief timed draw"),
+            });
             prepared.encode_pass(
                 &mut encoder,
                 spec.clear,

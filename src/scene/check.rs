@@ -16,7 +16,13 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn push(&mut self, kind: ErrorKind, field: String, span: Range<usize>, message: String, help: String) {
-        self.errors.push(MaterialError { kind, field, message, help: Some(help), span });
+        self.errors.push(MaterialError {
+            kind,
+            field,
+            message,
+            help: Some(help),
+            span,
+        });
     }
 
     /// An error at a top-level path such as `camera.fov`.
@@ -28,16 +34,31 @@ impl Checker<'_> {
 
     /// An error at `field` (a dotted path) of entry `index` of the list `list`.
     fn entry(&mut self, kind: ErrorKind, list: &str, index: usize, field: &str, message: String, help: &str) {
-        let path: Vec<&str> = if field.is_empty() { Vec::new() } else { field.split('.').collect() };
+        let path: Vec<&str> = if field.is_empty() {
+            Vec::new()
+        } else {
+            field.split('.').collect()
+        };
         let span = entry_span(self.source, list, index, &path);
-        let name = if field.is_empty() { format!("{list}[{index}]") } else { format!("{list}[{index}].{field}") };
+        let name = if field.is_empty() {
+            format!("{list}[{index}]")
+        } else {
+            format!("{list}[{index}].{field}")
+        };
         self.push(kind, name, span, message, help.to_string());
     }
 
     fn finite(&mut self, values: &[f32], list: &str, index: usize, field: &str) -> bool {
         let ok = values.iter().all(|v| v.is_finite());
         if !ok {
-            self.entry(ErrorKind::OutOfRange, list, index, field, format!("`{field}` has a value that is not finite"), "use finite numbers");
+            self.entry(
+                ErrorKind::OutOfRange,
+                list,
+                index,
+                field,
+                format!("`{field}` has a value that is not finite"),
+                "use finite numbers",
+            );
         }
         ok
     }
@@ -54,7 +75,11 @@ pub(crate) fn entry_span(source: &str, list: &str, index: usize, path: &[&str]) 
     }
     let start = entry_start(source, name.start);
     let found = locate(&source[start..], path);
-    if found.is_empty() { name } else { found.start + start..found.end + start }
+    if found.is_empty() {
+        name
+    } else {
+        found.start + start..found.end + start
+    }
 }
 
 /// The `(` that opens the entry containing `offset` (the innermost unclosed one before it).
@@ -77,9 +102,17 @@ fn mesh_is_file(mesh: &str) -> bool {
 
 /// Checks everything that does not need the materials.
 pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<MaterialError> {
-    let mut c = Checker { source, errors: Vec::new() };
+    let mut c = Checker {
+        source,
+        errors: Vec::new(),
+    };
     if file.objects.is_empty() {
-        c.at(ErrorKind::MissingInput, "objects", "the scene has no objects".into(), "add an object: (name: \"wall\", mesh: \"quad\", material: \"../materials/normal_map.ron\")");
+        c.at(
+            ErrorKind::MissingInput,
+            "objects",
+            "the scene has no objects".into(),
+            "add an object: (name: \"wall\", mesh: \"quad\", material: \"../materials/normal_map.ron\")",
+        );
     }
     if file.objects.len() > MAX_OBJECTS {
         c.at(
@@ -101,13 +134,34 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
     let mut names = BTreeSet::new();
     for (i, object) in file.objects.iter().enumerate().take(MAX_OBJECTS + 1) {
         if object.name.trim().is_empty() {
-            c.entry(ErrorKind::OutOfRange, "objects", i, "name", "an object name is empty".into(), "name every object; the manifest maps names to modules");
+            c.entry(
+                ErrorKind::OutOfRange,
+                "objects",
+                i,
+                "name",
+                "an object name is empty".into(),
+                "name every object; the manifest maps names to modules",
+            );
         } else if !names.insert(object.name.as_str()) {
-            c.entry(ErrorKind::Conflict, "objects", i, "name", format!("object name \"{}\" is used twice", object.name), "give every object a distinct name");
+            c.entry(
+                ErrorKind::Conflict,
+                "objects",
+                i,
+                "name",
+                format!("object name \"{}\" is used twice", object.name),
+                "give every object a distinct name",
+            );
         }
         if mesh_is_file(&object.mesh) {
             if !base_dir.join(&object.mesh).is_file() {
-                c.entry(ErrorKind::MissingInput, "objects", i, "mesh", format!("mesh file \"{}\" does not exist", object.mesh), "mesh paths are relative to the scene file");
+                c.entry(
+                    ErrorKind::MissingInput,
+                    "objects",
+                    i,
+                    "mesh",
+                    format!("mesh file \"{}\" does not exist", object.mesh),
+                    "mesh paths are relative to the scene file",
+                );
             }
         } else if !BUILTIN_MESHES.contains(&object.mesh.as_str()) {
             c.entry(
@@ -116,13 +170,30 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
                 i,
                 "mesh",
                 format!("\"{}\" is not a built-in mesh or a .gltf/.glb path", object.mesh),
-                &format!("use one of: {}, or a path ending .gltf or .glb", BUILTIN_MESHES.join(", ")),
+                &format!(
+                    "use one of: {}, or a path ending .gltf or .glb",
+                    BUILTIN_MESHES.join(", ")
+                ),
             );
         }
         if !object.material.ends_with(".ron") {
-            c.entry(ErrorKind::OutOfRange, "objects", i, "material", format!("material \"{}\" is not a .ron file", object.material), "name a material file such as \"../materials/normal_map.ron\"");
+            c.entry(
+                ErrorKind::OutOfRange,
+                "objects",
+                i,
+                "material",
+                format!("material \"{}\" is not a .ron file", object.material),
+                "name a material file such as \"../materials/normal_map.ron\"",
+            );
         } else if !base_dir.join(&object.material).is_file() {
-            c.entry(ErrorKind::MissingInput, "objects", i, "material", format!("material file \"{}\" does not exist", object.material), "material paths are relative to the scene file");
+            c.entry(
+                ErrorKind::MissingInput,
+                "objects",
+                i,
+                "material",
+                format!("material file \"{}\" does not exist", object.material),
+                "material paths are relative to the scene file",
+            );
         }
         check_transform(&mut c, &object.transform, i);
         check_override_values(&mut c, &object.overrides, i);
@@ -135,38 +206,104 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
             Light::Point(l) => (l.position, "position", l.color, l.intensity),
         };
         if light.name().trim().is_empty() {
-            c.entry(ErrorKind::OutOfRange, "lights", i, "name", "a light name is empty".into(), "name every light; the permutation report lists lights by name");
+            c.entry(
+                ErrorKind::OutOfRange,
+                "lights",
+                i,
+                "name",
+                "a light name is empty".into(),
+                "name every light; the permutation report lists lights by name",
+            );
         } else if !light_names.insert(light.name()) {
-            c.entry(ErrorKind::Conflict, "lights", i, "name", format!("light name \"{}\" is used twice", light.name()), "give every light a distinct name");
+            c.entry(
+                ErrorKind::Conflict,
+                "lights",
+                i,
+                "name",
+                format!("light name \"{}\" is used twice", light.name()),
+                "give every light a distinct name",
+            );
         }
-        if c.finite(&vector, "lights", i, field) && matches!(light, Light::Directional(_)) && vector.iter().all(|v| *v == 0.0) {
-            c.entry(ErrorKind::OutOfRange, "lights", i, field, "a directional light's direction is zero".into(), "e.g. direction: (0.0, -1.0, -1.0)");
+        if c.finite(&vector, "lights", i, field)
+            && matches!(light, Light::Directional(_))
+            && vector.iter().all(|v| *v == 0.0)
+        {
+            c.entry(
+                ErrorKind::OutOfRange,
+                "lights",
+                i,
+                field,
+                "a directional light's direction is zero".into(),
+                "e.g. direction: (0.0, -1.0, -1.0)",
+            );
         }
         if !color.iter().all(|v| v.is_finite() && *v >= 0.0) {
-            c.entry(ErrorKind::OutOfRange, "lights", i, "color", "light colours must be finite and at least 0".into(), "linear RGB, e.g. color: (1.0, 0.9, 0.8)");
+            c.entry(
+                ErrorKind::OutOfRange,
+                "lights",
+                i,
+                "color",
+                "light colours must be finite and at least 0".into(),
+                "linear RGB, e.g. color: (1.0, 0.9, 0.8)",
+            );
         }
         if !(intensity.is_finite() && intensity >= 0.0) {
-            c.entry(ErrorKind::OutOfRange, "lights", i, "intensity", format!("`intensity` is {intensity}, not finite and >= 0"), "e.g. intensity: 2.0");
+            c.entry(
+                ErrorKind::OutOfRange,
+                "lights",
+                i,
+                "intensity",
+                format!("`intensity` is {intensity}, not finite and >= 0"),
+                "e.g. intensity: 2.0",
+            );
         }
     }
 
     let cam = &file.camera;
     if !cam.position.iter().chain(&cam.target).all(|v| v.is_finite()) {
-        c.at(ErrorKind::OutOfRange, "camera.position", "camera position and target must be finite".into(), "use finite numbers");
+        c.at(
+            ErrorKind::OutOfRange,
+            "camera.position",
+            "camera position and target must be finite".into(),
+            "use finite numbers",
+        );
     } else if cam.position == cam.target {
-        c.at(ErrorKind::Conflict, "camera.target", "the camera target is the camera position".into(), "look at a point away from the camera");
+        c.at(
+            ErrorKind::Conflict,
+            "camera.target",
+            "the camera target is the camera position".into(),
+            "look at a point away from the camera",
+        );
     }
     if !(cam.fov.is_finite() && (1.0..=179.0).contains(&cam.fov)) {
-        c.at(ErrorKind::OutOfRange, "camera.fov", format!("`camera.fov` is {}, outside [1, 179] degrees", cam.fov), "a vertical field of view such as 60");
+        c.at(
+            ErrorKind::OutOfRange,
+            "camera.fov",
+            format!("`camera.fov` is {}, outside [1, 179] degrees", cam.fov),
+            "a vertical field of view such as 60",
+        );
     }
 
     let effects = &file.effects;
     match (&effects.environment, effects.reflections) {
-        (None, true) => c.at(ErrorKind::MissingInput, "effects.reflections", "reflections need an environment".into(), "add `environment: Sky(Day)` (Day, Sunset, Studio) or `environment: CubeMap(\"sky.png\")`"),
-        (Some(_), false) => c.at(ErrorKind::UnusedInput, "effects.environment", "`environment` has no effect without reflections".into(), "remove `environment`, or set `reflections: true`"),
-        (Some(Environment::CubeMap(file)), true) if !base_dir.join(file).is_file() => {
-            c.at(ErrorKind::MissingInput, "effects.environment", format!("cube map \"{file}\" does not exist"), "cube-map paths are relative to the scene file; or use a built-in Sky(Day)")
-        }
+        (None, true) => c.at(
+            ErrorKind::MissingInput,
+            "effects.reflections",
+            "reflections need an environment".into(),
+            "add `environment: Sky(Day)` (Day, Sunset, Studio) or `environment: CubeMap(\"sky.png\")`",
+        ),
+        (Some(_), false) => c.at(
+            ErrorKind::UnusedInput,
+            "effects.environment",
+            "`environment` has no effect without reflections".into(),
+            "remove `environment`, or set `reflections: true`",
+        ),
+        (Some(Environment::CubeMap(file)), true) if !base_dir.join(file).is_file() => c.at(
+            ErrorKind::MissingInput,
+            "effects.environment",
+            format!("cube map \"{file}\" does not exist"),
+            "cube-map paths are relative to the scene file; or use a built-in Sky(Day)",
+        ),
         _ => {}
     }
     c.errors
@@ -175,7 +312,14 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
 fn check_transform(c: &mut Checker, t: &Transform, i: usize) {
     c.finite(&t.translation, "objects", i, "transform.translation");
     if c.finite(&t.scale, "objects", i, "transform.scale") && t.scale.contains(&0.0) {
-        c.entry(ErrorKind::OutOfRange, "objects", i, "transform.scale", "a scale of 0 flattens the object and has no normal matrix".into(), "use non-zero scales");
+        c.entry(
+            ErrorKind::OutOfRange,
+            "objects",
+            i,
+            "transform.scale",
+            "a scale of 0 flattens the object and has no normal matrix".into(),
+            "use non-zero scales",
+        );
     }
     match t.rotation {
         Rotation::Euler(d) => {
@@ -183,7 +327,14 @@ fn check_transform(c: &mut Checker, t: &Transform, i: usize) {
         }
         Rotation::Quaternion(q) => {
             if c.finite(&q, "objects", i, "transform.rotation") && q.iter().map(|v| v * v).sum::<f32>() < 1e-12 {
-                c.entry(ErrorKind::OutOfRange, "objects", i, "transform.rotation", "a zero quaternion is no rotation".into(), "the identity is Quaternion((0.0, 0.0, 0.0, 1.0))");
+                c.entry(
+                    ErrorKind::OutOfRange,
+                    "objects",
+                    i,
+                    "transform.rotation",
+                    "a zero quaternion is no rotation".into(),
+                    "the identity is Quaternion((0.0, 0.0, 0.0, 1.0))",
+                );
             }
         }
     }
@@ -193,28 +344,59 @@ fn check_override_values(c: &mut Checker, o: &Overrides, i: usize) {
     if let Some(color) = o.base_color
         && !color.iter().all(|v| v.is_finite() && *v >= 0.0)
     {
-        c.entry(ErrorKind::OutOfRange, "objects", i, "overrides.base_color", "base colours must be finite and at least 0".into(), "linear RGB, e.g. (0.8, 0.2, 0.2)");
+        c.entry(
+            ErrorKind::OutOfRange,
+            "objects",
+            i,
+            "overrides.base_color",
+            "base colours must be finite and at least 0".into(),
+            "linear RGB, e.g. (0.8, 0.2, 0.2)",
+        );
     }
     if let Some(s) = o.shininess
         && !(s.is_finite() && s > 0.0 && s <= MAX_SHININESS)
     {
-        c.entry(ErrorKind::OutOfRange, "objects", i, "overrides.shininess", format!("`shininess` is {s}, outside (0, {MAX_SHININESS}]"), "a Blinn-Phong exponent such as 32");
+        c.entry(
+            ErrorKind::OutOfRange,
+            "objects",
+            i,
+            "overrides.shininess",
+            format!("`shininess` is {s}, outside (0, {MAX_SHININESS}]"),
+            "a Blinn-Phong exponent such as 32",
+        );
     }
     if let Some(s) = o.specular
         && !(s.is_finite() && (0.0..=16.0).contains(&s))
     {
-        c.entry(ErrorKind::OutOfRange, "objects", i, "overrides.specular", format!("`specular` is {s}, outside [0, 16]"), "e.g. 0.3");
+        c.entry(
+            ErrorKind::OutOfRange,
+            "objects",
+            i,
+            "overrides.specular",
+            format!("`specular` is {s}, outside [0, 16]"),
+            "e.g. 0.3",
+        );
     }
     if let Some(s) = o.height_scale
         && !(s.is_finite() && s.abs() <= MAX_HEIGHT_SCALE)
     {
-        c.entry(ErrorKind::OutOfRange, "objects", i, "overrides.height_scale", format!("`height_scale` is {s}, outside [-{MAX_HEIGHT_SCALE}, {MAX_HEIGHT_SCALE}]"), "in uv units, e.g. 0.05");
+        c.entry(
+            ErrorKind::OutOfRange,
+            "objects",
+            i,
+            "overrides.height_scale",
+            format!("`height_scale` is {s}, outside [-{MAX_HEIGHT_SCALE}, {MAX_HEIGHT_SCALE}]"),
+            "in uv units, e.g. 0.05",
+        );
     }
 }
 
 /// Overrides that the object's material has no value for.
 pub(crate) fn check_overrides(file: &SceneFile, materials: &[CheckedMaterial], source: &str) -> Vec<MaterialError> {
-    let mut c = Checker { source, errors: Vec::new() };
+    let mut c = Checker {
+        source,
+        errors: Vec::new(),
+    };
     for (i, (object, material)) in file.objects.iter().zip(materials).enumerate() {
         if object.overrides.height_scale.is_some() && material.material.height.is_none() {
             c.entry(

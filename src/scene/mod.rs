@@ -15,7 +15,9 @@ use std::path::{Path, PathBuf};
 
 use crate::material::{CheckedMaterial, Diagnostics, ErrorKind, MaterialError};
 
-pub use plan::{FeatureUse, LightInstance, Manifest, ObjectInstance, ScenePlan, file_stem, material_block, model_matrix, plan_scene};
+pub use plan::{
+    FeatureUse, LightInstance, Manifest, ObjectInstance, ScenePlan, file_stem, material_block, model_matrix, plan_scene,
+};
 pub use schema::*;
 
 /// Most objects one scene may hold.
@@ -27,8 +29,16 @@ pub const MAX_SCENE_LIGHTS: usize = crate::material::MAX_LIGHTS as usize;
 
 /// Mesh names built into relief (`crate::surface::mesh::builtin`); `_mirrored` variants flip
 /// the uv handedness so tangent frames with `w = -1` are exercised.
-pub const BUILTIN_MESHES: &[&str] =
-    &["quad", "cube", "sphere", "torus", "quad_mirrored", "cube_mirrored", "sphere_mirrored", "torus_mirrored"];
+pub const BUILTIN_MESHES: &[&str] = &[
+    "quad",
+    "cube",
+    "sphere",
+    "torus",
+    "quad_mirrored",
+    "cube_mirrored",
+    "sphere_mirrored",
+    "torus_mirrored",
+];
 
 /// A scene that parsed and passed every check, with each object's material loaded.
 #[derive(Clone, Debug)]
@@ -56,19 +66,30 @@ impl Scene {
         crate::Error::Material(Diagnostics {
             file: self.path.display().to_string(),
             source: self.source.clone(),
-            errors: vec![MaterialError { kind: ErrorKind::Conflict, field: format!("objects[{index}].{field}"), message, help: Some(help), span }],
+            errors: vec![MaterialError {
+                kind: ErrorKind::Conflict,
+                field: format!("objects[{index}].{field}"),
+                message,
+                help: Some(help),
+                span,
+            }],
         })
     }
 }
 
 /// Reads, parses and checks a scene file and loads its materials.
 pub fn load_scene(path: &Path) -> Result<Scene, crate::Error> {
-    let io = |error: std::io::Error| crate::Error::Io { path: path.to_path_buf(), error };
+    let io = |error: std::io::Error| crate::Error::Io {
+        path: path.to_path_buf(),
+        error,
+    };
     let size = std::fs::metadata(path).map_err(io)?.len();
     if size > MAX_SCENE_BYTES as u64 {
         return Err(crate::Error::Io {
             path: path.to_path_buf(),
-            error: std::io::Error::other(format!("{size} bytes is more than the cap of {MAX_SCENE_BYTES} bytes for a scene")),
+            error: std::io::Error::other(format!(
+                "{size} bytes is more than the cap of {MAX_SCENE_BYTES} bytes for a scene"
+            )),
         });
     }
     let source = std::fs::read_to_string(path).map_err(io)?;
@@ -80,19 +101,27 @@ pub fn load_scene(path: &Path) -> Result<Scene, crate::Error> {
 pub fn parse_scene(source: &str, path: &Path, base_dir: &Path) -> Result<Scene, crate::Error> {
     let file_name = path.display().to_string();
     let fail = |errors: Vec<MaterialError>| {
-        crate::Error::Material(Diagnostics { file: file_name.clone(), source: source.to_string(), errors })
+        crate::Error::Material(Diagnostics {
+            file: file_name.clone(),
+            source: source.to_string(),
+            errors,
+        })
     };
     if source.len() > MAX_SCENE_BYTES {
         return Err(fail(vec![MaterialError {
             kind: ErrorKind::TooLarge,
             field: String::new(),
-            message: format!("scene file is {} bytes, more than the cap of {MAX_SCENE_BYTES}", source.len()),
+            message: format!(
+                "scene file is {} bytes, more than the cap of {MAX_SCENE_BYTES}",
+                source.len()
+            ),
             help: Some("split the scene, or move repeated materials into shared material files".into()),
             span: 0..0,
         }]));
     }
-    let file: SceneFile =
-        crate::material::ron_options().from_str(source).map_err(|e| fail(vec![crate::material::syntax_error(source, &e)]))?;
+    let file: SceneFile = crate::material::ron_options()
+        .from_str(source)
+        .map_err(|e| fail(vec![crate::material::syntax_error(source, &e)]))?;
     let errors = check::check(&file, source, base_dir);
     if !errors.is_empty() {
         return Err(fail(errors));
@@ -110,5 +139,11 @@ pub fn parse_scene(source: &str, path: &Path, base_dir: &Path) -> Result<Scene, 
         .name
         .clone()
         .unwrap_or_else(|| path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string());
-    Ok(Scene { name, path: path.to_path_buf(), source: source.to_string(), file, materials })
+    Ok(Scene {
+        name,
+        path: path.to_path_buf(),
+        source: source.to_string(),
+        file,
+        materials,
+    })
 }

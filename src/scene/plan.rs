@@ -4,8 +4,8 @@
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Serialize;
 
-use super::schema::*;
 use super::Scene;
+use super::schema::*;
 use crate::SceneNeeds;
 use crate::material::{DebugOutput, LightingSpace, NormalSpace};
 use crate::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, NormalSource, Param, ParamValue, Plan, UvSearch};
@@ -67,7 +67,10 @@ pub struct ScenePlan {
 pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
     let file = &scene.file;
     let effects = &file.effects;
-    let needs = SceneNeeds { lights: file.lights.len() as u32, reflections: effects.reflections };
+    let needs = SceneNeeds {
+        lights: file.lights.len() as u32,
+        reflections: effects.reflections,
+    };
     let mut permutations: Vec<(String, crate::Compiled)> = Vec::new();
     let mut members: Vec<Vec<usize>> = Vec::new();
     let mut objects = Vec::new();
@@ -78,7 +81,12 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             checked.material.debug = effects.debug;
         }
         let mut plan = crate::plan::plan(&checked, needs).map_err(|e| {
-            scene.object_error(i, "material", format!("object \"{}\": {} ({})", object.name, e.message, e.field), e.help.clone())
+            scene.object_error(
+                i,
+                "material",
+                format!("object \"{}\": {} ({})", object.name, e.message, e.field),
+                e.help.clone(),
+            )
         })?;
         apply_overrides(&mut plan.params, &object.overrides);
         let key = plan.key();
@@ -142,7 +150,9 @@ fn params_bytes(block: &crate::emit::UniformBlock, params: &[Param]) -> Result<V
             ParamValue::F32(v) => std::slice::from_ref(v),
             ParamValue::Vec4(v) => v,
         };
-        block.write(&mut bytes, param.name, values).map_err(crate::Error::Internal)?;
+        block
+            .write(&mut bytes, param.name, values)
+            .map_err(crate::Error::Internal)?;
     }
     Ok(bytes)
 }
@@ -183,7 +193,11 @@ fn light_instance(light: &Light) -> LightInstance {
         }
         Light::Point(l) => ([l.position[0], l.position[1], l.position[2], 1.0], l.color, l.intensity),
     };
-    LightInstance { name: light.name().to_string(), position, color: [color[0] * intensity, color[1] * intensity, color[2] * intensity, 0.0] }
+    LightInstance {
+        name: light.name().to_string(),
+        position,
+        color: [color[0] * intensity, color[1] * intensity, color[2] * intensity, 0.0],
+    }
 }
 
 /// Every feature of a permutation, each with who needs it. Structural features come from the
@@ -197,35 +211,55 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
 
     match plan.uv_search {
         UvSearch::None => {}
-        UvSearch::Parallax => add("uv search: parallax (one height fetch)".into(), by_objects("mode Parallax")),
-        UvSearch::ParallaxLimited => add("uv search: parallax with offset limiting".into(), by_objects("mode ParallaxLimited")),
-        UvSearch::Steep { min, max } => add(format!("uv search: steep march, {min}..{max} layers (loop bound {max})"), by_objects("mode Steep")),
-        UvSearch::Occlusion { min, max } => {
-            add(format!("uv search: occlusion march, {min}..{max} layers (loop bound {max})"), by_objects("mode Occlusion"))
-        }
+        UvSearch::Parallax => add(
+            "uv search: parallax (one height fetch)".into(),
+            by_objects("mode Parallax"),
+        ),
+        UvSearch::ParallaxLimited => add(
+            "uv search: parallax with offset limiting".into(),
+            by_objects("mode ParallaxLimited"),
+        ),
+        UvSearch::Steep { min, max } => add(
+            format!("uv search: steep march, {min}..{max} layers (loop bound {max})"),
+            by_objects("mode Steep"),
+        ),
+        UvSearch::Occlusion { min, max } => add(
+            format!("uv search: occlusion march, {min}..{max} layers (loop bound {max})"),
+            by_objects("mode Occlusion"),
+        ),
         UvSearch::Relief { min, max, refine_steps } => add(
             format!("uv search: relief march, {min}..{max} layers (loop bound {max}) + {refine_steps} binary steps"),
             by_objects("mode Relief"),
         ),
     }
     match plan.height {
-        Some(HeightRead::Texture { depth, .. }) => {
-            add(format!("height texture{}", if depth { " (depth map)" } else { "" }), by_objects("height field"))
-        }
+        Some(HeightRead::Texture { depth, .. }) => add(
+            format!("height texture{}", if depth { " (depth map)" } else { "" }),
+            by_objects("height field"),
+        ),
         Some(HeightRead::Constant) => add("height constant (uniform)".into(), by_objects("constant height")),
         None => {}
     }
     match plan.normal {
         NormalSource::Geometric => {}
         NormalSource::Offset => add("normal: offset-vector map".into(), by_objects("offset map")),
-        NormalSource::Height => add("normal: from height differences".into(), by_objects("shading normal from height")),
+        NormalSource::Height => add(
+            "normal: from height differences".into(),
+            by_objects("shading normal from height"),
+        ),
         NormalSource::Map { space, .. } => add(format!("normal map ({space:?} space)"), by_objects("normal map")),
     }
     if plan.albedo.is_some() {
         add("albedo texture".into(), by_objects("albedo"));
     }
     if plan.tangent_frame {
-        let why = if matches!(plan.normal, NormalSource::Map { space: NormalSpace::Tangent, .. }) {
+        let why = if matches!(
+            plan.normal,
+            NormalSource::Map {
+                space: NormalSpace::Tangent,
+                ..
+            }
+        ) {
             "tangent-space normal map"
         } else if plan.normal == NormalSource::Offset {
             "offset map"
@@ -243,7 +277,10 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             LightingSpace::Tangent => format!("lighting in tangent space ({} interpolated light vectors)", plan.lights),
             _ => "lighting in world space".into(),
         };
-        let asked = members.iter().map(|&i| scene.materials[i].material.lighting.space).collect::<std::collections::BTreeSet<_>>();
+        let asked = members
+            .iter()
+            .map(|&i| scene.materials[i].material.lighting.space)
+            .collect::<std::collections::BTreeSet<_>>();
         let why = if asked.contains(&LightingSpace::Auto) {
             match plan.lighting {
                 LightingSpace::Tangent => format!(
@@ -251,11 +288,21 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
                     plan.lights
                 ),
                 _ if plan.reflections => "Auto: effects.reflections need world normals".to_string(),
-                _ if matches!(plan.normal, NormalSource::Map { space: NormalSpace::Object | NormalSpace::World, .. }) => {
+                _ if matches!(
+                    plan.normal,
+                    NormalSource::Map {
+                        space: NormalSpace::Object | NormalSpace::World,
+                        ..
+                    }
+                ) =>
+                {
                     "Auto: the normal map is not in tangent space".to_string()
                 }
                 _ if plan.lights > AUTO_TANGENT_SPACE_MAX_LIGHTS => {
-                    format!("Auto: {} lights > AUTO_TANGENT_SPACE_MAX_LIGHTS ({AUTO_TANGENT_SPACE_MAX_LIGHTS})", plan.lights)
+                    format!(
+                        "Auto: {} lights > AUTO_TANGENT_SPACE_MAX_LIGHTS ({AUTO_TANGENT_SPACE_MAX_LIGHTS})",
+                        plan.lights
+                    )
                 }
                 _ => "Auto: nothing else needs a tangent frame".to_string(),
             }
@@ -265,15 +312,28 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
         add(space, objects.iter().map(|o| format!("{o}: {why}")).collect());
         match plan.lights {
             0 => add("no lights (ambient only)".into(), vec!["scene.lights is empty".into()]),
-            1 => add("one light".into(), light_names.iter().map(|n| format!("light {n}")).collect()),
-            n => add(format!("light array of {n}"), vec![format!("lights {}", light_names.join(", "))]),
+            1 => add(
+                "one light".into(),
+                light_names.iter().map(|n| format!("light {n}")).collect(),
+            ),
+            n => add(
+                format!("light array of {n}"),
+                vec![format!("lights {}", light_names.join(", "))],
+            ),
         }
     }
     if plan.reflections {
-        add("reflections (environment cube map)".into(), vec!["effects.reflections".into()]);
+        add(
+            "reflections (environment cube map)".into(),
+            vec!["effects.reflections".into()],
+        );
     }
     if let Some(debug) = plan.debug {
-        let why = if scene.file.effects.debug.is_some() { "effects.debug".to_string() } else { "material debug".to_string() };
+        let why = if scene.file.effects.debug.is_some() {
+            "effects.debug".to_string()
+        } else {
+            "material debug".to_string()
+        };
         add(format!("debug view: {debug:?} (unlit)"), vec![why]);
     }
     out
@@ -318,7 +378,15 @@ pub struct ManifestObject {
 
 /// A key as a file name: anything but `[A-Za-z0-9._-]` becomes `_`.
 pub fn file_stem(key: &str) -> String {
-    key.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') { c } else { '_' }).collect()
+    key.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 impl ScenePlan {
@@ -340,10 +408,17 @@ impl ScenePlan {
                     key: key.clone(),
                     module: module(key),
                     layout: format!("{}.layout.{layout_extension}", file_stem(key)),
-                    objects: self.objects.iter().filter(|o| o.permutation == p).map(|o| o.name.clone()).collect(),
+                    objects: self
+                        .objects
+                        .iter()
+                        .filter(|o| o.permutation == p)
+                        .map(|o| o.name.clone())
+                        .collect(),
                     varyings: compiled.layout.varyings.clone(),
                     textures: compiled.layout.textures.iter().map(|t| t.variable.clone()).collect(),
-                    material_fields: material_block(compiled).map(|b| b.fields.iter().map(|f| f.name.clone()).collect()).unwrap_or_default(),
+                    material_fields: material_block(compiled)
+                        .map(|b| b.fields.iter().map(|f| f.name.clone()).collect())
+                        .unwrap_or_default(),
                     features: self.features[p].clone(),
                 })
                 .collect(),

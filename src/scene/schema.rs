@@ -69,7 +69,11 @@ fn unit_scale() -> [f32; 3] {
 
 impl Default for Transform {
     fn default() -> Self {
-        Transform { translation: [0.0; 3], rotation: Rotation::default(), scale: unit_scale() }
+        Transform {
+            translation: [0.0; 3],
+            rotation: Rotation::default(),
+            scale: unit_scale(),
+        }
     }
 }
 

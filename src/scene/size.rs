@@ -27,7 +27,11 @@ pub struct ModuleSize {
 /// Counts the code of a module.
 pub fn module_size(module: &naga::Module) -> ModuleSize {
     let mut size = ModuleSize::default();
-    let functions = module.functions.iter().map(|(_, f)| f).chain(module.entry_points.iter().map(|e| &e.function));
+    let functions = module
+        .functions
+        .iter()
+        .map(|(_, f)| f)
+        .chain(module.entry_points.iter().map(|e| &e.function));
     for function in functions {
         size.functions += 1;
         size.expressions += function.expressions.len();
@@ -69,7 +73,10 @@ pub struct SizeRow {
 
 /// Sizes of every material in `dir` under `needs`, sorted by file name.
 pub fn material_sizes(dir: &Path, needs: SceneNeeds) -> Result<Vec<SizeRow>, crate::Error> {
-    let io = |error| crate::Error::Io { path: dir.to_path_buf(), error };
+    let io = |error| crate::Error::Io {
+        path: dir.to_path_buf(),
+        error,
+    };
     let mut paths: Vec<_> = std::fs::read_dir(dir)
         .map_err(io)?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -81,7 +88,11 @@ pub fn material_sizes(dir: &Path, needs: SceneNeeds) -> Result<Vec<SizeRow>, cra
         .map(|path| {
             let compiled = crate::compile_file(path, needs)?;
             Ok(SizeRow {
-                material: path.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string(),
+                material: path
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or_default()
+                    .to_string(),
                 key: compiled.key(),
                 size: module_size(&compiled.module),
                 wgsl_bytes: compiled.wgsl.len(),

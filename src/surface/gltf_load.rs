@@ -29,11 +29,23 @@ pub enum GltfError {
     #[error("cannot load the buffers of glTF file {path}: {message}")]
     Buffers { path: PathBuf, message: String },
     #[error("glTF file {path}, primitive {primitive}: {message}")]
-    Primitive { path: PathBuf, primitive: String, message: String },
+    Primitive {
+        path: PathBuf,
+        primitive: String,
+        message: String,
+    },
     #[error("glTF file {path}: image {image}: {source}")]
-    Image { path: PathBuf, image: usize, source: TextureError },
+    Image {
+        path: PathBuf,
+        image: usize,
+        source: TextureError,
+    },
     #[error("glTF file {path}: image {image}: {message}")]
-    UnsupportedImage { path: PathBuf, image: usize, message: String },
+    UnsupportedImage {
+        path: PathBuf,
+        image: usize,
+        message: String,
+    },
 }
 
 /// Loads every triangle primitive reachable from the file's scenes (all meshes, untransformed,
@@ -41,11 +53,23 @@ pub enum GltfError {
 /// normals; without TEXCOORD_0 it gets uv (0, 0) everywhere (every triangle is then degenerate
 /// for tangent generation, which falls back); without indices it is an unindexed list.
 pub fn load_gltf(path: &Path) -> Result<Vec<GltfPrimitive>, GltfError> {
-    let gltf = gltf::Gltf::open(path).map_err(|e| GltfError::Open { path: path.into(), message: e.to_string() })?;
+    let gltf = gltf::Gltf::open(path).map_err(|e| GltfError::Open {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
     let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| GltfError::Buffers { path: path.into(), message: e.to_string() })?;
-    let mut loader = Loader { path, base, buffers, images: HashMap::new(), out: Vec::new() };
+    let buffers =
+        gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone()).map_err(|e| GltfError::Buffers {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+    let mut loader = Loader {
+        path,
+        base,
+        buffers,
+        images: HashMap::new(),
+        out: Vec::new(),
+    };
     let document = &gltf.document;
     let scenes: Vec<_> = document.scenes().collect();
     if scenes.is_empty() {
@@ -73,7 +97,10 @@ impl Loader<'_> {
     fn node(&mut self, node: &gltf::Node, parent: Mat4) -> Result<(), GltfError> {
         let transform = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         if let Some(mesh) = node.mesh() {
-            let name = node.name().map(str::to_owned).unwrap_or_else(|| format!("node{}", node.index()));
+            let name = node
+                .name()
+                .map(str::to_owned)
+                .unwrap_or_else(|| format!("node{}", node.index()));
             self.mesh(&mesh, &name, transform)?;
         }
         for child in node.children() {
@@ -83,12 +110,22 @@ impl Loader<'_> {
     }
 
     fn mesh(&mut self, mesh: &gltf::Mesh, prefix: &str, transform: Mat4) -> Result<(), GltfError> {
-        let mesh_name = mesh.name().map(str::to_owned).unwrap_or_else(|| format!("mesh{}", mesh.index()));
+        let mesh_name = mesh
+            .name()
+            .map(str::to_owned)
+            .unwrap_or_else(|| format!("mesh{}", mesh.index()));
         for primitive in mesh.primitives() {
             let name = format!("{prefix}/{mesh_name}/{}", primitive.index());
-            let err = |message: String| GltfError::Primitive { path: self.path.into(), primitive: name.clone(), message };
+            let err = |message: String| GltfError::Primitive {
+                path: self.path.into(),
+                primitive: name.clone(),
+                message,
+            };
             if primitive.mode() != gltf::mesh::Mode::Triangles {
-                return Err(err(format!("mode {:?} is not supported (only triangle lists)", primitive.mode())));
+                return Err(err(format!(
+                    "mode {:?} is not supported (only triangle lists)",
+                    primitive.mode()
+                )));
             }
             let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
             let positions: Vec<Vec3> = reader
@@ -113,9 +150,11 @@ impl Loader<'_> {
                 None => vec![Vec2::ZERO; n],
             };
             let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|it| it.map(Vec4::from_array).collect());
-            for (attribute, len) in
-                [("NORMAL", normals.len()), ("TEXCOORD_0", uvs.len()), ("TANGENT", tangents.as_ref().map_or(n, Vec::len))]
-            {
+            for (attribute, len) in [
+                ("NORMAL", normals.len()),
+                ("TEXCOORD_0", uvs.len()),
+                ("TANGENT", tangents.as_ref().map_or(n, Vec::len)),
+            ] {
                 if len != n {
                     return Err(err(format!("{attribute} has {len} elements for {n} positions")));
                 }
@@ -129,8 +168,20 @@ impl Loader<'_> {
                 Some(info) => Some(self.image(info.texture().source())?),
                 None => None,
             };
-            let mesh = Mesh { positions, normals, uvs, tangents, indices };
-            self.out.push(GltfPrimitive { name, mesh, transform, base_color, normal_map });
+            let mesh = Mesh {
+                positions,
+                normals,
+                uvs,
+                tangents,
+                indices,
+            };
+            self.out.push(GltfPrimitive {
+                name,
+                mesh,
+                transform,
+                base_color,
+                normal_map,
+            });
         }
         Ok(())
     }
@@ -152,15 +203,27 @@ impl Loader<'_> {
                     });
                 }
                 let file = self.base.join(percent_decode(uri));
-                load_png(&file).map_err(|source| GltfError::Image { path: path.into(), image: index, source })?
+                load_png(&file).map_err(|source| GltfError::Image {
+                    path: path.into(),
+                    image: index,
+                    source,
+                })?
             }
             gltf::image::Source::View { view, .. } => {
                 let data = &self.buffers[view.buffer().index()];
                 let bytes = data.get(view.offset()..view.offset() + view.length()).ok_or_else(|| {
-                    GltfError::UnsupportedImage { path: path.into(), image: index, message: "buffer view out of range".into() }
+                    GltfError::UnsupportedImage {
+                        path: path.into(),
+                        image: index,
+                        message: "buffer view out of range".into(),
+                    }
                 })?;
                 let name = PathBuf::from(format!("{}#image{index}", path.display()));
-                load_png_bytes(bytes, &name).map_err(|source| GltfError::Image { path: path.into(), image: index, source })?
+                load_png_bytes(bytes, &name).map_err(|source| GltfError::Image {
+                    path: path.into(),
+                    image: index,
+                    source,
+                })?
             }
         };
         self.images.insert(index, texture.clone());

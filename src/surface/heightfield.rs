@@ -33,7 +33,12 @@ pub enum HeightfieldError {
     #[error("texture has {channels} channel(s); channel {channel} does not exist")]
     NoSuchChannel { channel: usize, channels: u8 },
     #[error("heightfield of {width}x{height} needs {expected} heights, got {got}")]
-    WrongLength { width: u32, height: u32, expected: usize, got: usize },
+    WrongLength {
+        width: u32,
+        height: u32,
+        expected: usize,
+        got: usize,
+    },
     #[error("heightfield must not be empty ({width}x{height})")]
     Empty { width: u32, height: u32 },
     #[error("height {index} is not finite")]
@@ -48,7 +53,12 @@ impl Heightfield {
         }
         let expected = width as usize * height as usize;
         if heights.len() != expected {
-            return Err(HeightfieldError::WrongLength { width, height, expected, got: heights.len() });
+            return Err(HeightfieldError::WrongLength {
+                width,
+                height,
+                expected,
+                got: heights.len(),
+            });
         }
         if let Some(index) = heights.iter().position(|h| !h.is_finite()) {
             return Err(HeightfieldError::NonFinite { index });
@@ -58,7 +68,10 @@ impl Heightfield {
 
     /// A heightfield whose texel `(x, y)` is `f(x, y)`.
     pub fn from_fn(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> Result<Self, HeightfieldError> {
-        let heights = (0..height).flat_map(|y| (0..width).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect();
+        let heights = (0..height)
+            .flat_map(|y| (0..width).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect();
         Self::new(width, height, heights)
     }
 
@@ -72,9 +85,18 @@ impl Heightfield {
             (2, 1) => 3,
             (3, c @ 0..=2) => c,
             (4, c @ 0..=3) => c,
-            _ => return Err(HeightfieldError::NoSuchChannel { channel, channels: texture.channels }),
+            _ => {
+                return Err(HeightfieldError::NoSuchChannel {
+                    channel,
+                    channels: texture.channels,
+                });
+            }
         };
-        let heights = texture.texels.iter().map(|t| if depth_map { 1.0 - t[slot] } else { t[slot] }).collect();
+        let heights = texture
+            .texels
+            .iter()
+            .map(|t| if depth_map { 1.0 - t[slot] } else { t[slot] })
+            .collect();
         Self::new(texture.width, texture.height, heights)
     }
 
@@ -144,7 +166,13 @@ impl Heightfield {
             .flat_map(|y| (0..w).map(move |x| (x, y)))
             .map(|(x, y)| f(Vec2::new((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32)))
             .collect();
-        Texture { width: w, height: h, channels: 3, bits: 8, texels }
+        Texture {
+            width: w,
+            height: h,
+            channels: 3,
+            bits: 8,
+            texels,
+        }
     }
 
     /// Ground truth: the first intersection, coming from the eye, of the ray

@@ -83,7 +83,8 @@ pub fn displaced_grid(n: u32, height: &Heightfield, scale: f32, bias: f32) -> Me
 pub fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
     let mut sums = vec![glam::DVec3::ZERO; positions.len()];
     for tri in indices.chunks_exact(3) {
-        let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO).as_dvec3());
+        let [a, b, c] =
+            [tri[0], tri[1], tri[2]].map(|i| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO).as_dvec3());
         // |cross| is twice the area: the weight comes for free.
         let n = (b - a).cross(c - a);
         for &i in tri {
@@ -92,7 +93,9 @@ pub fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
             }
         }
     }
-    sums.into_iter().map(|s| s.try_normalize().map(|n| n.as_vec3()).unwrap_or(Vec3::Z)).collect()
+    sums.into_iter()
+        .map(|s| s.try_normalize().map(|n| n.as_vec3()).unwrap_or(Vec3::Z))
+        .collect()
 }
 
 /// The texture u of surface parameter `u`: mirrored variants reflect the half `u < 0.5`.
@@ -121,7 +124,8 @@ fn parametric(nu: u32, nv: u32, mirrored: bool, surface: impl Fn(f32, f32) -> (V
             let a = j * row + i;
             // (a, below, right) and (right, below, below-right): counter-clockwise seen from +Z
             // for the quad, where "below" is -Y.
-            mesh.indices.extend_from_slice(&[a, a + row, a + 1, a + 1, a + row, a + row + 1]);
+            mesh.indices
+                .extend_from_slice(&[a, a + row, a + 1, a + 1, a + row, a + row + 1]);
         }
     }
     mesh

@@ -18,7 +18,12 @@ pub fn unorm8_to_signed(k: u8) -> f32 {
 /// encoding rounds, so the decoded vector is not unit). 127.5 is not an integer, so no
 /// component decodes to 0 and the vector is never zero.
 pub fn decode_unorm8(rgb: [u8; 3]) -> Vec3 {
-    Vec3::new(unorm8_to_signed(rgb[0]), unorm8_to_signed(rgb[1]), unorm8_to_signed(rgb[2])).normalize()
+    Vec3::new(
+        unorm8_to_signed(rgb[0]),
+        unorm8_to_signed(rgb[1]),
+        unorm8_to_signed(rgb[2]),
+    )
+    .normalize()
 }
 
 /// The shader's decode of a sampled normal-map value `rgb` in [0, 1] (step by step, in f32,

@@ -86,7 +86,13 @@ pub fn generate(pattern: Pattern, output: ProceduralOutput, size: u32) -> Textur
                     [q8(rgb[0]), q8(rgb[1]), q8(rgb[2]), field.heights[k as usize]]
                 })
                 .collect();
-            Texture { width: size, height: size, channels: 4, bits: 8, texels }
+            Texture {
+                width: size,
+                height: size,
+                channels: 4,
+                bits: 8,
+                texels,
+            }
         }
     };
     texture.channels = output.channels();
@@ -100,7 +106,11 @@ pub fn heightfield(pattern: Pattern, size: u32) -> Heightfield {
     let heights = (0..size * size)
         .map(|k| q8(height(pattern, texel_centre(k % size, k / size, size)).clamp(0.0, 1.0)))
         .collect();
-    Heightfield { width: size, height: size, heights }
+    Heightfield {
+        width: size,
+        height: size,
+        heights,
+    }
 }
 
 fn texel_centre(x: u32, y: u32, size: u32) -> Vec2 {
@@ -117,13 +127,20 @@ fn grey(field: &Heightfield, f: impl Fn(f32) -> f32) -> Texture {
         let l = q8(f(h));
         [l, l, l, 1.0]
     });
-    Texture { width: field.width, height: field.height, channels: 1, bits: 8, texels: texels.collect() }
+    Texture {
+        width: field.width,
+        height: field.height,
+        channels: 1,
+        bits: 8,
+        texels: texels.collect(),
+    }
 }
 
 /// A deterministic hash of integer cell coordinates to [0, 1) (no global RNG: the same texture
 /// on every machine and every run).
 fn hash(x: i32, y: i32, salt: u32) -> f32 {
-    let mut h = (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ salt.wrapping_mul(0xcb1a_b31f);
+    let mut h =
+        (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ salt.wrapping_mul(0xcb1a_b31f);
     h ^= h >> 13;
     h = h.wrapping_mul(0x5bd1_e995);
     h ^= h >> 15;
@@ -137,7 +154,11 @@ fn height(pattern: Pattern, uv: Vec2) -> f32 {
             let b = brick(uv);
             // Mortar at 0.25, bricks at 0.8..1.0: a step between neighbouring texels (no ramp),
             // which is what makes bricks the hard case for every heightfield technique.
-            if b.mortar { 0.25 } else { 0.8 + 0.2 * hash(b.cell.0, b.cell.1, 1) }
+            if b.mortar {
+                0.25
+            } else {
+                0.8 + 0.2 * hash(b.cell.0, b.cell.1, 1)
+            }
         }
         Pattern::Cobbles => {
             let (d1, d2, cell) = worley(uv, COBBLE_CELLS);
@@ -184,7 +205,10 @@ fn brick(uv: Vec2) -> Brick {
     let col = col_f.floor();
     let (fx, fy) = (col_f - col, row_f - row);
     let cell = ((col as i32).rem_euclid(BRICKS_PER_ROW as i32), row as i32);
-    Brick { mortar: fx < 0.06 || fy < 0.12, cell }
+    Brick {
+        mortar: fx < 0.06 || fy < 0.12,
+        cell,
+    }
 }
 
 /// Worley noise on an `n x n` periodic grid of jittered points: distances (in cells) to the

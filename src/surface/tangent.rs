@@ -80,11 +80,19 @@ pub enum TangentError {
     #[error("vertex {vertex} has a zero-length normal")]
     ZeroNormal { vertex: usize },
     #[error("mesh has {got} {attribute} for {expected} positions")]
-    AttributeCount { attribute: &'static str, got: usize, expected: usize },
+    AttributeCount {
+        attribute: &'static str,
+        got: usize,
+        expected: usize,
+    },
     #[error("index count {count} is not a multiple of 3 (the mesh must be a triangle list)")]
     IndexCount { count: usize },
     #[error("triangle {triangle} uses vertex {index}, but the mesh has only {vertex_count} vertices")]
-    IndexOutOfRange { triangle: usize, index: u32, vertex_count: usize },
+    IndexOutOfRange {
+        triangle: usize,
+        index: u32,
+        vertex_count: usize,
+    },
 }
 
 /// Generates tangents with `method`, replacing any the mesh has.
@@ -111,11 +119,21 @@ pub fn ensure_tangents(mesh: Mesh, method: Option<TangentMethod>) -> Result<Tang
                 });
             }
             if let Some(vertex) = tangents.iter().position(|t| !t.is_finite()) {
-                return Err(TangentError::NonFinite { vertex, attribute: "tangent" });
+                return Err(TangentError::NonFinite {
+                    vertex,
+                    attribute: "tangent",
+                });
             }
-            let degenerate_triangles =
-                mesh.indices.chunks_exact(3).filter(|t| triangle_frame(&mesh, [t[0], t[1], t[2]]).is_none()).count();
-            Ok(TangentOutput { mesh, split_vertices: 0, degenerate_triangles })
+            let degenerate_triangles = mesh
+                .indices
+                .chunks_exact(3)
+                .filter(|t| triangle_frame(&mesh, [t[0], t[1], t[2]]).is_none())
+                .count();
+            Ok(TangentOutput {
+                mesh,
+                split_vertices: 0,
+                degenerate_triangles,
+            })
         }
         (method, _) => generate_tangents(&mesh, method.unwrap_or(TangentMethod::MikkTSpace)),
     }
@@ -126,14 +144,24 @@ fn validate(mesh: &Mesh) -> Result<(), TangentError> {
     let n = mesh.positions.len();
     for (attribute, got) in [("normals", mesh.normals.len()), ("uvs", mesh.uvs.len())] {
         if got != n {
-            return Err(TangentError::AttributeCount { attribute, got, expected: n });
+            return Err(TangentError::AttributeCount {
+                attribute,
+                got,
+                expected: n,
+            });
         }
     }
     if mesh.indices.len() % 3 != 0 {
-        return Err(TangentError::IndexCount { count: mesh.indices.len() });
+        return Err(TangentError::IndexCount {
+            count: mesh.indices.len(),
+        });
     }
     if let Some((k, &index)) = mesh.indices.iter().enumerate().find(|(_, i)| **i as usize >= n) {
-        return Err(TangentError::IndexOutOfRange { triangle: k / 3, index, vertex_count: n });
+        return Err(TangentError::IndexOutOfRange {
+            triangle: k / 3,
+            index,
+            vertex_count: n,
+        });
     }
     for vertex in 0..n {
         let checks = [
@@ -241,7 +269,11 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
     }
     let split_vertices = out.positions.len() - n;
     out.tangents = Some(tangents);
-    TangentOutput { mesh: out, split_vertices, degenerate_triangles }
+    TangentOutput {
+        mesh: out,
+        split_vertices,
+        degenerate_triangles,
+    }
 }
 
 /// `sign(det[T; B; N])` for one corner, where `T x B = (Q1 x Q2) / det`; the uv determinant's
@@ -330,26 +362,44 @@ fn mikktspace(mesh: &Mesh) -> TangentOutput {
     }
     let n = mesh.positions.len();
     // MikkTSpace projects with `t - dot(n, t) n`, which assumes a unit normal.
-    let normals = mesh.normals.iter().map(|v| v.as_dvec3().normalize().as_vec3().to_array()).collect();
+    let normals = mesh
+        .normals
+        .iter()
+        .map(|v| v.as_dvec3().normalize().as_vec3().to_array())
+        .collect();
     // MikkTSpace works in f32 with absolute epsilons, so a mesh near 1e-6 or 1e6 gets slightly
     // different frames than at unit scale. Tangents are invariant under uniform scaling, so feed
     // it the mesh scaled by a power of two (exact in floating point) that brings the largest
     // coordinate near 1; unit-scale meshes are unchanged bit for bit.
     let extent = mesh.positions.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
-    let scale = if extent > 0.0 { 2f32.powi(-(extent.log2().round() as i32)) } else { 1.0 };
+    let scale = if extent > 0.0 {
+        2f32.powi(-(extent.log2().round() as i32))
+    } else {
+        1.0
+    };
     let scaled;
     let mesh_for_mikk = if scale == 1.0 {
         mesh
     } else {
-        scaled = Mesh { positions: mesh.positions.iter().map(|p| *p * scale).collect(), ..mesh.clone() };
+        scaled = Mesh {
+            positions: mesh.positions.iter().map(|p| *p * scale).collect(),
+            ..mesh.clone()
+        };
         &scaled
     };
-    let mut faces = Faces { mesh: mesh_for_mikk, normals, out: vec![None; mesh.indices.len()] };
+    let mut faces = Faces {
+        mesh: mesh_for_mikk,
+        normals,
+        out: vec![None; mesh.indices.len()],
+    };
     // The error type has no variants: generation cannot fail.
     let _ = bevy_mikktspace::generate_tangents(&mut faces);
 
-    let degenerate_triangles =
-        mesh.indices.chunks_exact(3).filter(|t| triangle_frame(mesh, [t[0], t[1], t[2]]).is_none()).count();
+    let degenerate_triangles = mesh
+        .indices
+        .chunks_exact(3)
+        .filter(|t| triangle_frame(mesh, [t[0], t[1], t[2]]).is_none())
+        .count();
     let mut out = mesh.clone();
     // Distinct results seen at each vertex: (output vertex index, tangent).
     let mut seen: Vec<Vec<(u32, Vec4)>> = vec![Vec::new(); n];
@@ -387,7 +437,11 @@ fn mikktspace(mesh: &Mesh) -> TangentOutput {
         .collect();
     let split_vertices = out.positions.len() - n;
     out.tangents = Some(tangents);
-    TangentOutput { mesh: out, split_vertices, degenerate_triangles }
+    TangentOutput {
+        mesh: out,
+        split_vertices,
+        degenerate_triangles,
+    }
 }
 
 /// MikkTSpace gives bit-identical results to corners it welded; a tolerance covers corners

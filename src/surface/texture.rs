@@ -39,9 +39,7 @@ pub enum TextureError {
     Unsupported { path: PathBuf, what: String },
     #[error("texture file {path} has zero size ({width}x{height})")]
     ZeroSize { path: PathBuf, width: u32, height: u32 },
-    #[error(
-        "texture file {path} is {width}x{height}, larger than the maximum {MAX_TEXTURE_SIZE}x{MAX_TEXTURE_SIZE}"
-    )]
+    #[error("texture file {path} is {width}x{height}, larger than the maximum {MAX_TEXTURE_SIZE}x{MAX_TEXTURE_SIZE}")]
     TooLarge { path: PathBuf, width: u32, height: u32 },
     #[error("cannot write texture file {path}: {message}")]
     Write { path: PathBuf, message: String },
@@ -55,9 +53,14 @@ const PNG_SIGNATURE: &[u8; 8] = b"\x89PNG\r\n\x1a\n";
 pub fn load_png(path: &Path) -> Result<Texture, TextureError> {
     let bytes = std::fs::read(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
-            TextureError::Missing { path: path.to_path_buf() }
+            TextureError::Missing {
+                path: path.to_path_buf(),
+            }
         } else {
-            TextureError::Io { path: path.to_path_buf(), message: e.to_string() }
+            TextureError::Io {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            }
         }
     })?;
     load_png_bytes(&bytes, path)
@@ -69,48 +72,85 @@ pub fn load_png_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureError
     if !bytes.starts_with(PNG_SIGNATURE) {
         // Tell "this is a JPEG" apart from "this is garbage": the fixes differ.
         return Err(match image::guess_format(bytes) {
-            Ok(format) => TextureError::Unsupported { path: path(), what: format!("{format:?}") },
-            Err(_) => TextureError::Corrupt { path: path(), message: "missing PNG signature".into() },
+            Ok(format) => TextureError::Unsupported {
+                path: path(),
+                what: format!("{format:?}"),
+            },
+            Err(_) => TextureError::Corrupt {
+                path: path(),
+                message: "missing PNG signature".into(),
+            },
         });
     }
-    let decoder = image::codecs::png::PngDecoder::new(Cursor::new(bytes))
-        .map_err(|e| TextureError::Corrupt { path: path(), message: e.to_string() })?;
+    let decoder = image::codecs::png::PngDecoder::new(Cursor::new(bytes)).map_err(|e| TextureError::Corrupt {
+        path: path(),
+        message: e.to_string(),
+    })?;
     let (width, height) = decoder.dimensions();
     if width == 0 || height == 0 {
-        return Err(TextureError::ZeroSize { path: path(), width, height });
+        return Err(TextureError::ZeroSize {
+            path: path(),
+            width,
+            height,
+        });
     }
     if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
         // Checked from the header, before any pixel is decoded.
-        return Err(TextureError::TooLarge { path: path(), width, height });
+        return Err(TextureError::TooLarge {
+            path: path(),
+            width,
+            height,
+        });
     }
-    let image = DynamicImage::from_decoder(decoder)
-        .map_err(|e| TextureError::Corrupt { path: path(), message: e.to_string() })?;
+    let image = DynamicImage::from_decoder(decoder).map_err(|e| TextureError::Corrupt {
+        path: path(),
+        message: e.to_string(),
+    })?;
     let n = (width * height) as usize;
     let (channels, bits, texels): (u8, u8, Vec<[f32; 4]>) = match &image {
         DynamicImage::ImageLuma8(b) => (1, 8, b.pixels().map(|p| grey(u8n(p[0]), 1.0)).collect()),
         DynamicImage::ImageLumaA8(b) => (2, 8, b.pixels().map(|p| grey(u8n(p[0]), u8n(p[1]))).collect()),
-        DynamicImage::ImageRgb8(b) => {
-            (3, 8, b.pixels().map(|p| [u8n(p[0]), u8n(p[1]), u8n(p[2]), 1.0]).collect())
-        }
-        DynamicImage::ImageRgba8(b) => {
-            (4, 8, b.pixels().map(|p| [u8n(p[0]), u8n(p[1]), u8n(p[2]), u8n(p[3])]).collect())
-        }
+        DynamicImage::ImageRgb8(b) => (
+            3,
+            8,
+            b.pixels().map(|p| [u8n(p[0]), u8n(p[1]), u8n(p[2]), 1.0]).collect(),
+        ),
+        DynamicImage::ImageRgba8(b) => (
+            4,
+            8,
+            b.pixels()
+                .map(|p| [u8n(p[0]), u8n(p[1]), u8n(p[2]), u8n(p[3])])
+                .collect(),
+        ),
         DynamicImage::ImageLuma16(b) => (1, 16, b.pixels().map(|p| grey(u16n(p[0]), 1.0)).collect()),
-        DynamicImage::ImageLumaA16(b) => {
-            (2, 16, b.pixels().map(|p| grey(u16n(p[0]), u16n(p[1]))).collect())
-        }
-        DynamicImage::ImageRgb16(b) => {
-            (3, 16, b.pixels().map(|p| [u16n(p[0]), u16n(p[1]), u16n(p[2]), 1.0]).collect())
-        }
-        DynamicImage::ImageRgba16(b) => {
-            (4, 16, b.pixels().map(|p| [u16n(p[0]), u16n(p[1]), u16n(p[2]), u16n(p[3])]).collect())
-        }
+        DynamicImage::ImageLumaA16(b) => (2, 16, b.pixels().map(|p| grey(u16n(p[0]), u16n(p[1]))).collect()),
+        DynamicImage::ImageRgb16(b) => (
+            3,
+            16,
+            b.pixels().map(|p| [u16n(p[0]), u16n(p[1]), u16n(p[2]), 1.0]).collect(),
+        ),
+        DynamicImage::ImageRgba16(b) => (
+            4,
+            16,
+            b.pixels()
+                .map(|p| [u16n(p[0]), u16n(p[1]), u16n(p[2]), u16n(p[3])])
+                .collect(),
+        ),
         other => {
-            return Err(TextureError::Unsupported { path: path(), what: format!("{:?}", other.color()) });
+            return Err(TextureError::Unsupported {
+                path: path(),
+                what: format!("{:?}", other.color()),
+            });
         }
     };
     debug_assert_eq!(texels.len(), n);
-    Ok(Texture { width, height, channels, bits, texels })
+    Ok(Texture {
+        width,
+        height,
+        channels,
+        bits,
+        texels,
+    })
 }
 
 fn u8n(k: u8) -> f32 {
@@ -131,7 +171,10 @@ fn wrap(i: i64, n: u32) -> usize {
 impl Texture {
     /// A texture from its parts, checked: size, channel count, bit depth and texel count must agree.
     pub fn new(width: u32, height: u32, channels: u8, bits: u8, texels: Vec<[f32; 4]>) -> Result<Self, TextureError> {
-        let invalid = |message: String| TextureError::Invalid { path: PathBuf::from("<memory>"), message };
+        let invalid = |message: String| TextureError::Invalid {
+            path: PathBuf::from("<memory>"),
+            message,
+        };
         if width == 0 || height == 0 || width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
             return Err(invalid(format!("size {width}x{height} outside 1..={MAX_TEXTURE_SIZE}")));
         }
@@ -144,7 +187,13 @@ impl Texture {
         if texels.len() != (width * height) as usize {
             return Err(invalid(format!("{} texels for a {width}x{height} image", texels.len())));
         }
-        Ok(Texture { width, height, channels, bits, texels })
+        Ok(Texture {
+            width,
+            height,
+            channels,
+            bits,
+            texels,
+        })
     }
 
     /// The texel at integer coordinates, wrapped (repeat). `y = 0` is the top row.
@@ -167,7 +216,10 @@ impl Texture {
 
     /// Writes a PNG with this texture's channel count at `bits` (8 or 16) per channel.
     pub fn save_png(&self, path: &Path, bits: u8) -> Result<(), TextureError> {
-        let err = |message: String| TextureError::Write { path: path.to_path_buf(), message };
+        let err = |message: String| TextureError::Write {
+            path: path.to_path_buf(),
+            message,
+        };
         if bits != 8 && bits != 16 {
             return Err(err(format!("{bits} bits per channel requested (8 or 16 allowed)")));
         }
@@ -184,7 +236,11 @@ impl Texture {
             }
         };
         let image = if bits == 8 {
-            let data: Vec<u8> = self.texels.iter().flat_map(|t| pick(t).into_iter().map(to_u8)).collect();
+            let data: Vec<u8> = self
+                .texels
+                .iter()
+                .flat_map(|t| pick(t).into_iter().map(to_u8))
+                .collect();
             match self.channels {
                 1 => image::GrayImage::from_raw(w, h, data).map(DynamicImage::ImageLuma8),
                 2 => image::GrayAlphaImage::from_raw(w, h, data).map(DynamicImage::ImageLumaA8),
@@ -192,7 +248,11 @@ impl Texture {
                 _ => image::RgbaImage::from_raw(w, h, data).map(DynamicImage::ImageRgba8),
             }
         } else {
-            let data: Vec<u16> = self.texels.iter().flat_map(|t| pick(t).into_iter().map(to_u16)).collect();
+            let data: Vec<u16> = self
+                .texels
+                .iter()
+                .flat_map(|t| pick(t).into_iter().map(to_u16))
+                .collect();
             match self.channels {
                 1 => image::ImageBuffer::from_raw(w, h, data).map(DynamicImage::ImageLuma16),
                 2 => image::ImageBuffer::from_raw(w, h, data).map(DynamicImage::ImageLumaA16),
@@ -201,7 +261,9 @@ impl Texture {
             }
         }
         .ok_or_else(|| err("buffer size mismatch".into()))?;
-        image.save_with_format(path, image::ImageFormat::Png).map_err(|e| err(e.to_string()))
+        image
+            .save_with_format(path, image::ImageFormat::Png)
+            .map_err(|e| err(e.to_string()))
     }
 }
 
