@@ -27,18 +27,9 @@ pub const MAX_SCENE_BYTES: usize = 64 * 1024;
 /// Most lights one scene may hold: the most a module is compiled for.
 pub const MAX_SCENE_LIGHTS: usize = crate::material::MAX_LIGHTS as usize;
 
-/// Mesh names built into relief (`crate::surface::mesh::builtin`); `_mirrored` variants flip
-/// the uv handedness so tangent frames with `w = -1` are exercised.
-pub const BUILTIN_MESHES: &[&str] = &[
-    "quad",
-    "cube",
-    "sphere",
-    "torus",
-    "quad_mirrored",
-    "cube_mirrored",
-    "sphere_mirrored",
-    "torus_mirrored",
-];
+/// Mesh names built into relief; `_mirrored` variants flip the uv handedness so tangent frames
+/// with `w = -1` are exercised.
+pub use crate::surface::mesh::BUILTIN_NAMES as BUILTIN_MESHES;
 
 /// A scene that parsed and passed every check, with each object's material loaded.
 #[derive(Clone, Debug)]
