@@ -73,7 +73,7 @@ fn frame_fields(c: &Compiled) -> Vec<&str> {
 }
 
 fn material_fields(c: &Compiled) -> Vec<&str> {
-    scene::material_block(c)
+    c.material_block()
         .map(|b| b.fields.iter().map(|f| f.name.as_str()).collect())
         .unwrap_or_default()
 }
@@ -163,7 +163,7 @@ fn every_scene_manifest_and_minimal_modules() {
         }
         for object in &plan.objects {
             let (_, compiled) = &plan.permutations[object.permutation];
-            let size = scene::material_block(compiled).map_or(0, |b| b.size as usize);
+            let size = compiled.material_block().map_or(0, |b| b.size as usize);
             assert_eq!(
                 object.params_bytes.len(),
                 size,
@@ -262,7 +262,10 @@ fn runtime_values_reuse_the_permutation() {
     ));
     assert_eq!(plain.permutations[0].0, tinted.permutations[0].0);
     assert_eq!(plain.permutations[0].1.wgsl, tinted.permutations[0].1.wgsl);
-    let block = scene::material_block(&tinted.permutations[0].1).expect("lit modules read the material");
+    let block = tinted.permutations[0]
+        .1
+        .material_block()
+        .expect("lit modules read the material");
     let field = block.field("shininess").expect("shininess");
     let at = field.offset as usize;
     let shininess = f32::from_le_bytes(tinted.objects[0].params_bytes[at..at + 4].try_into().expect("4 bytes"));

@@ -15,9 +15,7 @@ use std::path::{Path, PathBuf};
 
 use crate::material::{CheckedMaterial, Diagnostics, ErrorKind, MaterialError};
 
-pub use plan::{
-    FeatureUse, LightInstance, Manifest, ObjectInstance, ScenePlan, file_stem, material_block, model_matrix, plan_scene,
-};
+pub use plan::{FeatureUse, LightInstance, Manifest, ObjectInstance, ScenePlan, file_stem, model_matrix, plan_scene};
 pub use schema::*;
 
 /// Most objects one scene may hold.

@@ -104,7 +104,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         members[index].push(i);
         // A module that reads no material value (a debug normal view of a plain normal map)
         // has its `material` uniform compacted away: nothing to bind, no bytes.
-        let params_bytes = match material_block(&permutations[index].1) {
+        let params_bytes = match permutations[index].1.material_block() {
             Some(block) => params_bytes(block, &plan.params)?,
             None => Vec::new(),
         };
@@ -134,11 +134,6 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         needs,
         debug: effects.debug,
     })
-}
-
-/// The `material` uniform block, if the module still has one after compaction.
-pub fn material_block(compiled: &crate::Compiled) -> Option<&crate::emit::UniformBlock> {
-    compiled.layout.uniforms.iter().find(|u| u.variable == "material")
 }
 
 /// Writes runtime values into a `MaterialParams` block; the fields come from the key, so every
@@ -416,7 +411,8 @@ impl ScenePlan {
                         .collect(),
                     varyings: compiled.layout.varyings.clone(),
                     textures: compiled.layout.textures.iter().map(|t| t.variable.clone()).collect(),
-                    material_fields: material_block(compiled)
+                    material_fields: compiled
+                        .material_block()
                         .map(|b| b.fields.iter().map(|f| f.name.clone()).collect())
                         .unwrap_or_default(),
                     features: self.features[p].clone(),
