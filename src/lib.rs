@@ -32,6 +32,7 @@ pub mod plan;
 pub mod render;
 pub mod scene;
 pub mod surface;
+pub mod technique;
 
 use std::path::{Path, PathBuf};
 
@@ -70,9 +71,9 @@ pub struct Compiled {
 }
 
 impl Compiled {
-    /// The permutation key (equal keys, equal modules).
-    pub fn key(&self) -> String {
-        self.plan.key()
+    /// The permutation key (equal keys, equal modules); its `Display` is the readable name.
+    pub fn key(&self) -> &plan::Key {
+        &self.plan.key
     }
 
     /// The `material` uniform block's layout; `None` when the module reads no runtime value
@@ -94,7 +95,7 @@ impl Compiled {
                 plan::ParamValue::Vec4(v) => v,
             };
             block
-                .write(&mut bytes, param.name, values)
+                .write(&mut bytes, param.name.name(), values)
                 .expect("plan params are the block's fields");
         }
         bytes
@@ -114,8 +115,8 @@ pub fn compile_checked(checked: &material::CheckedMaterial, needs: SceneNeeds, f
 
 /// Composes, validates and writes the module of a plan.
 pub fn compile_plan(plan: plan::Plan) -> Result<Compiled, Error> {
-    let key = plan.key();
-    let composed = compose::compose(&plan).map_err(|e| Error::Internal(e.to_string()))?;
+    let key = plan.key.to_string();
+    let composed = compose::compose(&plan.key).map_err(|e| Error::Internal(e.to_string()))?;
     let (module, info) = emit::build_module(&composed, &key).map_err(|e| Error::Internal(e.to_string()))?;
     let wgsl = emit::write_wgsl(&module, &info, &key).map_err(|e| Error::Internal(e.to_string()))?;
     let layout = emit::reflect(&module);

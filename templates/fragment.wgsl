@@ -80,7 +80,27 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     let albedo = material.base_color.rgb;
 #endif
     var color = albedo * material.ambient;
-{{LIGHT_LOOP}}
+#if LIGHTING_WORLD && ONE_LIGHT
+    let l = safe_normalize(frame.light.position.xyz - in.world_position * frame.light.position.w);
+    color = color + blinn_phong(n, l, v, dot(ng, l), albedo, frame.light.color.rgb);
+#endif
+#if LIGHTING_WORLD && LIGHT_ARRAY
+    for (var i = 0u; i < LIGHT_COUNT; i = i + 1u) {
+        let light = frame.lights[i];
+        let l = safe_normalize(light.position.xyz - in.world_position * light.position.w);
+        color = color + blinn_phong(n, l, v, dot(ng, l), albedo, light.color.rgb);
+    }
+#endif
+    // Tangent space: one interpolated light vector per light (vertex.wgsl); its z is the
+    // cosine with the geometric normal.
+#repeat TANGENT_LIGHTS
+    let l_{{I}} = safe_normalize(in.light_ts_{{I}});
+#if ONE_LIGHT
+    color = color + blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.light.color.rgb);
+#else
+    color = color + blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.lights[{{I}}].color.rgb);
+#endif
+#endrepeat
 #if REFLECTIONS
     // Reflections need the world-space normal: the reason world-space lighting exists.
     color = color + material.reflectivity * textureSampleLevel(t_environment, s_environment, reflect(-v, n), 0.0).rgb;

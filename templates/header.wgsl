@@ -1,10 +1,10 @@
-// relief material "{{NAME}}", permutation {{KEY}}.
+// relief permutation {{KEY}}.
 // Bindings and the vertex layout follow ARCHITECTURE.md ("Conventions"); Rust reads the same
 // layout back from this module, so the two cannot drift apart.
 
 #if NEEDS_VIEW_OFFSET
 // Smallest cosine of the view with the surface normal used in a division (ARCHITECTURE.md).
-const MIN_VIEW_COS: f32 = 0.01;
+const MIN_VIEW_COS: f32 = {{MIN_VIEW_COS}};
 #endif
 #if MARCH
 const MIN_SAMPLES: u32 = {{MIN_SAMPLES}}u;

@@ -32,7 +32,14 @@ fn vs_main(in: VertexInput) -> VertexOutput {
     let to_eye = frame.camera_position.xyz - world_position;
     out.view_ts = vec3<f32>(dot(to_eye, t), dot(to_eye, b), dot(to_eye, world_normal));
 #endif
-{{LIGHT_TS_VERTEX}}
+#repeat TANGENT_LIGHTS
+#if ONE_LIGHT
+    let to_light_{{I}} = frame.light.position.xyz - world_position * frame.light.position.w;
+#else
+    let to_light_{{I}} = frame.lights[{{I}}].position.xyz - world_position * frame.lights[{{I}}].position.w;
+#endif
+    out.light_ts_{{I}} = vec3<f32>(dot(to_light_{{I}}, t), dot(to_light_{{I}}, b), dot(to_light_{{I}}, world_normal));
+#endrepeat
 #endif
     return out;
 }

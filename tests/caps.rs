@@ -101,7 +101,7 @@ fn lights_cap() {
         },
     )
     .expect("16 lights is the cap");
-    assert_eq!(compiled.plan.lights, 16);
+    assert_eq!(compiled.plan.key.lights, 16);
     plan_error(
         check_in(
             world,
@@ -128,7 +128,7 @@ fn tangent_space_lights_cap() {
         },
     )
     .expect("8 tangent-space lights is the cap");
-    assert_eq!(compiled.plan.lighting, LightingSpace::Tangent);
+    assert_eq!(compiled.plan.key.lighting, relief::plan::Space::Tangent);
     plan_error(
         check_in(
             tangent,

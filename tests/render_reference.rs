@@ -76,11 +76,11 @@ fn compare(gpu: &render::Frame, cpu: &reference::ReferenceFrame) -> Stats {
 ///   mean 0.05, p99 1 in count units.
 fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
     let marching = matches!(
-        plan.uv_search,
+        plan.key.uv_search,
         UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
     );
-    let single_step = matches!(plan.uv_search, UvSearch::Parallax | UvSearch::ParallaxLimited);
-    if plan.debug == Some(relief::material::DebugOutput::Samples) {
+    let single_step = matches!(plan.key.uv_search, UvSearch::Parallax | UvSearch::ParallaxLimited);
+    if plan.key.debug == Some(relief::material::DebugOutput::Samples) {
         return (0.05, 1.0, None);
     }
     if marching {
@@ -89,7 +89,7 @@ fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
     if single_step {
         return (3e-3, 0.05, Some(0.1));
     }
-    if plan.normal == NormalSource::Height {
+    if plan.key.normal == NormalSource::Height {
         return (0.01, 0.04, Some(0.06));
     }
     (1e-3, 0.01, Some(0.03))
@@ -118,7 +118,7 @@ fn every_material_matches_the_cpu_reference() {
             // them with tangent-space lighting).
             if space == LightingSpace::Tangent
                 && matches!(
-                    compiled.plan.normal,
+                    compiled.plan.key.normal,
                     NormalSource::Map {
                         space: NormalSpace::Object | NormalSpace::World,
                         ..
@@ -141,7 +141,7 @@ fn every_material_matches_the_cpu_reference() {
                 eprintln!(
                     "{:<28} {:<7} {:>4} deg  mean {:.2e}  p99 {:.2e}  max {:.2e}  ({} px, {} coverage mismatches)",
                     checked.name,
-                    format!("{:?}", compiled.plan.lighting),
+                    format!("{:?}", compiled.plan.key.lighting),
                     view_deg,
                     stats.mean,
                     stats.p99,
@@ -159,7 +159,7 @@ fn every_material_matches_the_cpu_reference() {
                 if !ok {
                     failures.push(format!(
                         "{} {:?} {view_deg} deg: {stats:?}",
-                        checked.name, compiled.plan.lighting
+                        checked.name, compiled.plan.key.lighting
                     ));
                 }
             }

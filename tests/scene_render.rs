@@ -105,8 +105,8 @@ fn room_reflections_change_the_reflective_objects() {
     assert!(text.contains(effects), "room.ron reflects Sky(Day)");
     let with = plan_text(&text, path);
     let without = plan_text(&text.replace(effects, ""), path);
-    assert!(with.permutations.iter().all(|(_, c)| c.plan.reflections));
-    assert!(without.permutations.iter().all(|(_, c)| !c.plan.reflections));
+    assert!(with.permutations.iter().all(|(_, c)| c.plan.key.reflections));
+    assert!(without.permutations.iter().all(|(_, c)| !c.plan.key.reflections));
 
     let (a, b) = (draw(&with, None), draw(&without, None));
     let background = CLEAR.map(|c| c as f32);

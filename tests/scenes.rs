@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use naga::{Block, Statement};
 use relief::Compiled;
-use relief::material::{LightingSpace, MAX_LIGHTS};
-use relief::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, UvSearch};
+use relief::material::MAX_LIGHTS;
+use relief::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, Space, UvSearch};
 use relief::scene::{self, MAX_OBJECTS, MAX_SCENE_BYTES, ScenePlan};
 
 fn ron_files(dir: &str) -> Vec<PathBuf> {
@@ -83,7 +83,7 @@ fn material_fields(c: &Compiled) -> Vec<&str> {
 fn assert_minimal(key: &str, c: &Compiled) {
     let plan = &c.plan;
     let textures = texture_names(c);
-    let has_height_texture = matches!(plan.height, Some(HeightRead::Texture { .. }));
+    let has_height_texture = matches!(plan.key.height, Some(HeightRead::Texture { .. }));
     assert_eq!(
         textures.contains(&"t_height"),
         has_height_texture,
@@ -91,44 +91,48 @@ fn assert_minimal(key: &str, c: &Compiled) {
     );
     assert_eq!(
         textures.contains(&"t_environment"),
-        plan.reflections,
+        plan.key.reflections,
         "{key}: environment binding"
     );
-    assert_eq!(c.wgsl.contains("reflect("), plan.reflections, "{key}: reflection code");
+    assert_eq!(
+        c.wgsl.contains("reflect("),
+        plan.key.reflections,
+        "{key}: reflection code"
+    );
     assert_eq!(
         material_fields(c).contains(&"reflectivity"),
-        plan.reflections,
+        plan.key.reflections,
         "{key}: reflectivity field"
     );
     assert_eq!(
         textures.contains(&"t_albedo"),
-        plan.albedo.is_some(),
+        plan.key.albedo.is_some(),
         "{key}: albedo binding"
     );
     assert_eq!(
         c.layout.samplers.iter().any(|s| s.variable == "s_material"),
-        !plan.textures.is_empty(),
+        !plan.key.slots.is_empty(),
         "{key}: material sampler"
     );
     let marches = matches!(
-        plan.uv_search,
+        plan.key.uv_search,
         UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
     );
-    let light_loop = plan.lighting == LightingSpace::World && plan.lights > 1;
+    let light_loop = plan.key.lighting == Space::World && plan.key.lights > 1;
     assert_eq!(module_loops(c), marches || light_loop, "{key}: loops");
     let has_tangent = c.layout.vertex_attributes.iter().any(|a| a.name == "tangent");
-    assert_eq!(has_tangent, plan.tangent_frame, "{key}: tangent attribute");
+    assert_eq!(has_tangent, plan.key.tangent_frame(), "{key}: tangent attribute");
     let v = varyings(c);
     assert_eq!(
         v.iter().any(|n| n == "world_tangent"),
-        plan.tangent_frame && plan.lighting == LightingSpace::World,
+        plan.key.tangent_frame() && plan.key.lighting == Space::World,
         "{key}: tangent varying"
     );
     let light_ts = v.iter().filter(|n| n.starts_with("light_ts_")).count() as u32;
     assert_eq!(
         light_ts,
-        if plan.lighting == LightingSpace::Tangent {
-            plan.lights
+        if plan.key.lighting == Space::Tangent {
+            plan.key.lights
         } else {
             0
         },
@@ -137,17 +141,20 @@ fn assert_minimal(key: &str, c: &Compiled) {
     let frame = frame_fields(c);
     assert_eq!(
         frame.iter().any(|f| f.starts_with("lights[")),
-        plan.lights > 1,
+        plan.key.lights > 1,
         "{key}: light array"
     );
     assert_eq!(
         frame.iter().any(|f| f.starts_with("light.")),
-        plan.lights == 1,
+        plan.key.lights == 1,
         "{key}: single light"
     );
     // Every surviving material field is a planned parameter: nothing unplanned is bound.
     for field in material_fields(c) {
-        assert!(plan.param(field).is_some(), "{key}: unplanned material field {field}");
+        assert!(
+            plan.key.params().iter().any(|p| p.name() == field),
+            "{key}: unplanned material field {field}"
+        );
     }
 }
 
@@ -158,8 +165,8 @@ fn every_scene_manifest_and_minimal_modules() {
     for path in files {
         let (scene, plan) = plan_file(&path);
         for (key, compiled) in &plan.permutations {
-            assert_eq!(key, &compiled.key());
-            assert_minimal(key, compiled);
+            assert_eq!(key, compiled.key());
+            assert_minimal(&key.to_string(), compiled);
         }
         for object in &plan.objects {
             let (_, compiled) = &plan.permutations[object.permutation];
@@ -277,10 +284,10 @@ fn runtime_values_reuse_the_permutation() {
 fn reflections_switch_auto_to_world_space() {
     let without = plan_text(&wall(1, "", ""));
     let with = plan_text(&wall(1, "", "effects: (reflections: true, environment: Sky(Day)),"));
-    assert_eq!(without.permutations[0].1.plan.lighting, LightingSpace::Tangent);
+    assert_eq!(without.permutations[0].1.plan.key.lighting, Space::Tangent);
     let c = &with.permutations[0].1;
-    assert_eq!(c.plan.lighting, LightingSpace::World);
-    assert!(c.key().ends_with(".lw1.refl"), "{}", c.key());
+    assert_eq!(c.plan.key.lighting, Space::World);
+    assert!(c.key().to_string().ends_with(".lw1.refl"), "{}", c.key());
     assert!(texture_names(c).contains(&"t_environment"));
     assert!(!texture_names(&without.permutations[0].1).contains(&"t_environment"));
 }
@@ -291,16 +298,13 @@ fn more_lights_than_the_auto_limit_go_to_world_space() {
         let plan = plan_text(&wall(lights, "", ""));
         let c = &plan.permutations[0].1;
         let expected = if lights as u32 > AUTO_TANGENT_SPACE_MAX_LIGHTS {
-            LightingSpace::World
+            Space::World
         } else {
-            LightingSpace::Tangent
+            Space::Tangent
         };
-        assert_eq!(c.plan.lighting, expected, "{lights} lights");
+        assert_eq!(c.plan.key.lighting, expected, "{lights} lights");
         let light_varyings = varyings(c).iter().filter(|v| v.starts_with("light_ts_")).count();
-        assert_eq!(
-            light_varyings,
-            if expected == LightingSpace::Tangent { lights } else { 0 }
-        );
+        assert_eq!(light_varyings, if expected == Space::Tangent { lights } else { 0 });
     }
 }
 
@@ -325,7 +329,7 @@ fn unused_features_cost_no_varying() {
 fn debug_effect_renders_every_object_unlit() {
     let (_, plan) = plan_file(Path::new("scenes/debug_normals.ron"));
     for (key, c) in &plan.permutations {
-        assert!(key.ends_with(".dbg-normal"), "{key}");
+        assert!(key.to_string().ends_with(".dbg-normal"), "{key}");
         assert!(!frame_fields(c).iter().any(|f| f.starts_with("light")), "{key}");
         assert!(!texture_names(c).contains(&"t_albedo"), "{key}");
     }
@@ -368,7 +372,7 @@ fn object_cap() {
 fn light_cap() {
     let plan = plan_text(&objects_scene(1, MAX_LIGHTS as usize));
     assert_eq!(plan.lights.len(), MAX_LIGHTS as usize);
-    assert!(plan.permutations[0].0.contains(".lw16"));
+    assert!(plan.permutations[0].0.to_string().contains(".lw16"));
     let error = parse_error(&objects_scene(1, MAX_LIGHTS as usize + 1));
     assert!(error.contains("17 lights, more than the cap of 16"), "{error}");
 }

@@ -31,7 +31,7 @@ fn every_material_compiles_to_snapshotted_wgsl() {
 fn materials_folder_has_one_material_per_technique() {
     let mut modes = std::collections::BTreeSet::new();
     for path in relief::material::ron_files("materials".as_ref()).unwrap() {
-        modes.insert(compile(&path).plan.mode);
+        modes.insert(compile(&path).key().technique().mode);
     }
     for mode in relief::material::Mode::ALL {
         assert!(modes.contains(&mode), "no material in materials/ uses mode {mode:?}");

@@ -185,7 +185,7 @@ fn every_target_validates() {
         match relief::compile_checked(checked, *needs, "permutation.ron") {
             Ok(compiled) => {
                 by_key
-                    .entry(compiled.key())
+                    .entry(compiled.key().to_string())
                     .or_insert_with(|| (description.clone(), compiled));
             }
             Err(e) => failures.push(format!("{description}: {e}")),

@@ -116,7 +116,11 @@ fn sixteen_bit_pngs_are_accepted() {
         .save(dir.join("normals16.png"))
         .unwrap();
     let compiled = compile(&dir, &height_material("heights16.png")).expect("a 16-bit grey height map");
-    assert!(compiled.key().starts_with("heightfield"), "{}", compiled.key());
+    assert!(
+        compiled.key().to_string().starts_with("heightfield"),
+        "{}",
+        compiled.key()
+    );
     compile(&dir, &normal_material("normals16.png")).expect("a 16-bit RGB normal map");
     // A 16-bit grey normal map is still grey: the depth never stands in for channels.
     image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(8, 8)

@@ -185,9 +185,9 @@ pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<S
     let plan = &compiled.plan;
     let file = LayoutFile {
         name: &plan.name,
-        key: plan.key(),
-        lighting_space: format!("{:?}", plan.lighting),
-        lights: plan.lights,
+        key: plan.key.to_string(),
+        lighting_space: format!("{:?}", plan.key.lighting),
+        lights: plan.key.lights,
         textures: plan
             .textures
             .iter()
@@ -203,7 +203,7 @@ pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<S
             .iter()
             .map(|p| {
                 (
-                    p.name,
+                    p.name.name(),
                     match p.value {
                         crate::plan::ParamValue::F32(v) => vec![v],
                         crate::plan::ParamValue::Vec4(v) => v.to_vec(),

@@ -77,12 +77,12 @@ impl Uber {
             "camera_position",
             &view.camera.eye.extend(1.0).to_array(),
         )?;
-        let lights = plan.lights.min(view.lights.len() as u32);
+        let lights = plan.key.lights.min(view.lights.len() as u32);
         frame.write(&mut frame_bytes, "light_count", &[f32::from_bits(lights)])?;
         frame.write(
             &mut frame_bytes,
             "reflections",
-            &[f32::from_bits(u32::from(plan.reflections))],
+            &[f32::from_bits(u32::from(plan.key.reflections))],
         )?;
         for (i, light) in view.lights.iter().take(lights as usize).enumerate() {
             frame.write(
@@ -108,7 +108,7 @@ impl Uber {
                 ParamValue::F32(v) => std::slice::from_ref(v),
                 ParamValue::Vec4(v) => v,
             };
-            material.write(&mut material_bytes, param.name, values)?;
+            material.write(&mut material_bytes, param.name.name(), values)?;
         }
         for (name, value) in switches(plan) {
             material.write(&mut material_bytes, name, &[f32::from_bits(value)])?;
@@ -173,7 +173,7 @@ impl Uber {
 /// The uber shader's `MaterialParams` switches (u32 fields) for a plan: the constants at the
 /// top of `templates/uber.wgsl`.
 fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
-    let (uv_search, min, max, refine) = match plan.uv_search {
+    let (uv_search, min, max, refine) = match plan.key.uv_search {
         UvSearch::None => (0, 0, 0, 0),
         UvSearch::Parallax => (1, 0, 0, 0),
         UvSearch::ParallaxLimited => (2, 0, 0, 0),
@@ -181,11 +181,13 @@ fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
         UvSearch::Occlusion { min, max } => (4, min, max, 0),
         UvSearch::Relief { min, max, refine_steps } => (5, min, max, refine_steps),
     };
-    let (normal_source, space, rg, green_down) = match plan.normal {
+    let (normal_source, space, rg, green_down) = match plan.key.normal {
         NormalSource::Geometric => (0, 0, 0, 0),
-        NormalSource::Offset => (1, 0, 0, 0),
+        NormalSource::Offset { .. } => (1, 0, 0, 0),
         NormalSource::Height => (2, 0, 0, 0),
-        NormalSource::Map { space, format, green } => (
+        NormalSource::Map {
+            space, format, green, ..
+        } => (
             3,
             match space {
                 NormalSpace::Tangent => 0,
@@ -196,7 +198,7 @@ fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
             u32::from(green == GreenAxis::Down),
         ),
     };
-    let (from_texture, channel, depth) = match plan.height {
+    let (from_texture, channel, depth) = match plan.key.height {
         Some(HeightRead::Texture { channel, depth, .. }) => (
             1,
             match channel {
@@ -209,7 +211,7 @@ fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
         ),
         _ => (0, 0, 0),
     };
-    let debug = match plan.debug {
+    let debug = match plan.key.debug {
         None => 0,
         Some(DebugOutput::Uv) => 1,
         Some(DebugOutput::Normal) => 2,
@@ -227,7 +229,7 @@ fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
         ("height_from_texture", from_texture),
         ("height_channel", channel),
         ("height_depth", depth),
-        ("albedo_texture", u32::from(plan.albedo.is_some())),
+        ("albedo_texture", u32::from(plan.key.albedo.is_some())),
         ("debug", debug),
     ]
 }

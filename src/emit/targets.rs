@@ -59,7 +59,7 @@ pub const ENTRY_POINTS: [(ShaderStage, &str); 2] =
 pub fn write_target(compiled: &crate::Compiled, target: Target) -> Result<Vec<(String, Vec<u8>)>, EmitError> {
     let key = compiled.key();
     let fail = |stage: &'static str, message: String| EmitError {
-        key: key.clone(),
+        key: key.to_string(),
         stage,
         message,
     };

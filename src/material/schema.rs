@@ -108,19 +108,9 @@ impl Mode {
         matches!(self, Mode::Steep | Mode::Occlusion | Mode::Relief)
     }
 
-    /// The name used in permutation keys, CSV files and the CLI.
-    pub const fn key(self) -> &'static str {
-        match self {
-            Mode::TextureOnly => "texture",
-            Mode::OffsetVector => "offset",
-            Mode::HeightField => "heightfield",
-            Mode::NormalMap => "normal",
-            Mode::Parallax => "parallax",
-            Mode::ParallaxLimited => "parallax_limited",
-            Mode::Steep => "steep",
-            Mode::Occlusion => "occlusion",
-            Mode::Relief => "relief",
-        }
+    /// The name used in permutation keys, CSV files and the CLI (from its technique record).
+    pub fn key(self) -> &'static str {
+        crate::technique::of_mode(self).key
     }
 }
 

@@ -15,7 +15,7 @@ pub mod sweep;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::material::DebugOutput;
+use crate::material::{DebugOutput, Mode};
 use crate::surface::heightfield::Heightfield;
 use crate::surface::procedural::{self, Pattern};
 use crate::surface::texture::load_png;
@@ -42,32 +42,31 @@ impl Technique {
         Technique::Relief,
     ];
 
-    /// The name in CSV files and tables (the material mode's key).
-    pub const fn name(self) -> &'static str {
+    /// The material mode it measures; its name and knobs come from that mode's record.
+    pub const fn material_mode(self) -> Mode {
         match self {
-            Technique::Normal => "normal",
-            Technique::Parallax => "parallax",
-            Technique::ParallaxLimited => "parallax_limited",
-            Technique::Steep => "steep",
-            Technique::Occlusion => "occlusion",
-            Technique::Relief => "relief",
+            Technique::Normal => Mode::NormalMap,
+            Technique::Parallax => Mode::Parallax,
+            Technique::ParallaxLimited => Mode::ParallaxLimited,
+            Technique::Steep => Mode::Steep,
+            Technique::Occlusion => Mode::Occlusion,
+            Technique::Relief => Mode::Relief,
         }
     }
 
-    const fn mode(self) -> &'static str {
-        match self {
-            Technique::Normal => "NormalMap",
-            Technique::Parallax => "Parallax",
-            Technique::ParallaxLimited => "ParallaxLimited",
-            Technique::Steep => "Steep",
-            Technique::Occlusion => "Occlusion",
-            Technique::Relief => "Relief",
-        }
+    /// The name in CSV files and tables (the technique record's key).
+    pub fn name(self) -> &'static str {
+        crate::technique::of_mode(self.material_mode()).key
+    }
+
+    /// The `mode:` of the material text the sweep writes.
+    fn mode(self) -> String {
+        format!("{:?}", self.material_mode())
     }
 
     /// Whether the technique marches layers (and so takes a sample count).
-    pub const fn marches(self) -> bool {
-        matches!(self, Technique::Steep | Technique::Occlusion | Technique::Relief)
+    pub fn marches(self) -> bool {
+        crate::technique::of_mode(self.material_mode()).knobs.samples
     }
 }
 

@@ -4,9 +4,10 @@
 //! module; runtime values (scales, colours, shininess) live in [`Plan::params`] and never in the
 //! [`Plan::key`]. Planning never touches the GPU or the file system.
 
+mod key;
 pub mod permutations;
 
-use std::fmt::Write as _;
+pub use key::{DerivedKind, HeightRead, Key, NormalSource, ParamName, SlotKind, Space, TextureRole, UvSearch};
 
 use crate::material::*;
 
@@ -35,68 +36,18 @@ impl Default for SceneNeeds {
     }
 }
 
-/// How the texture coordinate is found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum UvSearch {
-    None,
-    Parallax,
-    ParallaxLimited,
-    Steep { min: u32, max: u32 },
-    Occlusion { min: u32, max: u32 },
-    Relief { min: u32, max: u32, refine_steps: u32 },
-}
-
-/// Where the shading normal comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum NormalSource {
-    Geometric,
-    Offset,
-    Height,
-    Map {
-        space: NormalSpace,
-        format: NormalFormat,
-        green: GreenAxis,
-    },
-}
-
-/// Where heights are read.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum HeightRead {
-    /// A channel of texture slot `slot`.
-    Texture { slot: usize, channel: Channel, depth: bool },
-    /// `MaterialParams::height_constant`.
-    Constant,
-}
-
-/// Roles a texture slot serves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum TextureRole {
-    Albedo,
-    Height,
-    Normal,
-    Offset,
-}
-
-impl TextureRole {
-    pub const fn name(self) -> &'static str {
-        match self {
-            TextureRole::Albedo => "albedo",
-            TextureRole::Height => "height",
-            TextureRole::Normal => "normal",
-            TextureRole::Offset => "offset",
-        }
-    }
-}
-
-/// One texture binding: one distinct image, possibly serving several roles.
+/// One texture binding: one distinct image (or an image derived from one), possibly serving
+/// several roles. `plan.textures[i]` is the image of `plan.key.slots[i]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TextureSlot {
-    /// The material's name for the image.
+    /// The material's name for the image (for a derived slot: the image it is built from).
     pub texture: String,
     pub source: TextureSource,
     /// Binding index in group 2.
     pub binding: u32,
+    /// What the slot is read for (from the key).
     pub roles: Vec<TextureRole>,
+    pub kind: SlotKind,
 }
 
 impl TextureSlot {
@@ -109,35 +60,27 @@ impl TextureSlot {
 /// One runtime value of the `MaterialParams` uniform.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Param {
-    pub name: &'static str,
+    pub name: ParamName,
     pub value: ParamValue,
 }
 
+/// A runtime value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParamValue {
     F32(f32),
     Vec4([f32; 4]),
 }
 
-/// Everything structural about one shader permutation.
+/// One material planned for one scene: the permutation [`Key`] (all that reaches the module)
+/// and what fills the module's bindings (images, runtime values).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
+    /// The material's name (outputs are named after it; the module never sees it).
     pub name: String,
-    pub mode: Mode,
-    pub uv_search: UvSearch,
-    pub normal: NormalSource,
-    pub height: Option<HeightRead>,
-    /// Texture slot of the albedo, if the albedo is a texture and the output is shaded.
-    pub albedo: Option<usize>,
+    pub key: Key,
+    /// The image of each key slot, same order.
     pub textures: Vec<TextureSlot>,
-    /// Resolved lighting space (never `Auto`).
-    pub lighting: LightingSpace,
-    /// Lights the module loops over; 0 when unlit (debug outputs).
-    pub lights: u32,
-    pub reflections: bool,
-    pub debug: Option<DebugOutput>,
-    /// Whether the vertex stage reads a tangent and builds a TBN frame.
-    pub tangent_frame: bool,
+    /// The values of `key.params()`, same order.
     pub params: Vec<Param>,
 }
 
@@ -156,7 +99,7 @@ impl std::fmt::Display for PlanError {
 }
 
 /// Decides the permutation of `checked` under `needs`.
-pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanError> {
+pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanError> {
     let m = &checked.material;
     if needs.lights > MAX_LIGHTS {
         return Err(PlanError {
@@ -187,55 +130,50 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
         }
         _ => UvSearch::None,
     };
-    let map_source = |m: &Material| {
-        let map = m.normal_map.as_ref().expect("validated: a normal map");
-        NormalSource::Map {
-            space: map.space,
-            format: map.format,
-            green: map.green,
-        }
-    };
+    // The normal's kind first; its texture slot is assigned below, in role order.
+    #[derive(PartialEq)]
+    enum Normal {
+        Geometric,
+        Offset,
+        Height,
+        Map,
+    }
     let normal = match m.mode {
-        Mode::TextureOnly => NormalSource::Geometric,
-        Mode::OffsetVector => NormalSource::Offset,
-        Mode::HeightField => NormalSource::Height,
-        Mode::NormalMap => map_source(m),
+        Mode::TextureOnly => Normal::Geometric,
+        Mode::OffsetVector => Normal::Offset,
+        Mode::HeightField => Normal::Height,
+        Mode::NormalMap => Normal::Map,
         _ => match m.shading_normal.expect("validated: resolved for parallax modes") {
-            ShadingNormal::NormalMap => map_source(m),
-            ShadingNormal::FromHeight => NormalSource::Height,
-            ShadingNormal::Geometric => NormalSource::Geometric,
+            ShadingNormal::NormalMap => Normal::Map,
+            ShadingNormal::FromHeight => Normal::Height,
+            ShadingNormal::Geometric => Normal::Geometric,
         },
     };
     // Only the debug uv and sample outputs drop the normal; the albedo is only read when shaded.
     let normal = match debug {
-        Some(DebugOutput::Uv | DebugOutput::Samples) => NormalSource::Geometric,
+        Some(DebugOutput::Uv | DebugOutput::Samples) => Normal::Geometric,
         _ => normal,
     };
-    let needs_height = uv_search != UvSearch::None || normal == NormalSource::Height;
+    let needs_height = uv_search != UvSearch::None || normal == Normal::Height;
 
-    // Texture slots: one binding per distinct image, in a fixed role order.
-    let mut textures: Vec<TextureSlot> = Vec::new();
-    let mut slot_for = |name: &str, role: TextureRole| -> usize {
-        if let Some(i) = textures.iter().position(|t| t.texture == name) {
-            textures[i].roles.push(role);
+    // Texture slots: one binding per distinct image, assigned in role order (albedo, height,
+    // normal, offset), so the key's slot numbers say which image each role reads.
+    let mut images: Vec<&str> = Vec::new();
+    let mut slot_for = |name: &'m str| -> usize {
+        if let Some(i) = images.iter().position(|t| *t == name) {
             return i;
         }
-        textures.push(TextureSlot {
-            texture: name.to_string(),
-            source: checked.material.textures[name].clone(),
-            binding: 2 + textures.len() as u32,
-            roles: vec![role],
-        });
-        textures.len() - 1
+        images.push(name);
+        images.len() - 1
     };
     let albedo = match (&m.albedo, lit) {
-        (Some(name), true) => Some(slot_for(name, TextureRole::Albedo)),
+        (Some(name), true) => Some(slot_for(name)),
         _ => None,
     };
     let height = match (&m.height, needs_height) {
         (Some(h), true) => Some(match &h.source {
             HeightSource::Texture(tc) => HeightRead::Texture {
-                slot: slot_for(&tc.texture, TextureRole::Height),
+                slot: slot_for(&tc.texture),
                 channel: tc.channel,
                 depth: h.kind == HeightMapKind::Depth,
             },
@@ -243,12 +181,23 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
         }),
         _ => None,
     };
-    if let NormalSource::Map { .. } = normal {
-        slot_for(&m.normal_map.as_ref().expect("validated").texture, TextureRole::Normal);
-    }
-    if normal == NormalSource::Offset {
-        slot_for(&m.offset_map.as_ref().expect("validated").texture, TextureRole::Offset);
-    }
+    let normal = match normal {
+        Normal::Geometric => NormalSource::Geometric,
+        Normal::Height => NormalSource::Height,
+        Normal::Map => {
+            let map = m.normal_map.as_ref().expect("validated: a normal map");
+            NormalSource::Map {
+                slot: slot_for(&map.texture),
+                space: map.space,
+                format: map.format,
+                green: map.green,
+            }
+        }
+        Normal::Offset => NormalSource::Offset {
+            slot: slot_for(&m.offset_map.as_ref().expect("validated: an offset map").texture),
+        },
+    };
+    drop(slot_for);
 
     let world_only_map = matches!(
         normal,
@@ -257,29 +206,21 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
             ..
         }
     );
-    let tangent_normal = matches!(
-        normal,
-        NormalSource::Offset
-            | NormalSource::Height
-            | NormalSource::Map {
-                space: NormalSpace::Tangent,
-                ..
-            }
-    );
     // Tangent-space lighting only pays when a tangent frame exists anyway: with a geometric
     // normal and no uv search it would add a tangent attribute and a TBN just to light.
-    let frame_for_lighting_only = lit && uv_search == UvSearch::None && !tangent_normal;
+    let frame_for_lighting_only = lit && uv_search == UvSearch::None && !normal.in_tangent_space();
     let lighting = match m.lighting.space {
         LightingSpace::Auto => {
             if reflections || world_only_map || frame_for_lighting_only || lights > AUTO_TANGENT_SPACE_MAX_LIGHTS {
-                LightingSpace::World
+                Space::World
             } else {
-                LightingSpace::Tangent
+                Space::Tangent
             }
         }
-        space => space,
+        LightingSpace::Tangent => Space::Tangent,
+        LightingSpace::World => Space::World,
     };
-    if lighting == LightingSpace::Tangent {
+    if lighting == Space::Tangent {
         if reflections {
             return Err(PlanError {
                 field: "lighting.space",
@@ -297,130 +238,82 @@ pub fn plan(checked: &CheckedMaterial, needs: SceneNeeds) -> Result<Plan, PlanEr
             });
         }
     }
-    let tangent_frame = uv_search != UvSearch::None || tangent_normal || (lighting == LightingSpace::Tangent && lit);
+    // An unlit view with no uv search and no normal output reads nothing in either space: one
+    // space for it keeps the key canonical (one module, one key; tests/permutations.rs).
+    let lighting = if !lit && uv_search == UvSearch::None && debug != Some(DebugOutput::Normal) {
+        Space::World
+    } else {
+        lighting
+    };
 
-    // Runtime values: only those that some code reads.
-    let mut params = Vec::new();
-    let mut push = |name, value| params.push(Param { name, value });
-    if lit {
-        let c = m.base_color;
-        push("base_color", ParamValue::Vec4([c[0], c[1], c[2], 1.0]));
-        push("ambient", ParamValue::F32(m.lighting.ambient));
-        push("specular", ParamValue::F32(m.lighting.specular));
-        push("shininess", ParamValue::F32(m.lighting.shininess));
-        if reflections {
-            push("reflectivity", ParamValue::F32(m.lighting.reflectivity));
-        }
-    }
-    if let (Some(h), Some(read)) = (&m.height, height) {
-        push("height_scale", ParamValue::F32(h.scale));
-        push("height_bias", ParamValue::F32(h.bias));
-        if read == HeightRead::Constant
-            && let HeightSource::Constant(value) = h.source
-        {
-            push("height_constant", ParamValue::F32(value));
-        }
-    }
-    if normal == NormalSource::Offset {
-        push(
-            "offset_strength",
-            ParamValue::F32(m.offset_map.as_ref().expect("validated").strength),
-        );
-    }
-    drop(push);
-
-    Ok(Plan {
-        name: checked.name.clone(),
-        mode: m.mode,
+    let key = Key {
         uv_search,
         normal,
         height,
         albedo,
-        textures,
+        slots: vec![SlotKind::Image; images.len()],
         lighting,
         lights,
         reflections,
         debug,
-        tangent_frame,
+    };
+    let textures = images
+        .iter()
+        .enumerate()
+        .map(|(slot, name)| TextureSlot {
+            texture: name.to_string(),
+            source: m.textures[*name].clone(),
+            binding: 2 + slot as u32,
+            roles: key.roles(slot),
+            kind: key.slots[slot],
+        })
+        .collect();
+    // Runtime values: exactly the fields the key declares.
+    let params = key
+        .params()
+        .into_iter()
+        .map(|name| Param {
+            name,
+            value: param_value(m, name),
+        })
+        .collect();
+    Ok(Plan {
+        name: checked.name.clone(),
+        key,
+        textures,
         params,
     })
 }
 
-impl Plan {
-    /// The permutation key: every structural choice, no runtime value, no names. Equal keys
-    /// mean equal modules.
-    pub fn key(&self) -> String {
-        let mut key = String::from(self.mode.key());
-        match self.uv_search {
-            UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } => {
-                let _ = write!(key, "-s{min}-{max}");
-            }
-            UvSearch::Relief { min, max, refine_steps } => {
-                let _ = write!(key, "-s{min}-{max}-r{refine_steps}");
-            }
-            _ => {}
+/// The material's value of a `MaterialParams` field.
+fn param_value(m: &Material, name: ParamName) -> ParamValue {
+    let height = || {
+        m.height
+            .as_ref()
+            .expect("the key reads heights only when there are some")
+    };
+    ParamValue::F32(match name {
+        ParamName::BaseColor => {
+            let c = m.base_color;
+            return ParamValue::Vec4([c[0], c[1], c[2], 1.0]);
         }
-        key.push_str(match self.normal {
-            NormalSource::Geometric => ".ngeo",
-            NormalSource::Offset => ".noff",
-            NormalSource::Height => ".nhgt",
-            NormalSource::Map { .. } => ".nmap",
-        });
-        if let NormalSource::Map { space, format, green } = self.normal {
-            let _ = write!(
-                key,
-                "-{}{}{}",
-                match space {
-                    NormalSpace::Tangent => "ts",
-                    NormalSpace::Object => "os",
-                    NormalSpace::World => "ws",
-                },
-                match format {
-                    NormalFormat::Rgb => "",
-                    NormalFormat::Rg => "-rg",
-                },
-                match green {
-                    GreenAxis::Up => "",
-                    GreenAxis::Down => "-gd",
-                }
-            );
-        }
-        match self.height {
-            Some(HeightRead::Texture { slot, channel, depth }) => {
-                let _ = write!(
-                    key,
-                    ".h{slot}{}{}",
-                    channel.swizzle(),
-                    if depth { "-depth" } else { "" }
-                );
-            }
-            Some(HeightRead::Constant) => key.push_str(".hconst"),
-            None => {}
-        }
-        if let Some(slot) = self.albedo {
-            let _ = write!(key, ".a{slot}");
-        }
-        let _ = write!(key, ".tex{}", self.textures.len());
-        key.push_str(match self.lighting {
-            LightingSpace::Tangent => ".lt",
-            _ => ".lw",
-        });
-        let _ = write!(key, "{}", self.lights);
-        if self.reflections {
-            key.push_str(".refl");
-        }
-        if let Some(debug) = self.debug {
-            key.push_str(match debug {
-                DebugOutput::Uv => ".dbg-uv",
-                DebugOutput::Normal => ".dbg-normal",
-                DebugOutput::Samples => ".dbg-samples",
-            });
-        }
-        key
-    }
+        ParamName::Ambient => m.lighting.ambient,
+        ParamName::Specular => m.lighting.specular,
+        ParamName::Shininess => m.lighting.shininess,
+        ParamName::Reflectivity => m.lighting.reflectivity,
+        ParamName::HeightScale => height().scale,
+        ParamName::HeightBias => height().bias,
+        ParamName::HeightConstant => match height().source {
+            HeightSource::Constant(value) => value,
+            HeightSource::Texture(_) => unreachable!("height_constant is read only for constant heights"),
+        },
+        ParamName::OffsetStrength => m.offset_map.as_ref().expect("validated: an offset map").strength,
+    })
+}
 
-    /// Value of a runtime parameter by name.
-    pub fn param(&self, name: &str) -> Option<ParamValue> {
+impl Plan {
+    /// Value of a runtime parameter.
+    pub fn param(&self, name: ParamName) -> Option<ParamValue> {
         self.params.iter().find(|p| p.name == name).map(|p| p.value)
     }
 }

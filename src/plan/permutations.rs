@@ -1,7 +1,8 @@
 //! Every structural permutation the schema allows, built in code and sent through the real
 //! front door (`Material` -> RON text ([`crate::material::to_ron`]) -> [`crate::material::parse_material`]).
 //!
-//! Axes: mode x shading-normal source x normal-map space/format/green x height source
+//! Axes: mode x shading-normal source x normal-map space/format/green/image (its own, or the
+//! albedo's) x height source
 //! (R of a grey height map, A of the albedo, a depth map, a constant) x lighting space x debug
 //! output x scene lights (0, 1, 3) x reflections. Two reductions keep the count reasonable and
 //! lose no module: a debug output is unlit (the plan drops lights and reflections), so debug
@@ -69,6 +70,16 @@ pub fn enumerate() -> Enumeration {
                 });
             }
         }
+    }
+    // The texture-sharing axis: a normal map that is the albedo image (one slot, two roles), so
+    // that the slot each role reads is exercised (issue 10: it was missing from the key).
+    for format in [NormalFormat::Rgb, NormalFormat::Rg] {
+        maps.push(NormalMapInput {
+            texture: "albedo".into(),
+            space: NormalSpace::Tangent,
+            format,
+            green: GreenAxis::Up,
+        });
     }
     let heights = [Height::GreyR, Height::AlbedoA, Height::Depth, Height::Constant];
     let scenes = [(0, false), (1, false), (3, false), (0, true), (1, true), (3, true)];
@@ -215,7 +226,7 @@ fn build(
             bias: -0.025,
         }
     });
-    if let Some(map) = &normal_map {
+    if let Some(map) = normal_map.as_ref().filter(|m| m.texture == "normals") {
         let output = if map.format == NormalFormat::Rg {
             ProceduralOutput::NormalRg
         } else {
@@ -256,7 +267,10 @@ fn describe(m: &Material, height: Option<Height>) -> String {
         d.push_str(&format!("/shading={s:?}"));
     }
     if let Some(map) = &m.normal_map {
-        d.push_str(&format!("/map={:?}-{:?}-{:?}", map.space, map.format, map.green));
+        d.push_str(&format!(
+            "/map={:?}-{:?}-{:?}@{}",
+            map.space, map.format, map.green, map.texture
+        ));
     }
     if let Some(h) = height {
         d.push_str(&format!("/height={h:?}"));

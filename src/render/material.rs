@@ -188,7 +188,7 @@ pub fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderEr
             .write(&mut bytes, "camera_position", &view.camera.eye.extend(1.0).to_array())
             .map_err(invalid)?;
     }
-    let lights = compiled.plan.lights as usize;
+    let lights = compiled.plan.key.lights as usize;
     if lights > 0 && view.lights.len() < lights {
         return Err(RenderError::InvalidSpec(format!(
             "the module is compiled for {lights} lights; the view has {}",
@@ -249,7 +249,7 @@ impl PreparedDraw {
             binding: 0,
             bytes: frame_bytes(compiled, view)?,
         }];
-        if compiled.plan.reflections {
+        if compiled.plan.key.reflections {
             let environment = view.environment.clone().ok_or_else(|| {
                 RenderError::InvalidSpec("the module reflects an environment; the view has none".into())
             })?;

@@ -13,11 +13,12 @@
 
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
-use crate::material::{DebugOutput, GreenAxis, LightingSpace, NormalFormat, NormalSpace};
-use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, TextureRole, UvSearch};
-use crate::surface::heightfield::MIN_VIEW_COS;
+use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace};
+use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole, UvSearch};
 use crate::surface::normal_map;
 use crate::surface::texture::Texture;
+use crate::technique::cpu::{self, Field};
+use crate::technique::{self, Stage};
 
 use super::material::{Light, View};
 use super::target::Frame;
@@ -107,15 +108,7 @@ pub fn render_quad(
     }
 }
 
-/// common.wgsl `safe_normalize`.
-pub fn safe_normalize(v: Vec3) -> Vec3 {
-    let length_squared = v.dot(v);
-    if length_squared > 1e-24 {
-        v * length_squared.sqrt().recip()
-    } else {
-        Vec3::Z
-    }
-}
+pub use cpu::safe_normalize;
 
 /// common.wgsl `sign_not_zero`.
 fn sign_not_zero(w: f32) -> f32 {
@@ -160,13 +153,13 @@ impl<'a> Shader<'a> {
             if let Some(value) = params.and_then(|p| p.iter().find(|(n, _)| *n == name)) {
                 return value.1;
             }
-            match plan.param(name) {
+            match crate::plan::ParamName::from_name(name).and_then(|name| plan.param(name)) {
                 Some(ParamValue::F32(v)) => v,
                 Some(ParamValue::Vec4(v)) => v[0],
                 None => 0.0,
             }
         };
-        let base_color = match plan.param("base_color") {
+        let base_color = match plan.param(crate::plan::ParamName::BaseColor) {
             Some(ParamValue::Vec4(c)) => Vec3::new(c[0], c[1], c[2]),
             _ => Vec3::ONE,
         };
@@ -176,7 +169,7 @@ impl<'a> Shader<'a> {
             height: role(TextureRole::Height),
             normal: role(TextureRole::Normal),
             offset: role(TextureRole::Offset),
-            lights: view.lights.iter().take(plan.lights as usize).copied().collect(),
+            lights: view.lights.iter().take(plan.key.lights as usize).copied().collect(),
             camera: view.camera.eye,
             normal_matrix: Mat3::from_mat4(model.inverse().transpose()),
             base_color,
@@ -193,7 +186,7 @@ impl<'a> Shader<'a> {
     /// `fs_main` (fragment.wgsl) at one fragment.
     pub fn shade(&self, f: &Fragment) -> Vec4 {
         let plan = self.plan;
-        let world = plan.lighting != LightingSpace::Tangent;
+        let world = plan.key.lighting == Space::World;
         let fetches = std::cell::Cell::new(0u32);
         // ---- frame and view ----
         let ng = safe_normalize(f.world_normal);
@@ -217,59 +210,28 @@ impl<'a> Shader<'a> {
             self.height_at(uv)
         };
 
-        // ---- texture coordinate ----
-        let uv = match plan.uv_search {
-            UvSearch::None => f.uv,
-            // parallax.wgsl
-            UvSearch::Parallax => f.uv + height_at(f.uv) * view_offset(view_ts),
-            // parallax_limited.wgsl
-            UvSearch::ParallaxLimited => f.uv + height_at(f.uv) * Vec2::new(view_ts.x, -view_ts.y),
-            // steep.wgsl
-            UvSearch::Steep { min, max } => {
-                let dir = view_offset(view_ts);
-                let found = self.march(f.uv, dir, layer_count(view_ts, min, max), max, &height_at);
-                f.uv + found.z_below * dir
+        // ---- texture coordinate: the technique record's CPU reference of `search_uv` ----
+        let uv = match technique::search_mode(plan.key.uv_search).map(|m| technique::of_mode(m).stage) {
+            Some(Stage::UvSearch { reference, .. }) => {
+                let field = Field {
+                    height_at: &height_at,
+                    scale: self.height_scale,
+                    bias: self.height_bias,
+                };
+                reference(plan.key.uv_search, f.uv, view_ts, &field)
             }
-            // occlusion.wgsl
-            UvSearch::Occlusion { min, max } => {
-                let dir = view_offset(view_ts);
-                let found = self.march(f.uv, dir, layer_count(view_ts, min, max), max, &height_at);
-                let mut z = found.z_below;
-                let span = found.gap_above - found.gap_below;
-                if span > 0.0 {
-                    let s = found.gap_above / span;
-                    z = mix(found.z_above, found.z_below, s);
-                }
-                f.uv + z * dir
-            }
-            // relief.wgsl
-            UvSearch::Relief { min, max, refine_steps } => {
-                let dir = view_offset(view_ts);
-                let found = self.march(f.uv, dir, layer_count(view_ts, min, max), max, &height_at);
-                let (mut above, mut below) = (found.z_above, found.z_below);
-                if found.gap_above > 0.0 {
-                    for _ in 0..refine_steps {
-                        let middle = 0.5 * (above + below);
-                        if middle - height_at(f.uv + middle * dir) > 0.0 {
-                            above = middle;
-                        } else {
-                            below = middle;
-                        }
-                    }
-                }
-                f.uv + below * dir
-            }
+            _ => f.uv,
         };
 
         // ---- shading normal ----
-        let n_ts = match plan.normal {
+        let n_ts = match plan.key.normal {
             NormalSource::Height => self.normal_from_height(uv),
-            NormalSource::Offset => self.normal_from_offsets(uv),
+            NormalSource::Offset { .. } => self.normal_from_offsets(uv),
             NormalSource::Map { .. } => self.decode_normal_map(uv),
             NormalSource::Geometric => Vec3::Z,
         };
         let n = if world {
-            match plan.normal {
+            match plan.key.normal {
                 NormalSource::Map {
                     space: NormalSpace::Object,
                     ..
@@ -286,17 +248,17 @@ impl<'a> Shader<'a> {
         };
 
         // ---- output ----
-        match plan.debug {
+        match plan.key.debug {
             Some(DebugOutput::Uv) => return Vec4::new(uv.x, uv.y, 0.0, 1.0),
             Some(DebugOutput::Normal) => return n.extend(1.0),
             Some(DebugOutput::Samples) => {
-                let layers = match plan.uv_search {
+                let layers = match plan.key.uv_search {
                     UvSearch::Steep { min, max }
                     | UvSearch::Occlusion { min, max }
                     | UvSearch::Relief { min, max, .. } => layer_count(view_ts, min, max) as f32,
                     _ => 0.0,
                 };
-                let counted = if plan.height.is_some() {
+                let counted = if plan.key.height.is_some() {
                     fetches.get() as f32
                 } else {
                     0.0
@@ -305,7 +267,7 @@ impl<'a> Shader<'a> {
             }
             None => {}
         }
-        let albedo = match self.albedo.filter(|_| plan.albedo.is_some()) {
+        let albedo = match self.albedo.filter(|_| plan.key.albedo.is_some()) {
             Some(texture) => self.base_color * texture.sample_bilinear(uv).xyz(),
             None => self.base_color,
         };
@@ -325,7 +287,7 @@ impl<'a> Shader<'a> {
 
     /// textures.wgsl `height_at`.
     fn height_at(&self, uv: Vec2) -> f32 {
-        let h = match self.plan.height {
+        let h = match self.plan.key.height {
             Some(HeightRead::Texture { channel, depth, .. }) => {
                 let sample = self.height.expect("the plan has a height texture").sample_bilinear(uv)[channel.index()];
                 if depth { 1.0 - sample } else { sample }
@@ -335,33 +297,10 @@ impl<'a> Shader<'a> {
         self.height_scale * h + self.height_bias
     }
 
-    /// march.wgsl `march`: the loop bound is `max` (MAX_SAMPLES), the layer count `layers`.
-    fn march(&self, uv0: Vec2, dir: Vec2, layers: u32, max: u32, height_at: &dyn Fn(Vec2) -> f32) -> March {
-        let dz = self.height_scale / layers as f32;
-        let mut z = self.height_scale + self.height_bias;
-        let mut gap = z - height_at(uv0 + z * dir);
-        let (mut z_above, mut gap_above) = (z, gap);
-        for i in 0..max {
-            if i >= layers || gap <= 0.0 {
-                break;
-            }
-            z_above = z;
-            gap_above = gap;
-            z -= dz;
-            gap = z - height_at(uv0 + z * dir);
-        }
-        March {
-            z_above,
-            gap_above,
-            z_below: z,
-            gap_below: gap,
-        }
-    }
-
     /// normal_map.wgsl `decode_normal_map` (the same steps as [`normal_map::decode`]).
     fn decode_normal_map(&self, uv: Vec2) -> Vec3 {
         let texel = self.normal.expect("the plan has a normal map").sample_bilinear(uv);
-        let NormalSource::Map { format, green, .. } = self.plan.normal else {
+        let NormalSource::Map { format, green, .. } = self.plan.key.normal else {
             return Vec3::Z;
         };
         let n = normal_map::decode(texel.xyz(), format == NormalFormat::Rg, green == GreenAxis::Down);
@@ -390,41 +329,15 @@ impl<'a> Shader<'a> {
         safe_normalize(offsets.extend(1.0))
     }
 
-    /// lighting.wgsl `blinn_phong`.
+    /// lighting.wgsl `blinn_phong`, with this material's values.
     fn blinn_phong(&self, n: Vec3, l: Vec3, v: Vec3, geometric_cos: f32, albedo: Vec3, radiance: Vec3) -> Vec3 {
-        let self_shadow = (4.0 * geometric_cos).clamp(0.0, 1.0);
-        let n_dot_l = n.dot(l).max(0.0);
-        let h = safe_normalize(l + v);
-        let specular = if n_dot_l > 0.0 {
-            n.dot(h).max(0.0).powf(self.shininess)
-        } else {
-            0.0
+        let model = cpu::BlinnPhong {
+            specular: self.specular,
+            shininess: self.shininess,
         };
-        radiance * self_shadow * (albedo * n_dot_l + Vec3::splat(self.specular * specular))
+        cpu::blinn_phong(model, n, l, v, geometric_cos, albedo, radiance)
     }
 }
 
-/// march.wgsl `March`.
-struct March {
-    z_above: f32,
-    gap_above: f32,
-    z_below: f32,
-    gap_below: f32,
-}
-
-/// WGSL `mix`.
-fn mix(a: f32, b: f32, t: f32) -> f32 {
-    a * (1.0 - t) + b * t
-}
-
-/// common.wgsl `view_offset`, with the shared [`MIN_VIEW_COS`] clamp.
-fn view_offset(view_ts: Vec3) -> Vec2 {
-    Vec2::new(view_ts.x, -view_ts.y) / view_ts.z.max(MIN_VIEW_COS)
-}
-
-/// march.wgsl `layer_count`: `mix(max, min, |v.z|)` rounded, clamped to [min, max].
-pub fn layer_count(view_ts: Vec3, min: u32, max: u32) -> u32 {
-    let n = mix(max as f32, min as f32, view_ts.z.abs());
-    // WGSL `round` rounds half to even; `u32()` of a negative value is 0 in naga's output.
-    (n.round_ties_even().max(0.0) as u32).clamp(min, max)
-}
+/// march.wgsl `layer_count` (re-exported for tests that count layers).
+pub use cpu::layer_count;

@@ -8,7 +8,9 @@ use super::Scene;
 use super::schema::*;
 use crate::SceneNeeds;
 use crate::material::{DebugOutput, LightingSpace, NormalSpace};
-use crate::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, NormalSource, Param, ParamValue, Plan, UvSearch};
+use crate::plan::{
+    AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, Key, NormalSource, Param, ParamName, ParamValue, Plan, Space, UvSearch,
+};
 
 /// One drawn object, ready for a renderer.
 #[derive(Clone, Debug)]
@@ -51,7 +53,7 @@ pub struct FeatureUse {
 pub struct ScenePlan {
     pub name: String,
     /// The distinct modules, each with its permutation key, in order of first use.
-    pub permutations: Vec<(String, crate::Compiled)>,
+    pub permutations: Vec<(Key, crate::Compiled)>,
     /// Per permutation (same index): each feature and the objects, lights or effects needing it.
     pub features: Vec<Vec<FeatureUse>>,
     pub objects: Vec<ObjectInstance>,
@@ -71,7 +73,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         lights: file.lights.len() as u32,
         reflections: effects.reflections,
     };
-    let mut permutations: Vec<(String, crate::Compiled)> = Vec::new();
+    let mut permutations: Vec<(Key, crate::Compiled)> = Vec::new();
     let mut members: Vec<Vec<usize>> = Vec::new();
     let mut objects = Vec::new();
     for (i, (object, checked)) in file.objects.iter().zip(&scene.materials).enumerate() {
@@ -89,7 +91,8 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             )
         })?;
         apply_overrides(&mut plan.params, &object.overrides);
-        let key = plan.key();
+        // Deduplicated by the typed key: the key is all that reaches a module.
+        let key = plan.key.clone();
         let index = match permutations.iter().position(|(k, _)| *k == key) {
             Some(index) => index,
             None => {
@@ -140,13 +143,13 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
 /// object of a permutation fills the same fields. Fields compaction removed are skipped.
 fn params_bytes(block: &crate::emit::UniformBlock, params: &[Param]) -> Result<Vec<u8>, crate::Error> {
     let mut bytes = vec![0u8; block.size as usize];
-    for param in params.iter().filter(|p| block.field(p.name).is_some()) {
+    for param in params.iter().filter(|p| block.field(p.name.name()).is_some()) {
         let values: &[f32] = match &param.value {
             ParamValue::F32(v) => std::slice::from_ref(v),
             ParamValue::Vec4(v) => v,
         };
         block
-            .write(&mut bytes, param.name, values)
+            .write(&mut bytes, param.name.name(), values)
             .map_err(crate::Error::Internal)?;
     }
     Ok(bytes)
@@ -157,14 +160,14 @@ fn params_bytes(block: &crate::emit::UniformBlock, params: &[Param]) -> Result<V
 fn apply_overrides(params: &mut [Param], o: &Overrides) {
     for param in params {
         match (param.name, &mut param.value) {
-            ("base_color", ParamValue::Vec4(v)) => {
+            (ParamName::BaseColor, ParamValue::Vec4(v)) => {
                 if let Some(c) = o.base_color {
                     *v = [c[0], c[1], c[2], 1.0];
                 }
             }
-            ("shininess", ParamValue::F32(v)) => *v = o.shininess.unwrap_or(*v),
-            ("specular", ParamValue::F32(v)) => *v = o.specular.unwrap_or(*v),
-            ("height_scale", ParamValue::F32(v)) => *v = o.height_scale.unwrap_or(*v),
+            (ParamName::Shininess, ParamValue::F32(v)) => *v = o.shininess.unwrap_or(*v),
+            (ParamName::Specular, ParamValue::F32(v)) => *v = o.specular.unwrap_or(*v),
+            (ParamName::HeightScale, ParamValue::F32(v)) => *v = o.height_scale.unwrap_or(*v),
             _ => {}
         }
     }
@@ -198,6 +201,7 @@ fn light_instance(light: &Light) -> LightInstance {
 /// Every feature of a permutation, each with who needs it. Structural features come from the
 /// members' materials (equal keys, so every member needs each), lights from the scene's lights.
 fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
+    let plan = &plan.key;
     let objects: Vec<&str> = members.iter().map(|&i| scene.file.objects[i].name.as_str()).collect();
     let light_names: Vec<String> = scene.file.lights.iter().map(|l| l.name().to_string()).collect();
     let mut out = Vec::new();
@@ -237,7 +241,7 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
     }
     match plan.normal {
         NormalSource::Geometric => {}
-        NormalSource::Offset => add("normal: offset-vector map".into(), by_objects("offset map")),
+        NormalSource::Offset { .. } => add("normal: offset-vector map".into(), by_objects("offset map")),
         NormalSource::Height => add(
             "normal: from height differences".into(),
             by_objects("shading normal from height"),
@@ -247,7 +251,7 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
     if plan.albedo.is_some() {
         add("albedo texture".into(), by_objects("albedo"));
     }
-    if plan.tangent_frame {
+    if plan.tangent_frame() {
         let why = if matches!(
             plan.normal,
             NormalSource::Map {
@@ -256,7 +260,7 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             }
         ) {
             "tangent-space normal map"
-        } else if plan.normal == NormalSource::Offset {
+        } else if matches!(plan.normal, NormalSource::Offset { .. }) {
             "offset map"
         } else if plan.normal == NormalSource::Height {
             "height normals"
@@ -269,7 +273,7 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
     }
     if plan.debug.is_none() {
         let space = match plan.lighting {
-            LightingSpace::Tangent => format!("lighting in tangent space ({} interpolated light vectors)", plan.lights),
+            Space::Tangent => format!("lighting in tangent space ({} interpolated light vectors)", plan.lights),
             _ => "lighting in world space".into(),
         };
         let asked = members
@@ -278,7 +282,7 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             .collect::<std::collections::BTreeSet<_>>();
         let why = if asked.contains(&LightingSpace::Auto) {
             match plan.lighting {
-                LightingSpace::Tangent => format!(
+                Space::Tangent => format!(
                     "Auto: {} lights <= AUTO_TANGENT_SPACE_MAX_LIGHTS ({AUTO_TANGENT_SPACE_MAX_LIGHTS}), no reflections, a tangent frame anyway",
                     plan.lights
                 ),
@@ -358,6 +362,9 @@ pub struct ManifestPermutation {
     pub objects: Vec<String>,
     pub varyings: Vec<String>,
     pub textures: Vec<String>,
+    /// Each texture slot in binding order: its variable, what it holds (a declared image, or
+    /// one relief derives from another slot) and its roles.
+    pub slots: Vec<String>,
     pub material_fields: Vec<String>,
     pub features: Vec<FeatureUse>,
 }
@@ -369,6 +376,19 @@ pub struct ManifestObject {
     pub material: String,
     pub key: String,
     pub module: String,
+}
+
+fn slot_lines(key: &Key) -> Vec<String> {
+    (0..key.slots.len())
+        .map(|slot| {
+            let holds = match key.slots[slot] {
+                crate::plan::SlotKind::Image => "image".to_string(),
+                crate::plan::SlotKind::Derived { kind, from } => format!("{} of slot {from}", kind.name()),
+            };
+            let roles: Vec<&str> = key.roles(slot).iter().map(|r| r.name()).collect();
+            format!("{}: {holds} ({})", key.slot_variable(slot), roles.join(", "))
+        })
+        .collect()
 }
 
 /// A key as a file name: anything but `[A-Za-z0-9._-]` becomes `_`.
@@ -400,9 +420,9 @@ impl ScenePlan {
                 .iter()
                 .enumerate()
                 .map(|(p, (key, compiled))| ManifestPermutation {
-                    key: key.clone(),
-                    module: module(key),
-                    layout: format!("{}.layout.{layout_extension}", file_stem(key)),
+                    key: key.to_string(),
+                    module: module(&key.to_string()),
+                    layout: format!("{}.layout.{layout_extension}", file_stem(&key.to_string())),
                     objects: self
                         .objects
                         .iter()
@@ -411,6 +431,7 @@ impl ScenePlan {
                         .collect(),
                     varyings: compiled.layout.varyings.clone(),
                     textures: compiled.layout.textures.iter().map(|t| t.variable.clone()).collect(),
+                    slots: slot_lines(key),
                     material_fields: compiled
                         .material_block()
                         .map(|b| b.fields.iter().map(|f| f.name.clone()).collect())
@@ -423,13 +444,13 @@ impl ScenePlan {
                 .iter()
                 .zip(&scene.file.objects)
                 .map(|(o, source)| {
-                    let key = &self.permutations[o.permutation].0;
+                    let key = self.permutations[o.permutation].0.to_string();
                     ManifestObject {
                         name: o.name.clone(),
                         mesh: o.mesh.clone(),
                         material: source.material.clone(),
-                        key: key.clone(),
-                        module: module(key),
+                        module: module(&key),
+                        key,
                     }
                 })
                 .collect(),

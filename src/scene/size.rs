@@ -93,7 +93,7 @@ pub fn material_sizes(dir: &Path, needs: SceneNeeds) -> Result<Vec<SizeRow>, cra
                     .and_then(|s| s.to_str())
                     .unwrap_or_default()
                     .to_string(),
-                key: compiled.key(),
+                key: compiled.key().to_string(),
                 size: module_size(&compiled.module),
                 wgsl_bytes: compiled.wgsl.len(),
             })

@@ -1,0 +1,384 @@
+//! The permutation key: every structural choice of one shader module, as types.
+//!
+//! A [`Key`] is the only input of [`crate::compose::compose`]: nothing reaches a module that the
+//! key does not hold, so equal keys give byte-identical modules, and the key is canonical (two
+//! materials that compile to the same module have equal keys; `tests/permutations.rs` checks
+//! both directions over every structural permutation). Runtime values (scales, colours) and
+//! names (the material's, its textures') are not in it.
+//!
+//! # String form
+//!
+//! [`Key`]'s `Display` is the readable name used for module files, manifests and snapshots.
+//! It is derived from the fields and nothing else, one `.`-separated part per axis:
+//!
+//! ```text
+//! TECHNIQUE[-sMIN-MAX][-rSTEPS]   the uv search (technique record key; sample counts; refinement)
+//! .nSOURCE[@SLOT][-SPACE][-rg][-gd]  shading normal: geo, off, hgt or map; map space ts/os/ws
+//! [.hSLOTCHANNEL[-depth] | .hconst]  where heights are read
+//! [.aSLOT]                        albedo texture slot
+//! .texN[+DERIVED@SLOT...]         texture slots (derived ones named)
+//! .lt|.lwLIGHTS                   lighting space and light count
+//! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
+//! ```
+//!
+//! For example `parallax.nmap@1-ts.h1a.a0.tex2.lt1`: parallax mapping, a tangent-space normal
+//! map in slot 1, heights from the alpha of slot 1, albedo in slot 0, one light in tangent space.
+
+use std::fmt;
+
+use crate::material::{Channel, DebugOutput, GreenAxis, NormalFormat, NormalSpace};
+use crate::technique;
+
+/// How the texture coordinate is found (the technique's search and its loop bounds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum UvSearch {
+    /// The interpolated uv.
+    None,
+    /// One height fetch, `uv + h v.xy / v.z` (Kaneko et al. 2001).
+    Parallax,
+    /// One height fetch, `uv + h v.xy` (Welsh 2004).
+    ParallaxLimited,
+    /// A layer march (McGuire and McGuire 2005).
+    Steep { min: u32, max: u32 },
+    /// A layer march and a secant (Tatarchuk 2006).
+    Occlusion { min: u32, max: u32 },
+    /// A layer march and a binary search (Policarpo et al. 2005).
+    Relief { min: u32, max: u32, refine_steps: u32 },
+}
+
+impl UvSearch {
+    /// `(min, max)` layer counts of a marching search.
+    pub const fn samples(self) -> Option<(u32, u32)> {
+        match self {
+            UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } | UvSearch::Relief { min, max, .. } => {
+                Some((min, max))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Where the shading normal comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum NormalSource {
+    /// The interpolated vertex normal.
+    Geometric,
+    /// Blinn's offset-vector map in texture slot `slot`.
+    Offset { slot: usize },
+    /// Central differences of the height field.
+    Height,
+    /// A normal map in texture slot `slot`.
+    Map {
+        slot: usize,
+        space: NormalSpace,
+        format: NormalFormat,
+        green: GreenAxis,
+    },
+}
+
+impl NormalSource {
+    /// Whether the normal is expressed in tangent space (and so needs a tangent frame).
+    pub const fn in_tangent_space(self) -> bool {
+        matches!(
+            self,
+            NormalSource::Offset { .. }
+                | NormalSource::Height
+                | NormalSource::Map {
+                    space: NormalSpace::Tangent,
+                    ..
+                }
+        )
+    }
+}
+
+/// Where heights are read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum HeightRead {
+    /// A channel of texture slot `slot`; `depth` maps store `1 - h`.
+    Texture { slot: usize, channel: Channel, depth: bool },
+    /// `MaterialParams::height_constant`.
+    Constant,
+}
+
+/// The space lighting is evaluated in, once `Auto` is decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Space {
+    /// L and V move to tangent space per vertex and are interpolated.
+    Tangent,
+    /// The shading normal moves to world space per pixel.
+    World,
+}
+
+/// A texture that relief computes from another slot's image before rendering (acceleration
+/// data for the search modes). No technique derives one yet; the cone map and maximum-height
+/// pyramid of the planned search modes will be its variants, so they get a binding, a key
+/// part, a layout entry and a manifest line like any declared image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DerivedKind {}
+
+impl DerivedKind {
+    /// The name in keys and manifests.
+    pub const fn name(self) -> &'static str {
+        match self {}
+    }
+}
+
+/// What one texture binding holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SlotKind {
+    /// An image the material declares.
+    Image,
+    /// An image computed from the declared image of slot `from`.
+    Derived { kind: DerivedKind, from: usize },
+}
+
+/// What a texture slot is read for; a slot serves one or more roles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum TextureRole {
+    Albedo,
+    Height,
+    Normal,
+    Offset,
+}
+
+impl TextureRole {
+    /// In the order slots are planned (and so the first role names the WGSL variable).
+    pub const ALL: [TextureRole; 4] = [
+        TextureRole::Albedo,
+        TextureRole::Height,
+        TextureRole::Normal,
+        TextureRole::Offset,
+    ];
+
+    /// The role's name (`t_<name>` is the WGSL variable of the slot it comes first in).
+    pub const fn name(self) -> &'static str {
+        match self {
+            TextureRole::Albedo => "albedo",
+            TextureRole::Height => "height",
+            TextureRole::Normal => "normal",
+            TextureRole::Offset => "offset",
+        }
+    }
+}
+
+/// A field of the `MaterialParams` uniform.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ParamName {
+    BaseColor,
+    Ambient,
+    Specular,
+    Shininess,
+    Reflectivity,
+    HeightScale,
+    HeightBias,
+    HeightConstant,
+    OffsetStrength,
+}
+
+impl ParamName {
+    /// Every field, in declaration order.
+    pub const ALL: [ParamName; 9] = [
+        ParamName::BaseColor,
+        ParamName::Ambient,
+        ParamName::Specular,
+        ParamName::Shininess,
+        ParamName::Reflectivity,
+        ParamName::HeightScale,
+        ParamName::HeightBias,
+        ParamName::HeightConstant,
+        ParamName::OffsetStrength,
+    ];
+
+    /// The field a WGSL name stands for.
+    pub fn from_name(name: &str) -> Option<ParamName> {
+        ParamName::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The WGSL field name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ParamName::BaseColor => "base_color",
+            ParamName::Ambient => "ambient",
+            ParamName::Specular => "specular",
+            ParamName::Shininess => "shininess",
+            ParamName::Reflectivity => "reflectivity",
+            ParamName::HeightScale => "height_scale",
+            ParamName::HeightBias => "height_bias",
+            ParamName::HeightConstant => "height_constant",
+            ParamName::OffsetStrength => "offset_strength",
+        }
+    }
+
+    /// The WGSL field type.
+    pub const fn wgsl_type(self) -> &'static str {
+        match self {
+            ParamName::BaseColor => "vec4<f32>",
+            _ => "f32",
+        }
+    }
+}
+
+/// Every structural choice of one module. See the module docs for the string form.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Key {
+    pub uv_search: UvSearch,
+    pub normal: NormalSource,
+    pub height: Option<HeightRead>,
+    /// Texture slot of the albedo (only when the output is shaded).
+    pub albedo: Option<usize>,
+    /// One entry per texture binding, in binding order (binding `2 + index` of group 2).
+    pub slots: Vec<SlotKind>,
+    /// Resolved lighting space.
+    pub lighting: Space,
+    /// Lights the module loops over; 0 when unlit (debug outputs).
+    pub lights: u32,
+    pub reflections: bool,
+    pub debug: Option<DebugOutput>,
+}
+
+impl Key {
+    /// Whether the output is shaded (not a debug view).
+    pub const fn lit(&self) -> bool {
+        self.debug.is_none()
+    }
+
+    /// Whether the vertex stage reads a tangent and builds a TBN frame.
+    pub fn tangent_frame(&self) -> bool {
+        self.uv_search != UvSearch::None
+            || self.normal.in_tangent_space()
+            || (self.lighting == Space::Tangent && self.lit())
+    }
+
+    /// The roles slot `slot` serves, in [`TextureRole::ALL`] order.
+    pub fn roles(&self, slot: usize) -> Vec<TextureRole> {
+        TextureRole::ALL
+            .into_iter()
+            .filter(|&role| self.slot_of(role) == Some(slot))
+            .collect()
+    }
+
+    /// The slot read for `role`, if any.
+    pub fn slot_of(&self, role: TextureRole) -> Option<usize> {
+        match role {
+            TextureRole::Albedo => self.albedo,
+            TextureRole::Height => match self.height {
+                Some(HeightRead::Texture { slot, .. }) => Some(slot),
+                _ => None,
+            },
+            TextureRole::Normal => match self.normal {
+                NormalSource::Map { slot, .. } => Some(slot),
+                _ => None,
+            },
+            TextureRole::Offset => match self.normal {
+                NormalSource::Offset { slot } => Some(slot),
+                _ => None,
+            },
+        }
+    }
+
+    /// The WGSL variable of slot `slot`: `t_` and its first role.
+    pub fn slot_variable(&self, slot: usize) -> String {
+        match self.roles(slot).first() {
+            Some(role) => format!("t_{}", role.name()),
+            None => format!("t_slot{slot}"),
+        }
+    }
+
+    /// The `MaterialParams` fields this module reads, in declaration order: only those some
+    /// code reads (a debug view reads no colour).
+    pub fn params(&self) -> Vec<ParamName> {
+        let mut params = Vec::new();
+        if self.lit() {
+            params.extend([
+                ParamName::BaseColor,
+                ParamName::Ambient,
+                ParamName::Specular,
+                ParamName::Shininess,
+            ]);
+            if self.reflections {
+                params.push(ParamName::Reflectivity);
+            }
+        }
+        if let Some(read) = self.height {
+            params.extend([ParamName::HeightScale, ParamName::HeightBias]);
+            if read == HeightRead::Constant {
+                params.push(ParamName::HeightConstant);
+            }
+        }
+        if let NormalSource::Offset { .. } = self.normal {
+            params.push(ParamName::OffsetStrength);
+        }
+        params
+    }
+
+    /// The technique record of this key's search (or, without one, of its normal source).
+    pub fn technique(&self) -> &'static technique::Technique {
+        technique::of_key(self)
+    }
+}
+
+impl fmt::Display for Key {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.technique().key)?;
+        match self.uv_search {
+            UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } => write!(f, "-s{min}-{max}")?,
+            UvSearch::Relief { min, max, refine_steps } => write!(f, "-s{min}-{max}-r{refine_steps}")?,
+            _ => {}
+        }
+        match self.normal {
+            NormalSource::Geometric => f.write_str(".ngeo")?,
+            NormalSource::Offset { slot } => write!(f, ".noff@{slot}")?,
+            NormalSource::Height => f.write_str(".nhgt")?,
+            NormalSource::Map {
+                slot,
+                space,
+                format,
+                green,
+            } => {
+                let space = match space {
+                    NormalSpace::Tangent => "ts",
+                    NormalSpace::Object => "os",
+                    NormalSpace::World => "ws",
+                };
+                write!(f, ".nmap@{slot}-{space}")?;
+                if format == NormalFormat::Rg {
+                    f.write_str("-rg")?;
+                }
+                if green == GreenAxis::Down {
+                    f.write_str("-gd")?;
+                }
+            }
+        }
+        match self.height {
+            Some(HeightRead::Texture { slot, channel, depth }) => {
+                write!(f, ".h{slot}{}{}", channel.swizzle(), if depth { "-depth" } else { "" })?
+            }
+            Some(HeightRead::Constant) => f.write_str(".hconst")?,
+            None => {}
+        }
+        if let Some(slot) = self.albedo {
+            write!(f, ".a{slot}")?;
+        }
+        write!(f, ".tex{}", self.slots.len())?;
+        for slot in &self.slots {
+            if let SlotKind::Derived { kind, from } = slot {
+                write!(f, "+{}@{from}", kind.name())?;
+            }
+        }
+        let space = match self.lighting {
+            Space::Tangent => "lt",
+            Space::World => "lw",
+        };
+        write!(f, ".{space}{}", self.lights)?;
+        if self.reflections {
+            f.write_str(".refl")?;
+        }
+        match self.debug {
+            Some(DebugOutput::Uv) => f.write_str(".dbg-uv")?,
+            Some(DebugOutput::Normal) => f.write_str(".dbg-normal")?,
+            Some(DebugOutput::Samples) => f.write_str(".dbg-samples")?,
+            None => {}
+        }
+        Ok(())
+    }
+}

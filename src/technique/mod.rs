@@ -1,0 +1,257 @@
+//! Technique records: one entry per technique of the bump-mapping family and per lighting model.
+//!
+//! Each record holds what the pipeline needs to know about one technique and nothing else does:
+//! its permutation-key fragment (also its name in sweep CSVs and tables), its WGSL templates,
+//! the feature that switches them on, its CPU reference function, its knobs and its paper.
+//! Adding a technique is a schema variant ([`Mode`]), a record here, its template in
+//! `templates/` and its reference function in [`cpu`]; `ARCHITECTURE.md` gives the recipe.
+
+pub mod cpu;
+
+use crate::compose::Feature;
+use crate::material::Mode;
+use crate::plan::{Key, NormalSource, UvSearch};
+
+/// A WGSL snippet of `templates/`, embedded at build time (the library reads no files).
+#[derive(Clone, Copy, Debug)]
+pub struct Template {
+    /// File name under `templates/`, for error messages.
+    pub file: &'static str,
+    pub text: &'static str,
+}
+
+macro_rules! template {
+    ($file:literal) => {
+        Template {
+            file: $file,
+            text: include_str!(concat!("../../templates/", $file)),
+        }
+    };
+}
+
+/// Which material fields a technique reads beyond its inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Knobs {
+    /// `samples: (min, max)` (marching modes).
+    pub samples: bool,
+    /// `refine_steps` (relief).
+    pub refine_steps: bool,
+}
+
+const NO_KNOBS: Knobs = Knobs {
+    samples: false,
+    refine_steps: false,
+};
+const MARCH_KNOBS: Knobs = Knobs {
+    samples: true,
+    refine_steps: false,
+};
+
+/// What a technique contributes.
+#[derive(Clone, Copy, Debug)]
+pub enum Stage {
+    /// Finds the texture coordinate along the view ray: `search_uv` in its templates, and its
+    /// CPU reference.
+    UvSearch {
+        /// On when the key's search is this technique.
+        feature: Feature,
+        reference: cpu::SearchFn,
+    },
+    /// Provides the shading normal (its CPU reference decodes the same texels in
+    /// `render::reference`, where the textures are).
+    Normal {
+        /// On when the key's normal source is this technique's (`None`: the geometric normal).
+        feature: Option<Feature>,
+    },
+}
+
+/// One technique of the family.
+#[derive(Clone, Copy, Debug)]
+pub struct Technique {
+    pub mode: Mode,
+    /// The fragment of permutation keys, sweep CSVs, tables and the CLI.
+    pub key: &'static str,
+    /// The snippets its module includes, in order.
+    pub templates: &'static [Template],
+    pub stage: Stage,
+    pub knobs: Knobs,
+    /// The paper it follows.
+    pub paper: &'static str,
+}
+
+/// Every technique, in [`Mode::ALL`] order.
+pub const TECHNIQUES: [Technique; 9] = [
+    Technique {
+        mode: Mode::TextureOnly,
+        key: "texture",
+        templates: &[],
+        stage: Stage::Normal { feature: None },
+        knobs: NO_KNOBS,
+        paper: "",
+    },
+    Technique {
+        mode: Mode::OffsetVector,
+        key: "offset",
+        templates: &[template!("offset_vector.wgsl")],
+        stage: Stage::Normal {
+            feature: Some(Feature::NormalOffset),
+        },
+        knobs: NO_KNOBS,
+        paper: "Blinn 1978, Simulation of wrinkled surfaces",
+    },
+    Technique {
+        mode: Mode::HeightField,
+        key: "heightfield",
+        templates: &[template!("height_normal.wgsl")],
+        stage: Stage::Normal {
+            feature: Some(Feature::NormalHeight),
+        },
+        knobs: NO_KNOBS,
+        paper: "Blinn 1978, Simulation of wrinkled surfaces",
+    },
+    Technique {
+        mode: Mode::NormalMap,
+        key: "normal",
+        templates: &[template!("normal_map.wgsl")],
+        stage: Stage::Normal {
+            feature: Some(Feature::NormalMap),
+        },
+        knobs: NO_KNOBS,
+        paper: "Cohen, Olano and Manocha 1998; Cignoni et al. 1998",
+    },
+    Technique {
+        mode: Mode::Parallax,
+        key: "parallax",
+        templates: &[template!("parallax.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvParallax,
+            reference: cpu::parallax,
+        },
+        knobs: NO_KNOBS,
+        paper: "Kaneko et al. 2001, Detailed shape representation with parallax mapping",
+    },
+    Technique {
+        mode: Mode::ParallaxLimited,
+        key: "parallax_limited",
+        templates: &[template!("parallax_limited.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvLimited,
+            reference: cpu::parallax_limited,
+        },
+        knobs: NO_KNOBS,
+        paper: "Welsh 2004, Parallax mapping with offset limiting",
+    },
+    Technique {
+        mode: Mode::Steep,
+        key: "steep",
+        templates: &[template!("march.wgsl"), template!("steep.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvSteep,
+            reference: cpu::steep,
+        },
+        knobs: MARCH_KNOBS,
+        paper: "McGuire and McGuire 2005, Steep parallax mapping",
+    },
+    Technique {
+        mode: Mode::Occlusion,
+        key: "occlusion",
+        templates: &[template!("march.wgsl"), template!("occlusion.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvOcclusion,
+            reference: cpu::occlusion,
+        },
+        knobs: MARCH_KNOBS,
+        paper: "Tatarchuk 2006, Dynamic parallax occlusion mapping with approximate soft shadows",
+    },
+    Technique {
+        mode: Mode::Relief,
+        key: "relief",
+        templates: &[template!("march.wgsl"), template!("relief.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvRelief,
+            reference: cpu::relief,
+        },
+        knobs: Knobs {
+            samples: true,
+            refine_steps: true,
+        },
+        paper: "Policarpo, Oliveira and Comba 2005, Real-time relief mapping on arbitrary polygonal surfaces",
+    },
+];
+
+/// The record of a mode.
+pub fn of_mode(mode: Mode) -> &'static Technique {
+    TECHNIQUES
+        .iter()
+        .find(|t| t.mode == mode)
+        .expect("TECHNIQUES has a record for every Mode")
+}
+
+/// The record of a key's uv search; without a search, the record of its normal source (so a
+/// debug-uv view of a normal-mapped material is named `texture`, like the module it is).
+pub fn of_key(key: &Key) -> &'static Technique {
+    of_mode(search_mode(key.uv_search).unwrap_or(match key.normal {
+        NormalSource::Geometric => Mode::TextureOnly,
+        NormalSource::Offset { .. } => Mode::OffsetVector,
+        NormalSource::Height => Mode::HeightField,
+        NormalSource::Map { .. } => Mode::NormalMap,
+    }))
+}
+
+/// The record providing a key's shading normal.
+pub fn of_normal(normal: NormalSource) -> &'static Technique {
+    of_mode(match normal {
+        NormalSource::Geometric => Mode::TextureOnly,
+        NormalSource::Offset { .. } => Mode::OffsetVector,
+        NormalSource::Height => Mode::HeightField,
+        NormalSource::Map { .. } => Mode::NormalMap,
+    })
+}
+
+/// The mode whose search `search` is.
+pub const fn search_mode(search: UvSearch) -> Option<Mode> {
+    match search {
+        UvSearch::None => None,
+        UvSearch::Parallax => Some(Mode::Parallax),
+        UvSearch::ParallaxLimited => Some(Mode::ParallaxLimited),
+        UvSearch::Steep { .. } => Some(Mode::Steep),
+        UvSearch::Occlusion { .. } => Some(Mode::Occlusion),
+        UvSearch::Relief { .. } => Some(Mode::Relief),
+    }
+}
+
+/// A lighting model: its templates and the paper it follows. Its CPU reference is
+/// [`cpu::blinn_phong`].
+#[derive(Clone, Copy, Debug)]
+pub struct LightingModel {
+    pub key: &'static str,
+    pub templates: &'static [Template],
+    pub paper: &'static str,
+}
+
+/// The one lighting model so far.
+pub const BLINN_PHONG: LightingModel = LightingModel {
+    key: "blinn_phong",
+    templates: &[template!("lighting.wgsl")],
+    paper: "Blinn 1977, Models of light reflection for computer synthesized pictures",
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_mode_has_one_record_in_order() {
+        for (mode, record) in Mode::ALL.into_iter().zip(&TECHNIQUES) {
+            assert_eq!(record.mode, mode);
+            assert_eq!(record.knobs.samples, mode.marches(), "{mode:?}");
+            assert_eq!(
+                matches!(record.stage, Stage::UvSearch { .. }),
+                mode.shifts_uv(),
+                "{mode:?}"
+            );
+        }
+        let keys: std::collections::BTreeSet<_> = TECHNIQUES.iter().map(|t| t.key).collect();
+        assert_eq!(keys.len(), TECHNIQUES.len(), "key fragments are unique");
+    }
+}
