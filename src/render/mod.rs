@@ -24,7 +24,10 @@ mod target;
 mod texture;
 mod timing;
 
-pub use compare::{ImageDiff, Tolerance, check_against_reference, diff, difference_image, rmse};
+pub use compare::{
+    CoveredDiff, CoveredTolerance, ImageDiff, Tolerance, check_against_reference, check_covered_against_reference,
+    diff, diff_covered, difference_image, rmse,
+};
 pub use draw::{
     Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render, render_all,
 };
@@ -33,7 +36,7 @@ pub use label::{draw_text, grid};
 pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
 pub use sky::sky_cube;
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
-pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};
+pub use texture::{GpuImage, Texels, f16_to_f32, f32_to_f16, upload_texture};
 pub use timing::{median, time_draws};
 
 /// Why the harness could not draw.

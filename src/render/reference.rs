@@ -9,6 +9,10 @@
 //! Textures are read with [`Texture::sample_bilinear`], which is a GPU linear/repeat sampler at
 //! level 0 (the harness binds no mipmaps, so `textureSampleGrad` always reads level 0).
 //!
+//! The environment of reflections is read from the same cube map the GPU gets
+//! ([`View::environment`], half floats), with seamless bilinear filtering as Vulkan does it
+//! ([`sample_cube`]).
+//!
 //! Every branch below names the template it mirrors; change both together.
 
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
@@ -21,6 +25,7 @@ use crate::surface::texture::Texture;
 
 use super::material::{Light, View};
 use super::target::Frame;
+use super::texture::{GpuImage, Texels, f16_to_f32};
 
 /// A shaded frame and which of its pixels the quad covers (uncovered pixels hold `view.clear`).
 #[derive(Clone, Debug)]
@@ -129,6 +134,8 @@ pub struct Shader<'a> {
     height: Option<&'a Texture>,
     normal: Option<&'a Texture>,
     offset: Option<&'a Texture>,
+    /// The environment cube map, where the plan reflects one.
+    environment: Option<&'a GpuImage>,
     lights: Vec<Light>,
     camera: Vec3,
     normal_matrix: Mat3,
@@ -140,6 +147,7 @@ pub struct Shader<'a> {
     height_bias: f32,
     height_constant: f32,
     offset_strength: f32,
+    reflectivity: f32,
 }
 
 impl<'a> Shader<'a> {
@@ -147,7 +155,7 @@ impl<'a> Shader<'a> {
         plan: &'a Plan,
         textures: &'a [Texture],
         model: Mat4,
-        view: &View,
+        view: &'a View,
         params: Option<&[(&str, f32)]>,
     ) -> Shader<'a> {
         let role = |role: TextureRole| {
@@ -176,6 +184,15 @@ impl<'a> Shader<'a> {
             height: role(TextureRole::Height),
             normal: role(TextureRole::Normal),
             offset: role(TextureRole::Offset),
+            environment: if plan.reflections {
+                Some(
+                    view.environment
+                        .as_ref()
+                        .expect("the plan reflects an environment; the view has none"),
+                )
+            } else {
+                None
+            },
             lights: view.lights.iter().take(plan.lights as usize).copied().collect(),
             camera: view.camera.eye,
             normal_matrix: Mat3::from_mat4(model.inverse().transpose()),
@@ -187,6 +204,7 @@ impl<'a> Shader<'a> {
             height_bias: scalar("height_bias"),
             height_constant: scalar("height_constant"),
             offset_strength: scalar("offset_strength"),
+            reflectivity: scalar("reflectivity"),
         }
     }
 
@@ -320,6 +338,10 @@ impl<'a> Shader<'a> {
                 color += self.blinn_phong(n, l, v, l.z, albedo, light.color);
             }
         }
+        // fragment.wgsl REFLECTIONS (world-space lighting only: planning refuses tangent space).
+        if let Some(environment) = self.environment {
+            color += self.reflectivity * sample_cube(environment, (-v).reflect(n));
+        }
         color.extend(1.0)
     }
 
@@ -427,4 +449,119 @@ pub fn layer_count(view_ts: Vec3, min: u32, max: u32) -> u32 {
     let n = mix(max as f32, min as f32, view_ts.z.abs());
     // WGSL `round` rounds half to even; `u32()` of a negative value is 0 in naga's output.
     (n.round_ties_even().max(0.0) as u32).clamp(min, max)
+}
+
+/// `textureSampleLevel(cube, linear sampler, direction, 0.0).rgb` on a cube map of six faces
+/// (+X, -X, +Y, -Y, +Z, -Z, rows top to bottom, as [`super::sky::cube_direction`] lays them
+/// out). The face and its (s, t) follow the Vulkan / WebGPU cube-map table; filtering is
+/// bilinear at texel centres, and a texel beyond a face's edge is read from the neighbouring
+/// face (seamless filtering, which Vulkan requires): the one its centre's direction falls in.
+pub fn sample_cube(image: &GpuImage, direction: Vec3) -> Vec3 {
+    let (face, s, t) = cube_face(direction);
+    let size = image.width as f32;
+    let x = s * size - 0.5;
+    let y = t * size - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let texel = |dx: f32, dy: f32| cube_texel(image, face, x0 as i32 + dx as i32, y0 as i32 + dy as i32);
+    let top = texel(0.0, 0.0) * (1.0 - fx) + texel(1.0, 0.0) * fx;
+    let bottom = texel(0.0, 1.0) * (1.0 - fx) + texel(1.0, 1.0) * fx;
+    (top * (1.0 - fy) + bottom * fy).xyz()
+}
+
+/// The face a direction selects (the largest component; ties go to x, then y) and the
+/// face coordinates (s, t) in [0, 1].
+fn cube_face(d: Vec3) -> (u32, f32, f32) {
+    let a = d.abs();
+    let (face, sc, tc, ma) = if a.x >= a.y && a.x >= a.z {
+        if d.x >= 0.0 {
+            (0, -d.z, -d.y, a.x)
+        } else {
+            (1, d.z, -d.y, a.x)
+        }
+    } else if a.y >= a.z {
+        if d.y >= 0.0 {
+            (2, d.x, d.z, a.y)
+        } else {
+            (3, d.x, -d.z, a.y)
+        }
+    } else if d.z >= 0.0 {
+        (4, d.x, -d.y, a.z)
+    } else {
+        (5, -d.x, -d.y, a.z)
+    };
+    (face, 0.5 * (sc / ma + 1.0), 0.5 * (tc / ma + 1.0))
+}
+
+/// Texel (`x`, `y`) of `face`; coordinates off the face are read from the face the texel
+/// centre's direction points into.
+fn cube_texel(image: &GpuImage, face: u32, x: i32, y: i32) -> Vec4 {
+    let size = image.width as i32;
+    let (face, x, y) = if (0..size).contains(&x) && (0..size).contains(&y) {
+        (face, x, y)
+    } else {
+        let s = (x as f32 + 0.5) / size as f32 * 2.0 - 1.0;
+        let t = (y as f32 + 0.5) / size as f32 * 2.0 - 1.0;
+        // sky.rs `cube_direction`, unnormalised and off the face.
+        let d = match face {
+            0 => Vec3::new(1.0, -t, -s),
+            1 => Vec3::new(-1.0, -t, s),
+            2 => Vec3::new(s, 1.0, t),
+            3 => Vec3::new(s, -1.0, -t),
+            4 => Vec3::new(s, -t, 1.0),
+            _ => Vec3::new(-s, -t, -1.0),
+        };
+        let (face, s, t) = cube_face(d);
+        let index = |c: f32| ((c * size as f32).floor() as i32).clamp(0, size - 1);
+        (face, index(s), index(t))
+    };
+    let i = (((face as i32 * size + y) * size + x) * 4) as usize;
+    match &image.texels {
+        Texels::Rgba16Float(halves) => Vec4::from_array(std::array::from_fn(|c| f16_to_f32(halves[i + c]))),
+        Texels::Rgba8(bytes) => Vec4::from_array(std::array::from_fn(|c| f32::from(bytes[i + c]) / 255.0)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::sky::{SKY_FACE_SIZE, cube_direction, sky_cube, sky_radiance};
+    use crate::scene::Sky;
+
+    #[test]
+    fn cube_faces_invert_cube_direction() {
+        for face in 0..6 {
+            for (x, y) in [(0, 0), (3, 9), (15, 15), (8, 2)] {
+                let (f, s, t) = cube_face(cube_direction(face, x, y, 16));
+                assert_eq!(f, face);
+                assert!((s * 16.0 - (x as f32 + 0.5)).abs() < 1e-4, "face {face} s {s}");
+                assert!((t * 16.0 - (y as f32 + 0.5)).abs() < 1e-4, "face {face} t {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn sampling_a_texel_centre_reads_the_sky() {
+        let cube = sky_cube(Sky::Day, SKY_FACE_SIZE);
+        for face in 0..6 {
+            for (x, y) in [(0, 0), (20, 40), (63, 63)] {
+                let d = cube_direction(face, x, y, SKY_FACE_SIZE);
+                let expected = sky_radiance(Sky::Day, d);
+                // Half floats: relative error 2^-11.
+                assert!(
+                    sample_cube(&cube, d).distance(expected) <= 4e-3 * expected.length(),
+                    "{face} {x} {y}"
+                );
+            }
+        }
+        // A texel one past the right edge of +Z is the left column of +X, one past the top
+        // of +Z the bottom row of +Y; on the edge the filter blends the two faces.
+        for y in [0, 25, 63] {
+            assert_eq!(cube_texel(&cube, 4, 64, y), cube_texel(&cube, 0, 0, y), "row {y}");
+        }
+        assert_eq!(cube_texel(&cube, 4, 30, -1), cube_texel(&cube, 2, 30, 63));
+        let edge = Vec3::new(1.0, 0.3, 1.0).normalize();
+        let blended = sample_cube(&cube, edge);
+        assert!(blended.distance(sky_radiance(Sky::Day, edge)) < 0.02, "{blended}");
+    }
 }

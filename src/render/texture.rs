@@ -161,6 +161,19 @@ pub fn f32_to_f16(value: f32) -> u16 {
     sign | ((half_exponent as u32) << 10 | mantissa >> 13).wrapping_add(round_bit(mantissa, 13)) as u16
 }
 
+/// The f32 value of IEEE binary16 bits (exact: every half is an f32).
+pub fn f16_to_f32(bits: u16) -> f32 {
+    let sign = if bits & 0x8000 != 0 { -1.0f32 } else { 1.0 };
+    let exponent = i32::from((bits >> 10) & 0x1f);
+    let mantissa = f32::from(bits & 0x03ff);
+    match exponent {
+        0 => sign * mantissa * 2f32.powi(-24),
+        31 if mantissa == 0.0 => sign * f32::INFINITY,
+        31 => f32::NAN,
+        _ => sign * (1.0 + mantissa / 1024.0) * 2f32.powi(exponent - 15),
+    }
+}
+
 fn round_shift(value: u32, shift: u32) -> u32 {
     (value >> shift) + round_bit(value, shift)
 }
@@ -175,7 +188,7 @@ fn round_bit(value: u32, shift: u32) -> u32 {
 
 #[cfg(test)]
 mod tests {
-    use super::f32_to_f16;
+    use super::{f16_to_f32, f32_to_f16};
 
     #[test]
     fn f32_to_f16_matches_binary16() {
@@ -199,5 +212,21 @@ mod tests {
         }
         assert_eq!(f32_to_f16(f32::NAN) & 0x7c00, 0x7c00);
         assert_ne!(f32_to_f16(f32::NAN) & 0x03ff, 0);
+    }
+
+    #[test]
+    fn f16_to_f32_inverts_f32_to_f16() {
+        for bits in (0u16..0x7c00)
+            .step_by(7)
+            .chain([0x0001, 0x03ff, 0x0400, 0x3c00, 0x7bff])
+        {
+            for sign in [0, 0x8000] {
+                assert_eq!(f32_to_f16(f16_to_f32(bits | sign)), bits | sign, "{bits:#06x}");
+            }
+        }
+        assert_eq!(f16_to_f32(0x3c00), 1.0);
+        assert_eq!(f16_to_f32(0xc000), -2.0);
+        assert_eq!(f16_to_f32(0x7c00), f32::INFINITY);
+        assert!(f16_to_f32(0x7e00).is_nan());
     }
 }
