@@ -1,114 +1,83 @@
-//! GPU against CPU: every material in `materials/` drawn on the adapter into `Rgba32Float` and
-//! shaded by `relief::render::reference` with the templates' equations, compared per pixel.
+//! GPU against CPU: materials drawn on the adapter into `Rgba32Float` and shaded by
+//! `relief::render::reference` with the templates' equations, compared on the pixels both
+//! cover (`relief::render::diff_covered`) under the per-technique bounds of `tests/common`.
+//!
+//! - every material under `materials/` (subfolders included) at 0 and 60 degrees, identity
+//!   model matrix, one light, in both lighting spaces where the material allows;
+//! - transformed cases: a rotated, translated, non-uniformly scaled quad, three lights (two
+//!   directional, one point), tangent-, object- and world-space normal maps, green-down maps,
+//!   reflections of the procedural sky, and parallax searches, at 35, 85 and 89 degrees.
+//!   Under that model matrix object space, world space and tangent space draw differently, so
+//!   the normal matrix and the world tangent are checked; at 89 degrees part of the quad is
+//!   seen below `MIN_VIEW_COS` and the clamp is compared too.
 
-use std::path::Path;
+mod common;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Quat, Vec3};
 use relief::material::{LightingSpace, NormalSpace, load_material};
-use relief::plan::{NormalSource, UvSearch};
-use relief::render::material::load_textures;
-use relief::render::{self, Camera, Light, PreparedDraw, Projection, TargetFormat, View, reference};
-use relief::{SceneNeeds, compile_checked};
+use relief::plan::NormalSource;
+use relief::render::sky::SKY_FACE_SIZE;
+use relief::render::{self, Camera, CoveredDiff, Gpu, Light, PreparedDraw, Projection, TargetFormat, View, reference};
+use relief::scene::Sky;
+use relief::surface::heightfield::MIN_VIEW_COS;
+use relief::{Compiled, SceneNeeds, compile_checked, compile_str};
 
 const SIZE: u32 = 96;
 const VIEWS_DEG: [f32; 2] = [0.0, 60.0];
 
-/// Per-pixel statistics of `max over channels |gpu - cpu|` over pixels both sides cover.
-#[derive(Debug, Default)]
-struct Stats {
-    mean: f32,
-    p99: f32,
-    max: f32,
-    covered: usize,
-    coverage_mismatch: usize,
-}
-
-fn compare(gpu: &render::Frame, cpu: &reference::ReferenceFrame) -> Stats {
-    let mut d = Vec::new();
-    let mut mismatch = 0;
-    for ((g, c), &cov) in gpu.pixels.iter().zip(&cpu.frame.pixels).zip(&cpu.covered) {
-        // The GPU target is cleared to alpha 0 and every shaded pixel writes alpha 1.
-        let gpu_cov = g[3] > 0.5;
-        if gpu_cov != cov {
-            mismatch += 1;
-            continue;
-        }
-        if cov {
-            d.push((0..4).map(|i| (g[i] - c[i]).abs()).fold(0.0f32, f32::max));
-        }
-    }
-    d.sort_by(f32::total_cmp);
-    if d.is_empty() {
-        return Stats {
-            coverage_mismatch: mismatch,
-            ..Stats::default()
-        };
-    }
-    let rank = ((0.99 * d.len() as f64).ceil() as usize).clamp(1, d.len());
-    Stats {
-        mean: d.iter().sum::<f32>() / d.len() as f32,
-        p99: d[rank - 1],
-        max: d[d.len() - 1],
-        covered: d.len(),
-        coverage_mismatch: mismatch,
-    }
-}
-
-/// Bounds on the GPU-vs-CPU difference, by technique class (measured on lavapipe, LLVM 15;
-/// the figures this test prints are in docs/rendering.md). Inclusive; (mean, p99, max).
-/// - lavapipe filters unorm8 textures in 8-bit fixed point: weights to 1/256 and the filtered
-///   value rounded to 1/255, so every sample may be off by ~2e-3 (texture_only measures max
-///   1.8e-3, half of 1/255 plus rounding). Closed-form techniques (texture, normal, offset
-///   maps) stay at that level, a little more where a specular lobe (shininess 32) amplifies a
-///   normal error: mean 1e-3, p99 0.01, max 0.03 (measured max 6.3e-3).
-/// - Height-derived normals difference two samples one texel apart and multiply by
-///   `scale * size / 2` (0.04 * 256 / 2 = 5 for height_field), so the 1/255 rounding becomes
-///   ~0.01-0.02 in the normal: mean 0.01, p99 0.04, max 0.06 (measured 5.1e-3 / 2.0e-2 / 3.8e-2).
-/// - Single-step parallax (Kaneko, Welsh) moves uv by `h(uv0)` times the view offset; a height
-///   off by 1/255 moves the albedo lookup across a brick edge on a few pixels: mean 3e-3,
-///   p99 0.05, max 0.1 (measured at 60 degrees 1.3e-3 / 3.1e-2 / 5.4e-2).
-/// - Marching techniques (steep, occlusion, relief) compare the ray with the surface at each
-///   layer; the same 1/255 flips `gap <= 0` where the ray grazes a step, and the answer jumps
-///   by a whole layer (mortar instead of brick, max ~0.45). That is a discontinuity of the
-///   technique, not noise in the maths, so those modes are bounded by mean 0.01 and p99 0.1
-///   and not by the max (measured mean <= 1.6e-3, p99 <= 7.2e-3).
-/// - Debug `Samples` output counts (integers), so a flipped layer changes a value by >= 1:
-///   mean 0.05, p99 1 in count units.
-fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
-    let marching = matches!(
-        plan.uv_search,
-        UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
+/// Draws `compiled` on the quad on both sides and judges the difference; a failure is pushed
+/// to `failures`. Returns the difference.
+fn check(
+    gpu: &Gpu,
+    compiled: &Compiled,
+    model: Mat4,
+    view: &View,
+    label: &str,
+    grazing: bool,
+    failures: &mut Vec<String>,
+) -> CoveredDiff {
+    let quad = relief::surface::builtin("quad").expect("built-in quad");
+    let textures = render::material::load_textures(compiled).unwrap_or_else(|e| panic!("{e}"));
+    let draw = PreparedDraw::new(compiled, &textures, &quad, model, view, None).unwrap_or_else(|e| panic!("{e}"));
+    let frame = render::render(gpu, &draw.spec(compiled, view)).unwrap_or_else(|e| panic!("{e}"));
+    let cpu = reference::render_quad(&compiled.plan, &textures, model, view, None);
+    let class = common::class(&compiled.plan);
+    let tol = common::tolerance(&compiled.plan, grazing);
+    let diff = render::diff_covered(&frame, &cpu.frame, tol.cluster_threshold);
+    let cpu_covered = cpu.covered.iter().filter(|&&c| c).count();
+    eprintln!(
+        "{label:<44} {class:?}: mean {:.2e} p99 {:.2e} max {:.2e} bias {:.2e} clusters {} ({} px, {} mismatched)",
+        diff.mean, diff.p99, diff.max, diff.tile_bias, diff.clusters, diff.covered, diff.coverage_mismatch
     );
-    let single_step = matches!(plan.uv_search, UvSearch::Parallax | UvSearch::ParallaxLimited);
-    if plan.debug == Some(relief::material::DebugOutput::Samples) {
-        return (0.05, 1.0, None);
+    // The frame must show the surface: a blank or clipped draw would pass every bound.
+    // At 89 degrees the quad is a band of ~750 pixels from close by.
+    let least = if grazing { 4 * SIZE } else { SIZE * SIZE / 8 };
+    if diff.covered < least as usize || diff.covered + diff.coverage_mismatch < cpu_covered {
+        failures.push(format!(
+            "{label}: only {} pixels covered ({cpu_covered} on the CPU)",
+            diff.covered
+        ));
     }
-    if marching {
-        return (0.01, 0.1, None);
+    if !tol.accepts(&diff) {
+        failures.push(format!(
+            "{label}: {} out of bounds: {diff:?}",
+            tol.exceeded(&diff).join(", ")
+        ));
     }
-    if single_step {
-        return (3e-3, 0.05, Some(0.1));
-    }
-    if plan.normal == NormalSource::Height {
-        return (0.01, 0.04, Some(0.06));
-    }
-    (1e-3, 0.01, Some(0.03))
+    diff
 }
 
 #[test]
 fn every_material_matches_the_cpu_reference() {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     eprintln!("adapter: {} ({:?})", gpu.adapter_info.name, gpu.adapter_info.backend);
-    let files =
-        relief::material::ron_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("materials")).expect("materials/");
-    assert!(!files.is_empty());
-    let quad = relief::surface::builtin("quad").expect("built-in quad");
     // A raking light from the upper right, so normal perturbations change the shading.
     let lights = vec![Light::directional(Vec3::new(0.6, 0.5, 0.6), Vec3::ONE)];
     let mut failures = Vec::new();
     let mut checks = 0;
-    for file in &files {
-        let mut checked = load_material(file).unwrap_or_else(|e| panic!("{e}"));
+    for file in common::material_files() {
+        let mut checked = load_material(&file).unwrap_or_else(|e| panic!("{e}"));
+        let stem = common::snapshot_stem(&file);
         for space in [LightingSpace::World, LightingSpace::Tangent] {
             checked.material.lighting.space = space;
             let Ok(compiled) = compile_checked(&checked, SceneNeeds::default(), &file.display().to_string()) else {
@@ -127,44 +96,249 @@ fn every_material_matches_the_cpu_reference() {
             {
                 continue;
             }
-            let textures = load_textures(&compiled).unwrap_or_else(|e| panic!("{e}"));
             for view_deg in VIEWS_DEG {
                 let camera = Camera::tilted(view_deg, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
                 let mut view = View::new(camera, lights.clone(), SIZE, SIZE, TargetFormat::Rgba32Float);
                 view.clear = [0.0; 4];
-                let draw = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None)
-                    .unwrap_or_else(|e| panic!("{e}"));
-                let frame = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
-                let cpu = reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
-                let stats = compare(&frame, &cpu);
-                let (mean, p99, max) = tolerance(&compiled.plan);
-                eprintln!(
-                    "{:<28} {:<7} {:>4} deg  mean {:.2e}  p99 {:.2e}  max {:.2e}  ({} px, {} coverage mismatches)",
-                    checked.name,
-                    format!("{:?}", compiled.plan.lighting),
-                    view_deg,
-                    stats.mean,
-                    stats.p99,
-                    stats.max,
-                    stats.covered,
-                    stats.coverage_mismatch
-                );
+                let label = format!("{stem} {space:?} {view_deg}");
+                check(gpu, &compiled, Mat4::IDENTITY, &view, &label, false, &mut failures);
                 checks += 1;
-                // Pixel centres exactly on the quad's edge may round either way.
-                let ok = stats.covered > (SIZE * SIZE / 8) as usize
-                    && stats.coverage_mismatch <= 4 * SIZE as usize / 10
-                    && stats.mean <= mean
-                    && stats.p99 <= p99
-                    && max.is_none_or(|m| stats.max <= m);
-                if !ok {
-                    failures.push(format!(
-                        "{} {:?} {view_deg} deg: {stats:?}",
-                        checked.name, compiled.plan.lighting
-                    ));
-                }
             }
         }
     }
     eprintln!("{checks} GPU/CPU comparisons");
     assert!(failures.is_empty(), "GPU and CPU disagree:\n{}", failures.join("\n"));
+}
+
+/// The quad moved, turned about a skew axis and stretched unevenly (1.3 x 0.8 in its plane,
+/// 2.5 along its normal): the normal matrix is not the model matrix, and object-space normals
+/// bend differently from tangent-space ones.
+fn model() -> Mat4 {
+    Mat4::from_scale_rotation_translation(
+        Vec3::new(1.3, 0.8, 2.5),
+        Quat::from_axis_angle(Vec3::new(0.3, -0.5, 0.8).normalize(), 40f32.to_radians()),
+        Vec3::new(0.1, -0.2, 0.05),
+    )
+}
+
+/// The world frame of the transformed quad at its centre: (centre, T, B, N).
+fn surface_frame(model: Mat4) -> (Vec3, Vec3, Vec3, Vec3) {
+    let n = model.inverse().transpose().transform_vector3(Vec3::Z).normalize();
+    let t = model.transform_vector3(Vec3::X).normalize();
+    (model.transform_point3(Vec3::ZERO), t, n.cross(t), n)
+}
+
+/// A camera `view_deg` off the surface normal, at azimuth 60 degrees from T toward B, so the
+/// view vector has both tangent components. Grazing views come closer, as in
+/// tests/render_stability.rs, so that the surface fills rows of the frame.
+fn camera_over(model: Mat4, view_deg: f32) -> Camera {
+    let (centre, t, b, n) = surface_frame(model);
+    let (polar, azimuth) = (view_deg.to_radians(), 60f32.to_radians());
+    let direction = t * polar.sin() * azimuth.cos() + b * polar.sin() * azimuth.sin() + n * polar.cos();
+    let distance = if view_deg > 80.0 { 1.2 } else { 3.0 };
+    Camera {
+        eye: centre + direction * distance,
+        target: centre,
+        up: n,
+        projection: Projection::Perspective { fov_y_deg: 45.0 },
+    }
+}
+
+/// Fraction of the quad (object-space grid) the eye sees at a cosine below `MIN_VIEW_COS`.
+fn clamped_fraction(model: Mat4, eye: Vec3) -> f32 {
+    let (_, _, _, n) = surface_frame(model);
+    let mut clamped = 0;
+    for i in 0..=100 {
+        for j in 0..=100 {
+            let p = model.transform_point3(Vec3::new(i as f32 / 50.0 - 1.0, j as f32 / 50.0 - 1.0, 0.0));
+            clamped += usize::from((eye - p).normalize().dot(n) < MIN_VIEW_COS);
+        }
+    }
+    clamped as f32 / 101.0 / 101.0
+}
+
+/// Three lights that face the transformed quad: a white key light, a dim warm point light near
+/// the surface, and a blue light raking in from the other side.
+fn lights(model: Mat4) -> Vec<Light> {
+    let (centre, t, b, n) = surface_frame(model);
+    vec![
+        Light::directional(n * 0.6 + t * 0.5 + b * 0.4, Vec3::new(1.0, 0.95, 0.9)),
+        Light::point(centre + n * 0.7 - t * 0.6 + b * 0.3, Vec3::new(0.6, 0.5, 0.4)),
+        Light::directional(n * 0.3 - t * 0.2 - b * 0.9, Vec3::new(0.25, 0.35, 0.6)),
+    ]
+}
+
+/// A bricks material: `mode`, the normal map's fields, and the rest of its fields (the height
+/// texture is declared where they read heights).
+fn bricks(mode: &str, normal_map: &str, extra: &str) -> String {
+    let heights = if extra.contains("height:") {
+        r#""heights": Procedural(pattern: Bricks, output: Height),"#
+    } else {
+        ""
+    };
+    format!(
+        r#"(
+            mode: {mode},
+            textures: {{
+                "bricks": Procedural(pattern: Bricks, output: Albedo),
+                {heights}
+                "normals": Procedural(pattern: Bricks, output: Normal),
+            }},
+            albedo: "bricks",
+            normal_map: (texture: "normals", {normal_map}),
+            {extra}
+        )"#
+    )
+}
+
+const HEIGHT: &str = r#"height: (source: Texture(texture: "heights"), scale: 0.05, bias: -0.05),"#;
+
+#[test]
+fn transformed_multi_light_reflective_views_match_the_cpu_reference() {
+    let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
+    let model = model();
+    let march = format!("{HEIGHT} samples: (min: 8, max: 48),");
+    // (label, material, reflections)
+    let cases: Vec<(&str, String, bool)> = vec![
+        (
+            "tangent map, tangent lighting",
+            bricks("NormalMap", "", "lighting: (space: Tangent),"),
+            false,
+        ),
+        (
+            "tangent map, world lighting",
+            bricks("NormalMap", "", "lighting: (space: World),"),
+            false,
+        ),
+        ("object-space map", bricks("NormalMap", "space: Object", ""), false),
+        ("world-space map", bricks("NormalMap", "space: World", ""), false),
+        (
+            "green down, tangent lighting",
+            bricks("NormalMap", "green: Down", "lighting: (space: Tangent),"),
+            false,
+        ),
+        (
+            "green down, two channels, world",
+            bricks("NormalMap", "green: Down, format: Rg", "lighting: (space: World),"),
+            false,
+        ),
+        (
+            "tangent map, reflections",
+            bricks("NormalMap", "", "lighting: (reflectivity: 0.5),"),
+            true,
+        ),
+        (
+            "object-space map, reflections",
+            bricks("NormalMap", "space: Object", "lighting: (reflectivity: 0.5),"),
+            true,
+        ),
+        (
+            "world-space map, reflections",
+            bricks("NormalMap", "space: World", "lighting: (reflectivity: 0.5),"),
+            true,
+        ),
+        (
+            "parallax, world lighting",
+            bricks("Parallax", "", &format!("{HEIGHT} lighting: (space: World),")),
+            false,
+        ),
+        (
+            "occlusion, tangent lighting",
+            bricks("Occlusion", "", &format!("{march} lighting: (space: Tangent),")),
+            false,
+        ),
+        (
+            "relief, green down, reflections",
+            bricks("Relief", "green: Down", &format!("{march} refine_steps: 6,")),
+            true,
+        ),
+        (
+            "relief, height normals, world",
+            bricks(
+                "Relief",
+                "",
+                &format!("{march} refine_steps: 6, shading_normal: FromHeight, lighting: (space: World),"),
+            )
+            .replace(r#"normal_map: (texture: "normals", ),"#, "")
+            .replace(r#""normals": Procedural(pattern: Bricks, output: Normal),"#, ""),
+            false,
+        ),
+        (
+            "height field (Blinn), tangent lighting",
+            bricks("HeightField", "", &format!("{HEIGHT} lighting: (space: Tangent),"))
+                .replace(r#"normal_map: (texture: "normals", ),"#, "")
+                .replace(r#""normals": Procedural(pattern: Bricks, output: Normal),"#, "")
+                .replace("scale: 0.05, bias: -0.05", "scale: 0.04"),
+            false,
+        ),
+        // The interpolated uv itself (uv units): how far the rasterizer's perspective-correct
+        // interpolation and the CPU's ray-plane intersection part at grazing angles.
+        ("debug uv", bricks("NormalMap", "", "debug: Uv,"), false),
+    ];
+    let mut failures = Vec::new();
+    for view_deg in [35.0f32, 85.0, 89.0] {
+        let camera = camera_over(model, view_deg);
+        let clamped = clamped_fraction(model, camera.eye);
+        eprintln!(
+            "{view_deg} deg: {:.1}% of the quad is seen below MIN_VIEW_COS",
+            100.0 * clamped
+        );
+        if view_deg == 89.0 {
+            assert!(clamped > 0.05, "the clamp must be exercised at 89 degrees ({clamped})");
+        }
+        let mut view = View::new(camera, lights(model), SIZE, SIZE, TargetFormat::Rgba32Float);
+        view.clear = [0.0; 4];
+        view.environment = Some(render::sky_cube(Sky::Day, SKY_FACE_SIZE));
+        for (label, text, reflections) in &cases {
+            let needs = SceneNeeds {
+                lights: 3,
+                reflections: *reflections,
+            };
+            let compiled = compile_str(text, "transformed.ron", std::path::Path::new("."), needs)
+                .unwrap_or_else(|e| panic!("{label}: {e}"));
+            assert_eq!(compiled.plan.reflections, *reflections, "{label}");
+            let label = format!("{label} {view_deg}");
+            check(gpu, &compiled, model, &view, &label, view_deg > 80.0, &mut failures);
+        }
+    }
+    assert!(failures.is_empty(), "GPU and CPU disagree:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn the_transformed_spaces_differ() {
+    // Under the transformed model matrix tangent-, object- and world-space readings of one map
+    // light differently on the CPU (under the identity they coincide), so the comparisons above
+    // check the normal matrix and the tangent transform, not one path three times.
+    let model = model();
+    let mut view = View::new(
+        camera_over(model, 35.0),
+        lights(model),
+        48,
+        48,
+        TargetFormat::Rgba32Float,
+    );
+    view.clear = [0.0; 4];
+    let render = |text: String| {
+        let compiled = compile_str(
+            &text,
+            "spaces.ron",
+            std::path::Path::new("."),
+            SceneNeeds {
+                lights: 3,
+                reflections: false,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let textures = render::material::load_textures(&compiled).unwrap_or_else(|e| panic!("{e}"));
+        reference::render_quad(&compiled.plan, &textures, model, &view, None).frame
+    };
+    let tangent = render(bricks("NormalMap", "", "lighting: (space: World),"));
+    let object = render(bricks("NormalMap", "space: Object", ""));
+    let world = render(bricks("NormalMap", "space: World", ""));
+    let green_down = render(bricks("NormalMap", "green: Down", "lighting: (space: World),"));
+    for (name, other) in [("object", &object), ("world", &world), ("green down", &green_down)] {
+        let diff = render::diff_covered(&tangent, other, 0.05);
+        eprintln!("tangent vs {name}: {diff:?}");
+        assert!(diff.mean > 0.01, "tangent space and {name} draw alike: {diff:?}");
+    }
 }
