@@ -1,5 +1,6 @@
-//! Shader snapshots: every material in `materials/` compiles, validates, and its WGSL and layout
-//! are kept by insta. A new material file gets its snapshots with no new test code.
+//! Shader snapshots: every material under `materials/` (subfolders included: `compare/relief.ron`
+//! is kept as `wgsl@compare__relief.ron.snap`) compiles, validates, and its WGSL and layout are
+//! kept by insta. A new material file gets its snapshots with no new test code.
 
 use std::path::Path;
 
@@ -16,7 +17,7 @@ fn compile(path: &Path) -> relief::Compiled {
 #[test]
 fn every_material_compiles_to_snapshotted_wgsl() {
     insta::with_settings!({ snapshot_path => "../snapshots/shaders", prepend_module_to_snapshot => false, omit_expression => true }, {
-        insta::glob!("../materials", "*.ron", |path| {
+        insta::glob!("../materials", "**/*.ron", |path| {
             let compiled = compile(path);
             // naga's writer output must itself parse and validate: what users get is valid.
             let reparsed = naga::front::wgsl::parse_str(&compiled.wgsl).expect("emitted WGSL parses");
