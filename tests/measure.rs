@@ -193,6 +193,64 @@ fn parallax_occlusion_is_exact_on_a_tilted_plane() {
     );
 }
 
+#[test]
+fn relief_refinement_converges_on_a_tilted_plane_and_beats_the_plain_march() {
+    // The same plane and ground truth as above. Each binary-search step halves the bracket the
+    // 8-layer march found (one layer is 0.05 / 8 in height, about 2.8 texels of uv at 60
+    // degrees), so the error must fall step by step, down to the 8-bit filtering floor
+    // computed in the test above (~0.04 texels here). With 0 steps relief mapping is the plain
+    // march; with any step it must beat steep parallax at equal layers.
+    let gpu = gpu();
+    let surface = Surface {
+        source: HeightSource::File(ramp_png()),
+        scale: 0.05,
+        bias: -0.05,
+    };
+    let view = 60.0;
+    let truth = sweep::ground_truth(gpu, &surface, view, SIZE).unwrap();
+    let errors = |config: &TechniqueConfig| {
+        let (_, frame) = sweep::uv_error(gpu, config, &surface, view, &truth).unwrap();
+        let per_pixel = truth.pixel_errors(&frame).unwrap();
+        let kept: Vec<f32> = per_pixel
+            .iter()
+            .zip(&truth.uv0)
+            .filter(|(_, uv)| uv.is_some_and(on_plane))
+            .filter_map(|(e, _)| *e)
+            .collect();
+        assert!(kept.len() > (SIZE * SIZE / 2) as usize, "most pixels see the plane");
+        summarise(&kept, 0)
+    };
+    let steep = errors(&config(Technique::Steep, 8, 0));
+    let floor = (surface.scale / 510.0) / (1.0 / 60f32.to_radians().tan() + surface.scale * 256.0 / 255.0) * 256.0;
+    let mut previous = steep.mean;
+    for steps in 0..=6 {
+        let relief = errors(&config(Technique::Relief, 8, steps));
+        eprintln!("relief, 8 layers, {steps} steps: {relief:?} (steep: {steep:?}, floor {floor})");
+        if steps == 0 {
+            assert!(
+                (relief.mean - steep.mean).abs() <= 1e-3 * steep.mean
+                    && (relief.max - steep.max).abs() <= 1e-3 * steep.max,
+                "relief with no refinement is the plain march: {relief:?} vs {steep:?}"
+            );
+            continue;
+        }
+        // Bisection: the worst error is the march's worst halved per step, plus the floor;
+        // the mean falls by about half each step until it reaches the floor.
+        let halved = 0.5f32.powi(steps as i32);
+        assert!(
+            relief.max <= steep.max * halved + floor && relief.mean < steep.mean,
+            "relief with {steps} steps: {relief:?}, steep at 8 layers: {steep:?} (floor {floor})"
+        );
+        assert!(
+            relief.mean < previous && relief.mean <= 0.5 * previous + floor,
+            "{steps} steps: mean {} texels after {previous} with one step fewer",
+            relief.mean
+        );
+        previous = relief.mean;
+    }
+    assert!(previous <= floor, "6 steps end at {previous} texels, floor {floor}");
+}
+
 /// The ray of ARCHITECTURE.md: uv(z) = uv0 + z (V.x, -V.y) / V.z.
 fn ray(uv0: Vec2, v: Vec3, z: f32) -> Vec2 {
     uv0 + z * Vec2::new(v.x, -v.y) / v.z
