@@ -306,39 +306,47 @@ fn transformed_multi_light_reflective_views_match_the_cpu_reference() {
 
 #[test]
 fn the_transformed_spaces_differ() {
-    // Under the transformed model matrix tangent-, object- and world-space readings of one map
-    // light differently on the CPU (under the identity they coincide), so the comparisons above
-    // check the normal matrix and the tangent transform, not one path three times.
-    let model = model();
-    let mut view = View::new(
-        camera_over(model, 35.0),
-        lights(model),
-        48,
-        48,
-        TargetFormat::Rgba32Float,
-    );
-    view.clear = [0.0; 4];
-    let render = |text: String| {
-        let compiled = compile_str(
-            &text,
-            "spaces.ron",
-            std::path::Path::new("."),
-            SceneNeeds {
-                lights: 3,
-                reflections: false,
-            },
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
+    // Under the transformed model matrix tangent-, object- and world-space readings of one map,
+    // and its green-down reading, light differently on the CPU (under the identity object and
+    // tangent space coincide), by far more than the GPU-vs-CPU bounds: a template reading a map
+    // in the wrong space, or with the wrong matrix, fails the comparisons above.
+    let render = |model: Mat4, text: String| {
+        let mut view = View::new(
+            camera_over(model, 35.0),
+            lights(model),
+            48,
+            48,
+            TargetFormat::Rgba32Float,
+        );
+        view.clear = [0.0; 4];
+        let needs = SceneNeeds {
+            lights: 3,
+            reflections: false,
+        };
+        let compiled =
+            compile_str(&text, "spaces.ron", std::path::Path::new("."), needs).unwrap_or_else(|e| panic!("{e}"));
         let textures = render::material::load_textures(&compiled).unwrap_or_else(|e| panic!("{e}"));
-        reference::render_quad(&compiled.plan, &textures, model, &view, None).frame
+        let frame = reference::render_quad(&compiled.plan, &textures, model, &view, None).frame;
+        (frame, common::tolerance(&compiled.plan, false))
     };
-    let tangent = render(bricks("NormalMap", "", "lighting: (space: World),"));
-    let object = render(bricks("NormalMap", "space: Object", ""));
-    let world = render(bricks("NormalMap", "space: World", ""));
-    let green_down = render(bricks("NormalMap", "green: Down", "lighting: (space: World),"));
-    for (name, other) in [("object", &object), ("world", &world), ("green down", &green_down)] {
-        let diff = render::diff_covered(&tangent, other, 0.05);
-        eprintln!("tangent vs {name}: {diff:?}");
-        assert!(diff.mean > 0.01, "tangent space and {name} draw alike: {diff:?}");
+    let tangent_map = || bricks("NormalMap", "", "lighting: (space: World),");
+    let (identity_tangent, _) = render(Mat4::IDENTITY, tangent_map());
+    let (identity_object, _) = render(Mat4::IDENTITY, bricks("NormalMap", "space: Object", ""));
+    assert_eq!(render::diff_covered(&identity_tangent, &identity_object, 0.05).max, 0.0);
+
+    let model = model();
+    let (tangent, tol) = render(model, tangent_map());
+    for (name, normal_map) in [
+        ("object space", "space: Object"),
+        ("world space", "space: World"),
+        ("green down", "green: Down"),
+    ] {
+        let (other, _) = render(model, bricks("NormalMap", normal_map, "lighting: (space: World),"));
+        let diff = render::diff_covered(&tangent, &other, tol.cluster_threshold);
+        eprintln!("tangent space vs {name}: {diff:?}");
+        assert!(
+            !tol.accepts(&diff),
+            "tangent space and {name} are within the GPU-vs-CPU bounds: {diff:?}"
+        );
     }
 }
