@@ -137,8 +137,10 @@ fn every_material_renders_like_its_reference() {
                 ),
                 Err(message) => failures.push(message),
             }
-            let reference = render::compare::load_reference(&reference_png).unwrap_or_else(|e| panic!("{e}"));
-            defects.extend(defects_are_caught(&name, &frame, &reference, tol));
+            // A missing reference (under CI) is already a failure above.
+            if let Ok(reference) = render::compare::load_reference(&reference_png) {
+                defects.extend(defects_are_caught(&name, &frame, &reference, tol));
+            }
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
