@@ -309,8 +309,9 @@ fn the_transformed_spaces_differ() {
     // Under the transformed model matrix tangent-, object- and world-space readings of one map,
     // and its green-down reading, light differently on the CPU (under the identity object and
     // tangent space coincide), by far more than the GPU-vs-CPU bounds: a template reading a map
-    // in the wrong space, or with the wrong matrix, fails the comparisons above.
-    let render = |model: Mat4, text: String| {
+    // in the wrong space, or with the wrong matrix, fails the comparisons above. Likewise the
+    // reflection term.
+    let render_with = |model: Mat4, text: String, reflections: bool| {
         let mut view = View::new(
             camera_over(model, 35.0),
             lights(model),
@@ -319,16 +320,15 @@ fn the_transformed_spaces_differ() {
             TargetFormat::Rgba32Float,
         );
         view.clear = [0.0; 4];
-        let needs = SceneNeeds {
-            lights: 3,
-            reflections: false,
-        };
+        view.environment = Some(render::sky_cube(Sky::Day, SKY_FACE_SIZE));
+        let needs = SceneNeeds { lights: 3, reflections };
         let compiled =
             compile_str(&text, "spaces.ron", std::path::Path::new("."), needs).unwrap_or_else(|e| panic!("{e}"));
         let textures = render::material::load_textures(&compiled).unwrap_or_else(|e| panic!("{e}"));
         let frame = reference::render_quad(&compiled.plan, &textures, model, &view, None).frame;
         (frame, common::tolerance(&compiled.plan, false))
     };
+    let render = |model: Mat4, text: String| render_with(model, text, false);
     let tangent_map = || bricks("NormalMap", "", "lighting: (space: World),");
     let (identity_tangent, _) = render(Mat4::IDENTITY, tangent_map());
     let (identity_object, _) = render(Mat4::IDENTITY, bricks("NormalMap", "space: Object", ""));
@@ -349,4 +349,12 @@ fn the_transformed_spaces_differ() {
             "tangent space and {name} are within the GPU-vs-CPU bounds: {diff:?}"
         );
     }
+    let reflective = bricks("NormalMap", "", "lighting: (space: World, reflectivity: 0.5),");
+    let (reflective, tol) = render_with(model, reflective, true);
+    let diff = render::diff_covered(&tangent, &reflective, tol.cluster_threshold);
+    eprintln!("without vs with reflections: {diff:?}");
+    assert!(
+        !tol.accepts(&diff) && diff.mean > 0.05,
+        "reflections change little: {diff:?}"
+    );
 }

@@ -463,9 +463,9 @@ pub fn sample_cube(image: &GpuImage, direction: Vec3) -> Vec3 {
     let y = t * size - 0.5;
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = (x - x0, y - y0);
-    let texel = |dx: f32, dy: f32| cube_texel(image, face, x0 as i32 + dx as i32, y0 as i32 + dy as i32);
-    let top = texel(0.0, 0.0) * (1.0 - fx) + texel(1.0, 0.0) * fx;
-    let bottom = texel(0.0, 1.0) * (1.0 - fx) + texel(1.0, 1.0) * fx;
+    let texel = |dx: i32, dy: i32| cube_texel(image, face, x0 as i32 + dx, y0 as i32 + dy);
+    let top = texel(0, 0) * (1.0 - fx) + texel(1, 0) * fx;
+    let bottom = texel(0, 1) * (1.0 - fx) + texel(1, 1) * fx;
     (top * (1.0 - fy) + bottom * fy).xyz()
 }
 
