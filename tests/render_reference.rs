@@ -6,10 +6,12 @@
 //!   model matrix, one light, in both lighting spaces where the material allows;
 //! - transformed cases: a rotated, translated, non-uniformly scaled quad, three lights (two
 //!   directional, one point), tangent-, object- and world-space normal maps, green-down maps,
-//!   reflections of the procedural sky, and parallax searches, at 35, 85 and 89 degrees.
+//!   reflections of the procedural sky, and parallax searches, at 35, 85 and 89 degrees
+//!   (perspective), and at 89.7 degrees orthographic, where every pixel sees the surface below
+//!   `MIN_VIEW_COS` and the clamp decides every uv offset (in a perspective view from 89
+//!   degrees the clamped part of the quad is under half a pixel row: it is never sampled).
 //!   Under that model matrix object space, world space and tangent space draw differently, so
-//!   the normal matrix and the world tangent are checked; at 89 degrees part of the quad is
-//!   seen below `MIN_VIEW_COS` and the clamp is compared too.
+//!   the normal matrix and the world tangent are checked.
 
 mod common;
 
@@ -144,17 +146,41 @@ fn camera_over(model: Mat4, view_deg: f32) -> Camera {
     }
 }
 
-/// Fraction of the quad (object-space grid) the eye sees at a cosine below `MIN_VIEW_COS`.
-fn clamped_fraction(model: Mat4, eye: Vec3) -> f32 {
+/// Pixels of a `SIZE`-square frame that show the quad at a view cosine below `MIN_VIEW_COS`
+/// (pixel-centre rays intersected with the quad, as `reference::render_quad` does).
+fn clamped_pixels(model: Mat4, camera: &Camera) -> usize {
     let (_, _, _, n) = surface_frame(model);
+    let inverse = camera.view_proj(1.0).inverse();
+    let model_inverse = model.inverse();
     let mut clamped = 0;
-    for i in 0..=100 {
-        for j in 0..=100 {
-            let p = model.transform_point3(Vec3::new(i as f32 / 50.0 - 1.0, j as f32 / 50.0 - 1.0, 0.0));
-            clamped += usize::from((eye - p).normalize().dot(n) < MIN_VIEW_COS);
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let ndc_x = (x as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
+            let ndc_y = 1.0 - (y as f32 + 0.5) / SIZE as f32 * 2.0;
+            let a = model_inverse.transform_point3(inverse.project_point3(Vec3::new(ndc_x, ndc_y, 0.0)));
+            let b = model_inverse.transform_point3(inverse.project_point3(Vec3::new(ndc_x, ndc_y, 1.0)));
+            let s = -a.z / (b.z - a.z);
+            let p = a + (b - a) * s;
+            if (0.0..=1.0).contains(&s) && p.x.abs() <= 1.0 && p.y.abs() <= 1.0 {
+                let to_eye = match camera.projection {
+                    Projection::Perspective { .. } => camera.eye - model.transform_point3(p),
+                    Projection::Orthographic { .. } => camera.eye - camera.target,
+                };
+                clamped += usize::from(to_eye.normalize().dot(n) < MIN_VIEW_COS);
+            }
         }
     }
-    clamped as f32 / 101.0 / 101.0
+    clamped
+}
+
+/// A view where the clamp holds on every pixel: 89.7 degrees (cosine 0.005), orthographic so
+/// that every pixel sees the surface at that angle, the view volume fitted to the sliver the
+/// quad becomes (its depth along the view, 1.85, times sin 0.3 degrees is 0.0097 high).
+fn clamped_camera(model: Mat4) -> Camera {
+    Camera {
+        projection: Projection::Orthographic { height: 0.012 },
+        ..camera_over(model, 89.7)
+    }
 }
 
 /// Three lights that face the transformed quad: a white key light, a dim warm point light near
@@ -276,15 +302,20 @@ fn transformed_multi_light_reflective_views_match_the_cpu_reference() {
         ("debug uv", bricks("NormalMap", "", "debug: Uv,"), false),
     ];
     let mut failures = Vec::new();
-    for view_deg in [35.0f32, 85.0, 89.0] {
-        let camera = camera_over(model, view_deg);
-        let clamped = clamped_fraction(model, camera.eye);
-        eprintln!(
-            "{view_deg} deg: {:.1}% of the quad is seen below MIN_VIEW_COS",
-            100.0 * clamped
-        );
-        if view_deg == 89.0 {
-            assert!(clamped > 0.05, "the clamp must be exercised at 89 degrees ({clamped})");
+    let views = [
+        ("35", camera_over(model, 35.0)),
+        ("85", camera_over(model, 85.0)),
+        ("89", camera_over(model, 89.0)),
+        ("89.7 ortho", clamped_camera(model)),
+    ];
+    for (view_name, camera) in views {
+        let clamped = clamped_pixels(model, &camera);
+        eprintln!("{view_name} deg: {clamped} pixels see the quad below MIN_VIEW_COS");
+        if view_name == "89.7 ortho" {
+            assert!(
+                clamped > (SIZE * SIZE / 2) as usize,
+                "the clamp must hold on most of the frame ({clamped} pixels)"
+            );
         }
         let mut view = View::new(camera, lights(model), SIZE, SIZE, TargetFormat::Rgba32Float);
         view.clear = [0.0; 4];
@@ -297,8 +328,8 @@ fn transformed_multi_light_reflective_views_match_the_cpu_reference() {
             let compiled = compile_str(text, "transformed.ron", std::path::Path::new("."), needs)
                 .unwrap_or_else(|e| panic!("{label}: {e}"));
             assert_eq!(compiled.plan.reflections, *reflections, "{label}");
-            let label = format!("{label} {view_deg}");
-            check(gpu, &compiled, model, &view, &label, view_deg > 80.0, &mut failures);
+            let label = format!("{label} {view_name}");
+            check(gpu, &compiled, model, &view, &label, view_name != "35", &mut failures);
         }
     }
     assert!(failures.is_empty(), "GPU and CPU disagree:\n{}", failures.join("\n"));

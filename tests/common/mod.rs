@@ -45,7 +45,7 @@ pub fn class(plan: &Plan) -> Class {
 /// GPU-vs-CPU differences measured on lavapipe (`llvmpipe (LLVM 15.0.6, 256 bits)`, Vulkan;
 /// the table is in docs/rendering.md, `tests/render_reference.rs` prints every figure), each set
 /// a little above the largest value measured in its class. `grazing` is for views of 80 degrees
-/// and more. Units are 0..1 per channel (uv units for the debug uv output).
+/// and more (85, 89 and 89.7 in the measurements). Units are 0..1 per channel (uv units for the debug uv output).
 ///
 /// Where the differences come from: lavapipe filters unorm8 textures in 8-bit fixed point, so
 /// every filtered sample is off by up to ~2e-3; height-derived normals multiply that by
@@ -71,7 +71,8 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
         clusters: 0,
     };
     // (mean, p99, max) by class, measured maxima in the comments (normal views: materials/ at 0
-    // and 60 degrees and the transformed quad at 35; grazing: the transformed quad at 85, 89).
+    // and 60 degrees and the transformed quad at 35; grazing: the transformed quad at 85, 89
+    // and 89.7 degrees).
     let (mean, p99, max): (f32, f32, f32) = match (class(plan), grazing) {
         // 4.6e-4 / 6.7e-3 / 2.7e-2 (1.3e-1 with reflections: the sun disc's rim)
         (Class::ClosedForm, false) => (1e-3, 0.01, 0.04),
@@ -83,8 +84,8 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
         (Class::HeightNormals, true) => (3e-3, 0.035, 0.2),
         // 1.3e-3 / 3.1e-2 / 5.4e-2
         (Class::SingleStep, false) => (2e-3, 0.04, 0.07),
-        // 9.1e-3 / 3.7e-1 / 5.7e-1: at 89 degrees 1/255 of height is 1.4 texels of uv
-        (Class::SingleStep, true) => (0.012, 0.4, 0.6),
+        // 9.1e-3 / 3.7e-1 / 6.5e-1: at 89 degrees 1/255 of height is 1.4 texels of uv
+        (Class::SingleStep, true) => (0.012, 0.4, 0.7),
         // 1.6e-3 / 7.1e-3 / 4.5e-1 (layer flips)
         (Class::Marching, false) => (2e-3, 0.01, 0.5),
         // 3.0e-3 / 5.1e-2 / 4.6e-1
