@@ -389,3 +389,62 @@ fn the_transformed_spaces_differ() {
         "reflections change little: {diff:?}"
     );
 }
+
+#[test]
+fn a_green_down_map_of_the_flipped_image_draws_like_the_green_up_map() {
+    // Independent of the CPU reference: an image with green flipped (g -> 255 - g) read as
+    // `green: Down` holds the same normals, 2 (255 - g) / 255 - 1 = -(2 g / 255 - 1), so it must
+    // draw like the green-up original (up to the GPU's filter rounding), under the transformed
+    // model, in both lighting spaces, three and two channels. A template or a decoder that
+    // flipped the wrong way, or not at all, draws the bumps inside out (see
+    // the_transformed_spaces_differ: mean 0.046 between the two readings of one image).
+    use relief::surface::procedural::{DEFAULT_SIZE, Pattern, ProceduralOutput, generate};
+    let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
+    let dir = std::env::temp_dir().join(format!("relief-green-down-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut flipped = generate(Pattern::Bricks, ProceduralOutput::Normal, DEFAULT_SIZE);
+    for texel in &mut flipped.texels {
+        texel[1] = 1.0 - texel[1];
+    }
+    flipped.save_png(&dir.join("normals_green_down.png"), 8).unwrap();
+    let model = model();
+    let quad = relief::surface::builtin("quad").expect("built-in quad");
+    let mut failures = Vec::new();
+    for view_deg in [35.0, 85.0] {
+        let mut view = View::new(
+            camera_over(model, view_deg),
+            lights(model),
+            SIZE,
+            SIZE,
+            TargetFormat::Rgba32Float,
+        );
+        view.clear = [0.0; 4];
+        for space in ["Tangent", "World"] {
+            for format in ["Rgb", "Rg"] {
+                let lighting = format!("lighting: (space: {space}),");
+                let up = bricks("NormalMap", &format!("format: {format}"), &lighting);
+                let down = bricks("NormalMap", &format!("format: {format}, green: Down"), &lighting).replace(
+                    r#""normals": Procedural(pattern: Bricks, output: Normal),"#,
+                    r#""normals": File("normals_green_down.png"),"#,
+                );
+                let draw = |text: &str| {
+                    let needs = SceneNeeds {
+                        lights: 3,
+                        reflections: false,
+                    };
+                    let compiled = compile_str(text, "green.ron", &dir, needs).unwrap_or_else(|e| panic!("{e}"));
+                    let frame =
+                        render::render_material(gpu, &compiled, &quad, model, &view).unwrap_or_else(|e| panic!("{e}"));
+                    (frame, common::tolerance(&compiled.plan, view_deg > 80.0))
+                };
+                let ((up, tol), (down, _)) = (draw(&up), draw(&down));
+                let diff = render::diff_covered(&up, &down, tol.cluster_threshold);
+                eprintln!("{space} {format} {view_deg}: green up vs flipped green down: {diff:?}");
+                if !tol.accepts(&diff) || diff.covered < (SIZE * SIZE / 8) as usize {
+                    failures.push(format!("{space} {format} {view_deg}: {diff:?}"));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "green-down decoding:\n{}", failures.join("\n"));
+}
