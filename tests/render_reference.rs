@@ -448,3 +448,70 @@ fn a_green_down_map_of_the_flipped_image_draws_like_the_green_up_map() {
     }
     assert!(failures.is_empty(), "green-down decoding:\n{}", failures.join("\n"));
 }
+
+#[test]
+fn object_and_world_space_maps_baked_from_the_tangent_map_draw_like_it() {
+    // Independent of the CPU reference. On the quad (T = +X, B = +Y, N = +Z) the tangent-space
+    // map is also its object-space map, and rotating every normal by the model's rotation bakes
+    // its world-space map. Under a rigid model (rotation, translation, uniform scale: the normal
+    // matrix is the rotation up to scale) all three must draw alike; under the stretched model
+    // of the other tests object space legitimately differs (the_transformed_spaces_differ).
+    use relief::surface::procedural::{DEFAULT_SIZE, Pattern, ProceduralOutput, generate};
+    let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
+    let rotation = Quat::from_axis_angle(Vec3::new(0.3, -0.5, 0.8).normalize(), 40f32.to_radians());
+    let model = Mat4::from_scale_rotation_translation(Vec3::splat(1.2), rotation, Vec3::new(0.1, -0.2, 0.05));
+    let dir = std::env::temp_dir().join(format!("relief-baked-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut world = generate(Pattern::Bricks, ProceduralOutput::Normal, DEFAULT_SIZE);
+    for texel in &mut world.texels {
+        let n = rotation * (Vec3::new(texel[0], texel[1], texel[2]) * 2.0 - Vec3::ONE).normalize();
+        let encoded = n * 0.5 + Vec3::splat(0.5);
+        texel[..3].copy_from_slice(&encoded.to_array());
+    }
+    // 16 bits (half floats on the GPU), so the bake adds no 8-bit rounding of its own: at 8
+    // bits the rotated flat normal is off by up to 1/510 per channel over whole bricks.
+    world.bits = 16;
+    world.save_png(&dir.join("normals_world.png"), 16).unwrap();
+    let quad = relief::surface::builtin("quad").expect("built-in quad");
+    let mut failures = Vec::new();
+    for view_deg in [35.0, 85.0] {
+        let mut view = View::new(
+            camera_over(model, view_deg),
+            lights(model),
+            SIZE,
+            SIZE,
+            TargetFormat::Rgba32Float,
+        );
+        view.clear = [0.0; 4];
+        let draw = |text: String| {
+            let needs = SceneNeeds {
+                lights: 3,
+                reflections: false,
+            };
+            let compiled = compile_str(&text, "baked.ron", &dir, needs).unwrap_or_else(|e| panic!("{e}"));
+            let frame = render::render_material(gpu, &compiled, &quad, model, &view).unwrap_or_else(|e| panic!("{e}"));
+            (frame, common::tolerance(&compiled.plan, view_deg > 80.0))
+        };
+        let (tangent, tol) = draw(bricks("NormalMap", "", "lighting: (space: World),"));
+        let (object, _) = draw(bricks("NormalMap", "space: Object", ""));
+        let (world, _) = draw(bricks("NormalMap", "space: World", "").replace(
+            r#""normals": Procedural(pattern: Bricks, output: Normal),"#,
+            r#""normals": File("normals_world.png"),"#,
+        ));
+        for (name, frame) in [("object", &object), ("world", &world)] {
+            let diff = render::diff_covered(&tangent, frame, tol.cluster_threshold);
+            eprintln!("{view_deg} deg: tangent-space map vs baked {name}-space map: {diff:?}");
+            if !tol.accepts(&diff) || diff.covered < (SIZE * SIZE / 8) as usize {
+                failures.push(format!(
+                    "{name} {view_deg}: {} out of bounds: {diff:?}",
+                    tol.exceeded(&diff).join(", ")
+                ));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "baked maps draw differently:\n{}",
+        failures.join("\n")
+    );
+}
