@@ -23,7 +23,6 @@
 //! assert_eq!(bytes.len() as u32, material.size);
 //! ```
 
-pub mod cli;
 pub mod compose;
 pub mod emit;
 pub mod material;

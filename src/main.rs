@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use relief::cli;
+mod cli;
 
 /// relief compiles declarative RON materials (bump, normal, parallax and relief mapping) into
 /// shader modules that naga has validated, renders them headless, and measures what each

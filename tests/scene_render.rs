@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use relief::cli::render::{CLEAR, render_scene};
 use relief::render::{self, Frame, TargetFormat};
+use relief::render::{CLEAR, render_scene};
 use relief::scene::{self, ScenePlan};
 
 /// Small, so that every object of every scene can be rendered alone as well.

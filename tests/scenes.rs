@@ -171,7 +171,7 @@ fn every_scene_manifest_and_minimal_modules() {
                 object.name
             );
         }
-        let manifest = relief::cli::scene::manifest_text(&scene, &plan, "ron").expect("manifest");
+        let manifest = relief::scene::manifest_text(&scene, &plan, "ron").expect("manifest");
         insta::with_settings!({snapshot_path => "../snapshots/scenes", prepend_module_to_snapshot => false}, {
             insta::assert_snapshot!(stem(&path), manifest);
         });
@@ -190,7 +190,7 @@ fn bad_scenes_report_positions() {
             },
             Err(e) => e,
         };
-        let text = relief::cli::compile::report(&error);
+        let text = relief::material::report(&error);
         assert!(text.contains(&format!("{}:", path.display())), "{text}");
         assert!(text.contains("help:"), "{text}");
         insta::with_settings!({snapshot_path => "../snapshots/scenes/errors", prepend_module_to_snapshot => false}, {

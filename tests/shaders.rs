@@ -8,7 +8,7 @@ fn compile(path: &Path) -> relief::Compiled {
         panic!(
             "{} does not compile:\n{}",
             path.display(),
-            relief::cli::compile::report(&error)
+            relief::material::report(&error)
         )
     })
 }

@@ -1,19 +1,11 @@
-//! `relief tangents` through its library entry point: CSV header, lines, handedness, glTF input, errors.
+//! `relief tangents` through its library entry point (`surface::tangents_csv`) and the binary:
+//! CSV header, lines, handedness, glTF input, errors.
 
-use relief::cli::tangents::{CSV_HEADER, TangentsArgs, run, tangents_csv};
-use relief::surface::{BUILTIN_NAMES, TangentMethod};
-
-fn args(mesh: &str, method: Option<TangentMethod>) -> TangentsArgs {
-    TangentsArgs {
-        mesh: mesh.to_owned(),
-        method,
-        output: None,
-    }
-}
+use relief::surface::{BUILTIN_NAMES, TANGENTS_CSV_HEADER as CSV_HEADER, TangentMethod, tangents_csv};
 
 /// Runs the subcommand and parses the CSV: returns the rows as numbers.
 fn check(mesh: &str, method: Option<TangentMethod>) -> Vec<Vec<f32>> {
-    let (csv, summary) = tangents_csv(&args(mesh, method)).unwrap_or_else(|e| panic!("{e}"));
+    let (csv, summary) = tangents_csv(mesh, method).unwrap_or_else(|e| panic!("{e}"));
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some(CSV_HEADER));
     assert_eq!(CSV_HEADER, "px,py,pz,nx,ny,nz,u,v,tx,ty,tz,tw");
@@ -55,22 +47,23 @@ fn gltf_file_works_and_output_file_is_written() {
     assert_eq!(rows.len(), 2770, "supplied tangents kept, no split");
     assert!(rows.iter().any(|r| r[11] == -1.0));
     let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tangents_quad.csv");
-    run(&TangentsArgs {
-        output: Some(out.display().to_string()),
-        ..args("quad", None)
-    })
-    .unwrap();
+    let _ = std::fs::remove_file(&out);
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["tangents", "quad", "-o", out.to_str().unwrap()])
+        .output()
+        .expect("relief runs");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let written = std::fs::read_to_string(&out).unwrap();
     assert_eq!(written.lines().count(), 5);
 }
 
 #[test]
 fn unknown_mesh_lists_the_builtin_names() {
-    let err = tangents_csv(&args("teapot", None)).unwrap_err();
+    let err = tangents_csv("teapot", None).unwrap_err();
     assert!(err.contains("teapot"), "{err}");
     for name in BUILTIN_NAMES {
         assert!(err.contains(name), "{err}");
     }
-    let err = tangents_csv(&args("missing.gltf", None)).unwrap_err();
+    let err = tangents_csv("missing.gltf", None).unwrap_err();
     assert!(err.contains("missing.gltf"), "{err}");
 }

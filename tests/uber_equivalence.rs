@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use glam::Mat4;
-use relief::cli::permutation_cost::{Uber, cost_view, uber_spec};
+use relief::measure::permutation_cost::{Uber, cost_view, uber_spec};
 use relief::render::{self, Frame, PreparedDraw};
 
 fn materials() -> Vec<PathBuf> {

@@ -1,12 +1,9 @@
 //! `relief lighting-cost`: GPU frame time of tangent- versus world-space lighting for 1 to 16
 //! lights, the measurement behind `plan::AUTO_TANGENT_SPACE_MAX_LIGHTS`.
 
-use std::fmt::Write as _;
-
-use glam::{Mat4, Vec3};
-
-use crate::material::{MAX_LIGHTS, MAX_TANGENT_SPACE_LIGHTS};
-use crate::render::{self, Camera, Light, PreparedDraw, Projection, TargetFormat, View, material::load_textures};
+use relief::material::MAX_LIGHTS;
+use relief::measure::lighting_cost::{LightingCostConfig, lighting_cost_table};
+use relief::render;
 
 #[derive(Clone, Debug, clap::Args)]
 pub struct LightingCostArgs {
@@ -24,77 +21,14 @@ pub struct LightingCostArgs {
     pub output: Option<std::path::PathBuf>,
 }
 
-const MATERIAL: &str = r#"(
-    mode: NormalMap,
-    textures: {
-        "bricks": Procedural(pattern: Bricks, output: Albedo),
-        "normals": Procedural(pattern: Bricks, output: Normal),
-    },
-    albedo: "bricks",
-    normal_map: (texture: "normals"),
-    lighting: (space: SPACE),
-)"#;
-
-/// Median GPU time in milliseconds of the normal-mapped grid lit by `lights` point lights.
-fn median_ms(gpu: &render::Gpu, space: &str, lights: u32, args: &LightingCostArgs) -> Result<f64, String> {
-    let source = MATERIAL.replace("SPACE", space);
-    let needs = crate::SceneNeeds {
-        lights,
-        reflections: false,
-    };
-    let compiled = crate::compile_str(&source, "lighting-cost.ron", std::path::Path::new("."), needs)
-        .map_err(|e| e.to_string())?;
-    let lights: Vec<Light> = (0..lights)
-        .map(|i| {
-            let angle = i as f32 * std::f32::consts::TAU / lights as f32;
-            Light::point(
-                Vec3::new(angle.cos() * 1.5, angle.sin() * 1.5, 1.0),
-                Vec3::splat(1.0 / lights as f32),
-            )
-        })
-        .collect();
-    let view = View::new(
-        Camera::tilted(0.0, 3.0, Projection::Orthographic { height: 2.0 }),
-        lights,
-        args.size,
-        args.size,
-        TargetFormat::Rgba8,
-    );
-    let textures = load_textures(&compiled).map_err(|e| e.to_string())?;
-    let mesh = crate::surface::mesh::grid(args.grid);
-    let draw =
-        PreparedDraw::new(&compiled, &textures, &mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
-    let times = render::time_draws(gpu, &draw.spec(&compiled, &view), args.frames).map_err(|e| e.to_string())?;
-    Ok(render::median(&times) / 1e6)
-}
-
 pub fn run(args: &LightingCostArgs) -> Result<(), String> {
     let gpu = render::shared().map_err(|e| e.to_string())?;
-    let mut table = format!(
-        "Adapter: {} ({:?}). {}x{} target, grid of {} triangles, median of {} frames.\n\n\
-         | lights | tangent space (ms) | world space (ms) | tangent / world |\n|---:|---:|---:|---:|\n",
-        gpu.adapter_info.name,
-        gpu.adapter_info.backend,
-        args.size,
-        args.size,
-        2 * args.grid * args.grid,
-        args.frames
-    );
-    for lights in 1..=MAX_LIGHTS {
-        eprint!("\rlights {lights:2}/{MAX_LIGHTS}");
-        // Both spaces are timed back to back so that machine noise hits them alike.
-        let world = median_ms(gpu, "World", lights, args)?;
-        if lights <= MAX_TANGENT_SPACE_LIGHTS {
-            let tangent = median_ms(gpu, "Tangent", lights, args)?;
-            let _ = writeln!(
-                table,
-                "| {lights} | {tangent:.3} | {world:.3} | {:.3} |",
-                tangent / world
-            );
-        } else {
-            let _ = writeln!(table, "| {lights} | (no room for {lights} varyings) | {world:.3} | |");
-        }
-    }
+    let config = LightingCostConfig {
+        frames: args.frames,
+        size: args.size,
+        grid: args.grid,
+    };
+    let table = lighting_cost_table(gpu, &config, |lights| eprint!("\rlights {lights:2}/{MAX_LIGHTS}"))?;
     eprintln!();
     print!("{table}");
     if let Some(path) = &args.output {

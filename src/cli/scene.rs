@@ -2,8 +2,11 @@
 
 use std::path::PathBuf;
 
-use crate::cli::compile::{LayoutFormat, layout_text, report, write};
-use crate::scene::{Scene, ScenePlan, load_scene, plan_scene};
+use relief::emit::{LayoutFormat, layout_text};
+use relief::material::report;
+use relief::scene::{Scene, ScenePlan, load_scene, manifest_text, permutations_text, plan_scene};
+
+use super::compile::write;
 
 #[derive(Clone, Debug, clap::Args)]
 pub struct BuildArgs {
@@ -29,12 +32,6 @@ fn load(path: &std::path::Path) -> Result<(Scene, ScenePlan), String> {
     Ok((scene, plan))
 }
 
-/// The manifest text of a planned scene (what `relief build` writes as `manifest.ron`).
-pub fn manifest_text(scene: &Scene, plan: &ScenePlan, extension: &str) -> Result<String, String> {
-    let manifest = plan.manifest(scene, extension);
-    ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::default()).map_err(|e| e.to_string())
-}
-
 /// Writes every module the scene needs, its layout and `manifest.ron`. Returns false if the
 /// scene failed (the error is already printed).
 pub fn build(args: &BuildArgs) -> Result<bool, String> {
@@ -46,10 +43,7 @@ pub fn build(args: &BuildArgs) -> Result<bool, String> {
         }
     };
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
-    let extension = match args.layout_format {
-        LayoutFormat::Ron => "ron",
-        LayoutFormat::Json => "json",
-    };
+    let extension = args.layout_format.extension();
     let manifest = plan.manifest(&scene, extension);
     for ((_, compiled), entry) in plan.permutations.iter().zip(&manifest.permutations) {
         write(&args.output.join(&entry.module), compiled.wgsl.as_bytes())?;
@@ -69,29 +63,6 @@ pub fn build(args: &BuildArgs) -> Result<bool, String> {
         args.output.join("manifest.ron").display()
     );
     Ok(true)
-}
-
-/// The permutation report: each key, its objects, and per feature who needs it.
-pub fn permutations_text(plan: &ScenePlan) -> String {
-    let mut out = format!(
-        "scene {}: {} objects, {} permutations\n",
-        plan.name,
-        plan.objects.len(),
-        plan.permutations.len()
-    );
-    for (p, (key, _)) in plan.permutations.iter().enumerate() {
-        let objects: Vec<&str> = plan
-            .objects
-            .iter()
-            .filter(|o| o.permutation == p)
-            .map(|o| o.name.as_str())
-            .collect();
-        out.push_str(&format!("\n{key}\n  objects: {}\n", objects.join(", ")));
-        for feature in &plan.features[p] {
-            out.push_str(&format!("  {}: {}\n", feature.feature, feature.needed_by.join("; ")));
-        }
-    }
-    out
 }
 
 /// Prints the permutation report. Returns false if the scene failed.

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use crate::measure::sweep::{self, SweepConfig};
-use crate::render;
+use relief::measure::sweep::{self, SweepConfig};
+use relief::render;
 
 /// Arguments of `relief sweep`.
 #[derive(Clone, Debug, clap::Args)]

@@ -197,3 +197,12 @@ fn followed_by_colon(bytes: &[u8], mut i: usize) -> bool {
     }
     bytes.get(i) == Some(&b':')
 }
+
+/// The text a user sees for an error: material and scene diagnostics render with their source
+/// lines and carets, anything else as one `error: ...` line.
+pub fn report(error: &crate::Error) -> String {
+    match error {
+        crate::Error::Material(diagnostics) => diagnostics.render(),
+        other => format!("error: {other}\n"),
+    }
+}

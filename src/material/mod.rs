@@ -9,7 +9,7 @@ mod validate;
 use std::path::{Path, PathBuf};
 
 pub use caps::*;
-pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, locate};
+pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, locate, report};
 pub use schema::*;
 
 /// A material that parsed and passed every check, with what the later stages need to know

@@ -6,9 +6,12 @@
 //! renders its `debug: Uv` output on the built-in quad under an orthographic camera
 //! ([`scene`]), and compares each pixel with [`Heightfield::first_intersection`], the CPU ground
 //! truth ([`ground_truth`]). [`sweep`] runs the whole grid and adds image error against
-//! displaced geometry, GPU time and height fetches.
+//! displaced geometry, GPU time and height fetches. [`permutation_cost`] times minimal modules
+//! against the uber shader, [`lighting_cost`] tangent- against world-space lighting.
 
 pub mod ground_truth;
+pub mod lighting_cost;
+pub mod permutation_cost;
 pub mod scene;
 pub mod sweep;
 

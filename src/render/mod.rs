@@ -8,17 +8,20 @@
 //!
 //! [`time_draws`] measures GPU time with timestamp queries, [`compare`] checks frames against
 //! reference PNGs, [`label`] captions figures, [`reference`] shades the built-in quad on the
-//! CPU with the templates' equations.
+//! CPU with the templates' equations. [`scene`] draws whole scenes into one depth buffer, and
+//! [`figure`] draws single materials and the comparison grid.
 //!
 //! On a machine without a GPU, wgpu finds Mesa's software rasterizers: lavapipe (Vulkan,
 //! preferred) or llvmpipe (GL through EGL). `RELIEF_BACKEND=vulkan|gl` forces one.
 
 pub mod compare;
 mod draw;
+pub mod figure;
 mod gpu;
 pub mod label;
 pub mod material;
 pub mod reference;
+pub mod scene;
 pub mod sky;
 mod target;
 mod texture;
@@ -31,6 +34,7 @@ pub use draw::{
 pub use gpu::{BACKEND_ENV, Gpu, shared};
 pub use label::{draw_text, grid};
 pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
+pub use scene::{CLEAR, render_scene};
 pub use sky::sky_cube;
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
 pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};

@@ -136,3 +136,34 @@ pub fn parse_scene(source: &str, path: &Path, base_dir: &Path) -> Result<Scene, 
         materials,
     })
 }
+
+/// The manifest text of a planned scene: what `relief build` writes as `manifest.ron`.
+/// `layout_extension` is the extension of the layout files it names (`ron` or `json`).
+pub fn manifest_text(scene: &Scene, plan: &ScenePlan, layout_extension: &str) -> Result<String, String> {
+    let manifest = plan.manifest(scene, layout_extension);
+    ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::default()).map_err(|e| e.to_string())
+}
+
+/// The permutation report `relief permutations` prints: each key, its objects, and per
+/// feature who needs it.
+pub fn permutations_text(plan: &ScenePlan) -> String {
+    let mut out = format!(
+        "scene {}: {} objects, {} permutations\n",
+        plan.name,
+        plan.objects.len(),
+        plan.permutations.len()
+    );
+    for (p, (key, _)) in plan.permutations.iter().enumerate() {
+        let objects: Vec<&str> = plan
+            .objects
+            .iter()
+            .filter(|o| o.permutation == p)
+            .map(|o| o.name.as_str())
+            .collect();
+        out.push_str(&format!("\n{key}\n  objects: {}\n", objects.join(", ")));
+        for feature in &plan.features[p] {
+            out.push_str(&format!("  {}: {}\n", feature.feature, feature.needed_by.join("; ")));
+        }
+    }
+    out
+}

@@ -7,6 +7,8 @@
 pub mod gltf_load;
 /// Heightfields: bilinear sampling, Blinn normals and offsets, the ray-intersection ground truth.
 pub mod heightfield;
+/// Meshes by name (built-in or glTF) for drawing, and tangent frames as CSV.
+mod load;
 /// Triangle meshes and the built-in test meshes.
 pub mod mesh;
 /// Normal-map encode/decode exactly as the shaders do it.
@@ -20,6 +22,7 @@ pub mod texture;
 
 pub use gltf_load::{GltfError, GltfPrimitive, load_gltf};
 pub use heightfield::{Heightfield, HeightfieldError, MIN_VIEW_COS};
+pub use load::{TANGENTS_CSV_HEADER, TangentsSummary, load_mesh, tangents_csv};
 pub use mesh::{BUILTIN_NAMES, Mesh, builtin, displaced_grid, grid};
 pub use procedural::{DEFAULT_NORMAL_SCALE, Pattern, ProceduralOutput};
 pub use tangent::{TangentError, TangentMethod, TangentOutput, ensure_tangents, generate_tangents};
