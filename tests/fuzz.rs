@@ -1,8 +1,8 @@
 //! Hostile input within CI time: proptest mutates the real `materials/*.ron` texts (byte and
 //! character insertions, deletions, swaps, truncations, extreme numbers, swapped schema words)
 //! and builds random `Material` values (serialised to RON). Properties: no panic, no hang (each
-//! case under `CASE_LIMIT`), every rejection is `Error::Material` whose diagnostics have spans
-//! inside the source, a field name (except syntax errors) and `file:line:column` in the text,
+//! case runs on its own thread and fails once it runs past `CASE_LIMIT`, even if it never
+//! returns), every rejection is `Error::Material` whose diagnostics have spans inside the source, a field name (except syntax errors) and `file:line:column` in the text,
 //! and every acceptance re-parses and re-validates. `tests/regressions/*.ron` keeps the inputs
 //! that found bugs, each with its expected outcome on its first line (`// expect: ok` or a kind).
 
@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::sync::Mutex;
+use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
@@ -24,9 +25,32 @@ const TEXT_CASES: u32 = 12_000;
 const SCHEMA_CASES: u32 = 6_000;
 const PERTURBED_CASES: u32 = 4_000;
 
-/// What one input did: `ok` or the first error kind.
+/// What one input did: `ok` or the first error kind. The case runs on a thread of its own and
+/// fails if it has not finished within `CASE_LIMIT`, so a hang fails the test instead of
+/// stalling it.
 fn outcome(source: &str) -> Result<String, String> {
-    let start = Instant::now();
+    let source = source.to_string();
+    within(CASE_LIMIT, move || check_case(&source))?
+}
+
+/// Runs `work` on a new thread and waits at most `limit` for its result. A case that hangs is
+/// abandoned on its thread (the test fails, and the process exits when the tests end).
+fn within<T: Send + 'static>(limit: Duration, work: impl FnOnce() -> T + Send + 'static) -> Result<T, String> {
+    let (sender, receiver) = mpsc::channel();
+    std::thread::Builder::new()
+        .name("fuzz case".into())
+        .spawn(move || {
+            let _ = sender.send(work());
+        })
+        .map_err(|e| format!("cannot start a thread for the case: {e}"))?;
+    receiver.recv_timeout(limit).map_err(|e| match e {
+        RecvTimeoutError::Timeout => format!("did not finish within {limit:?} (a hang or a runaway loop)"),
+        RecvTimeoutError::Disconnected => "the case's thread ended without a result".to_string(),
+    })
+}
+
+/// The properties of one input, without a time limit (see [`outcome`]).
+fn check_case(source: &str) -> Result<String, String> {
     let result = catch_unwind(AssertUnwindSafe(|| {
         relief::compile_str(source, FILE, Path::new("materials"), Default::default())
     }))
@@ -40,9 +64,6 @@ fn outcome(source: &str) -> Result<String, String> {
                 .unwrap_or_default()
         )
     })?;
-    if start.elapsed() > CASE_LIMIT {
-        return Err(format!("took {:?}", start.elapsed()));
-    }
     match result {
         Ok(compiled) => {
             let module = naga::front::wgsl::parse_str(&compiled.wgsl)
@@ -508,4 +529,22 @@ fn regressions() {
         assert_eq!(got, expected.trim(), "{}", path.display());
     }
     println!("{} regression inputs", paths.len());
+}
+
+/// The per-case limit is a real timeout: a case that sleeps far past it is reported as a
+/// failure while it is still running, and a quick case comes back with its value.
+#[test]
+fn a_case_past_the_limit_fails_while_it_still_runs() {
+    let (release, blocked) = mpsc::channel::<()>();
+    let hung = within(Duration::from_millis(100), move || {
+        // Sleeps until released (or 60 s): far past the limit.
+        let _ = blocked.recv_timeout(Duration::from_secs(60));
+        "finished"
+    });
+    let error = hung.expect_err("a hung case must fail");
+    assert!(error.contains("did not finish within"), "{error}");
+    drop(release); // lets the abandoned thread end
+    assert_eq!(within(CASE_LIMIT, || 6 * 7), Ok(42));
+    let syntax = within(CASE_LIMIT, || check_case("(mode: NormalMap"));
+    assert!(matches!(syntax, Ok(Ok(ref kind)) if kind == "Syntax"), "{syntax:?}");
 }
