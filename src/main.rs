@@ -34,8 +34,8 @@ enum Command {
     Build(cli::scene::BuildArgs),
     /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
     Permutations(cli::scene::PermutationsArgs),
-    /// Render one material headless to a PNG (defaults: the quad, 30 degrees, one light,
-    /// 512x512), or a whole scene with --scene.
+    /// Render one material headless to a PNG (defaults: the relief-mapped bricks of `compare`,
+    /// the quad, 30 degrees, one light, 512x512), or a whole scene with --scene.
     Render(cli::render::RenderArgs),
     /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
     /// mapping of one surface at a frontal and a grazing view, labelled.

@@ -98,3 +98,84 @@ fn help_documents_every_command() {
         assert!(help.contains(option), "compile --help documents {option}");
     }
 }
+
+/// The subcommands `relief --help` lists (without `help`).
+fn subcommands() -> Vec<String> {
+    let help = String::from_utf8(relief(&["--help"]).stdout).unwrap();
+    let commands = help
+        .split("Commands:")
+        .nth(1)
+        .and_then(|rest| rest.split("\n\n").next())
+        .expect("--help has a Commands: section");
+    commands
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .map(String::from)
+        .collect()
+}
+
+/// Every subcommand exits 2 on a usage error and 1 on bad input, as the README says; none of
+/// the bad inputs gets as far as measuring or rendering.
+#[test]
+fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
+    let usage: &[(&str, &[&str])] = &[
+        ("compile", &[]),
+        ("check", &[]),
+        ("tangents", &[]),
+        ("lighting-cost", &["--frames", "0"]),
+        ("permutation-cost", &["--frames", "many"]),
+        ("build", &[]),
+        ("permutations", &[]),
+        ("render", &["--size", "0x0"]),
+        ("compare", &["--views", "steep"]),
+        ("sweep", &["--timing-size", "5"]),
+    ];
+    let out = scratch("cli-exit-status");
+    let out = out.to_str().unwrap();
+    let bad: &[(&str, &[&str])] = &[
+        ("compile", &["materials/does_not_exist.ron", "-o", out]),
+        ("check", &["tests/bad/min_above_max.ron"]),
+        ("tangents", &["teapot"]),
+        // The output is checked before measuring: a path under a file cannot be created.
+        ("lighting-cost", &["-o", "Cargo.toml/lighting.md"]),
+        ("permutation-cost", &["--materials", "materials/does_not_exist"]),
+        ("build", &["scenes/does_not_exist.ron", "-o", out]),
+        ("permutations", &["tests/bad_scenes/unknown_mesh.ron"]),
+        ("render", &["materials/does_not_exist.ron"]),
+        ("compare", &["materials/does_not_exist.ron"]),
+        ("sweep", &["-o", "Cargo.toml/sweep"]),
+    ];
+    let listed = subcommands();
+    for (cases, code) in [(usage, 2), (bad, 1)] {
+        let tested: Vec<&str> = cases.iter().map(|(c, _)| *c).collect();
+        assert_eq!(
+            listed, tested,
+            "every subcommand of --help has an exit-{code} case, in help order"
+        );
+        for (command, args) in cases {
+            let output = relief(&[&[*command], *args].concat());
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(code), "relief {command} {args:?}:\n{stderr}");
+            assert!(!stderr.trim().is_empty(), "relief {command} {args:?} says why");
+        }
+    }
+}
+
+/// `relief render` with no arguments renders the built-in relief-mapped bricks with every
+/// default (the README's "defaults for everything").
+#[test]
+fn render_with_no_arguments_uses_the_defaults() {
+    let dir = scratch("cli-render-defaults");
+    std::fs::create_dir_all(&dir).unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .arg("render")
+        .current_dir(&dir)
+        .output()
+        .expect("relief runs");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let image = image::open(dir.join("relief.png")).expect("relief.png").to_rgba8();
+    assert_eq!(image.dimensions(), (512, 512));
+    let first = image.get_pixel(0, 0);
+    assert!(image.pixels().any(|p| p != first), "the picture is not blank");
+}

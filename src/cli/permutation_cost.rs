@@ -9,10 +9,10 @@ use relief::render;
 #[derive(Clone, Debug, clap::Args)]
 pub struct PermutationCostArgs {
     /// Frames timed per module (the median is reported).
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub frames: u32,
     /// Edge of the square target, in pixels.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=8192))]
     pub size: u32,
     /// Folder of materials to measure (every `.ron` in it).
     #[arg(long, default_value = "materials")]
@@ -23,6 +23,8 @@ pub struct PermutationCostArgs {
 }
 
 pub fn run(args: &PermutationCostArgs) -> Result<(), String> {
+    // An output that cannot be written fails now, not after the measurement.
+    let output = super::create_output(args.output.as_deref())?;
     let files =
         relief::material::ron_files(&args.materials).map_err(|e| format!("{}: {e}", args.materials.display()))?;
     let gpu = render::shared().map_err(|e| e.to_string())?;
@@ -32,8 +34,8 @@ pub fn run(args: &PermutationCostArgs) -> Result<(), String> {
     })?;
     eprintln!();
     print!("{table}");
-    if let Some(path) = &args.output {
-        std::fs::write(path, &table).map_err(|e| format!("{}: {e}", path.display()))?;
+    if let Some((path, mut file)) = output {
+        std::io::Write::write_all(&mut file, table.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(())
 }

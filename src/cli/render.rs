@@ -13,7 +13,8 @@ use relief::surface::load_mesh;
 /// Arguments of `relief render`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct RenderArgs {
-    /// The material file (`.ron`); give this or `--scene`.
+    /// The material file (`.ron`). Default: the built-in relief-mapped bricks of
+    /// `relief compare` (`materials/compare/relief.ron`), written to `relief.png`.
     pub material: Option<PathBuf>,
     /// Render a whole scene file instead (`scenes/*.ron`): every object with its own
     /// permutation, transform and values, the scene's lights, camera and environment.
@@ -103,19 +104,31 @@ fn gpu() -> Result<&'static Gpu, String> {
 
 /// Runs `relief render`.
 pub fn run_render(args: &RenderArgs) -> Result<(), String> {
-    let material = match (&args.material, &args.scene) {
-        (Some(material), None) => material,
-        (None, Some(scene)) => return run_render_scene(scene, args),
-        (Some(_), Some(_)) => return Err("give either MATERIAL or --scene SCENE.ron, not both".into()),
-        (None, None) => return Err("nothing to render: give a MATERIAL file or --scene SCENE.ron".into()),
-    };
+    if let Some(scene) = &args.scene {
+        return run_render_scene(scene, args);
+    }
     let lights = lights_or_default(&args.lights);
-    let compiled = relief::compile_file(material, figure::needs_for(&lights)).map_err(|e| e.to_string())?;
+    let needs = figure::needs_for(&lights);
+    let (compiled, name, stem) = match &args.material {
+        Some(path) => (
+            relief::compile_file(path, needs).map_err(|e| e.to_string())?,
+            path.display().to_string(),
+            path.file_stem()
+                .map_or_else(|| "material".to_string(), |s| s.to_string_lossy().into_owned()),
+        ),
+        None => {
+            let (file, text) = figure::DEFAULT_MATERIAL;
+            (
+                relief::compile_str(text, file, Path::new("."), needs).map_err(|e| e.to_string())?,
+                format!("the built-in {file}"),
+                file.trim_end_matches(".ron").to_string(),
+            )
+        }
+    };
     let mesh = load_mesh(&args.mesh)?;
     let gpu = gpu()?;
     eprintln!(
-        "rendering {} ({}) on {} at {} degrees, {}x{}",
-        material.display(),
+        "rendering {name} ({}) on {} at {} degrees, {}x{}",
         compiled.key(),
         args.mesh,
         args.view_angle,
@@ -130,12 +143,10 @@ pub fn run_render(args: &RenderArgs) -> Result<(), String> {
         &lights,
         args.size,
     )?;
-    let output = args.output.clone().unwrap_or_else(|| {
-        PathBuf::from(format!(
-            "{}.png",
-            material.file_stem().map_or("material".into(), |s| s.to_string_lossy())
-        ))
-    });
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{stem}.png")));
     save_png(&output, |path| image.save(path))?;
     eprintln!("wrote {}", output.display());
     Ok(())

@@ -19,11 +19,11 @@ pub struct SweepArgs {
     /// 256x256 error frames against a 512-cell displaced grid, 30 timed frames at 1024x1024.
     #[arg(long)]
     pub quick: bool,
-    /// Edge of the square timed frames (default: 1024, or 256 with --quick).
-    #[arg(long, value_name = "PIXELS")]
+    /// Edge of the square timed frames, 16..=4096 (default: 1024, or 256 with --quick).
+    #[arg(long, value_name = "PIXELS", value_parser = clap::value_parser!(u32).range(16..=4096))]
     pub timing_size: Option<u32>,
-    /// Frames timed per permutation and per baseline (default: 30, or 10 with --quick).
-    #[arg(long, value_name = "N")]
+    /// Frames timed per permutation and per baseline, 1..=1000 (default: 30, or 10 with --quick).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub timing_frames: Option<u32>,
     /// Print the adapter (name, backend, driver) and exit without measuring.
     #[arg(long)]
@@ -32,6 +32,10 @@ pub struct SweepArgs {
 
 /// Runs the sweep with a progress bar; returns the output folder.
 pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
+    if !args.adapter {
+        // An output folder that cannot be made fails now, not after the whole sweep.
+        std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
+    }
     let gpu = render::Gpu::new().map_err(|e| e.to_string())?;
     let adapter = sweep::adapter_description(&gpu);
     eprintln!("adapter: {adapter}");
@@ -50,15 +54,9 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
         SweepConfig::full()
     };
     if let Some(size) = args.timing_size {
-        if !(16..=4096).contains(&size) {
-            return Err(format!("--timing-size {size} is outside 16..=4096"));
-        }
         config.timing_size = size;
     }
     if let Some(frames) = args.timing_frames {
-        if !(1..=1000).contains(&frames) {
-            return Err(format!("--timing-frames {frames} is outside 1..=1000"));
-        }
         config.timing_frames = frames;
     }
     let bar = indicatif::ProgressBar::new(config.len() as u64);

@@ -48,6 +48,10 @@ pub const COMPARE_SET: [(&str, &str, &str); 6] = [
     ),
 ];
 
+/// What `relief render` draws when it is given no material: the relief-mapped bricks of
+/// [`COMPARE_SET`]. (file name, RON text)
+pub const DEFAULT_MATERIAL: (&str, &str) = (COMPARE_SET[5].1, COMPARE_SET[5].2);
+
 /// The default light as a list (what `--light` defaults to).
 pub fn default_lights() -> Vec<Light> {
     vec![Light::directional(Vec3::from_array(DEFAULT_LIGHT), Vec3::ONE)]
