@@ -48,7 +48,7 @@ pub struct CompareArgs {
     /// surface; `materials/compare/`).
     pub materials: Vec<PathBuf>,
     /// The two (or more) view angles, one row each, in degrees from the surface normal.
-    #[arg(long, value_delimiter = ',', default_values_t = [20.0, 70.0])]
+    #[arg(long, value_delimiter = ',', default_values_t = figure::COMPARE_VIEWS)]
     pub views: Vec<f32>,
     /// Directional light (see `relief render --light`); default 0.8,0.35,0.45.
     #[arg(long = "light", value_name = "DIRX,DIRY,DIRZ[,R,G,B]", value_parser = parse_light, allow_negative_numbers = true)]
