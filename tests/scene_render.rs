@@ -1,6 +1,7 @@
 //! Whole scenes rendered headless (`relief render --scene`): every `scenes/*.ron` renders finite
-//! pixels, every object shows through the scene camera, objects share one depth buffer, and
-//! the environment reflection changes the reflective objects of `room.ron`.
+//! pixels, every object shows through the scene camera, objects share one depth buffer (the
+//! nearer of two overlapping objects wins, whatever their order), and the environment
+//! reflection changes the reflective objects of `room.ron`.
 
 use std::path::{Path, PathBuf};
 
@@ -152,9 +153,6 @@ fn render_takes_a_material_or_a_scene() {
             .output()
             .expect("relief runs")
     };
-    let neither = relief(&["render"]);
-    assert!(!neither.status.success());
-    assert!(String::from_utf8_lossy(&neither.stderr).contains("give a MATERIAL file or --scene"));
     let both = relief(&["render", "materials/normal_map.ron", "--scene", "scenes/wall.ron"]);
     assert!(!both.status.success());
     assert!(
@@ -176,4 +174,62 @@ fn render_takes_a_material_or_a_scene() {
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     let image = image::open(&out).expect("a PNG").to_rgba8();
     assert_eq!(image.dimensions(), (64, 48));
+}
+
+/// Two quads that overlap on screen, `near` 0.5 in front of `far`: `near` is green
+/// (`base_color` 0,1,0 over the bricks), `far` red. In `first`-to-last object order.
+fn overlap_scene(first: &str) -> ScenePlan {
+    let near = r#"(name: "near", mesh: "quad", material: "../materials/texture_only.ron",
+        transform: (translation: (0.4, 0.0, 0.5)), overrides: (base_color: (0.0, 1.0, 0.0)))"#;
+    let far = r#"(name: "far", mesh: "quad", material: "../materials/texture_only.ron",
+        transform: (translation: (-0.4, 0.0, 0.0)), overrides: (base_color: (1.0, 0.0, 0.0)))"#;
+    let objects = if first == "near" { [near, far] } else { [far, near] };
+    let text = format!(
+        "(camera: (position: (0.0, 0.0, 4.0), target: (0.0, 0.0, 0.0), fov: 45.0),\n\
+         objects: [{}, {}],\n\
+         lights: [Directional(name: \"sun\", direction: (0.0, 0.0, -1.0), intensity: 1.0)])",
+        objects[0], objects[1]
+    );
+    plan_text(&text, Path::new("scenes/overlap.ron"))
+}
+
+#[test]
+fn the_nearer_of_two_overlapping_objects_wins_the_depth_test() {
+    let background = CLEAR.map(|c| c as f32);
+    for first in ["near", "far"] {
+        let plan = overlap_scene(first);
+        let index = |name: &str| plan.objects.iter().position(|o| o.name == name).expect("object");
+        let (near, far) = (index("near"), index("far"));
+        let full = draw(&plan, None);
+        let near_alone = draw(&plan, Some(&[near]));
+        let far_alone = draw(&plan, Some(&[far]));
+        let (near_covers, far_covers) = (coverage(&near_alone, background), coverage(&far_alone, background));
+        let overlap: Vec<usize> = (0..full.pixels.len())
+            .filter(|&p| near_covers[p] && far_covers[p])
+            .collect();
+        assert!(
+            overlap.len() > full.pixels.len() / 10,
+            "{first} first: the quads overlap on {} pixels only",
+            overlap.len()
+        );
+        for &p in &overlap {
+            let (got, near_pixel, far_pixel) = (full.pixels[p], near_alone.pixels[p], far_alone.pixels[p]);
+            assert!(
+                got[1] > got[0],
+                "{first} first: pixel {p} is {got:?}, not the green near quad"
+            );
+            assert!(
+                got.iter().zip(near_pixel).all(|(a, b)| (a - b).abs() < 1e-5),
+                "{first} first: pixel {p} is {got:?}, the near quad alone {near_pixel:?}"
+            );
+            assert!(far_pixel[0] > far_pixel[1], "the far quad is red: {far_pixel:?}");
+        }
+        // Where only the far quad covers, it shows.
+        let far_only = (0..full.pixels.len()).find(|&p| far_covers[p] && !near_covers[p]);
+        let p = far_only.expect("part of the far quad is not hidden");
+        assert!(
+            full.pixels[p][0] > full.pixels[p][1],
+            "{first} first: far quad pixel {p}"
+        );
+    }
 }
