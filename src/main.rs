@@ -41,7 +41,8 @@ enum Command {
     /// mapping of one surface at a frontal and a grazing view, labelled.
     Compare(cli::render::CompareArgs),
     /// Measure every technique's uv error, image error, GPU time and height fetches against the
-    /// CPU ground truth; writes sweep.csv, sweep.md and sweep.svg.
+    /// CPU ground truth; writes sweep.csv, sweep.md, budget.md (the error-budget tables) and
+    /// sweep.svg.
     Sweep(cli::sweep::SweepArgs),
 }
 

@@ -9,6 +9,7 @@
 //! displaced geometry, GPU time and height fetches. [`permutation_cost`] times minimal modules
 //! against the uber shader, [`lighting_cost`] tangent- against world-space lighting.
 
+pub mod budget;
 pub mod ground_truth;
 pub mod lighting_cost;
 pub mod permutation_cost;

@@ -438,14 +438,17 @@ pub fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes `sweep.csv`, `sweep.md` and `sweep.svg` into `dir` (created if missing).
+/// Writes `sweep.csv`, `sweep.md`, `budget.md` (the tables of [`super::budget`], computed from
+/// the CSV text) and `sweep.svg` into `dir` (created if missing).
 pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let write = |name: &str, text: String| {
         let path = dir.join(name);
         std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
     };
-    write("sweep.csv", to_csv(result))?;
+    let csv = to_csv(result);
+    write("budget.md", super::budget::budget_markdown(&csv)?)?;
+    write("sweep.csv", csv)?;
     write("sweep.md", to_markdown(result))?;
     write_svg(result, &dir.join("sweep.svg"))
 }

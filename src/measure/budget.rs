@@ -1,0 +1,282 @@
+//! The tables `docs/accuracy.md` and the README quote, written by code from `sweep.csv`: which
+//! technique is cheapest under each uv error budget, the key rows at 60 and 85 degrees, and
+//! relief's refinement at 16 layers. `relief sweep` writes them as `budget.md` beside the CSV;
+//! they are computed from the CSV text (not the in-memory rows), so the committed
+//! `docs/accuracy.csv` regenerates exactly the committed `docs/budget.md`.
+
+use std::fmt::Write as _;
+
+use super::sweep::{CSV_HEADER, FULL_REFINE_SWEEP_SAMPLES};
+
+/// The uv p95 budgets of the table, in texels.
+pub const BUDGETS: [f64; 4] = [0.25, 0.5, 1.0, 2.0];
+/// The view angles of the key-row tables, in degrees.
+pub const KEY_VIEWS: [f64; 2] = [60.0, 85.0];
+/// The sample counts of the key-row tables (relief with [`super::sweep::FULL_RELIEF_REFINE`] steps).
+pub const KEY_SAMPLES: [u32; 3] = [8, 32, 128];
+/// The view angles of the refinement table, in degrees.
+pub const REFINE_VIEWS: [f64; 3] = [30.0, 60.0, 85.0];
+
+/// One line of `sweep.csv`, every column as a number except the names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CsvRow {
+    /// The technique's CSV name (`normal`, `relief`...).
+    pub technique: String,
+    /// Layers (0 where the technique does not march).
+    pub samples: u32,
+    /// Relief's refinement steps (0 for every other technique).
+    pub refine_steps: u32,
+    /// View angle from the normal, in degrees.
+    pub view_deg: f64,
+    /// The height map's name (`bumps`, `bricks`).
+    pub heightmap: String,
+    /// The numeric columns after `heightmap`, in [`CSV_HEADER`] order: `uv_err_mean`,
+    /// `uv_err_p95`, `uv_err_max`, `image_rmse`, `time_ratio`, `fetches`, `uv_pixels`,
+    /// `uv_no_hit`, `time_ms`, `baseline_ms`.
+    pub values: [f64; 10],
+}
+
+impl CsvRow {
+    /// Mean uv error, texels.
+    pub fn uv_mean(&self) -> f64 {
+        self.values[0]
+    }
+    /// 95th percentile uv error, texels.
+    pub fn uv_p95(&self) -> f64 {
+        self.values[1]
+    }
+    /// Largest uv error, texels.
+    pub fn uv_max(&self) -> f64 {
+        self.values[2]
+    }
+    /// Image RMSE against displaced geometry.
+    pub fn image_rmse(&self) -> f64 {
+        self.values[3]
+    }
+    /// Median GPU time over the texture-only baseline timed next to it.
+    pub fn time_ratio(&self) -> f64 {
+        self.values[4]
+    }
+    /// Mean height fetches per pixel.
+    pub fn fetches(&self) -> f64 {
+        self.values[5]
+    }
+    /// Median GPU time, ms.
+    pub fn time_ms(&self) -> f64 {
+        self.values[8]
+    }
+    /// Median GPU time of the texture-only baseline, ms.
+    pub fn baseline_ms(&self) -> f64 {
+        self.values[9]
+    }
+
+    /// The permutation as the tables name it: `normal`, `steep 8`, `relief 16+5`.
+    pub fn label(&self) -> String {
+        match self.technique.as_str() {
+            "relief" => format!("relief {}+{}", self.samples, self.refine_steps),
+            "steep" | "occlusion" => format!("{} {}", self.technique, self.samples),
+            other => other.to_string(),
+        }
+    }
+}
+
+/// Parses `sweep.csv` text (its header must be [`CSV_HEADER`]).
+pub fn parse_csv(text: &str) -> Result<Vec<CsvRow>, String> {
+    let mut lines = text.lines();
+    if lines.next() != Some(CSV_HEADER) {
+        return Err("not a sweep CSV: the first line is not the sweep header".into());
+    }
+    lines
+        .enumerate()
+        .filter(|(_, line)| !line.is_empty())
+        .map(|(i, line)| {
+            let line_no = i + 2;
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != 15 {
+                return Err(format!("line {line_no}: {} columns, expected 15", fields.len()));
+            }
+            let number = |column: usize| {
+                fields[column]
+                    .parse::<f64>()
+                    .map_err(|e| format!("line {line_no}, column {}: {e}", column + 1))
+            };
+            let count = |column: usize| {
+                fields[column]
+                    .parse::<u32>()
+                    .map_err(|e| format!("line {line_no}, column {}: {e}", column + 1))
+            };
+            let mut values = [0.0; 10];
+            for (k, value) in values.iter_mut().enumerate() {
+                *value = number(5 + k)?;
+            }
+            Ok(CsvRow {
+                technique: fields[0].to_string(),
+                samples: count(1)?,
+                refine_steps: count(2)?,
+                view_deg: number(3)?,
+                heightmap: fields[4].to_string(),
+                values,
+            })
+        })
+        .collect()
+}
+
+/// Values in order of first appearance.
+fn distinct<T: PartialEq + Clone>(values: impl Iterator<Item = T>) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for v in values {
+        if !out.contains(&v) {
+            out.push(v);
+        }
+    }
+    out
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => values[n / 2],
+        _ => (values[n / 2 - 1] + values[n / 2]) / 2.0,
+    }
+}
+
+/// The rows of one height map and view, with the median of their baselines: the time ratio the
+/// tables rank by is `time_ms` over that median (less noisy on a shared CPU than the ratio to
+/// the baseline timed next to each row).
+fn group<'a>(rows: &'a [CsvRow], heightmap: &str, view_deg: f64) -> (Vec<&'a CsvRow>, f64) {
+    let here: Vec<&CsvRow> = rows
+        .iter()
+        .filter(|r| r.heightmap == heightmap && r.view_deg == view_deg)
+        .collect();
+    let baseline = median(here.iter().map(|r| r.baseline_ms()).collect());
+    (here, baseline)
+}
+
+/// The cheapest row (by time over the median baseline of its height map and view) whose uv
+/// p95 is under `budget` texels, with that ratio; `None` when no row is under it.
+pub fn cheapest_under(rows: &[CsvRow], heightmap: &str, view_deg: f64, budget: f64) -> Option<(CsvRow, f64)> {
+    let (here, baseline) = group(rows, heightmap, view_deg);
+    here.into_iter()
+        .filter(|r| r.uv_p95() < budget)
+        .map(|r| (r, r.time_ms() / baseline))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(r, ratio)| (r.clone(), ratio))
+}
+
+/// `budget.md`: the budget table, the key rows and the refinement table of a sweep's CSV.
+pub fn budget_markdown(csv: &str) -> Result<String, String> {
+    let rows = parse_csv(csv)?;
+    let maps = distinct(rows.iter().map(|r| r.heightmap.clone()));
+    let views = distinct(rows.iter().map(|r| r.view_deg));
+    let mut s = String::from(
+        "# Error budgets\n\nWritten by `relief sweep` from `sweep.csv`; `docs/accuracy.md` and the README quote \
+         these tables.\n\n## Which technique for which error budget\n\nCheapest permutation (by time ratio to \
+         the median baseline) whose uv p95 is under the budget:\n\n| heightmap | view |",
+    );
+    for budget in BUDGETS {
+        let _ = write!(s, " p95 < {budget} |");
+    }
+    s.push_str("\n|---|---:|");
+    s.push_str(&"---|".repeat(BUDGETS.len()));
+    s.push('\n');
+    for map in &maps {
+        for &view in &views {
+            let _ = write!(s, "| {map} | {view} |");
+            for budget in BUDGETS {
+                match cheapest_under(&rows, map, view, budget) {
+                    Some((r, ratio)) => {
+                        let _ = write!(
+                            s,
+                            " {} ({:.2}, {ratio:.2}x, {:.0} fetches) |",
+                            r.label(),
+                            r.uv_p95(),
+                            r.fetches()
+                        );
+                    }
+                    None => s.push_str(" none |"),
+                }
+            }
+            s.push('\n');
+        }
+    }
+
+    s.push_str("\n## Key rows\n");
+    let keys = key_permutations();
+    for view in KEY_VIEWS.into_iter().filter(|v| views.contains(v)) {
+        for map in &maps {
+            let (here, baseline) = group(&rows, map, view);
+            let _ = write!(
+                s,
+                "\n#### {map}, {view} degrees\n\n| permutation | uv mean | uv p95 | uv max | image RMSE | time ratio | \
+                 ratio (median baseline) | fetches |\n|---|---:|---:|---:|---:|---:|---:|---:|\n"
+            );
+            for key in &keys {
+                let Some(r) = here.iter().find(|r| &r.label() == key) else {
+                    continue;
+                };
+                let _ = writeln!(
+                    s,
+                    "| {key} | {:.3} | {:.3} | {:.2} | {:.4} | {:.2} | {:.2} | {:.1} |",
+                    r.uv_mean(),
+                    r.uv_p95(),
+                    r.uv_max(),
+                    r.image_rmse(),
+                    r.time_ratio(),
+                    r.time_ms() / baseline,
+                    r.fetches()
+                );
+            }
+        }
+    }
+
+    let is_refine_row = |r: &&CsvRow| r.technique == "relief" && r.samples == FULL_REFINE_SWEEP_SAMPLES;
+    let mut steps = distinct(rows.iter().filter(is_refine_row).map(|r| r.refine_steps));
+    steps.sort_unstable();
+    if !steps.is_empty() {
+        let _ = write!(
+            s,
+            "\n#### Relief refinement at {FULL_REFINE_SWEEP_SAMPLES} layers\n\n| heightmap | view |"
+        );
+        for step in &steps {
+            let _ = write!(s, " r={step} |");
+        }
+        s.push_str("\n|---|---:|");
+        s.push_str(&"---:|".repeat(steps.len()));
+        s.push('\n');
+        for map in &maps {
+            for view in REFINE_VIEWS.into_iter().filter(|v| views.contains(v)) {
+                let _ = write!(s, "| {map} | {view} |");
+                for step in &steps {
+                    match rows
+                        .iter()
+                        .filter(is_refine_row)
+                        .find(|r| &r.heightmap == map && r.view_deg == view && r.refine_steps == *step)
+                    {
+                        Some(r) => {
+                            let _ = write!(s, " {:.3} |", r.uv_p95());
+                        }
+                        None => s.push_str(" |"),
+                    }
+                }
+                s.push('\n');
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// The permutations of the key-row tables, as [`CsvRow::label`] names them.
+fn key_permutations() -> Vec<String> {
+    let mut keys: Vec<String> = ["normal", "parallax", "parallax_limited"].map(String::from).to_vec();
+    for technique in ["steep", "occlusion"] {
+        keys.extend(KEY_SAMPLES.iter().map(|n| format!("{technique} {n}")));
+    }
+    keys.extend(
+        KEY_SAMPLES
+            .iter()
+            .map(|n| format!("relief {n}+{}", super::sweep::FULL_RELIEF_REFINE)),
+    );
+    keys
+}

@@ -1,0 +1,160 @@
+//! The sweep behind `relief sweep` and `docs/accuracy.md`: a tiny in-process run writes a CSV
+//! whose every numeric column is finite, and the tables the README and `docs/accuracy.md` quote
+//! are the ones code writes from the committed `docs/accuracy.csv` (`docs/budget.md`).
+//! `RELIEF_UPDATE_DOCS=1 cargo test --test sweep` rewrites `docs/budget.md` after a new sweep.
+
+use relief::measure::budget::{CsvRow, budget_markdown, cheapest_under, parse_csv};
+use relief::measure::sweep::{self, CSV_HEADER, SweepConfig, technique_grid};
+use relief::measure::{Surface, Technique};
+use relief::render;
+use relief::surface::procedural::Pattern;
+
+/// The numeric columns of the CSV (all but `technique` and `heightmap`).
+fn numeric_columns(line: &str) -> Vec<(&'static str, f64)> {
+    let names: Vec<&'static str> = CSV_HEADER.split(',').collect();
+    names
+        .iter()
+        .zip(line.split(','))
+        .filter(|(name, _)| !matches!(**name, "technique" | "heightmap"))
+        .map(|(name, value)| {
+            let number = value
+                .parse::<f64>()
+                .unwrap_or_else(|e| panic!("{name} = {value:?} is not a number: {e}"));
+            (*name, number)
+        })
+        .collect()
+}
+
+#[test]
+fn a_tiny_sweep_writes_finite_columns_and_normal_mapping_fetches_nothing() {
+    let gpu = render::shared().expect("an adapter (lavapipe in CI)");
+    let config = SweepConfig {
+        configs: technique_grid(&[4], &[1]),
+        views: vec![60.0],
+        surfaces: vec![Surface::pattern(Pattern::Bumps)],
+        error_size: 24,
+        reference_grid: 16,
+        timing_size: 16,
+        timing_frames: 1,
+    };
+    let mut progress = 0;
+    let result = sweep::run(gpu, &config, |_| progress += 1).expect("the sweep runs");
+    assert_eq!(progress, config.len());
+    assert_eq!(result.rows.len(), Technique::ALL.len(), "one row per technique");
+    let csv = sweep::to_csv(&result);
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(CSV_HEADER));
+    let timed = ["time_ratio", "time_ms", "baseline_ms"];
+    let mut normal_rows = 0;
+    for line in lines {
+        for (name, value) in numeric_columns(line) {
+            if timed.contains(&name) && !gpu.timestamps {
+                assert!(value.is_nan(), "{name} without timestamp queries is NaN: {line}");
+            } else {
+                assert!(value.is_finite(), "{name} = {value} in {line}");
+            }
+        }
+        if line.starts_with("normal,") {
+            normal_rows += 1;
+            let fetches = numeric_columns(line)
+                .into_iter()
+                .find(|(n, _)| *n == "fetches")
+                .unwrap()
+                .1;
+            assert_eq!(fetches, 0.0, "normal mapping reads no height: {line}");
+        }
+    }
+    assert_eq!(normal_rows, 1);
+    // Every other technique reads heights, and the tables parse what the sweep wrote.
+    let rows = parse_csv(&csv).expect("the sweep's CSV parses");
+    assert!(
+        rows.iter()
+            .filter(|r| r.technique != "normal")
+            .all(|r| r.fetches() >= 1.0)
+    );
+    let budget = budget_markdown(&csv).expect("budget.md from the sweep");
+    assert!(budget.contains("| bumps | 60 |"), "{budget}");
+}
+
+fn committed(path: &str) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+#[test]
+fn docs_budget_md_is_what_code_writes_from_docs_accuracy_csv() {
+    let generated = budget_markdown(&committed("docs/accuracy.csv")).expect("docs/accuracy.csv parses");
+    if std::env::var_os("RELIEF_UPDATE_DOCS").is_some() {
+        std::fs::write("docs/budget.md", &generated).expect("write docs/budget.md");
+    }
+    assert_eq!(
+        committed("docs/budget.md"),
+        generated,
+        "docs/budget.md is stale: run RELIEF_UPDATE_DOCS=1 cargo test --test sweep"
+    );
+}
+
+/// Every table row of `docs/accuracy.md` is a row of the generated tables.
+#[test]
+fn docs_accuracy_md_quotes_the_generated_tables() {
+    let generated = budget_markdown(&committed("docs/accuracy.csv")).expect("docs/accuracy.csv parses");
+    let accuracy = committed("docs/accuracy.md");
+    let rows: Vec<&str> = accuracy.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(rows.len() > 50, "docs/accuracy.md has its tables");
+    for row in rows {
+        assert!(
+            generated.lines().any(|l| l == row),
+            "docs/accuracy.md has a table row that code does not write:\n{row}"
+        );
+    }
+}
+
+/// The README's "What accuracy costs" table is the 0.5-texel column of the budget table.
+#[test]
+fn readme_accuracy_table_matches_the_budget_table() {
+    let rows = parse_csv(&committed("docs/accuracy.csv")).expect("docs/accuracy.csv parses");
+    let readme = committed("README.md");
+    let choice = |map: &str, view: f64| {
+        cheapest_under(&rows, map, view, 0.5).unwrap_or_else(|| panic!("no choice under 0.5 for {map} {view}"))
+    };
+    let name = |r: &CsvRow| match r.technique.as_str() {
+        "normal" => "normal mapping".to_string(),
+        "occlusion" => format!("parallax occlusion, {} layers", r.samples),
+        "relief" => format!("relief, {} layers + {} steps", r.samples, r.refine_steps),
+        "steep" => format!("steep parallax, {} layers", r.samples),
+        other => other.to_string(),
+    };
+    let mut expected = Vec::new();
+    let ((bumps, bumps_ratio), (bricks, bricks_ratio)) = (choice("bumps", 0.0), choice("bricks", 0.0));
+    assert_eq!((name(&bumps), bumps.fetches()), (name(&bricks), bricks.fetches()));
+    assert_eq!(format!("{:.2}", bumps.uv_p95()), format!("{:.2}", bricks.uv_p95()));
+    expected.push(format!(
+        "| any map, head-on | {} | {:.2} | {bumps_ratio:.1}x, {bricks_ratio:.1}x (noise) | {:.0} |",
+        name(&bumps),
+        bumps.uv_p95(),
+        bumps.fetches()
+    ));
+    for (case, map, view) in [
+        ("smooth bumps, 60 degrees", "bumps", 60.0),
+        ("bricks, 60 degrees", "bricks", 60.0),
+        ("bricks, 75 degrees", "bricks", 75.0),
+        ("bricks, 85 degrees", "bricks", 85.0),
+    ] {
+        let (r, ratio) = choice(map, view);
+        expected.push(format!(
+            "| {case} | {} | {:.2} | {ratio:.1}x | {:.0} |",
+            name(&r),
+            r.uv_p95(),
+            r.fetches()
+        ));
+    }
+    let table: Vec<&str> = readme
+        .split("## What accuracy costs")
+        .nth(1)
+        .expect("the README has its accuracy section")
+        .lines()
+        .skip_while(|l| !l.starts_with("| case"))
+        .skip(2) // the header and its rule
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert_eq!(table, expected, "README.md's accuracy table against docs/accuracy.csv");
+}
