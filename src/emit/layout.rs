@@ -8,36 +8,48 @@ use naga::{AddressSpace, Binding, ImageClass, ImageDimension, ScalarKind, Shader
 /// One vertex attribute of the interleaved 48-byte vertex (ARCHITECTURE.md, "Vertex layout").
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct VertexAttribute {
+    /// The `@location` index.
     pub location: u32,
+    /// The attribute's name in the vertex input struct, e.g. `tangent`.
     pub name: String,
     /// wgpu's `VertexFormat` name, e.g. `Float32x3`.
     pub format: String,
+    /// Byte offset in the interleaved vertex.
     pub offset: u64,
 }
 
 /// One member of a uniform block, flattened: `light.position`, `lights[1].color`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Field {
+    /// The flattened member path, e.g. `lights[1].color`.
     pub name: String,
+    /// Byte offset from the start of the block.
     pub offset: u32,
+    /// Size in bytes.
     pub size: u32,
     /// WGSL type, e.g. `vec4<f32>`.
     pub ty: String,
 }
 
+/// One uniform buffer of the module, with every member's offset as naga lays it out.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct UniformBlock {
+    /// The `@group` index.
     pub group: u32,
+    /// The `@binding` index.
     pub binding: u32,
     /// The WGSL variable, e.g. `frame`.
     pub variable: String,
     /// The WGSL struct, e.g. `Frame`.
     pub struct_name: String,
+    /// Size of the block in bytes (what the buffer must hold).
     pub size: u32,
+    /// Every member, flattened, in offset order.
     pub fields: Vec<Field>,
 }
 
 impl UniformBlock {
+    /// The member called `name` (flattened path), if the block has it.
     pub fn field(&self, name: &str) -> Option<&Field> {
         self.fields.iter().find(|f| f.name == name)
     }
@@ -61,33 +73,48 @@ impl UniformBlock {
     }
 }
 
+/// One texture binding of the module.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TextureBinding {
+    /// The `@group` index.
     pub group: u32,
+    /// The `@binding` index.
     pub binding: u32,
+    /// The WGSL variable, e.g. `t_height`.
     pub variable: String,
     /// `2d` or `cube`.
     pub dimension: String,
 }
 
+/// One sampler binding of the module.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SamplerBinding {
+    /// The `@group` index.
     pub group: u32,
+    /// The `@binding` index.
     pub binding: u32,
+    /// The WGSL variable, e.g. `s_material`.
     pub variable: String,
 }
 
 /// Everything about a module's interface.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Layout {
+    /// Name of the vertex entry point.
     pub vertex_entry: String,
+    /// Name of the fragment entry point.
     pub fragment_entry: String,
+    /// Bytes per vertex of the interleaved buffer (always [`VERTEX_STRIDE`]).
     pub vertex_stride: u64,
+    /// The vertex inputs the module reads, by location.
     pub vertex_attributes: Vec<VertexAttribute>,
     /// Vertex-to-fragment values, `location: name`.
     pub varyings: Vec<String>,
+    /// Every uniform block (`frame`, `object`, `material`).
     pub uniforms: Vec<UniformBlock>,
+    /// Every texture binding.
     pub textures: Vec<TextureBinding>,
+    /// Every sampler binding.
     pub samplers: Vec<SamplerBinding>,
 }
 

@@ -19,8 +19,11 @@ pub use targets::{Target, write_target};
 #[derive(Debug, thiserror::Error)]
 #[error("{stage} failed for permutation {key}:\n{message}")]
 pub struct EmitError {
+    /// The permutation key of the module that failed.
     pub key: String,
+    /// Which step failed (`WGSL parsing`, `validation`...).
     pub stage: &'static str,
+    /// naga's message, with the generated source position.
     pub message: String,
 }
 

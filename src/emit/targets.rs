@@ -39,6 +39,7 @@ pub enum Target {
 }
 
 impl Target {
+    /// Every target, in the order `--target` lists them.
     pub const ALL: [Target; 5] = [Target::Wgsl, Target::Spirv, Target::Glsl, Target::Hlsl, Target::Msl];
 }
 

@@ -33,6 +33,7 @@ pub enum ErrorKind {
 /// One problem in a material, pointing at the text that caused it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialError {
+    /// What kind of problem it is.
     pub kind: ErrorKind,
     /// The field path, e.g. `samples.min`; empty for syntax errors.
     pub field: String,
@@ -47,8 +48,11 @@ pub struct MaterialError {
 /// All the problems of one material file, with the text needed to show them.
 #[derive(Clone, Debug)]
 pub struct Diagnostics {
+    /// The file name as given (what `file:line:column` starts with).
     pub file: String,
+    /// The whole text of the file.
     pub source: String,
+    /// Every problem found, in source order.
     pub errors: Vec<MaterialError>,
 }
 
@@ -113,7 +117,7 @@ pub fn line_column(source: &str, offset: usize) -> (usize, usize) {
 }
 
 /// Byte offset of a 1-based (line, column) pair as ron reports it.
-pub fn offset_of(source: &str, line: usize, column: usize) -> usize {
+pub(crate) fn offset_of(source: &str, line: usize, column: usize) -> usize {
     let mut offset = 0;
     for (index, text) in source.split_inclusive('\n').enumerate() {
         if index + 1 == line {
@@ -129,7 +133,7 @@ pub fn offset_of(source: &str, line: usize, column: usize) -> usize {
 /// the text. Keys are found in order, each after the previous one, skipping strings and
 /// comments; a map key is given with its quotes (`"\"bricks\""`). Falls back to the deepest key
 /// found, then to the start of the file.
-pub fn locate(source: &str, path: &[&str]) -> Range<usize> {
+pub(crate) fn locate(source: &str, path: &[&str]) -> Range<usize> {
     let tokens = key_tokens(source);
     let mut from = 0;
     let mut found = 0..0;

@@ -9,7 +9,8 @@ mod validate;
 use std::path::{Path, PathBuf};
 
 pub use caps::*;
-pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, locate, report};
+pub(crate) use diagnostic::locate;
+pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, report};
 pub use schema::*;
 
 /// A material that parsed and passed every check, with what the later stages need to know
@@ -18,6 +19,7 @@ pub use schema::*;
 pub struct CheckedMaterial {
     /// Output name (the `name` field, else the file stem).
     pub name: String,
+    /// The material as parsed.
     pub material: Material,
     /// Folder that texture file names are relative to.
     pub base_dir: PathBuf,

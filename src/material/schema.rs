@@ -83,6 +83,7 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// Every mode, in the order of the README's table.
     pub const ALL: [Mode; 9] = [
         Mode::TextureOnly,
         Mode::OffsetVector,
@@ -138,8 +139,11 @@ pub enum TextureSource {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProceduralTexture {
+    /// Which pattern.
     pub pattern: Pattern,
+    /// Which quantity of it the image holds.
     pub output: ProceduralOutput,
+    /// Edge of the square image in texels (default 256).
     #[serde(default)]
     pub size: Option<u32>,
 }
@@ -147,16 +151,22 @@ pub struct ProceduralTexture {
 /// One channel of an image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Channel {
+    /// Red.
     R,
+    /// Green.
     G,
+    /// Blue.
     B,
+    /// Alpha.
     A,
 }
 
 impl Channel {
+    /// 0 for R to 3 for A.
     pub const fn index(self) -> usize {
         self as usize
     }
+    /// The WGSL swizzle letter, `r` to `a`.
     pub const fn swizzle(self) -> &'static str {
         match self {
             Channel::R => "r",
@@ -176,10 +186,13 @@ pub enum HeightSource {
     Constant(f32),
 }
 
+/// One channel of a named texture.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TextureChannel {
+    /// The texture's name in `textures`.
     pub texture: String,
+    /// The channel (default R).
     #[serde(default = "channel_r")]
     pub channel: Channel,
 }
@@ -202,7 +215,9 @@ pub enum HeightMapKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeightInput {
+    /// Where the heights come from.
     pub source: HeightSource,
+    /// Whether white is high or low.
     #[serde(default)]
     pub kind: HeightMapKind,
     /// Height of white, in uv units (runtime value).
@@ -220,9 +235,12 @@ fn default_scale() -> f32 {
 /// The space a normal map's vectors are expressed in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum NormalSpace {
+    /// Relative to the surface's tangent frame (T, B, N).
     #[default]
     Tangent,
+    /// In the mesh's own coordinates.
     Object,
+    /// In world coordinates.
     World,
 }
 
@@ -246,21 +264,28 @@ pub enum GreenAxis {
     Down,
 }
 
+/// A normal map and how to decode it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NormalMapInput {
+    /// The texture's name in `textures`.
     pub texture: String,
+    /// The space its vectors are in (default tangent).
     #[serde(default)]
     pub space: NormalSpace,
+    /// Two or three channels (default three).
     #[serde(default)]
     pub format: NormalFormat,
+    /// Which way green points (default up).
     #[serde(default)]
     pub green: GreenAxis,
 }
 
+/// Blinn's offset map: (bu, bv) in R and G.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OffsetMapInput {
+    /// The texture's name in `textures`.
     pub texture: String,
     /// Multiplies the decoded (bu, bv) (runtime value).
     #[serde(default = "one")]
@@ -274,8 +299,11 @@ fn one() -> f32 {
 /// Where a heightfield mode takes its shading normal from (always at the shifted uv).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum ShadingNormal {
+    /// The normal map, read at the shifted uv.
     NormalMap,
+    /// Central differences of the heights at the shifted uv.
     FromHeight,
+    /// The mesh's interpolated normal.
     Geometric,
 }
 
@@ -283,7 +311,9 @@ pub enum ShadingNormal {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Samples {
+    /// Layers at normal incidence.
     pub min: u32,
+    /// Layers at grazing incidence (a compile-time loop bound).
     pub max: u32,
 }
 
@@ -304,12 +334,16 @@ pub enum LightingSpace {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Lighting {
+    /// Where lighting is computed (default `Auto`).
     #[serde(default)]
     pub space: LightingSpace,
+    /// Ambient term (runtime value).
     #[serde(default = "default_ambient")]
     pub ambient: f32,
+    /// Specular weight (runtime value).
     #[serde(default = "default_specular")]
     pub specular: f32,
+    /// Blinn-Phong exponent (runtime value).
     #[serde(default = "default_shininess")]
     pub shininess: f32,
     /// Weight of the environment reflection, where a scene turns reflections on.

@@ -71,7 +71,7 @@ impl Checker<'_> {
 }
 
 /// Which channels an image with `count` channels has: grey is R; grey+alpha is R and A.
-pub fn has_channel(count: u8, channel: Channel) -> bool {
+pub(crate) fn has_channel(count: u8, channel: Channel) -> bool {
     match count {
         1 => channel == Channel::R,
         2 => matches!(channel, Channel::R | Channel::A),

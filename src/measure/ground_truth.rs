@@ -17,7 +17,9 @@ use super::scene::view_ts_at;
 /// Per-pixel truth for one view of one surface.
 #[derive(Clone, Debug)]
 pub struct GroundTruth {
+    /// Frame width in pixels.
     pub width: u32,
+    /// Frame height in pixels.
     pub height: u32,
     /// The unshifted uv of each covered pixel.
     pub uv0: Vec<Option<Vec2>>,
@@ -30,9 +32,11 @@ pub struct GroundTruth {
 /// Summary of a technique's uv error over the covered pixels, in texels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UvError {
+    /// Mean error, texels.
     pub mean: f32,
     /// The 95th percentile (nearest rank).
     pub p95: f32,
+    /// Largest error, texels.
     pub max: f32,
     /// Pixels that entered the statistics.
     pub pixels: usize,
@@ -143,7 +147,7 @@ pub fn summarise(errors: &[f32], no_hit: usize) -> UvError {
 }
 
 /// Mean of the R channel (height fetches) of a `debug: Samples` frame over covered pixels.
-pub fn mean_fetches(frame: &Frame) -> f32 {
+pub(crate) fn mean_fetches(frame: &Frame) -> f32 {
     let (sum, n) = frame
         .pixels
         .iter()

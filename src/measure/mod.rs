@@ -29,14 +29,20 @@ use crate::surface::texture::load_png;
 pub enum Technique {
     /// Normal mapping: no uv shift at all, the zero-cost baseline of the uv error.
     Normal,
+    /// Kaneko et al. 2001: one shift by `h v.xy / v.z`.
     Parallax,
+    /// Welsh 2004: one shift by `h v.xy`.
     ParallaxLimited,
+    /// McGuire and McGuire 2005: a layer march.
     Steep,
+    /// Tatarchuk 2006: a layer march and the last segment intersected.
     Occlusion,
+    /// Policarpo et al. 2005: a layer march and a binary search.
     Relief,
 }
 
 impl Technique {
+    /// Every technique, in the CSV's order.
     pub const ALL: [Technique; 6] = [
         Technique::Normal,
         Technique::Parallax,
@@ -79,12 +85,16 @@ impl Technique {
 /// and is ignored unless the technique marches; `refine_steps` only matters for relief.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct TechniqueConfig {
+    /// Which technique.
     pub technique: Technique,
+    /// Layers (min = max); ignored unless the technique marches.
     pub samples: u32,
+    /// Binary-search steps; relief only.
     pub refine_steps: u32,
 }
 
 impl TechniqueConfig {
+    /// A technique that takes no sample count.
     pub const fn plain(technique: Technique) -> TechniqueConfig {
         TechniqueConfig {
             technique,
@@ -94,12 +104,12 @@ impl TechniqueConfig {
     }
 
     /// Layer count as the CSV writes it: 0 for techniques that do not march.
-    pub fn samples_column(&self) -> u32 {
+    pub(crate) fn samples_column(&self) -> u32 {
         if self.technique.marches() { self.samples } else { 0 }
     }
 
     /// Refinement steps as the CSV writes it: 0 except for relief.
-    pub fn refine_column(&self) -> u32 {
+    pub(crate) fn refine_column(&self) -> u32 {
         if self.technique == Technique::Relief {
             self.refine_steps
         } else {
@@ -131,8 +141,11 @@ pub enum HeightSource {
 /// The displaced surface `z(uv) = scale * h(uv) + bias` a measurement looks at.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Surface {
+    /// Where the heights come from.
     pub source: HeightSource,
+    /// Height of white, uv units.
     pub scale: f32,
+    /// Offset of the field, uv units.
     pub bias: f32,
 }
 
@@ -197,6 +210,7 @@ pub enum Output {
     /// Shaded colour with normals from the same heights (`shading_normal: FromHeight`; normal
     /// mapping reads the pattern's normal map, made from those heights at [`SWEEP_SCALE`]).
     Shaded,
+    /// A `debug:` quantity instead of colour.
     Debug(DebugOutput),
 }
 
@@ -274,7 +288,7 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
 
 /// RON text of the texture-only material (albedo, geometric normal): the timing baseline and the
 /// shading of the displaced-geometry reference.
-pub fn texture_only_source(surface: &Surface) -> String {
+pub(crate) fn texture_only_source(surface: &Surface) -> String {
     match &surface.source {
         HeightSource::Pattern(p) => format!(
             "(\n    name: Some(\"texture_only\"),\n    mode: TextureOnly,\n    textures: {{ \"albedo\": Procedural(pattern: {p:?}, output: Albedo) }},\n    albedo: \"albedo\",\n)"

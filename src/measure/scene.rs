@@ -10,10 +10,10 @@ use crate::surface::mesh::{Mesh, displaced_grid};
 /// Camera distance. The shaders take V from the eye position, not the projection, so a far eye
 /// keeps V within 0.06 degrees of constant across the quad; the ground truth uses each
 /// pixel's own V anyway ([`view_ts_at`]).
-pub const CAMERA_DISTANCE: f32 = 1000.0;
+pub(crate) const CAMERA_DISTANCE: f32 = 1000.0;
 
 /// Largest view angle accepted: at 90 degrees the quad is edge-on and covers no pixel.
-pub const MAX_VIEW_DEG: f32 = 89.0;
+pub(crate) const MAX_VIEW_DEG: f32 = 89.0;
 
 /// The light of the shaded renders: directional, from the upper right front.
 pub fn light() -> Light {
@@ -47,20 +47,20 @@ pub fn view(view_deg: f32, size: u32, format: TargetFormat) -> Result<View, Stri
 }
 
 /// The quad's point at texture coordinate `uv` (ARCHITECTURE.md: uv (0, 0) at (-1, +1)).
-pub fn quad_point(uv: Vec2) -> Vec3 {
+pub(crate) fn quad_point(uv: Vec2) -> Vec3 {
     Vec3::new(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y, 0.0)
 }
 
 /// The tangent-space view vector at `uv0` exactly as the shaders form it: the quad's frame is
 /// T = +X, B = +Y, N = +Z, and V points from the surface point to the eye.
-pub fn view_ts_at(camera: &Camera, uv0: Vec2) -> Vec3 {
+pub(crate) fn view_ts_at(camera: &Camera, uv0: Vec2) -> Vec3 {
     (camera.eye - quad_point(uv0)).normalize()
 }
 
 /// The displaced-geometry reference: `displaced_grid(n, ...)` and its copies one tile above and
 /// below (texture repeat makes them the same mesh moved by 2 world units), because rays through
 /// the quad's far edge land on the next tile, which a single tile would leave empty.
-pub fn reference_mesh(n: u32, field: &Heightfield, scale: f32, bias: f32) -> Mesh {
+pub(crate) fn reference_mesh(n: u32, field: &Heightfield, scale: f32, bias: f32) -> Mesh {
     let tile = displaced_grid(n, field, scale, bias);
     let mut mesh = Mesh::default();
     for dy in [-2.0f32, 0.0, 2.0] {
@@ -75,4 +75,4 @@ pub fn reference_mesh(n: u32, field: &Heightfield, scale: f32, bias: f32) -> Mes
 }
 
 /// The model matrix of every measurement draw.
-pub const MODEL: Mat4 = Mat4::IDENTITY;
+pub(crate) const MODEL: Mat4 = Mat4::IDENTITY;

@@ -20,8 +20,11 @@ use super::{Output, Surface, Technique, TechniqueConfig, compile, material_sourc
 /// What a sweep covers and how hard it looks.
 #[derive(Clone, Debug)]
 pub struct SweepConfig {
+    /// The permutations measured.
     pub configs: Vec<TechniqueConfig>,
+    /// View angles from the normal, in degrees.
     pub views: Vec<f32>,
+    /// The height maps.
     pub surfaces: Vec<Surface>,
     /// Edge of the square frames the uv and image errors are measured on.
     pub error_size: u32,
@@ -111,6 +114,7 @@ impl SweepConfig {
         self.configs.len() * self.views.len() * self.surfaces.len()
     }
 
+    /// Whether the sweep has no row at all.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -119,25 +123,36 @@ impl SweepConfig {
 /// One measured permutation.
 #[derive(Clone, Debug)]
 pub struct Row {
+    /// The permutation.
     pub config: TechniqueConfig,
+    /// View angle from the normal, degrees.
     pub view_deg: f32,
+    /// The height map's name.
     pub heightmap: String,
+    /// uv error against the ground truth.
     pub uv: UvError,
+    /// RMSE of the shaded image against displaced geometry.
     pub image_rmse: f32,
     /// Median GPU time of the shaded permutation and of texture-only, in milliseconds.
     pub time_ms: f64,
+    /// Median GPU time of the texture-only baseline timed next to it, ms.
     pub baseline_ms: f64,
+    /// `time_ms / baseline_ms`.
     pub time_ratio: f64,
+    /// Mean height fetches per pixel.
     pub fetches: f32,
 }
 
 /// A finished sweep.
 #[derive(Clone, Debug)]
 pub struct SweepResult {
+    /// Every row, in sweep order.
     pub rows: Vec<Row>,
     /// `name (backend, device type, driver)`.
     pub adapter: String,
+    /// Wall-clock time of the whole sweep.
     pub duration: Duration,
+    /// What was swept.
     pub config: SweepConfig,
 }
 
@@ -274,6 +289,7 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
 /// The CSV header; the first eleven columns are the contract.
 pub const CSV_HEADER: &str = "technique,samples,refine_steps,view_deg,heightmap,uv_err_mean,uv_err_p95,uv_err_max,image_rmse,time_ratio,fetches,uv_pixels,uv_no_hit,time_ms,baseline_ms";
 
+/// The sweep as CSV text: [`CSV_HEADER`], then one line per row.
 pub fn to_csv(result: &SweepResult) -> String {
     let mut s = String::from(CSV_HEADER);
     s.push('\n');
@@ -302,7 +318,7 @@ pub fn to_csv(result: &SweepResult) -> String {
 }
 
 /// A markdown report: what ran where, then every row.
-pub fn to_markdown(result: &SweepResult) -> String {
+pub(crate) fn to_markdown(result: &SweepResult) -> String {
     let c = &result.config;
     let mut s = String::from("# relief sweep\n\n");
     let _ = writeln!(s, "- adapter: {}", result.adapter);
@@ -354,7 +370,7 @@ fn plotted_refine(result: &SweepResult) -> u32 {
 
 /// uv error p95 against time ratio, log axes, one curve per technique (sample counts along it;
 /// relief at one refinement count), one panel per height map and view angle.
-pub fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
+pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
     use plotters::prelude::*;
     let views = &result.config.views;
     let maps: Vec<String> = result.config.surfaces.iter().map(Surface::name).collect();

@@ -24,11 +24,26 @@ pub const VERTEX_ATTRIBUTES_WITH_TANGENT: [wgpu::VertexAttribute; 4] = wgpu::ver
 #[derive(Clone, Debug, PartialEq)]
 pub enum Binding {
     /// A uniform buffer holding `bytes` (zero-padded to a multiple of 16).
-    Uniform { binding: u32, bytes: Vec<u8> },
+    Uniform {
+        /// The `@binding` index.
+        binding: u32,
+        /// The uniform bytes.
+        bytes: Vec<u8>,
+    },
     /// A sampled texture: `Float { filterable: true }`, `D2`, or `Cube` when `cube`.
-    Texture { binding: u32, image: GpuImage, cube: bool },
+    Texture {
+        /// The `@binding` index.
+        binding: u32,
+        /// The image.
+        image: GpuImage,
+        /// Whether it is a cube map (six faces).
+        cube: bool,
+    },
     /// A filtering sampler: linear min/mag, repeat addressing, no mipmaps.
-    Sampler { binding: u32 },
+    Sampler {
+        /// The `@binding` index.
+        binding: u32,
+    },
 }
 
 impl Binding {
@@ -48,19 +63,31 @@ impl Binding {
 /// `cull_back`, depth test `Less` with writes into a `Depth32Float` buffer cleared to 1,
 /// no blending, colour cleared to `clear`.
 pub struct DrawSpec<'a> {
+    /// The validated module itself (drawn through `ShaderSource::Naga`).
     pub module: &'a naga::Module,
+    /// Vertex entry point name.
     pub vertex_entry: &'a str,
+    /// Fragment entry point name.
     pub fragment_entry: &'a str,
+    /// The vertex attributes the module reads.
     pub vertex_attributes: &'a [wgpu::VertexAttribute],
+    /// Bytes per vertex.
     pub vertex_stride: u64,
     /// Interleaved vertex data, `vertex_stride` bytes per vertex.
     pub vertices: &'a [u8],
+    /// Triangle list indices.
     pub indices: &'a [u32],
+    /// `bind_groups[g]` are the bindings of `@group(g)`.
     pub bind_groups: Vec<Vec<Binding>>,
+    /// The colour target's format.
     pub format: TargetFormat,
+    /// Target width in pixels.
     pub width: u32,
+    /// Target height in pixels.
     pub height: u32,
+    /// Colour the target is cleared to.
     pub clear: [f64; 4],
+    /// Whether back faces are culled.
     pub cull_back: bool,
 }
 
@@ -142,7 +169,7 @@ pub(crate) struct PreparedPass {
 
 impl Prepared {
     /// Records the render pass: clear colour and depth, draw every index.
-    pub fn encode_pass(
+    pub(crate) fn encode_pass(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         clear: [f64; 4],

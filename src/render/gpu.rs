@@ -10,7 +10,9 @@ pub const BACKEND_ENV: &str = "RELIEF_BACKEND";
 
 /// A headless wgpu device and its queue.
 pub struct Gpu {
+    /// The wgpu device.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
     /// What was picked; `adapter_info.name` is e.g. `llvmpipe (LLVM 19.1.7, 256 bits)`.
     pub adapter_info: wgpu::AdapterInfo,
@@ -56,7 +58,7 @@ impl Gpu {
     ///
     /// wgpu reports most API mistakes on the device rather than as return values; outside a
     /// scope they reach the uncaptured-error handler, which panics.
-    pub fn capture<T>(&self, work: impl FnOnce() -> Result<T, RenderError>) -> Result<T, RenderError> {
+    pub(crate) fn capture<T>(&self, work: impl FnOnce() -> Result<T, RenderError>) -> Result<T, RenderError> {
         let out_of_memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -10,6 +10,7 @@ pub const GRID_PADDING: u32 = 4;
 
 /// Grid background and text colours.
 pub const GRID_BACKGROUND: [u8; 4] = [255, 255, 255, 255];
+/// Colour of captions and row labels.
 pub const GRID_TEXT: [u8; 4] = [0, 0, 0, 255];
 
 /// Draws `text` with its top-left corner at (`x`, `y`), each font pixel a `scale x scale`

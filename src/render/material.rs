@@ -18,19 +18,30 @@ use super::{Gpu, RenderError};
 /// A right-handed camera looking from `eye` at `target` (Y up), with wgpu's 0..1 depth.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Where the camera is.
     pub eye: Vec3,
+    /// The point it looks at.
     pub target: Vec3,
+    /// Which way is up on screen.
     pub up: Vec3,
+    /// Perspective or orthographic.
     pub projection: Projection,
 }
 
+/// How the camera projects.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Projection {
     /// Vertical field of view in degrees.
-    Perspective { fov_y_deg: f32 },
+    Perspective {
+        /// Vertical field of view, degrees.
+        fov_y_deg: f32,
+    },
     /// Height of the view volume in world units: every pixel sees the surface at one angle,
     /// which is what accuracy measurements want.
-    Orthographic { height: f32 },
+    Orthographic {
+        /// Height.
+        height: f32,
+    },
 }
 
 impl Camera {
@@ -69,16 +80,19 @@ impl Camera {
 pub struct Light {
     /// w = 0: directional, xyz toward the light; w = 1: a point light at xyz.
     pub position: Vec4,
+    /// Radiance, linear RGB.
     pub color: Vec3,
 }
 
 impl Light {
+    /// A directional light shining from `toward_light` (normalised here).
     pub fn directional(toward_light: Vec3, color: Vec3) -> Light {
         Light {
             position: toward_light.normalize_or_zero().extend(0.0),
             color,
         }
     }
+    /// A point light at `at`.
     pub fn point(at: Vec3, color: Vec3) -> Light {
         Light {
             position: at.extend(1.0),
@@ -90,17 +104,24 @@ impl Light {
 /// What to draw into: the camera, the lights and the target.
 #[derive(Clone, Debug)]
 pub struct View {
+    /// The camera.
     pub camera: Camera,
+    /// The lights, in the order the module's light array takes them.
     pub lights: Vec<Light>,
+    /// Target width in pixels.
     pub width: u32,
+    /// Target height in pixels.
     pub height: u32,
+    /// The colour target's format.
     pub format: TargetFormat,
+    /// Colour the target is cleared to.
     pub clear: [f64; 4],
     /// A cube map (6 faces, +X -X +Y -Y +Z -Z), bound where the module has reflections.
     pub environment: Option<GpuImage>,
 }
 
 impl View {
+    /// A view with a dark grey clear colour and no environment.
     pub fn new(camera: Camera, lights: Vec<Light>, width: u32, height: u32, format: TargetFormat) -> View {
         View {
             camera,
@@ -120,7 +141,7 @@ pub fn load_textures(compiled: &Compiled) -> Result<Vec<Texture>, RenderError> {
 }
 
 /// Loads or generates the image of each slot; files are relative to `base_dir`.
-pub fn load_slot_textures(
+pub(crate) fn load_slot_textures(
     slots: &[crate::plan::TextureSlot],
     base_dir: &std::path::Path,
 ) -> Result<Vec<Texture>, RenderError> {
@@ -140,7 +161,7 @@ pub fn load_slot_textures(
 }
 
 /// A texture as the GPU takes it: 8-bit images stay exact unorm, 16-bit ones go to half floats.
-pub fn gpu_image(texture: &Texture) -> GpuImage {
+pub(crate) fn gpu_image(texture: &Texture) -> GpuImage {
     if texture.bits <= 8 {
         GpuImage::rgba8(texture.width, texture.height, texture.to_rgba8())
     } else {
@@ -170,7 +191,7 @@ pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32
 }
 
 /// The `Frame` uniform of a module for a view, filled through the reflected field offsets.
-pub fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderError> {
+pub(crate) fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderError> {
     let block = compiled
         .layout
         .uniforms
@@ -216,7 +237,7 @@ pub fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderEr
 }
 
 /// The `Object` uniform: the model matrix and its inverse transpose.
-pub fn object_bytes(model: Mat4) -> Vec<u8> {
+pub(crate) fn object_bytes(model: Mat4) -> Vec<u8> {
     let normal_matrix = model.inverse().transpose();
     let mut floats = model.to_cols_array().to_vec();
     floats.extend_from_slice(&normal_matrix.to_cols_array());
@@ -226,9 +247,13 @@ pub fn object_bytes(model: Mat4) -> Vec<u8> {
 /// Everything needed to draw one object with one compiled material, ready for [`super::render`]
 /// or [`super::time_draws`].
 pub struct PreparedDraw {
+    /// The interleaved vertex buffer.
     pub vertices: Vec<u8>,
+    /// Triangle list indices.
     pub indices: Vec<u32>,
+    /// `bind_groups[g]` are the bindings of `@group(g)`.
     pub bind_groups: Vec<Vec<Binding>>,
+    /// Whether the vertices carry tangents (the module reads them).
     pub with_tangent: bool,
 }
 
@@ -299,6 +324,7 @@ impl PreparedDraw {
         })
     }
 
+    /// The draw as a [`DrawSpec`] of `compiled`'s module into `view`'s target.
     pub fn spec<'a>(&'a self, compiled: &'a Compiled, view: &View) -> DrawSpec<'a> {
         DrawSpec {
             module: &compiled.module,

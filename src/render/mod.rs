@@ -37,7 +37,7 @@ pub use material::{Camera, Light, PreparedDraw, Projection, View, render_materia
 pub use scene::{CLEAR, render_scene};
 pub use sky::sky_cube;
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
-pub use texture::{GpuImage, Texels, f32_to_f16, upload_texture};
+pub use texture::{GpuImage, Texels};
 pub use timing::{median, time_draws};
 
 /// Why the harness could not draw.
@@ -48,17 +48,29 @@ pub enum RenderError {
          `apt-get install -y mesa-vulkan-drivers` (lavapipe, Vulkan) or \
          `apt-get install -y libegl1 libgl1-mesa-dri` (llvmpipe, GL)"
     )]
+    /// No adapter was found.
     NoAdapter(String),
+    /// `RELIEF_BACKEND` names no backend.
     #[error("RELIEF_BACKEND={0:?} is not a backend: use `vulkan` or `gl`")]
     UnknownBackend(String),
+    /// The adapter would not open a device.
     #[error("could not open a device: {0}")]
     RequestDevice(String),
+    /// wgpu reported a validation or device error.
     #[error("wgpu error: {0}")]
     Wgpu(String),
+    /// The draw does not fit its module (bindings, sizes).
     #[error("invalid draw: {0}")]
     InvalidSpec(String),
+    /// The adapter cannot render into this format.
     #[error("adapter {adapter} cannot render into {format:?}")]
-    UnsupportedTarget { format: TargetFormat, adapter: String },
+    UnsupportedTarget {
+        /// The format asked for.
+        format: TargetFormat,
+        /// The adapter's name.
+        adapter: String,
+    },
+    /// Timing needs timestamp queries, which the adapter lacks.
     #[error("adapter {0} does not support timestamp queries")]
     NoTimestamps(String),
 }

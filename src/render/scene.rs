@@ -14,7 +14,7 @@ use crate::surface::{builtin, load_mesh};
 pub const CLEAR: [f64; 4] = [0.05, 0.05, 0.06, 1.0];
 
 /// The renderer's camera for a scene camera: perspective, Y up.
-pub fn scene_camera(camera: &crate::scene::Camera) -> Camera {
+pub(crate) fn scene_camera(camera: &crate::scene::Camera) -> Camera {
     let eye = Vec3::from(camera.position);
     let target = Vec3::from(camera.target);
     // Y up, unless the camera looks straight up or down.
@@ -32,7 +32,7 @@ pub fn scene_camera(camera: &crate::scene::Camera) -> Camera {
 }
 
 /// The scene's lights, in scene order (the module's light array takes them in that order).
-pub fn scene_lights(plan: &ScenePlan) -> Vec<Light> {
+pub(crate) fn scene_lights(plan: &ScenePlan) -> Vec<Light> {
     plan.lights
         .iter()
         .map(|l| Light {

@@ -8,7 +8,7 @@ use crate::scene::Sky;
 
 /// Edge of each face of a built-in sky, in texels: reflections of bumpy surfaces blur the
 /// environment anyway, so 64 is plenty and keeps the upload small.
-pub const SKY_FACE_SIZE: u32 = 64;
+pub(crate) const SKY_FACE_SIZE: u32 = 64;
 
 struct Palette {
     zenith: Vec3,
@@ -52,7 +52,7 @@ fn palette(sky: Sky) -> Palette {
 }
 
 /// Radiance of `sky` in direction `d` (unit, world space, Y up).
-pub fn sky_radiance(sky: Sky, d: Vec3) -> Vec3 {
+pub(crate) fn sky_radiance(sky: Sky, d: Vec3) -> Vec3 {
     let p = palette(sky);
     let base = if d.y >= 0.0 {
         // sqrt spreads the horizon colour over the lower sky, as haze does.
@@ -65,7 +65,7 @@ pub fn sky_radiance(sky: Sky, d: Vec3) -> Vec3 {
 
 /// The world direction through texel (`x`, `y`) of cube face `face` (+X, -X, +Y, -Y, +Z, -Z),
 /// in the WebGPU / Vulkan cube-map convention (face rows top to bottom).
-pub fn cube_direction(face: u32, x: u32, y: u32, size: u32) -> Vec3 {
+pub(crate) fn cube_direction(face: u32, x: u32, y: u32, size: u32) -> Vec3 {
     let s = (x as f32 + 0.5) / size as f32 * 2.0 - 1.0;
     let t = (y as f32 + 0.5) / size as f32 * 2.0 - 1.0;
     let d = match face {

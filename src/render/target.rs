@@ -24,7 +24,7 @@ impl TargetFormat {
     }
 
     /// Bytes per pixel.
-    pub fn bytes_per_pixel(self) -> u32 {
+    pub(crate) fn bytes_per_pixel(self) -> u32 {
         match self {
             TargetFormat::Rgba8 => 4,
             TargetFormat::Rgba32Float => 16,
@@ -39,8 +39,11 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// `Rgba8` targets are converted to `k / 255`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// RGBA per pixel, row by row from the top (`v = 0`).
     pub pixels: Vec<[f32; 4]>,
 }
 
@@ -132,7 +135,7 @@ impl Targets {
     }
 
     /// Records a copy of the colour target into a new mappable buffer.
-    pub fn encode_readback(&self, gpu: &Gpu, encoder: &mut wgpu::CommandEncoder) -> wgpu::Buffer {
+    pub(crate) fn encode_readback(&self, gpu: &Gpu, encoder: &mut wgpu::CommandEncoder) -> wgpu::Buffer {
         let bytes_per_row = self.padded_bytes_per_row();
         let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("relief readback"),
@@ -165,7 +168,7 @@ impl Targets {
     }
 
     /// Maps a buffer filled by [`Targets::encode_readback`] (after its submission) and unpads it.
-    pub fn finish_readback(&self, gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Frame, RenderError> {
+    pub(crate) fn finish_readback(&self, gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Frame, RenderError> {
         let bytes = map_read(gpu, buffer)?;
         let padded = self.padded_bytes_per_row() as usize;
         let row_bytes = (self.width * self.format.bytes_per_pixel()) as usize;

@@ -19,8 +19,11 @@ pub enum Texels {
 /// the other in the order +X, -X, +Y, -Y, +Z, -Z.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GpuImage {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels (of one face, for a cube map).
     pub height: u32,
+    /// The texels.
     pub texels: Texels,
 }
 
@@ -72,7 +75,7 @@ impl GpuImage {
 
 /// Uploads `image` as a sampled texture (one mip level) and returns it with its view
 /// (`D2`, or `Cube` over six layers when `cube`).
-pub fn upload_texture(
+pub(crate) fn upload_texture(
     gpu: &Gpu,
     image: &GpuImage,
     cube: bool,
@@ -136,7 +139,7 @@ pub fn upload_texture(
 }
 
 /// IEEE binary16 bits of `value`, rounded to nearest even; overflow gives infinity, NaN stays NaN.
-pub fn f32_to_f16(value: f32) -> u16 {
+pub(crate) fn f32_to_f16(value: f32) -> u16 {
     let bits = value.to_bits();
     let sign = ((bits >> 16) & 0x8000) as u16;
     let exponent = ((bits >> 23) & 0xff) as i32;

@@ -38,6 +38,7 @@ pub struct Scene {
     pub path: PathBuf,
     /// The scene text, kept so later errors (planning) can point at it.
     pub source: String,
+    /// The scene file as parsed.
     pub file: SceneFile,
     /// One checked material per object, in object order.
     pub materials: Vec<CheckedMaterial>,

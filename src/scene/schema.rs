@@ -14,18 +14,25 @@ pub struct SceneFile {
     /// Scene name; defaults to the file stem.
     #[serde(default)]
     pub name: Option<String>,
+    /// Where the scene is seen from.
     pub camera: Camera,
+    /// The objects, each with its mesh, material and transform.
     pub objects: Vec<Object>,
+    /// The lights, in the order the modules' light arrays take them.
     #[serde(default)]
     pub lights: Vec<Light>,
+    /// Reflections, environment and debug view.
     #[serde(default)]
     pub effects: Effects,
 }
 
+/// A perspective camera, Y up.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Camera {
+    /// Where the camera is.
     pub position: [f32; 3],
+    /// The point it looks at.
     pub target: [f32; 3],
     /// Vertical field of view, in degrees.
     #[serde(default = "default_fov")]
@@ -40,11 +47,13 @@ fn default_fov() -> f32 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Object {
+    /// Unique name, used in reports and the manifest.
     pub name: String,
     /// A built-in mesh name (see [`super::BUILTIN_MESHES`]) or a `.gltf` / `.glb` path.
     pub mesh: String,
     /// Material `.ron`, relative to the scene file.
     pub material: String,
+    /// Where it is, how it is turned and scaled.
     #[serde(default)]
     pub transform: Transform,
     /// Runtime values that replace the material's for this object only.
@@ -52,13 +61,17 @@ pub struct Object {
     pub overrides: Overrides,
 }
 
+/// Scale, then rotation, then translation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Transform {
+    /// Translation (default none).
     #[serde(default)]
     pub translation: [f32; 3],
+    /// Rotation (default none).
     #[serde(default)]
     pub rotation: Rotation,
+    /// Scale per axis (default 1, 1, 1).
     #[serde(default = "unit_scale")]
     pub scale: [f32; 3],
 }
@@ -77,6 +90,7 @@ impl Default for Transform {
     }
 }
 
+/// A rotation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Rotation {
     /// Degrees about X, then Y, then Z (applied in that order): `Euler(-90.0, 0.0, 0.0)`.
@@ -95,41 +109,57 @@ impl Default for Rotation {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Overrides {
+    /// Replaces the material's `base_color`.
     #[serde(default)]
     pub base_color: Option<[f32; 3]>,
+    /// Replaces the material's `shininess`.
     #[serde(default)]
     pub shininess: Option<f32>,
+    /// Replaces the material's `specular`.
     #[serde(default)]
     pub specular: Option<f32>,
+    /// Replaces the material's height `scale`.
     #[serde(default)]
     pub height_scale: Option<f32>,
 }
 
+/// A light of the scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Light {
     /// `direction` points from the light toward the scene.
     Directional(DirectionalLight),
+    /// A point light.
     Point(PointLight),
 }
 
+/// A light from one direction (the sun).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DirectionalLight {
+    /// Unique name, used in reports.
     pub name: String,
+    /// The direction the light travels.
     pub direction: [f32; 3],
+    /// Colour, linear RGB (default white).
     #[serde(default = "unit_scale")]
     pub color: [f32; 3],
+    /// Multiplies the colour.
     #[serde(default = "one")]
     pub intensity: f32,
 }
 
+/// A light at a point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointLight {
+    /// Unique name, used in reports.
     pub name: String,
+    /// Where the light is.
     pub position: [f32; 3],
+    /// Colour, linear RGB (default white).
     #[serde(default = "unit_scale")]
     pub color: [f32; 3],
+    /// Multiplies the colour.
     #[serde(default = "one")]
     pub intensity: f32,
 }
@@ -139,6 +169,7 @@ fn one() -> f32 {
 }
 
 impl Light {
+    /// The light's name.
     pub fn name(&self) -> &str {
         match self {
             Light::Directional(l) => &l.name,
@@ -151,6 +182,7 @@ impl Light {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Effects {
+    /// Whether lit objects reflect the environment.
     #[serde(default)]
     pub reflections: bool,
     /// What reflections reflect; required with `reflections: true`.
@@ -161,6 +193,7 @@ pub struct Effects {
     pub debug: Option<DebugOutput>,
 }
 
+/// What reflections reflect.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Environment {
     /// A built-in procedural sky.
@@ -169,9 +202,13 @@ pub enum Environment {
     CubeMap(String),
 }
 
+/// A built-in procedural sky.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Sky {
+    /// A blue day sky.
     Day,
+    /// A warm low sun.
     Sunset,
+    /// A grey studio with a bright top.
     Studio,
 }

@@ -65,9 +65,13 @@ pub fn uber() -> Result<(naga::Module, String), crate::emit::EmitError> {
 /// One row of the size table.
 #[derive(Clone, Debug)]
 pub struct SizeRow {
+    /// The material's file stem.
     pub material: String,
+    /// Its permutation key.
     pub key: String,
+    /// Its module's size.
     pub size: ModuleSize,
+    /// Bytes of its WGSL text.
     pub wgsl_bytes: usize,
 }
 

@@ -18,32 +18,59 @@ pub struct GltfPrimitive {
     pub mesh: Mesh,
     /// The node's world transform (parents included), for rendering.
     pub transform: Mat4,
+    /// The base-colour texture, where the material has one.
     pub base_color: Option<Texture>,
+    /// The normal texture, where the material has one.
     pub normal_map: Option<Texture>,
 }
 
+/// Why a glTF file could not be loaded.
 #[derive(Debug, Error)]
 pub enum GltfError {
+    /// The file could not be opened or parsed.
     #[error("cannot read glTF file {path}: {message}")]
-    Open { path: PathBuf, message: String },
-    #[error("cannot load the buffers of glTF file {path}: {message}")]
-    Buffers { path: PathBuf, message: String },
-    #[error("glTF file {path}, primitive {primitive}: {message}")]
-    Primitive {
+    Open {
+        /// The file.
         path: PathBuf,
-        primitive: String,
+        /// What went wrong.
         message: String,
     },
+    /// Its buffers could not be read.
+    #[error("cannot load the buffers of glTF file {path}: {message}")]
+    Buffers {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// A primitive lacks what relief needs or is malformed.
+    #[error("glTF file {path}, primitive {primitive}: {message}")]
+    Primitive {
+        /// The file.
+        path: PathBuf,
+        /// The primitive, `node/mesh/primitive`.
+        primitive: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A texture image could not be loaded.
     #[error("glTF file {path}: image {image}: {source}")]
     Image {
+        /// The file.
         path: PathBuf,
+        /// The image.
         image: usize,
+        /// Why the image failed.
         source: TextureError,
     },
+    /// A texture image is in a form relief does not read.
     #[error("glTF file {path}: image {image}: {message}")]
     UnsupportedImage {
+        /// The file.
         path: PathBuf,
+        /// The image.
         image: usize,
+        /// What went wrong.
         message: String,
     },
 }

@@ -23,26 +23,51 @@ const BISECTION_TOLERANCE_Z: f64 = 1e-6;
 /// Heights in [0, 1], row-major from the top row (`v = 0`), white = high.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Heightfield {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
+    /// Heights in [0, 1], row by row from the top.
     pub heights: Vec<f32>,
 }
 
+/// Why a heightfield could not be made.
 #[derive(Debug, Error, PartialEq)]
 pub enum HeightfieldError {
+    /// The image has no such channel.
     #[error("texture has {channels} channel(s); channel {channel} does not exist")]
-    NoSuchChannel { channel: usize, channels: u8 },
+    NoSuchChannel {
+        /// The channel asked for (0-based).
+        channel: usize,
+        /// The channels the image has.
+        channels: u8,
+    },
+    /// The heights do not fill width x height.
     #[error("heightfield of {width}x{height} needs {expected} heights, got {got}")]
     WrongLength {
+        /// Width.
         width: u32,
+        /// Height.
         height: u32,
+        /// How many were expected.
         expected: usize,
+        /// How many were given.
         got: usize,
     },
+    /// Width or height is zero.
     #[error("heightfield must not be empty ({width}x{height})")]
-    Empty { width: u32, height: u32 },
+    Empty {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+    },
+    /// A height is NaN or infinite.
     #[error("height {index} is not finite")]
-    NonFinite { index: usize },
+    NonFinite {
+        /// Index of the first bad value.
+        index: usize,
+    },
 }
 
 impl Heightfield {
@@ -112,10 +137,12 @@ impl Heightfield {
         bilinear(uv, self.width, self.height, |x, y| self.fetch(x, y))
     }
 
+    /// The highest height sample.
     pub fn max_height(&self) -> f32 {
         self.heights.iter().copied().fold(f32::NEG_INFINITY, f32::max)
     }
 
+    /// The lowest height sample.
     pub fn min_height(&self) -> f32 {
         self.heights.iter().copied().fold(f32::INFINITY, f32::min)
     }

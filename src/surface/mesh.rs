@@ -15,11 +15,15 @@ use super::heightfield::Heightfield;
 /// An indexed triangle list: counter-clockwise front faces, right-handed, Y up.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions.
     pub positions: Vec<Vec3>,
+    /// Vertex normals (unit).
     pub normals: Vec<Vec3>,
+    /// Vertex texture coordinates (top-left origin).
     pub uvs: Vec<Vec2>,
     /// xyz unit, orthogonal to the normal; w = +1 or -1 (handedness, B = w * cross(N, T)).
     pub tangents: Option<Vec<Vec4>>,
+    /// Triangle list indices.
     pub indices: Vec<u32>,
 }
 
@@ -80,7 +84,7 @@ pub fn displaced_grid(n: u32, height: &Heightfield, scale: f32, bias: f32) -> Me
 
 /// Vertex normals as the area-weighted sum of the adjacent face normals (+Z where a vertex has
 /// no non-degenerate face, so the result is always unit).
-pub fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
+pub(crate) fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
     let mut sums = vec![glam::DVec3::ZERO; positions.len()];
     for tri in indices.chunks_exact(3) {
         let [a, b, c] =

@@ -49,7 +49,7 @@ use thiserror::Error;
 use super::mesh::Mesh;
 
 /// Below this sine of a corner angle (positions or uvs) a triangle is degenerate.
-pub const DEGENERATE_SINE: f64 = 1e-6;
+pub(crate) const DEGENERATE_SINE: f64 = 1e-6;
 
 /// How tangents are generated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
@@ -69,28 +69,53 @@ pub struct TangentOutput {
     /// `tangents` is `Some`; split vertices are appended after the original ones, so original
     /// vertex `i` is still vertex `i`.
     pub mesh: Mesh,
+    /// Vertices added where mirrored uvs needed two frames.
     pub split_vertices: usize,
+    /// Triangles with no uv area.
     pub degenerate_triangles: usize,
 }
 
+/// Why tangents could not be made: bad input, naming the vertex.
 #[derive(Debug, Error, PartialEq)]
 pub enum TangentError {
+    /// A vertex attribute is NaN or infinite.
     #[error("vertex {vertex} has a non-finite {attribute} (NaN or infinity)")]
-    NonFinite { vertex: usize, attribute: &'static str },
+    NonFinite {
+        /// The vertex.
+        vertex: usize,
+        /// The attribute (`position`, `normal`, `uv`...).
+        attribute: &'static str,
+    },
+    /// A vertex normal has zero length.
     #[error("vertex {vertex} has a zero-length normal")]
-    ZeroNormal { vertex: usize },
+    ZeroNormal {
+        /// The vertex.
+        vertex: usize,
+    },
+    /// An attribute has a different count than the positions.
     #[error("mesh has {got} {attribute} for {expected} positions")]
     AttributeCount {
+        /// The attribute (`position`, `normal`, `uv`...).
         attribute: &'static str,
+        /// How many were given.
         got: usize,
+        /// How many were expected.
         expected: usize,
     },
+    /// The index count is not a multiple of three.
     #[error("index count {count} is not a multiple of 3 (the mesh must be a triangle list)")]
-    IndexCount { count: usize },
+    IndexCount {
+        /// How many indices were given.
+        count: usize,
+    },
+    /// An index points past the last vertex.
     #[error("triangle {triangle} uses vertex {index}, but the mesh has only {vertex_count} vertices")]
     IndexOutOfRange {
+        /// The triangle.
         triangle: usize,
+        /// Index of the first bad value.
         index: u32,
+        /// How many vertices the mesh has.
         vertex_count: usize,
     },
 }

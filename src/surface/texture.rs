@@ -15,7 +15,9 @@ pub const MAX_TEXTURE_SIZE: u32 = 4096;
 /// renderer's business, the maths here works on stored values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
     /// 1 grey, 2 grey+alpha, 3 rgb, 4 rgba (what the file had, kept so a save round-trips).
     pub channels: u8,
@@ -29,22 +31,72 @@ pub struct Texture {
 /// Why a texture could not be read or written. Every message names the file.
 #[derive(Debug, Error)]
 pub enum TextureError {
+    /// The file does not exist.
     #[error("texture file {path} does not exist")]
-    Missing { path: PathBuf },
+    Missing {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file could not be read.
     #[error("cannot read texture file {path}: {message}")]
-    Io { path: PathBuf, message: String },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The file is not a valid PNG.
     #[error("texture file {path} is not a valid PNG: {message}")]
-    Corrupt { path: PathBuf, message: String },
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The PNG is in a form relief does not read.
     #[error("texture file {path} has an unsupported format: {what} (only 8- and 16-bit PNG is read)")]
-    Unsupported { path: PathBuf, what: String },
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What is unsupported.
+        what: String,
+    },
+    /// The image has no texels.
     #[error("texture file {path} has zero size ({width}x{height})")]
-    ZeroSize { path: PathBuf, width: u32, height: u32 },
+    ZeroSize {
+        /// The file.
+        path: PathBuf,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+    },
+    /// The image is larger than `MAX_TEXTURE_SIZE`.
     #[error("texture file {path} is {width}x{height}, larger than the maximum {MAX_TEXTURE_SIZE}x{MAX_TEXTURE_SIZE}")]
-    TooLarge { path: PathBuf, width: u32, height: u32 },
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+    },
+    /// The file could not be written.
     #[error("cannot write texture file {path}: {message}")]
-    Write { path: PathBuf, message: String },
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The texels do not make a valid image.
     #[error("invalid texture for {path}: {message}")]
-    Invalid { path: PathBuf, message: String },
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 const PNG_SIGNATURE: &[u8; 8] = b"\x89PNG\r\n\x1a\n";
