@@ -250,9 +250,9 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
             let reference = render_frame(gpu, &texture_only, &reference_mesh, &shaded_view)?;
             for technique in &config.configs {
                 let (uv, _) = uv_error(gpu, technique, surface, view_deg, &truth)?;
-                let fetches = if technique.technique == Technique::Normal {
-                    0.0 // no height map at all
-                } else {
+                // Measured for every technique, normal mapping included (its module reads no
+                // height, so its count is 0 by construction, and the tests hold it to that).
+                let fetches = {
                     let samples = compile_for(technique, surface, Output::Debug(DebugOutput::Samples))?;
                     let view = scene::view(view_deg, config.error_size, TargetFormat::Rgba32Float)?;
                     mean_fetches(&render_frame(gpu, &samples, &quad, &view)?)
