@@ -73,3 +73,24 @@ fn compare_grid_has_twelve_cells_each_showing_the_surface() {
         );
     }
 }
+
+/// `relief compare` itself (defaults but the cell size) writes that grid.
+#[test]
+fn relief_compare_writes_the_grid_png() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare-cli/grid.png");
+    let _ = std::fs::remove_file(&out);
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["compare", "--cell", "32", "-o", out.to_str().expect("utf-8 path")])
+        .output()
+        .expect("relief runs");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let image = image::open(&out).expect("a PNG").to_rgba8();
+    let label_w = text_width("70 deg", 1) + GRID_PADDING;
+    assert_eq!(
+        image.dimensions(),
+        (
+            label_w + 6 * (32 + GRID_PADDING) + GRID_PADDING,
+            2 * (32 + GLYPH_SIZE + 2 * GRID_PADDING) + GRID_PADDING
+        )
+    );
+}
