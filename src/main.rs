@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use relief::cli;
+mod cli;
 
 /// relief compiles declarative RON materials (bump, normal, parallax and relief mapping) into
 /// shader modules that naga has validated, renders them headless, and measures what each
@@ -34,14 +34,15 @@ enum Command {
     Build(cli::scene::BuildArgs),
     /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
     Permutations(cli::scene::PermutationsArgs),
-    /// Render one material headless to a PNG (defaults: the quad, 30 degrees, one light,
-    /// 512x512), or a whole scene with --scene.
+    /// Render one material headless to a PNG (defaults: the relief-mapped bricks of `compare`,
+    /// the quad, 30 degrees, one light, 512x512), or a whole scene with --scene.
     Render(cli::render::RenderArgs),
     /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
     /// mapping of one surface at a frontal and a grazing view, labelled.
     Compare(cli::render::CompareArgs),
     /// Measure every technique's uv error, image error, GPU time and height fetches against the
-    /// CPU ground truth; writes sweep.csv, sweep.md and sweep.svg.
+    /// CPU ground truth; writes sweep.csv, sweep.md, budget.md (the error-budget tables) and
+    /// sweep.svg.
     Sweep(cli::sweep::SweepArgs),
 }
 

@@ -8,17 +8,20 @@
 //!
 //! [`time_draws`] measures GPU time with timestamp queries, [`compare`] checks frames against
 //! reference PNGs, [`label`] captions figures, [`reference`] shades the built-in quad on the
-//! CPU with the templates' equations.
+//! CPU with the templates' equations. [`scene`] draws whole scenes into one depth buffer, and
+//! [`figure`] draws single materials and the comparison grid.
 //!
 //! On a machine without a GPU, wgpu finds Mesa's software rasterizers: lavapipe (Vulkan,
 //! preferred) or llvmpipe (GL through EGL). `RELIEF_BACKEND=vulkan|gl` forces one.
 
 pub mod compare;
 mod draw;
+pub mod figure;
 mod gpu;
 pub mod label;
 pub mod material;
 pub mod reference;
+pub mod scene;
 pub mod sky;
 mod target;
 mod texture;
@@ -34,9 +37,10 @@ pub use draw::{
 pub use gpu::{BACKEND_ENV, Gpu, shared};
 pub use label::{draw_text, grid};
 pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
+pub use scene::{CLEAR, render_scene};
 pub use sky::sky_cube;
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};
-pub use texture::{GpuImage, Texels, f16_to_f32, f32_to_f16, upload_texture};
+pub use texture::{GpuImage, Texels, f16_to_f32};
 pub use timing::{median, time_draws};
 
 /// Why the harness could not draw.
@@ -47,17 +51,29 @@ pub enum RenderError {
          `apt-get install -y mesa-vulkan-drivers` (lavapipe, Vulkan) or \
          `apt-get install -y libegl1 libgl1-mesa-dri` (llvmpipe, GL)"
     )]
+    /// No adapter was found.
     NoAdapter(String),
+    /// `RELIEF_BACKEND` names no backend.
     #[error("RELIEF_BACKEND={0:?} is not a backend: use `vulkan` or `gl`")]
     UnknownBackend(String),
+    /// The adapter would not open a device.
     #[error("could not open a device: {0}")]
     RequestDevice(String),
+    /// wgpu reported a validation or device error.
     #[error("wgpu error: {0}")]
     Wgpu(String),
+    /// The draw does not fit its module (bindings, sizes).
     #[error("invalid draw: {0}")]
     InvalidSpec(String),
+    /// The adapter cannot render into this format.
     #[error("adapter {adapter} cannot render into {format:?}")]
-    UnsupportedTarget { format: TargetFormat, adapter: String },
+    UnsupportedTarget {
+        /// The format asked for.
+        format: TargetFormat,
+        /// The adapter's name.
+        adapter: String,
+    },
+    /// Timing needs timestamp queries, which the adapter lacks.
     #[error("adapter {0} does not support timestamp queries")]
     NoTimestamps(String),
 }
