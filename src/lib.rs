@@ -23,6 +23,8 @@
 //! assert_eq!(bytes.len() as u32, material.size);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod compose;
 pub mod emit;
 pub mod material;
@@ -41,14 +43,25 @@ pub use plan::permutations::all_structural_permutations;
 /// Everything that can go wrong between a material file and a module.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// A file could not be read or written.
     #[error("{}: {error}", path.display())]
-    Io { path: PathBuf, error: std::io::Error },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        error: std::io::Error,
+    },
     /// The material text is wrong; the diagnostics point at it.
     #[error("{0}")]
     Material(material::Diagnostics),
     /// The scene asks for something the material cannot do.
     #[error("{file}: {error}")]
-    Plan { file: String, error: plan::PlanError },
+    Plan {
+        /// The material file.
+        file: String,
+        /// What the planner refused.
+        error: plan::PlanError,
+    },
     /// Generated code failed: a bug in relief, reported with the generated source.
     #[error("internal error (please report): {0}")]
     Internal(String),
@@ -57,13 +70,17 @@ pub enum Error {
 /// A compiled material: a validated module and everything needed to use it.
 #[derive(Clone, Debug)]
 pub struct Compiled {
+    /// The plan it was compiled from (its key and what fills its bindings).
     pub plan: plan::Plan,
     /// The WGSL composed from templates, before naga (what naga parsed).
     pub composed: String,
+    /// The validated, compacted module.
     pub module: naga::Module,
+    /// naga's validation info for `module`.
     pub info: naga::valid::ModuleInfo,
     /// naga's WGSL writer output: canonical, and what snapshots keep.
     pub wgsl: String,
+    /// The interface read back from the module.
     pub layout: emit::Layout,
     /// Folder that the material's texture files are relative to.
     pub base_dir: PathBuf,

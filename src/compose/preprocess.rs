@@ -9,8 +9,11 @@ use super::Feature;
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("templates/{file}:{line}: {message}")]
 pub struct PreprocessError {
+    /// The template file.
     pub file: String,
+    /// The 1-based line.
     pub line: usize,
+    /// What is wrong.
     pub message: String,
 }
 

@@ -39,11 +39,28 @@ pub enum UvSearch {
     /// One height fetch, `uv + h v.xy` (Welsh 2004).
     ParallaxLimited,
     /// A layer march (McGuire and McGuire 2005).
-    Steep { min: u32, max: u32 },
+    Steep {
+        /// Fewest layers (seen head-on).
+        min: u32,
+        /// Most layers (seen edge-on), and the loop bound.
+        max: u32,
+    },
     /// A layer march and a secant (Tatarchuk 2006).
-    Occlusion { min: u32, max: u32 },
+    Occlusion {
+        /// Fewest layers (seen head-on).
+        min: u32,
+        /// Most layers (seen edge-on), and the loop bound.
+        max: u32,
+    },
     /// A layer march and a binary search (Policarpo et al. 2005).
-    Relief { min: u32, max: u32, refine_steps: u32 },
+    Relief {
+        /// Fewest layers (seen head-on).
+        min: u32,
+        /// Most layers (seen edge-on), and the loop bound.
+        max: u32,
+        /// Binary-search steps after the march.
+        refine_steps: u32,
+    },
 }
 
 impl UvSearch {
@@ -64,14 +81,21 @@ pub enum NormalSource {
     /// The interpolated vertex normal.
     Geometric,
     /// Blinn's offset-vector map in texture slot `slot`.
-    Offset { slot: usize },
+    Offset {
+        /// The texture slot of the map.
+        slot: usize,
+    },
     /// Central differences of the height field.
     Height,
     /// A normal map in texture slot `slot`.
     Map {
+        /// The texture slot of the map.
         slot: usize,
+        /// The space its vectors are in.
         space: NormalSpace,
+        /// Three channels, or two with z reconstructed.
         format: NormalFormat,
+        /// Which way its green points.
         green: GreenAxis,
     },
 }
@@ -95,7 +119,14 @@ impl NormalSource {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum HeightRead {
     /// A channel of texture slot `slot`; `depth` maps store `1 - h`.
-    Texture { slot: usize, channel: Channel, depth: bool },
+    Texture {
+        /// The texture slot read.
+        slot: usize,
+        /// The channel read.
+        channel: Channel,
+        /// A depth map (white = low).
+        depth: bool,
+    },
     /// `MaterialParams::height_constant`.
     Constant,
 }
@@ -129,15 +160,24 @@ pub enum SlotKind {
     /// An image the material declares.
     Image,
     /// An image computed from the declared image of slot `from`.
-    Derived { kind: DerivedKind, from: usize },
+    Derived {
+        /// What is computed.
+        kind: DerivedKind,
+        /// The slot whose image it is computed from.
+        from: usize,
+    },
 }
 
 /// What a texture slot is read for; a slot serves one or more roles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum TextureRole {
+    /// The base colour.
     Albedo,
+    /// The height (or depth) field.
     Height,
+    /// A normal map.
     Normal,
+    /// Blinn's offset-vector map.
     Offset,
 }
 
@@ -164,14 +204,23 @@ impl TextureRole {
 /// A field of the `MaterialParams` uniform.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ParamName {
+    /// Linear RGB multiplier of the albedo (`vec4`, w = 1).
     BaseColor,
+    /// Ambient light, as a fraction of the albedo.
     Ambient,
+    /// Blinn-Phong specular weight.
     Specular,
+    /// Blinn-Phong exponent.
     Shininess,
+    /// Weight of the environment reflection.
     Reflectivity,
+    /// Height of white, in uv units.
     HeightScale,
+    /// Offset of the whole field, in uv units.
     HeightBias,
+    /// The height of a constant field.
     HeightConstant,
+    /// Multiplier of Blinn's offsets.
     OffsetStrength,
 }
 
@@ -221,8 +270,11 @@ impl ParamName {
 /// Every structural choice of one module. See the module docs for the string form.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Key {
+    /// How the texture coordinate is found.
     pub uv_search: UvSearch,
+    /// Where the shading normal comes from.
     pub normal: NormalSource,
+    /// Where heights are read, if any code reads them.
     pub height: Option<HeightRead>,
     /// Texture slot of the albedo (only when the output is shaded).
     pub albedo: Option<usize>,
@@ -232,7 +284,9 @@ pub struct Key {
     pub lighting: Space,
     /// Lights the module loops over; 0 when unlit (debug outputs).
     pub lights: u32,
+    /// Whether the environment reflection is added.
     pub reflections: bool,
+    /// A debug quantity written instead of shaded colour (unlit).
     pub debug: Option<DebugOutput>,
 }
 

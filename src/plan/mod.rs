@@ -42,11 +42,13 @@ impl Default for SceneNeeds {
 pub struct TextureSlot {
     /// The material's name for the image (for a derived slot: the image it is built from).
     pub texture: String,
+    /// Where the image comes from.
     pub source: TextureSource,
     /// Binding index in group 2.
     pub binding: u32,
     /// What the slot is read for (from the key).
     pub roles: Vec<TextureRole>,
+    /// A declared image or a derived one (as the key has it).
     pub kind: SlotKind,
 }
 
@@ -60,14 +62,18 @@ impl TextureSlot {
 /// One runtime value of the `MaterialParams` uniform.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Param {
+    /// The field.
     pub name: ParamName,
+    /// Its value.
     pub value: ParamValue,
 }
 
 /// A runtime value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParamValue {
+    /// An `f32` field.
     F32(f32),
+    /// A `vec4<f32>` field.
     Vec4([f32; 4]),
 }
 
@@ -77,6 +83,7 @@ pub enum ParamValue {
 pub struct Plan {
     /// The material's name (outputs are named after it; the module never sees it).
     pub name: String,
+    /// Every structural choice: the only input of composition.
     pub key: Key,
     /// The image of each key slot, same order.
     pub textures: Vec<TextureSlot>,
@@ -87,8 +94,11 @@ pub struct Plan {
 /// A planning error: the scene asks for something the material cannot do.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanError {
+    /// The material field the error is about.
     pub field: &'static str,
+    /// What is wrong.
     pub message: String,
+    /// What would be right.
     pub help: String,
 }
 

@@ -35,6 +35,7 @@ enum Height {
 /// One permutation that validation or planning rejects by design, with why.
 #[derive(Clone, Debug)]
 pub struct Rejected {
+    /// The permutation's axes, readable.
     pub description: String,
     /// The error kind (validation) or `plan:<field>` (planning).
     pub reason: String,
@@ -43,7 +44,9 @@ pub struct Rejected {
 /// All accepted permutations, and the rejected ones that were skipped.
 #[derive(Clone, Debug)]
 pub struct Enumeration {
+    /// (description, checked material, scene needs) of every accepted permutation.
     pub accepted: Vec<(String, CheckedMaterial, SceneNeeds)>,
+    /// The combinations rejected by design.
     pub rejected: Vec<Rejected>,
 }
 

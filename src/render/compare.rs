@@ -15,7 +15,9 @@ pub const DIFFERENCE_AMPLIFICATION: f32 = 8.0;
 /// Statistics of the per-pixel difference `max over channels |a - b|`, in 0..1 units.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImageDiff {
+    /// The largest difference.
     pub max: f32,
+    /// The mean difference.
     pub mean: f32,
     /// The 99th percentile (nearest rank).
     pub p99: f32,
@@ -28,9 +30,13 @@ pub struct ImageDiff {
 pub struct Tolerance {
     /// A channel differing by more than this counts towards `differing_fraction`.
     pub channel_threshold: f32,
+    /// Bound on [`ImageDiff::max`].
     pub max: f32,
+    /// Bound on [`ImageDiff::mean`].
     pub mean: f32,
+    /// Bound on [`ImageDiff::p99`].
     pub p99: f32,
+    /// Bound on [`ImageDiff::differing_fraction`].
     pub differing_fraction: f32,
 }
 
@@ -215,6 +221,7 @@ pub struct CoveredDiff {
     pub mean: f32,
     /// The 99th percentile (nearest rank).
     pub p99: f32,
+    /// The largest difference.
     pub max: f32,
     /// The largest `|median(a - b)|` of one RGB channel over one [`BIAS_TILE`]-square tile with
     /// at least [`BIAS_TILE_MIN_PIXELS`] covered pixels: a shift of a whole area, which noise
@@ -229,13 +236,19 @@ pub struct CoveredDiff {
 /// Bounds on a [`CoveredDiff`], every one inclusive.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CoveredTolerance {
+    /// Bound on pixels covered in one frame only.
     pub coverage_mismatch: usize,
+    /// Bound on the mean.
     pub mean: f32,
+    /// Bound on the 99th percentile.
     pub p99: f32,
+    /// Bound on the largest difference.
     pub max: f32,
+    /// Bound on the tile bias.
     pub tile_bias: f32,
     /// Per-pixel difference above which a pixel may belong to a cluster.
     pub cluster_threshold: f32,
+    /// Bound on the cluster count.
     pub clusters: usize,
 }
 

@@ -31,7 +31,9 @@ use super::texture::{GpuImage, Texels, f16_to_f32};
 /// A shaded frame and which of its pixels the quad covers (uncovered pixels hold `view.clear`).
 #[derive(Clone, Debug)]
 pub struct ReferenceFrame {
+    /// The shaded pixels.
     pub frame: Frame,
+    /// Per pixel, whether the quad covers it.
     pub covered: Vec<bool>,
 }
 
@@ -39,7 +41,9 @@ pub struct ReferenceFrame {
 /// the vertex-stage frame that tangent-space lighting bakes into `view_ts` and `light_ts_*`).
 #[derive(Clone, Copy, Debug)]
 pub struct Fragment {
+    /// The interpolated texture coordinate.
     pub uv: Vec2,
+    /// The world position.
     pub world_position: Vec3,
     /// `safe_normalize(normal_matrix * n)` (vertex.wgsl).
     pub world_normal: Vec3,
@@ -144,6 +148,8 @@ pub struct Shader<'a> {
 }
 
 impl<'a> Shader<'a> {
+    /// The shader of `plan` drawing the quad under `model` in `view`; `params` override the
+    /// plan's runtime values by field name.
     pub fn new(
         plan: &'a Plan,
         textures: &'a [Texture],

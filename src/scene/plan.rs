@@ -15,6 +15,7 @@ use crate::plan::{
 /// One drawn object, ready for a renderer.
 #[derive(Clone, Debug)]
 pub struct ObjectInstance {
+    /// The scene's name for the object.
     pub name: String,
     /// Built-in mesh name or `.gltf` / `.glb` path (relative to the scene file).
     pub mesh: String,
@@ -34,6 +35,7 @@ pub struct ObjectInstance {
 /// A light as the `Frame` uniform's `Light` holds it (ARCHITECTURE.md, "Bind groups").
 #[derive(Clone, Debug, PartialEq)]
 pub struct LightInstance {
+    /// The scene's name for the light.
     pub name: String,
     /// `w = 0`: directional, `xyz` points toward the light; `w = 1`: point light at `xyz`.
     pub position: [f32; 4],
@@ -44,24 +46,32 @@ pub struct LightInstance {
 /// A feature of one module and who asked for it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FeatureUse {
+    /// The feature, readable.
     pub feature: String,
+    /// Who needs it: objects (with why), lights or effects.
     pub needed_by: Vec<String>,
 }
 
 /// Everything a renderer needs to draw a scene, and the report of why each module exists.
 #[derive(Clone, Debug)]
 pub struct ScenePlan {
+    /// The scene's name (its file stem).
     pub name: String,
     /// The distinct modules, each with its permutation key, in order of first use.
     pub permutations: Vec<(Key, crate::Compiled)>,
     /// Per permutation (same index): each feature and the objects, lights or effects needing it.
     pub features: Vec<Vec<FeatureUse>>,
+    /// Every object, in scene order.
     pub objects: Vec<ObjectInstance>,
+    /// Every light, as the `Frame` uniform holds them.
     pub lights: Vec<LightInstance>,
+    /// The scene's camera.
     pub camera: Camera,
+    /// The environment reflections show, if any.
     pub environment: Option<Environment>,
     /// What every module was planned under.
     pub needs: SceneNeeds,
+    /// The scene-wide debug view, if any.
     pub debug: Option<DebugOutput>,
 }
 
@@ -341,9 +351,13 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
 /// `manifest.ron`: each object's permutation and module file, and why each module exists.
 #[derive(Clone, Debug, Serialize)]
 pub struct Manifest {
+    /// The scene's name.
     pub scene: String,
+    /// What every module was planned under.
     pub needs: ManifestNeeds,
+    /// Each module, why it exists and who uses it.
     pub permutations: Vec<ManifestPermutation>,
+    /// Each object and its module.
     pub objects: Vec<ManifestObject>,
 }
 

@@ -10,8 +10,11 @@ use crate::surface::heightfield::MIN_VIEW_COS;
 /// The displaced surface a search walks: `height_at(uv) = scale * h(uv) + bias` (textures.wgsl
 /// `height_at`, counting its fetches wherever the caller wants), and the runtime scale and bias.
 pub struct Field<'a> {
+    /// `scale * h(uv) + bias`.
     pub height_at: &'a dyn Fn(Vec2) -> f32,
+    /// The height scale (the march walks it down in layers).
     pub scale: f32,
+    /// The height bias (the bottom of the field).
     pub bias: f32,
 }
 
@@ -77,9 +80,13 @@ fn march_search(search: UvSearch, uv0: Vec2, dir: Vec2, view_ts: Vec3, field: &F
 /// march.wgsl `March`: the ray samples that bracket the first intersection.
 #[derive(Clone, Copy, Debug)]
 pub struct March {
+    /// Ray height of the last sample above the surface.
     pub z_above: f32,
+    /// Its gap (ray minus surface height), > 0.
     pub gap_above: f32,
+    /// Ray height of the first sample at or under the surface.
     pub z_below: f32,
+    /// Its gap, <= 0 where the march found the surface.
     pub gap_below: f32,
 }
 
@@ -136,7 +143,9 @@ pub fn safe_normalize(v: Vec3) -> Vec3 {
 /// The runtime values of Blinn-Phong.
 #[derive(Clone, Copy, Debug)]
 pub struct BlinnPhong {
+    /// Specular weight.
     pub specular: f32,
+    /// Exponent.
     pub shininess: f32,
 }
 

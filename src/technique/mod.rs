@@ -17,6 +17,7 @@ use crate::plan::{Key, NormalSource, UvSearch};
 pub struct Template {
     /// File name under `templates/`, for error messages.
     pub file: &'static str,
+    /// Its text.
     pub text: &'static str,
 }
 
@@ -55,6 +56,7 @@ pub enum Stage {
     UvSearch {
         /// On when the key's search is this technique.
         feature: Feature,
+        /// The CPU reference of its `search_uv`.
         reference: cpu::SearchFn,
     },
     /// Provides the shading normal (its CPU reference decodes the same texels in
@@ -68,12 +70,15 @@ pub enum Stage {
 /// One technique of the family.
 #[derive(Clone, Copy, Debug)]
 pub struct Technique {
+    /// The material mode it implements.
     pub mode: Mode,
     /// The fragment of permutation keys, sweep CSVs, tables and the CLI.
     pub key: &'static str,
     /// The snippets its module includes, in order.
     pub templates: &'static [Template],
+    /// What it contributes (a uv search or a shading normal).
     pub stage: Stage,
+    /// The material fields it reads beyond its inputs.
     pub knobs: Knobs,
     /// The paper it follows.
     pub paper: &'static str,
@@ -224,8 +229,11 @@ pub const fn search_mode(search: UvSearch) -> Option<Mode> {
 /// [`cpu::blinn_phong`].
 #[derive(Clone, Copy, Debug)]
 pub struct LightingModel {
+    /// Its name.
     pub key: &'static str,
+    /// The snippets its modules include.
     pub templates: &'static [Template],
+    /// The paper it follows.
     pub paper: &'static str,
 }
 
