@@ -25,11 +25,7 @@ fn representative() -> Vec<(String, String)> {
     Technique::ALL
         .iter()
         .map(|&technique| {
-            let config = TechniqueConfig {
-                technique,
-                samples: 32,
-                refine_steps: 5,
-            };
+            let config = TechniqueConfig::fixed(technique, 32, 5);
             (
                 config.label(),
                 material_source(&config, &Surface::pattern(Pattern::Bricks), Output::Shaded),

@@ -44,6 +44,9 @@ enum Command {
     /// CPU ground truth; writes sweep.csv, sweep.md, budget.md (the error-budget tables) and
     /// sweep.svg.
     Sweep(cli::sweep::SweepArgs),
+    /// Find the cheapest marching setting (technique, layers, refinement) whose p95 uv error on
+    /// a material's own height map stays under a budget at every view and azimuth.
+    Tune(cli::tune::TuneArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Command::Render(args) => cli::render::run_render(args).map(|()| true),
         Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
         Command::Sweep(args) => cli::sweep::run(args).map(|_| true),
+        Command::Tune(args) => cli::tune::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

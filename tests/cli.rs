@@ -130,6 +130,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
         ("render", &["--size", "0x0"]),
         ("compare", &["--views", "steep"]),
         ("sweep", &["--timing-size", "5"]),
+        ("tune", &["materials/relief_height_normals.ron"]),
     ];
     let out = scratch("cli-exit-status");
     let out = out.to_str().unwrap();
@@ -145,6 +146,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
         ("render", &["materials/does_not_exist.ron"]),
         ("compare", &["materials/does_not_exist.ron"]),
         ("sweep", &["-o", "Cargo.toml/sweep"]),
+        ("tune", &["materials/relief_height_normals.ron", "--budget", "0"]),
     ];
     let listed = subcommands();
     for (cases, code) in [(usage, 2), (bad, 1)] {
@@ -178,4 +180,33 @@ fn render_with_no_arguments_uses_the_defaults() {
     assert_eq!(image.dimensions(), (512, 512));
     let first = image.get_pixel(0, 0);
     assert!(image.pixels().any(|p| p != first), "the picture is not blank");
+}
+
+/// `relief tune` and `relief sweep --material` refuse what they cannot measure, before any
+/// GPU work, with a positioned error.
+#[test]
+fn tune_and_sweep_refuse_materials_without_a_height_map() {
+    for args in [
+        &["tune", "materials/normal_map.ron", "--budget", "0.5"][..],
+        &[
+            "sweep",
+            "--material",
+            "materials/normal_map.ron",
+            "-o",
+            "target/sweep-refused",
+        ][..],
+    ] {
+        let output = relief(args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "relief {args:?}:\n{stderr}");
+        assert!(
+            stderr.contains("materials/normal_map.ron:") && stderr.contains("no `height:` input"),
+            "relief {args:?} names the file and line:\n{stderr}"
+        );
+    }
+    let output = relief(&["tune", "materials/relief_height_normals.ron", "--budget", "-1"]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--budget -1"));
+    let output = relief(&["sweep", "--samples", "8-4"]);
+    assert_eq!(output.status.code(), Some(2), "a reversed range is a usage error");
 }

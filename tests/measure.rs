@@ -20,11 +20,7 @@ fn gpu() -> &'static Gpu {
 }
 
 fn config(technique: Technique, samples: u32, refine_steps: u32) -> TechniqueConfig {
-    TechniqueConfig {
-        technique,
-        samples,
-        refine_steps,
-    }
+    TechniqueConfig::fixed(technique, samples, refine_steps)
 }
 
 fn marching() -> Vec<TechniqueConfig> {
@@ -387,4 +383,143 @@ fn bad_input_is_an_error() {
         bias: 0.0,
     };
     assert!(missing.heightfield().is_err());
+}
+
+/// Every azimuth, the whole tile: on a flat field every technique is exact from every direction
+/// (what the tiled quad and the turned camera measure is the same surface).
+#[test]
+fn flat_fields_are_exact_at_every_azimuth() {
+    let gpu = gpu();
+    let surface = flat(0.5, 0.1, -0.1);
+    for view in [30.0, 75.0] {
+        let truths = sweep::azimuth_truths(gpu, &surface, view, 4, SIZE).unwrap();
+        assert_eq!(truths.views.len(), 4);
+        for c in marching() {
+            let compile = |output| {
+                relief::measure::compile(&relief::measure::material_source(&c, &surface, output), &surface).unwrap()
+            };
+            let uv = compile(relief::measure::Output::Debug(relief::material::DebugOutput::Uv));
+            let samples = compile(relief::measure::Output::Debug(relief::material::DebugOutput::Samples));
+            let (error, fetches, worst) = sweep::azimuth_errors(gpu, &uv, &samples, &truths).unwrap();
+            assert_eq!(
+                error.pixels,
+                4 * (SIZE * SIZE) as usize,
+                "every pixel of every azimuth counts"
+            );
+            let bound = float_bound(view, 0.05) * 4.0;
+            assert!(
+                error.max <= bound,
+                "{} at {view}: max {} > {bound}",
+                c.label(),
+                error.max
+            );
+            assert!(worst <= bound && error.bad_frac == 0.0);
+            assert!(fetches.mean >= 1.0 && fetches.max >= fetches.p95 && fetches.p95 >= 1.0);
+        }
+    }
+}
+
+/// The tiled framing covers the tile evenly: the starting uvs of all azimuths, wrapped into the
+/// tile, fill an 8x8 grid of cells within 25% of the mean count each.
+#[test]
+fn starting_uvs_cover_the_tile_evenly() {
+    let gpu = gpu();
+    let surface = flat(0.5, 0.1, -0.1);
+    for view in [0.0, 60.0, 85.0] {
+        let truths = sweep::azimuth_truths(gpu, &surface, view, 8, SIZE).unwrap();
+        let mut cells = [0usize; 64];
+        for (_, truth) in &truths.views {
+            for uv in truth.uv0.iter().flatten() {
+                let w = uv.fract();
+                let (x, y) = ((w.x * 8.0) as usize % 8, (w.y * 8.0) as usize % 8);
+                cells[y * 8 + x] += 1;
+            }
+        }
+        let mean = cells.iter().sum::<usize>() as f32 / 64.0;
+        for (i, &n) in cells.iter().enumerate() {
+            assert!(
+                (n as f32 - mean).abs() <= 0.25 * mean,
+                "{view} degrees: cell {i} has {n} starts, the mean is {mean}"
+            );
+        }
+    }
+}
+
+/// An independent re-implementation of relief 16+5 (the CPU loop of `technique::cpu`, fed the
+/// same bilinear heights) over random starting points and random azimuths agrees with the
+/// sweep's GPU figure from 8 evenly spread azimuths.
+#[test]
+fn azimuth_averaged_error_matches_an_independent_cpu_loop() {
+    use relief::material::Mode;
+    let gpu = gpu();
+    let surface = Surface::pattern(relief::surface::procedural::Pattern::Bricks);
+    let field = surface.heightfield().unwrap();
+    let view = 75.0f32;
+    let relief = config(Technique::Relief, 16, 5);
+    let truths = sweep::azimuth_truths(gpu, &surface, view, 8, 64).unwrap();
+    let compile = |output| {
+        relief::measure::compile(&relief::measure::material_source(&relief, &surface, output), &surface).unwrap()
+    };
+    let uv = compile(relief::measure::Output::Debug(relief::material::DebugOutput::Uv));
+    let samples = compile(relief::measure::Output::Debug(relief::material::DebugOutput::Samples));
+    let (gpu_error, _, _) = sweep::azimuth_errors(gpu, &uv, &samples, &truths).unwrap();
+
+    let record = relief::technique::of_mode(Mode::Relief);
+    let relief::technique::Stage::UvSearch { reference, .. } = record.stage else {
+        unreachable!("relief searches uv")
+    };
+    let key_search = relief::plan::UvSearch::Relief {
+        min: 16,
+        max: 16,
+        refine_steps: 5,
+    };
+    let height_at = |uv: Vec2| surface.scale * field.sample(uv) + surface.bias;
+    let cpu_field = relief::technique::cpu::Field {
+        height_at: &height_at,
+        scale: surface.scale,
+        bias: surface.bias,
+    };
+    // A fixed-seed LCG: reproducible random starting points and azimuths.
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut random = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let texels = Vec2::new(field.width as f32, field.height as f32);
+    let mut errors = Vec::new();
+    for _ in 0..8_000 {
+        let uv0 = Vec2::new(random(), random());
+        let azimuth = random() * std::f32::consts::TAU;
+        let (s, c) = view.to_radians().sin_cos();
+        // The camera leans toward (-sin a, cos a) (Camera::tilted_azimuth), so V does too.
+        let v = Vec3::new(-azimuth.sin() * s, azimuth.cos() * s, c);
+        let Some(truth) = field.first_intersection(uv0, v, surface.scale, surface.bias) else {
+            continue;
+        };
+        let found = reference(key_search, uv0, v, &cpu_field);
+        errors.push(((found - truth) * texels).length());
+    }
+    let cpu_error = summarise(&errors, 0);
+    eprintln!(
+        "relief 16+5 at {view} degrees on bricks: GPU over 8 azimuths (64x64) mean {:.3} p95 {:.3}; CPU over random azimuths mean {:.3} p95 {:.3}",
+        gpu_error.mean, gpu_error.p95, cpu_error.mean, cpu_error.p95
+    );
+    // The means carry a heavy tail (a few percent of rays skip a brick edge), so two samplings
+    // of the same distribution differ by tens of percent, not by factors.
+    let ratio = gpu_error.mean / cpu_error.mean;
+    assert!(
+        (0.7..=1.4).contains(&ratio),
+        "GPU {} vs CPU {}",
+        gpu_error.mean,
+        cpu_error.mean
+    );
+    let p95_ratio = gpu_error.p95 / cpu_error.p95;
+    assert!(
+        (0.7..=1.4).contains(&p95_ratio),
+        "p95: GPU {} vs CPU {}",
+        gpu_error.p95,
+        cpu_error.p95
+    );
 }

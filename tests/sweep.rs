@@ -29,10 +29,11 @@ fn numeric_columns(line: &str) -> Vec<(&'static str, f64)> {
 fn a_tiny_sweep_writes_finite_columns_and_normal_mapping_fetches_nothing() {
     let gpu = render::shared().expect("an adapter (lavapipe in CI)");
     let config = SweepConfig {
-        configs: technique_grid(&[4], &[1]),
+        configs: technique_grid(&[(4, 4)], &[1]),
         views: vec![60.0],
         surfaces: vec![Surface::pattern(Pattern::Bumps)],
         error_size: 24,
+        azimuths: 2,
         reference_grid: 16,
         timing_size: 16,
         timing_frames: 1,

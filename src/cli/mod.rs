@@ -9,6 +9,7 @@ pub mod render;
 pub mod scene;
 pub mod sweep;
 pub mod tangents;
+pub mod tune;
 
 /// Creates (truncates) an optional output file up front, so that a path that cannot be written
 /// is reported before a long measurement rather than after it.

@@ -3,8 +3,68 @@
 
 use std::path::PathBuf;
 
+use relief::measure::Surface;
 use relief::measure::sweep::{self, SweepConfig};
 use relief::render;
+
+/// One `--views` entry: an angle from the normal in [0, 89] degrees.
+pub fn parse_view(text: &str) -> Result<f32, String> {
+    let v: f32 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a view angle in degrees"))?;
+    if (0.0..=89.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("view angle {v} is outside [0, 89] degrees"))
+    }
+}
+
+/// One `--samples` entry: a fixed layer count, or a `MIN-MAX` range (`n = mix(max, min, |v.z|)`).
+pub fn parse_samples(text: &str) -> Result<(u32, u32), String> {
+    let cap = relief::material::MAX_SAMPLES;
+    let t = text.trim();
+    let count = |s: &str| -> Result<u32, String> {
+        let n: u32 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{t}` is not a layer count or a MIN-MAX range"))?;
+        if (1..=cap).contains(&n) {
+            Ok(n)
+        } else {
+            Err(format!("layer count {n} is outside 1..={cap}"))
+        }
+    };
+    match t.split_once('-') {
+        Some((min, max)) => {
+            let (min, max) = (count(min)?, count(max)?);
+            if min > max {
+                return Err(format!("range {t}: the fewest layers ({min}) exceed the most ({max})"));
+            }
+            Ok((min, max))
+        }
+        None => count(t).map(|n| (n, n)),
+    }
+}
+
+/// One `--refine` entry: relief's binary-search steps.
+pub fn parse_refine(text: &str) -> Result<u32, String> {
+    let cap = relief::material::MAX_REFINE_STEPS;
+    let n: u32 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a step count"))?;
+    if n <= cap {
+        Ok(n)
+    } else {
+        Err(format!("{n} refinement steps is more than the cap of {cap}"))
+    }
+}
+
+/// A list option: `None` when it was not given.
+fn given<T: Clone>(values: &[T]) -> Option<Vec<T>> {
+    (!values.is_empty()).then(|| values.to_vec())
+}
 
 /// Arguments of `relief sweep`.
 #[derive(Clone, Debug, clap::Args)]
@@ -25,6 +85,24 @@ pub struct SweepArgs {
     /// Frames timed per permutation and per baseline, 1..=1000 (default: 30, or 10 with --quick).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub timing_frames: Option<u32>,
+    /// Measure the height input of each of these materials (texture file or procedural image,
+    /// channel, height or depth kind, scale and bias) instead of the built-in bumps and bricks.
+    #[arg(long = "material", value_name = "FILE.ron", num_args = 1..)]
+    pub materials: Vec<PathBuf>,
+    /// View angles from the normal, in degrees (default: 0,30,60,75,85, or 0,60,85 with --quick).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_view)]
+    pub views: Vec<f32>,
+    /// Layer counts of the marching modes: fixed counts or MIN-MAX ranges, e.g. 4,8,16,1-16
+    /// (default: 4,8,16,32,64,128, or 8,32 with --quick).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_samples)]
+    pub samples: Vec<(u32, u32)>,
+    /// Relief's refinement steps, e.g. 0,3,5 (default: 5, plus 0..=8 at 16 layers; 0,5 with --quick).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_refine)]
+    pub refine: Vec<u32>,
+    /// View azimuths per angle, evenly spread over 360 degrees; uv errors and fetches aggregate
+    /// them all, and the worst one's mean is reported too.
+    #[arg(long, value_name = "N", default_value_t = sweep::DEFAULT_AZIMUTHS, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub azimuths: u32,
     /// Print the adapter (name, backend, driver) and exit without measuring.
     #[arg(long)]
     pub adapter: bool,
@@ -58,6 +136,19 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
     }
     if let Some(frames) = args.timing_frames {
         config.timing_frames = frames;
+    }
+    config.apply(
+        given(&args.views),
+        given(&args.samples),
+        given(&args.refine),
+        args.azimuths,
+    );
+    if !args.materials.is_empty() {
+        config.surfaces = args
+            .materials
+            .iter()
+            .map(|path| Surface::from_material(path))
+            .collect::<Result<_, _>>()?;
     }
     let bar = indicatif::ProgressBar::new(config.len() as u64);
     bar.set_style(

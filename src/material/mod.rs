@@ -2,7 +2,7 @@
 //! that point at the text (`file:line:column`, the line, a caret, and what would be right).
 
 mod caps;
-mod diagnostic;
+pub(crate) mod diagnostic;
 mod schema;
 mod validate;
 

@@ -22,8 +22,10 @@ pub const REFINE_VIEWS: [f64; 3] = [30.0, 60.0, 85.0];
 pub struct CsvRow {
     /// The technique's CSV name (`normal`, `relief`...).
     pub technique: String,
-    /// Layers (0 where the technique does not march).
+    /// Most layers (0 where the technique does not march).
     pub samples: u32,
+    /// Fewest layers (equal to `samples` for a fixed count).
+    pub samples_min: u32,
     /// Relief's refinement steps (0 for every other technique).
     pub refine_steps: u32,
     /// View angle from the normal, in degrees.
@@ -72,9 +74,14 @@ impl CsvRow {
 
     /// The permutation as the tables name it: `normal`, `steep 8`, `relief 16+5`.
     pub fn label(&self) -> String {
+        let samples = if self.samples_min != self.samples {
+            format!("{}..{}", self.samples_min, self.samples)
+        } else {
+            self.samples.to_string()
+        };
         match self.technique.as_str() {
-            "relief" => format!("relief {}+{}", self.samples, self.refine_steps),
-            "steep" | "occlusion" => format!("{} {}", self.technique, self.samples),
+            "relief" => format!("relief {samples}+{}", self.refine_steps),
+            "steep" | "occlusion" => format!("{} {samples}", self.technique),
             other => other.to_string(),
         }
     }
@@ -83,7 +90,8 @@ impl CsvRow {
 /// Parses `sweep.csv` text (its header must be [`CSV_HEADER`]).
 pub fn parse_csv(text: &str) -> Result<Vec<CsvRow>, String> {
     let mut lines = text.lines();
-    if lines.next() != Some(CSV_HEADER) {
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    if header != CSV_HEADER.split(',').collect::<Vec<_>>() {
         return Err("not a sweep CSV: the first line is not the sweep header".into());
     }
     lines
@@ -92,8 +100,12 @@ pub fn parse_csv(text: &str) -> Result<Vec<CsvRow>, String> {
         .map(|(i, line)| {
             let line_no = i + 2;
             let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != 15 {
-                return Err(format!("line {line_no}: {} columns, expected 15", fields.len()));
+            if fields.len() != header.len() {
+                return Err(format!(
+                    "line {line_no}: {} columns, expected {}",
+                    fields.len(),
+                    header.len()
+                ));
             }
             let number = |column: usize| {
                 fields[column]
@@ -109,9 +121,11 @@ pub fn parse_csv(text: &str) -> Result<Vec<CsvRow>, String> {
             for (k, value) in values.iter_mut().enumerate() {
                 *value = number(5 + k)?;
             }
+            let samples_min = header.iter().position(|h| *h == "samples_min").map_or(Ok(0), count)?;
             Ok(CsvRow {
                 technique: fields[0].to_string(),
                 samples: count(1)?,
+                samples_min,
                 refine_steps: count(2)?,
                 view_deg: number(3)?,
                 heightmap: fields[4].to_string(),

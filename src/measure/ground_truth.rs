@@ -36,8 +36,12 @@ pub struct UvError {
     pub mean: f32,
     /// The 95th percentile (nearest rank).
     pub p95: f32,
+    /// The 99th percentile (nearest rank): the tail a few skipped features make.
+    pub p99: f32,
     /// Largest error, texels.
     pub max: f32,
+    /// Fraction of the pixels more than one texel off.
+    pub bad_frac: f32,
     /// Pixels that entered the statistics.
     pub pixels: usize,
     /// Covered pixels without a true intersection: excluded from the statistics, counted here.
@@ -51,10 +55,13 @@ pub fn covered(pixel: [f32; 4]) -> bool {
 
 impl GroundTruth {
     /// The truth for every covered pixel of `uv0_frame` (a `debug: Uv` render without uv
-    /// search), seen by `camera`, on `scale * field + bias`. Uses every core.
+    /// search of a quad of `tiles` tiles), seen by `camera`, on `scale * field + bias`. Uses
+    /// every core.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         uv0_frame: &Frame,
         camera: &Camera,
+        tiles: u32,
         field: &Heightfield,
         scale: f32,
         bias: f32,
@@ -72,7 +79,8 @@ impl GroundTruth {
             for (inputs, outputs) in uv0.chunks(chunk).zip(truth.chunks_mut(chunk)) {
                 scope.spawn(move || {
                     for (uv, out) in inputs.iter().zip(outputs.iter_mut()) {
-                        *out = uv.and_then(|uv| field.first_intersection(uv, view_ts_at(camera, uv), scale, bias));
+                        *out =
+                            uv.and_then(|uv| field.first_intersection(uv, view_ts_at(camera, uv, tiles), scale, bias));
                     }
                 });
             }
@@ -109,7 +117,16 @@ impl GroundTruth {
             .collect())
     }
 
-    /// Mean, 95th percentile and maximum of [`GroundTruth::pixel_errors`].
+    /// Covered pixels without a true intersection.
+    pub fn no_hit(&self) -> usize {
+        self.uv0
+            .iter()
+            .zip(&self.truth)
+            .filter(|(u, t)| u.is_some() && t.is_none())
+            .count()
+    }
+
+    /// Summary of [`GroundTruth::pixel_errors`].
     pub fn errors(&self, frame: &Frame) -> Result<UvError, String> {
         let errors: Vec<f32> = self.pixel_errors(frame)?.into_iter().flatten().collect();
         let no_hit = self
@@ -122,36 +139,71 @@ impl GroundTruth {
     }
 }
 
-/// Mean, nearest-rank 95th percentile and maximum; NaN for no values.
+/// The nearest-rank percentile `q` of sorted, non-empty `values`.
+pub fn percentile(sorted: &[f32], q: f64) -> f32 {
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[rank - 1]
+}
+
+/// Height fetches per covered pixel of one or more `debug: Samples` frames.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fetches {
+    /// Mean over the pixels.
+    pub mean: f32,
+    /// 95th percentile (nearest rank).
+    pub p95: f32,
+    /// The most any pixel made.
+    pub max: f32,
+}
+
+/// Fetch statistics of per-pixel counts (NaN for none).
+pub fn fetch_stats(counts: &[f32]) -> Fetches {
+    if counts.is_empty() {
+        return Fetches {
+            mean: f32::NAN,
+            p95: f32::NAN,
+            max: f32::NAN,
+        };
+    }
+    let mut sorted = counts.to_vec();
+    sorted.sort_by(f32::total_cmp);
+    Fetches {
+        mean: (sorted.iter().map(|&c| f64::from(c)).sum::<f64>() / sorted.len() as f64) as f32,
+        p95: percentile(&sorted, 0.95),
+        max: sorted[sorted.len() - 1],
+    }
+}
+
+/// The fetch count (R channel) of each covered pixel of a `debug: Samples` frame.
+pub fn pixel_fetches(frame: &Frame) -> Vec<f32> {
+    frame.pixels.iter().filter(|p| covered(**p)).map(|p| p[0]).collect()
+}
+
+/// Mean, nearest-rank 95th and 99th percentiles, maximum and the fraction over one texel; NaN
+/// for no values.
 pub fn summarise(errors: &[f32], no_hit: usize) -> UvError {
     if errors.is_empty() {
         return UvError {
             mean: f32::NAN,
             p95: f32::NAN,
+            p99: f32::NAN,
             max: f32::NAN,
+            bad_frac: f32::NAN,
             pixels: 0,
             no_hit,
         };
     }
     let mut sorted = errors.to_vec();
     sorted.sort_by(f32::total_cmp);
-    let rank = ((0.95 * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
     let mean = (sorted.iter().map(|&e| f64::from(e)).sum::<f64>() / sorted.len() as f64) as f32;
+    let bad = sorted.iter().filter(|&&e| e > 1.0).count();
     UvError {
         mean,
-        p95: sorted[rank - 1],
+        p95: percentile(&sorted, 0.95),
+        p99: percentile(&sorted, 0.99),
         max: sorted[sorted.len() - 1],
+        bad_frac: bad as f32 / sorted.len() as f32,
         pixels: sorted.len(),
         no_hit,
     }
-}
-
-/// Mean of the R channel (height fetches) of a `debug: Samples` frame over covered pixels.
-pub(crate) fn mean_fetches(frame: &Frame) -> f32 {
-    let (sum, n) = frame
-        .pixels
-        .iter()
-        .filter(|p| covered(**p))
-        .fold((0.0f64, 0usize), |(s, n), p| (s + f64::from(p[0]), n + 1));
-    if n == 0 { f32::NAN } else { (sum / n as f64) as f32 }
 }

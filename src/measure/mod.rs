@@ -15,11 +15,12 @@ pub mod lighting_cost;
 pub mod permutation_cost;
 pub mod scene;
 pub mod sweep;
+pub mod tune;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::material::{DebugOutput, Mode};
+use crate::material::{Channel, DebugOutput, Mode, TextureSource};
 use crate::surface::heightfield::Heightfield;
 use crate::surface::procedural::{self, Pattern};
 use crate::surface::texture::load_png;
@@ -80,14 +81,16 @@ impl Technique {
     }
 }
 
-/// One permutation of the sweep. `samples` is the exact layer count (`samples: (min: n, max: n)`)
-/// and is ignored unless the technique marches; `refine_steps` only matters for relief.
+/// One permutation of the sweep: a technique, its layer counts and refinement steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct TechniqueConfig {
     /// Which technique.
     pub technique: Technique,
-    /// Layers (min = max); ignored unless the technique marches.
+    /// Most layers (seen edge-on); ignored unless the technique marches.
     pub samples: u32,
+    /// Fewest layers (seen head-on), `n = mix(max, min, |v.z|)`; 0 means `samples` (a fixed
+    /// count). Bevy's default is 1 to 16.
+    pub min_samples: u32,
     /// Binary-search steps; relief only.
     pub refine_steps: u32,
 }
@@ -98,13 +101,33 @@ impl TechniqueConfig {
         TechniqueConfig {
             technique,
             samples: 0,
+            min_samples: 0,
             refine_steps: 0,
         }
     }
 
-    /// Layer count as the CSV writes it: 0 for techniques that do not march.
+    /// A technique with a fixed layer count (min = max) and `refine_steps`.
+    pub const fn fixed(technique: Technique, samples: u32, refine_steps: u32) -> TechniqueConfig {
+        TechniqueConfig {
+            technique,
+            samples,
+            min_samples: 0,
+            refine_steps,
+        }
+    }
+
+    /// Layer count as the CSV writes it (the most layers): 0 for techniques that do not march.
     pub(crate) fn samples_column(&self) -> u32 {
         if self.technique.marches() { self.samples } else { 0 }
+    }
+
+    /// Fewest layers as the CSV writes it: equal to `samples` for a fixed count.
+    pub(crate) fn min_samples_column(&self) -> u32 {
+        match (self.technique.marches(), self.min_samples) {
+            (false, _) => 0,
+            (true, 0) => self.samples,
+            (true, min) => min.min(self.samples),
+        }
     }
 
     /// Refinement steps as the CSV writes it: 0 except for relief.
@@ -116,11 +139,15 @@ impl TechniqueConfig {
         }
     }
 
-    /// A short unique label, e.g. `relief-s32-r5`.
+    /// A short unique label, e.g. `relief-s32-r5`, `occlusion-s1-16`.
     pub fn label(&self) -> String {
+        let samples = match self.min_samples_column() {
+            min if min != self.samples => format!("s{min}-{}", self.samples),
+            _ => format!("s{}", self.samples),
+        };
         match self.technique {
-            Technique::Relief => format!("relief-s{}-r{}", self.samples, self.refine_steps),
-            t if t.marches() => format!("{}-s{}", t.name(), self.samples),
+            Technique::Relief => format!("relief-{samples}-r{}", self.refine_steps),
+            t if t.marches() => format!("{}-{samples}", t.name()),
             t => t.name().to_string(),
         }
     }
@@ -133,8 +160,21 @@ pub enum HeightSource {
     Pattern(Pattern),
     /// One height everywhere (a flat field at `scale * value + bias`).
     Constant(f32),
-    /// The R (or grey) channel of an 8-bit PNG.
+    /// The R (or grey) channel of a PNG (8 or 16 bits).
     File(PathBuf),
+    /// A material's height input: its image, channel and kind.
+    Texture {
+        /// The name in CSV files (the material's).
+        name: String,
+        /// The image.
+        source: TextureSource,
+        /// The channel read.
+        channel: Channel,
+        /// A depth map (white = low).
+        depth: bool,
+        /// The folder the image's file is relative to.
+        base_dir: PathBuf,
+    },
 }
 
 /// The displaced surface `z(uv) = scale * h(uv) + bias` a measurement looks at.
@@ -163,7 +203,40 @@ impl Surface {
         }
     }
 
-    /// The short name used in CSV files: `bumps`, `bricks`, `const0.50`, or the file stem.
+    /// The height input of a material file: its texture, channel, height or depth kind, scale
+    /// and bias. Errors name the file (and, for a material without heights, its `mode` line).
+    pub fn from_material(path: &Path) -> Result<Surface, String> {
+        let checked = crate::material::load_material(path).map_err(|e| crate::material::report(&e))?;
+        let m = &checked.material;
+        let Some(height) = &m.height else {
+            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let at = crate::material::diagnostic::locate(&text, &["mode"]);
+            let (line, column) = crate::material::line_column(&text, at.start);
+            return Err(format!(
+                "{}:{line}:{column}: this material has no `height:` input, so there is no height map to measure\n  \
+                 help: measure a material with `height: (source: Texture(texture: \"...\"), ...)`",
+                path.display()
+            ));
+        };
+        let source = match &height.source {
+            crate::material::HeightSource::Texture(tc) => HeightSource::Texture {
+                name: checked.name.clone(),
+                source: m.textures[&tc.texture].clone(),
+                channel: tc.channel,
+                depth: height.kind == crate::material::HeightMapKind::Depth,
+                base_dir: checked.base_dir.clone(),
+            },
+            crate::material::HeightSource::Constant(value) => HeightSource::Constant(*value),
+        };
+        Ok(Surface {
+            source,
+            scale: height.scale,
+            bias: height.bias,
+        })
+    }
+
+    /// The short name used in CSV files: `bumps`, `bricks`, `const0.50`, the file stem, or the
+    /// material's name.
     pub fn name(&self) -> String {
         match &self.source {
             HeightSource::Pattern(p) => format!("{p:?}").to_lowercase(),
@@ -171,35 +244,114 @@ impl Surface {
             HeightSource::File(path) => path
                 .file_stem()
                 .map_or("file".into(), |s| s.to_string_lossy().into_owned()),
+            HeightSource::Texture { name, .. } => name.clone(),
         }
     }
 
-    /// The heights the GPU samples, as the CPU ground truth sees them: 8-bit values k / 255.
+    /// How far below the polygon the field can reach, in uv units (for framing).
+    pub fn depth(&self) -> f32 {
+        self.scale.abs() + self.bias.abs()
+    }
+
+    /// The heights the GPU samples, as the CPU ground truth sees them: 8-bit values k / 255,
+    /// deeper PNGs rounded to the half floats the renderer uploads them as.
     pub fn heightfield(&self) -> Result<Heightfield, String> {
-        match &self.source {
-            HeightSource::Pattern(p) => Ok(procedural::heightfield(*p, procedural::DEFAULT_SIZE)),
-            HeightSource::Constant(c) => Heightfield::new(1, 1, vec![*c]).map_err(|e| e.to_string()),
-            HeightSource::File(path) => {
-                let texture = load_png(path).map_err(|e| e.to_string())?;
-                if texture.bits > 8 {
-                    // The renderer uploads deeper PNGs as half floats: the truth would not be k / 255.
-                    return Err(format!(
-                        "{}: measurements need an 8-bit height PNG, this one has {} bits",
-                        path.display(),
-                        texture.bits
-                    ));
+        let (texture, channel, depth, what) = match &self.source {
+            HeightSource::Pattern(p) => return Ok(procedural::heightfield(*p, procedural::DEFAULT_SIZE)),
+            HeightSource::Constant(c) => return Heightfield::new(1, 1, vec![*c]).map_err(|e| e.to_string()),
+            HeightSource::File(path) => (
+                load_png(path).map_err(|e| e.to_string())?,
+                Channel::R,
+                false,
+                path.display().to_string(),
+            ),
+            HeightSource::Texture {
+                source,
+                channel,
+                depth,
+                base_dir,
+                ..
+            } => match source {
+                TextureSource::File(file) => {
+                    let path = base_dir.join(file);
+                    let texture = load_png(&path).map_err(|e| e.to_string())?;
+                    (texture, *channel, *depth, path.display().to_string())
                 }
-                Heightfield::from_texture(&texture, 0, false).map_err(|e| format!("{}: {e}", path.display()))
-            }
-        }
+                TextureSource::Procedural(p) => (
+                    procedural::generate(p.pattern, p.output, p.size.unwrap_or(procedural::DEFAULT_SIZE)),
+                    *channel,
+                    *depth,
+                    format!("{:?} {:?}", p.pattern, p.output),
+                ),
+            },
+        };
+        // Textures hold RGBA as the GPU samples it (grey expanded, alpha 1 where absent).
+        let deep = texture.bits > 8;
+        let heights = texture
+            .texels
+            .iter()
+            .map(|t| {
+                let sample = t[channel.index()];
+                let sample = if deep {
+                    crate::render::f16_to_f32(crate::render::texture::f32_to_f16(sample))
+                } else {
+                    sample
+                };
+                if depth { 1.0 - sample } else { sample }
+            })
+            .collect();
+        Heightfield::new(texture.width, texture.height, heights).map_err(|e| format!("{what}: {e}"))
     }
 
     /// Folder the material's texture files are relative to.
     pub fn base_dir(&self) -> &Path {
         match &self.source {
             HeightSource::File(path) => path.parent().unwrap_or(Path::new(".")),
+            HeightSource::Texture { base_dir, .. } => base_dir,
             _ => Path::new("."),
         }
+    }
+
+    /// RON of the height texture entry, the channel and the kind (`None` for a constant).
+    fn height_texture(&self) -> Option<(String, Channel, bool)> {
+        match &self.source {
+            HeightSource::Pattern(p) => {
+                Some((format!("Procedural(pattern: {p:?}, output: Height)"), Channel::R, false))
+            }
+            HeightSource::Constant(_) => None,
+            HeightSource::File(path) => {
+                let file = path
+                    .file_name()
+                    .map_or(String::new(), |f| f.to_string_lossy().into_owned());
+                Some((format!("File({file:?})"), Channel::R, false))
+            }
+            HeightSource::Texture {
+                source, channel, depth, ..
+            } => Some((texture_source_ron(source), *channel, *depth)),
+        }
+    }
+
+    /// RON of an albedo for shaded renders and the texture-only baseline: the pattern's own, or
+    /// a procedural one for other surfaces (so the baseline always samples one texture).
+    fn albedo(&self) -> String {
+        match &self.source {
+            HeightSource::Pattern(p) => format!("Procedural(pattern: {p:?}, output: Albedo)"),
+            _ => "Procedural(pattern: Bumps, output: Albedo)".to_string(),
+        }
+    }
+}
+
+/// A texture source as material RON.
+fn texture_source_ron(source: &TextureSource) -> String {
+    match source {
+        TextureSource::File(file) => format!("File({file:?})"),
+        TextureSource::Procedural(p) => match p.size {
+            Some(size) => format!(
+                "Procedural(pattern: {:?}, output: {:?}, size: Some({size}))",
+                p.pattern, p.output
+            ),
+            None => format!("Procedural(pattern: {:?}, output: {:?})", p.pattern, p.output),
+        },
     }
 }
 
@@ -215,24 +367,12 @@ pub enum Output {
 
 /// RON text of one technique's material on `surface`.
 pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Output) -> String {
-    let (height_texture, albedo, normals) = match &surface.source {
-        HeightSource::Pattern(p) => (
-            Some(format!("Procedural(pattern: {p:?}, output: Height)")),
-            Some(format!("Procedural(pattern: {p:?}, output: Albedo)")),
-            format!("Procedural(pattern: {p:?}, output: Normal)"),
-        ),
-        HeightSource::Constant(_) => (None, None, "Procedural(pattern: Bumps, output: Normal)".to_string()),
-        HeightSource::File(path) => {
-            let file = path
-                .file_name()
-                .map_or(String::new(), |f| f.to_string_lossy().into_owned());
-            (
-                Some(format!("File({file:?})")),
-                None,
-                "Procedural(pattern: Bumps, output: Normal)".to_string(),
-            )
-        }
+    let height_texture = surface.height_texture();
+    let normals = match &surface.source {
+        HeightSource::Pattern(p) => format!("Procedural(pattern: {p:?}, output: Normal)"),
+        _ => "Procedural(pattern: Bumps, output: Normal)".to_string(),
     };
+    let albedo = matches!(surface.source, HeightSource::Pattern(_)).then(|| surface.albedo());
     let technique = config.technique;
     let shaded = output == Output::Shaded;
     let mut s = format!(
@@ -242,7 +382,7 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
     );
     if technique == Technique::Normal {
         let _ = writeln!(s, "        \"normals\": {normals},");
-    } else if let Some(t) = &height_texture {
+    } else if let Some((t, _, _)) = &height_texture {
         let _ = writeln!(s, "        \"heights\": {t},");
     }
     if let (Some(a), true) = (&albedo, shaded) {
@@ -255,13 +395,25 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
     if technique == Technique::Normal {
         s.push_str("    normal_map: (texture: \"normals\"),\n");
     } else {
-        let source = match &surface.source {
-            HeightSource::Constant(c) => format!("Constant({c:?})"),
-            _ => "Texture(texture: \"heights\")".to_string(),
+        let (source, kind) = match &height_texture {
+            None => (
+                format!(
+                    "Constant({:?})",
+                    match surface.source {
+                        HeightSource::Constant(c) => c,
+                        _ => 0.0,
+                    }
+                ),
+                "Height",
+            ),
+            Some((_, channel, depth)) => (
+                format!("Texture(texture: \"heights\", channel: {channel:?})"),
+                if *depth { "Depth" } else { "Height" },
+            ),
         };
         let _ = writeln!(
             s,
-            "    height: (source: {source}, scale: {:?}, bias: {:?}),",
+            "    height: (source: {source}, kind: {kind}, scale: {:?}, bias: {:?}),",
             surface.scale, surface.bias
         );
         // A constant field has no slope to shade with.
@@ -273,7 +425,12 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
         let _ = writeln!(s, "    shading_normal: {normal},");
     }
     if technique.marches() {
-        let _ = writeln!(s, "    samples: (min: {n}, max: {n}),", n = config.samples);
+        let _ = writeln!(
+            s,
+            "    samples: (min: {}, max: {}),",
+            config.min_samples_column(),
+            config.samples
+        );
     }
     if technique == Technique::Relief {
         let _ = writeln!(s, "    refine_steps: {},", config.refine_steps);
@@ -288,12 +445,10 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
 /// RON text of the texture-only material (albedo, geometric normal): the timing baseline and the
 /// shading of the displaced-geometry reference.
 pub(crate) fn texture_only_source(surface: &Surface) -> String {
-    match &surface.source {
-        HeightSource::Pattern(p) => format!(
-            "(\n    name: Some(\"texture_only\"),\n    mode: TextureOnly,\n    textures: {{ \"albedo\": Procedural(pattern: {p:?}, output: Albedo) }},\n    albedo: \"albedo\",\n)"
-        ),
-        _ => "(\n    name: Some(\"texture_only\"),\n    mode: TextureOnly,\n)".to_string(),
-    }
+    format!(
+        "(\n    name: Some(\"texture_only\"),\n    mode: TextureOnly,\n    textures: {{ \"albedo\": {} }},\n    albedo: \"albedo\",\n)",
+        surface.albedo()
+    )
 }
 
 /// Compiles a measurement material (one light when shaded, none for debug outputs).

@@ -13,7 +13,7 @@ use crate::render::{self, Frame, Gpu, PreparedDraw, TargetFormat, View, median, 
 use crate::surface::mesh::{Mesh, builtin};
 use crate::surface::procedural::Pattern;
 
-use super::ground_truth::{GroundTruth, UvError, mean_fetches};
+use super::ground_truth::{Fetches, GroundTruth, UvError, fetch_stats, pixel_fetches, summarise};
 use super::scene::{self, MODEL};
 use super::{Output, Surface, Technique, TechniqueConfig, compile, material_source, texture_only_source};
 
@@ -28,6 +28,9 @@ pub struct SweepConfig {
     pub surfaces: Vec<Surface>,
     /// Edge of the square frames the uv and image errors are measured on.
     pub error_size: u32,
+    /// View azimuths per view angle, evenly spread over 360 degrees: uv errors and fetches
+    /// aggregate all of them.
+    pub azimuths: u32,
     /// Cells per side of the displaced reference grid.
     pub reference_grid: u32,
     /// Edge of the square frames that are timed.
@@ -48,48 +51,52 @@ pub const FULL_REFINE_SWEEP_SAMPLES: u32 = 16;
 /// Refinement steps of relief at every layer count (Policarpo et al. 2005 use 5 or 6).
 pub const FULL_RELIEF_REFINE: u32 = 5;
 
-/// Every technique at every sample count; relief at every count with each of `refine` steps.
-pub fn technique_grid(samples: &[u32], refine: &[u32]) -> Vec<TechniqueConfig> {
+/// Every technique at every layer range `(min, max)` (a fixed count is `(n, n)`); relief at
+/// every range with each of `refine` steps.
+pub fn technique_grid(samples: &[(u32, u32)], refine: &[u32]) -> Vec<TechniqueConfig> {
     let mut configs: Vec<TechniqueConfig> = [Technique::Normal, Technique::Parallax, Technique::ParallaxLimited]
         .map(TechniqueConfig::plain)
         .to_vec();
+    let config = |technique, (min, max): (u32, u32), refine_steps| TechniqueConfig {
+        technique,
+        samples: max,
+        min_samples: if min == max { 0 } else { min },
+        refine_steps,
+    };
     for technique in [Technique::Steep, Technique::Occlusion] {
-        configs.extend(samples.iter().map(|&samples| TechniqueConfig {
-            technique,
-            samples,
-            refine_steps: 0,
-        }));
+        configs.extend(samples.iter().map(|&range| config(technique, range, 0)));
     }
-    for &samples in samples {
-        configs.extend(refine.iter().map(|&refine_steps| TechniqueConfig {
-            technique: Technique::Relief,
-            samples,
-            refine_steps,
-        }));
+    for &range in samples {
+        configs.extend(refine.iter().map(|&steps| config(Technique::Relief, range, steps)));
     }
     configs
 }
+
+/// Fixed layer counts as the ranges [`technique_grid`] takes.
+pub fn fixed(counts: &[u32]) -> Vec<(u32, u32)> {
+    counts.iter().map(|&n| (n, n)).collect()
+}
+
+/// Azimuths per view of the full and quick sweeps.
+pub const DEFAULT_AZIMUTHS: u32 = 8;
 
 impl SweepConfig {
     /// The full grid: 29 permutations (steep and occlusion at 4..128 layers, relief at 4..128
     /// layers with 5 steps and at 16 layers with 0..=8 steps) x 5 views x 2 height maps, errors
     /// at 256x256 against a 512-cell reference, 30 timed frames at 1024x1024.
     pub fn full() -> SweepConfig {
-        let mut configs = technique_grid(&FULL_SAMPLES, &[FULL_RELIEF_REFINE]);
+        let mut configs = technique_grid(&fixed(&FULL_SAMPLES), &[FULL_RELIEF_REFINE]);
         configs.extend(
             (0..=8)
                 .filter(|&r| r != FULL_RELIEF_REFINE)
-                .map(|refine_steps| TechniqueConfig {
-                    technique: Technique::Relief,
-                    samples: FULL_REFINE_SWEEP_SAMPLES,
-                    refine_steps,
-                }),
+                .map(|refine_steps| TechniqueConfig::fixed(Technique::Relief, FULL_REFINE_SWEEP_SAMPLES, refine_steps)),
         );
         SweepConfig {
             configs,
             views: FULL_VIEWS.to_vec(),
             surfaces: vec![Surface::pattern(Pattern::Bumps), Surface::pattern(Pattern::Bricks)],
             error_size: 256,
+            azimuths: DEFAULT_AZIMUTHS,
             reference_grid: 512,
             timing_size: 1024,
             timing_frames: 30,
@@ -99,7 +106,7 @@ impl SweepConfig {
     /// A smoke run: 2 counts, relief with 0 and 5 steps, 3 views, small frames, 10 timed frames.
     pub fn quick() -> SweepConfig {
         SweepConfig {
-            configs: technique_grid(&[8, 32], &[0, 5]),
+            configs: technique_grid(&fixed(&[8, 32]), &[0, 5]),
             views: vec![0.0, 60.0, 85.0],
             error_size: 128,
             reference_grid: 256,
@@ -107,6 +114,43 @@ impl SweepConfig {
             timing_frames: 10,
             ..SweepConfig::full()
         }
+    }
+
+    /// Overrides the views, the layer ranges and refinement steps (either rebuilds the
+    /// technique grid, the other keeping this config's values) and the azimuth count.
+    pub fn apply(
+        &mut self,
+        views: Option<Vec<f32>>,
+        samples: Option<Vec<(u32, u32)>>,
+        refine: Option<Vec<u32>>,
+        azimuths: u32,
+    ) {
+        if let Some(views) = views {
+            self.views = views;
+        }
+        if samples.is_some() || refine.is_some() {
+            let marching = |c: &&TechniqueConfig| c.technique.marches();
+            let mut ranges: Vec<(u32, u32)> = Vec::new();
+            let mut steps: Vec<u32> = Vec::new();
+            for c in self.configs.iter().filter(marching) {
+                let range = (c.min_samples_column(), c.samples);
+                if !ranges.contains(&range) {
+                    ranges.push(range);
+                }
+                if c.technique == Technique::Relief && !steps.contains(&c.refine_steps) {
+                    steps.push(c.refine_steps);
+                }
+            }
+            let ranges = samples.unwrap_or(ranges);
+            // The full grid's 0..=8 steps belong to its 16-layer refinement sweep only.
+            let steps = refine.unwrap_or(if steps.len() > 2 {
+                vec![FULL_RELIEF_REFINE]
+            } else {
+                steps
+            });
+            self.configs = technique_grid(&ranges, &steps);
+        }
+        self.azimuths = azimuths;
     }
 
     /// Number of rows the sweep produces.
@@ -139,8 +183,10 @@ pub struct Row {
     pub baseline_ms: f64,
     /// `time_ms / baseline_ms`.
     pub time_ratio: f64,
-    /// Mean height fetches per pixel.
-    pub fetches: f32,
+    /// Height fetches per pixel over all azimuths: mean, p95 and max.
+    pub fetches: Fetches,
+    /// The mean uv error of the worst azimuth, texels.
+    pub uv_err_worst_azimuth: f32,
 }
 
 /// A finished sweep.
@@ -170,7 +216,7 @@ fn render_frame(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, view: &View) -> Res
 }
 
 /// Median GPU time of `frames` draws, in ms; NaN where the adapter has no timestamps.
-fn time(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, view: &View, frames: u32) -> Result<f64, String> {
+pub(crate) fn time(gpu: &Gpu, compiled: &Compiled, mesh: &Mesh, view: &View, frames: u32) -> Result<f64, String> {
     if !gpu.timestamps || frames == 0 {
         return Ok(f64::NAN);
     }
@@ -208,6 +254,7 @@ pub fn ground_truth(gpu: &Gpu, surface: &Surface, view_deg: f32, size: u32) -> R
     Ok(GroundTruth::new(
         &uv0,
         &view.camera,
+        1,
         &field,
         surface.scale,
         surface.bias,
@@ -234,6 +281,96 @@ pub fn uv_error(
     Ok((truth.errors(&frame)?, frame))
 }
 
+/// Texels per uv unit of a field: the unit of every error (a constant field counts 256).
+fn texels_of(field: &crate::surface::heightfield::Heightfield) -> Vec2 {
+    if field.width * field.height == 1 {
+        Vec2::splat(256.0)
+    } else {
+        Vec2::new(field.width as f32, field.height as f32)
+    }
+}
+
+/// The modules of one permutation: its uv and fetch-count views and its shaded output.
+struct Modules {
+    uv: Compiled,
+    samples: Compiled,
+    shaded: Compiled,
+}
+
+/// One view angle of one surface from every azimuth: the tiled quad, each azimuth's view and
+/// ground truth.
+pub struct AzimuthTruths {
+    /// Tiles per side of the quad.
+    pub tiles: u32,
+    /// The quad.
+    pub mesh: Mesh,
+    /// (view, truth) per azimuth.
+    pub views: Vec<(View, GroundTruth)>,
+}
+
+/// Renders the unshifted uv of a [`scene::tiled_quad`] at `view_deg` from `azimuths` directions
+/// and computes each one's ground truth.
+pub fn azimuth_truths(
+    gpu: &Gpu,
+    surface: &Surface,
+    view_deg: f32,
+    azimuths: u32,
+    size: u32,
+) -> Result<AzimuthTruths, String> {
+    let field = surface.heightfield()?;
+    let uv0_module = compile_for(
+        &TechniqueConfig::plain(Technique::Normal),
+        surface,
+        Output::Debug(DebugOutput::Uv),
+    )?;
+    let directions = scene::azimuths(azimuths);
+    let widest = directions.iter().map(scene::Azimuth::side).fold(1.0, f32::max);
+    let tiles = scene::tiles_for(view_deg, surface.depth(), widest);
+    let mesh = scene::tiled_quad(tiles);
+    let mut views = Vec::new();
+    for azimuth in &directions {
+        let view = scene::uv_view(view_deg, azimuth, size)?;
+        let uv0 = render_frame(gpu, &uv0_module, &mesh, &view)?;
+        let truth = GroundTruth::new(
+            &uv0,
+            &view.camera,
+            tiles,
+            &field,
+            surface.scale,
+            surface.bias,
+            texels_of(&field),
+        );
+        views.push((view, truth));
+    }
+    Ok(AzimuthTruths { tiles, mesh, views })
+}
+
+/// A permutation's uv error and fetches over every azimuth of `truths`, and its worst
+/// azimuth's mean error.
+pub fn azimuth_errors(
+    gpu: &Gpu,
+    uv_module: &Compiled,
+    samples_module: &Compiled,
+    truths: &AzimuthTruths,
+) -> Result<(UvError, Fetches, f32), String> {
+    let mut errors = Vec::new();
+    let mut counts = Vec::new();
+    let mut no_hit = 0;
+    let mut worst = 0.0f32;
+    for (view, truth) in &truths.views {
+        let frame = render_frame(gpu, uv_module, &truths.mesh, view)?;
+        let here: Vec<f32> = truth.pixel_errors(&frame)?.into_iter().flatten().collect();
+        let mean = summarise(&here, 0).mean;
+        if mean.is_finite() || mean.is_infinite() {
+            worst = worst.max(mean);
+        }
+        errors.extend(here);
+        no_hit += truth.no_hit();
+        counts.extend(pixel_fetches(&render_frame(gpu, samples_module, &truths.mesh, view)?));
+    }
+    Ok((summarise(&errors, no_hit), fetch_stats(&counts), worst))
+}
+
 /// Runs the sweep; `progress` hears each finished row's label.
 pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> Result<SweepResult, String> {
     let start = Instant::now();
@@ -243,25 +380,30 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
         let field = surface.heightfield()?;
         let reference_mesh = scene::reference_mesh(config.reference_grid, &field, surface.scale, surface.bias);
         let texture_only = compile(&texture_only_source(surface), surface).map_err(|e| e.to_string())?;
+        // Each permutation's modules once per surface: views and azimuths only move the camera.
+        let modules = config
+            .configs
+            .iter()
+            .map(|technique| {
+                Ok(Modules {
+                    uv: compile_for(technique, surface, Output::Debug(DebugOutput::Uv))?,
+                    samples: compile_for(technique, surface, Output::Debug(DebugOutput::Samples))?,
+                    shaded: compile_for(technique, surface, Output::Shaded)?,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
         for &view_deg in &config.views {
-            let truth = ground_truth(gpu, surface, view_deg, config.error_size)?;
+            let truths = azimuth_truths(gpu, surface, view_deg, config.azimuths, config.error_size)?;
+            // Image error and timing: one azimuth, the built-in quad filling the frame.
             let shaded_view = scene::view(view_deg, config.error_size, TargetFormat::Rgba8)?;
             let timing_view = scene::view(view_deg, config.timing_size, TargetFormat::Rgba8)?;
             let reference = render_frame(gpu, &texture_only, &reference_mesh, &shaded_view)?;
-            for technique in &config.configs {
-                let (uv, _) = uv_error(gpu, technique, surface, view_deg, &truth)?;
-                // Measured for every technique, normal mapping included (its module reads no
-                // height, so its count is 0 by construction, and the tests hold it to that).
-                let fetches = {
-                    let samples = compile_for(technique, surface, Output::Debug(DebugOutput::Samples))?;
-                    let view = scene::view(view_deg, config.error_size, TargetFormat::Rgba32Float)?;
-                    mean_fetches(&render_frame(gpu, &samples, &quad, &view)?)
-                };
-                let shaded = compile_for(technique, surface, Output::Shaded)?;
-                let image_rmse = render::rmse(&render_frame(gpu, &shaded, &quad, &shaded_view)?, &reference);
+            for (technique, modules) in config.configs.iter().zip(&modules) {
+                let (uv, fetches, uv_err_worst_azimuth) = azimuth_errors(gpu, &modules.uv, &modules.samples, &truths)?;
+                let image_rmse = render::rmse(&render_frame(gpu, &modules.shaded, &quad, &shaded_view)?, &reference);
                 // The baseline is re-timed next to every permutation so drift hits both.
                 let baseline_ms = time(gpu, &texture_only, &quad, &timing_view, config.timing_frames)?;
-                let time_ms = time(gpu, &shaded, &quad, &timing_view, config.timing_frames)?;
+                let time_ms = time(gpu, &modules.shaded, &quad, &timing_view, config.timing_frames)?;
                 let row = Row {
                     config: *technique,
                     view_deg,
@@ -272,6 +414,7 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
                     baseline_ms,
                     time_ratio: time_ms / baseline_ms,
                     fetches,
+                    uv_err_worst_azimuth,
                 };
                 progress(&format!("{} {} {view_deg}deg", row.heightmap, technique.label()));
                 rows.push(row);
@@ -286,8 +429,10 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
     })
 }
 
-/// The CSV header; the first eleven columns are the contract.
-pub const CSV_HEADER: &str = "technique,samples,refine_steps,view_deg,heightmap,uv_err_mean,uv_err_p95,uv_err_max,image_rmse,time_ratio,fetches,uv_pixels,uv_no_hit,time_ms,baseline_ms";
+/// The CSV header; the first eleven columns are the contract, in its order. uv errors
+/// and fetches aggregate every azimuth of the tiled quad; `image_rmse` and the times are of the
+/// built-in quad at azimuth 0. `samples` is the most layers, `samples_min` the fewest.
+pub const CSV_HEADER: &str = "technique,samples,refine_steps,view_deg,heightmap,uv_err_mean,uv_err_p95,uv_err_max,image_rmse,time_ratio,fetches,uv_pixels,uv_no_hit,time_ms,baseline_ms,uv_err_p99,uv_bad_frac,fetches_p95,fetches_max,uv_err_worst_azimuth,samples_min,azimuths";
 
 /// The sweep as CSV text: [`CSV_HEADER`], then one line per row.
 pub fn to_csv(result: &SweepResult) -> String {
@@ -296,7 +441,7 @@ pub fn to_csv(result: &SweepResult) -> String {
     for r in &result.rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.4},{:.3},{},{},{:.4},{:.4}",
+            "{},{},{},{},{},{:.5},{:.5},{:.5},{:.5},{:.4},{:.3},{},{},{:.4},{:.4},{:.5},{:.5},{:.1},{:.1},{:.5},{},{}",
             r.config.technique.name(),
             r.config.samples_column(),
             r.config.refine_column(),
@@ -307,11 +452,18 @@ pub fn to_csv(result: &SweepResult) -> String {
             r.uv.max,
             r.image_rmse,
             r.time_ratio,
-            r.fetches,
+            r.fetches.mean,
             r.uv.pixels,
             r.uv.no_hit,
             r.time_ms,
-            r.baseline_ms
+            r.baseline_ms,
+            r.uv.p99,
+            r.uv.bad_frac,
+            r.fetches.p95,
+            r.fetches.max,
+            r.uv_err_worst_azimuth,
+            r.config.min_samples_column(),
+            result.config.azimuths,
         );
     }
     s
@@ -350,7 +502,7 @@ pub(crate) fn to_markdown(result: &SweepResult) -> String {
             r.uv.max,
             r.image_rmse,
             r.time_ratio,
-            r.fetches,
+            r.fetches.mean,
             r.uv.no_hit
         );
     }

@@ -42,6 +42,13 @@ pub enum Projection {
         /// Height.
         height: f32,
     },
+    /// A view volume of its own width and height, whatever the frame's aspect (non-square pixels).
+    OrthographicBox {
+        /// Width, world units.
+        width: f32,
+        /// Height, world units.
+        height: f32,
+    },
 }
 
 impl Camera {
@@ -57,6 +64,19 @@ impl Camera {
         }
     }
 
+    /// [`Camera::tilted`], then turned `azimuth_deg` about +Z (the quad's normal), so the view
+    /// leans toward `(-sin a, cos a, 0)`: the same view angle from another direction.
+    pub fn tilted_azimuth(view_deg: f32, azimuth_deg: f32, distance: f32, projection: Projection) -> Camera {
+        let base = Camera::tilted(view_deg, distance, projection);
+        let turn = glam::Quat::from_rotation_z(azimuth_deg.to_radians());
+        Camera {
+            eye: turn * base.eye,
+            target: Vec3::ZERO,
+            up: turn * base.up,
+            projection,
+        }
+    }
+
     /// Right-handed view, WebGPU clip space (z in [0, 1], y up: glam's `directx` convention).
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         use glam::camera::rh::proj::directx;
@@ -68,6 +88,10 @@ impl Camera {
             Projection::Perspective { fov_y_deg } => directx::perspective(fov_y_deg.to_radians(), aspect, near, far),
             Projection::Orthographic { height } => {
                 let (h, w) = (height * 0.5, height * 0.5 * aspect);
+                directx::orthographic(-w, w, -h, h, near, far)
+            }
+            Projection::OrthographicBox { width, height } => {
+                let (h, w) = (height * 0.5, width * 0.5);
                 directx::orthographic(-w, w, -h, h, near, far)
             }
         };

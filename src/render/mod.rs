@@ -24,7 +24,7 @@ pub mod reference;
 pub mod scene;
 pub mod sky;
 mod target;
-mod texture;
+pub(crate) mod texture;
 mod timing;
 
 pub use compare::{
