@@ -164,7 +164,7 @@ fn clamped_pixels(model: Mat4, camera: &Camera) -> usize {
             if (0.0..=1.0).contains(&s) && p.x.abs() <= 1.0 && p.y.abs() <= 1.0 {
                 let to_eye = match camera.projection {
                     Projection::Perspective { .. } => camera.eye - model.transform_point3(p),
-                    Projection::Orthographic { .. } => camera.eye - camera.target,
+                    Projection::Orthographic { .. } | Projection::OrthographicBox { .. } => camera.eye - camera.target,
                 };
                 clamped += usize::from(to_eye.normalize().dot(n) < MIN_VIEW_COS);
             }
