@@ -94,10 +94,15 @@ fn docs_budget_md_is_what_code_writes_from_docs_accuracy_csv() {
     );
 }
 
-/// Every table row of `docs/accuracy.md` is a row of the generated tables.
+/// Every table row of `docs/accuracy.md` is a row of the generated tables: the budget tables of
+/// `docs/accuracy.csv`, or the per-row tables of Bevy's depth map from `docs/bevy.csv`.
 #[test]
 fn docs_accuracy_md_quotes_the_generated_tables() {
-    let generated = budget_markdown(&committed("docs/accuracy.csv")).expect("docs/accuracy.csv parses");
+    let mut generated = budget_markdown(&committed("docs/accuracy.csv")).expect("docs/accuracy.csv parses");
+    generated.push_str(
+        &relief::measure::budget::rows_markdown(&committed("docs/bevy.csv"), "bevy_cube_depth")
+            .expect("docs/bevy.csv has Bevy's rows"),
+    );
     let accuracy = committed("docs/accuracy.md");
     let rows: Vec<&str> = accuracy.lines().filter(|l| l.starts_with('|')).collect();
     assert!(rows.len() > 50, "docs/accuracy.md has its tables");

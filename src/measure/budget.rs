@@ -36,6 +36,9 @@ pub struct CsvRow {
     /// `uv_err_p95`, `uv_err_max`, `image_rmse`, `time_ratio`, `fetches`, `uv_pixels`,
     /// `uv_no_hit`, `time_ms`, `baseline_ms`.
     pub values: [f64; 10],
+    /// The columns after those (`uv_err_p99`, `uv_bad_frac`, `fetches_p95`, `fetches_max`,
+    /// `uv_err_worst_azimuth`, `azimuths`), by name.
+    pub tail: Vec<(String, f64)>,
 }
 
 impl CsvRow {
@@ -70,6 +73,11 @@ impl CsvRow {
     /// Median GPU time of the texture-only baseline, ms.
     pub fn baseline_ms(&self) -> f64 {
         self.values[9]
+    }
+
+    /// A column after the first fifteen, by name (NaN if the CSV lacks it).
+    pub fn column(&self, name: &str) -> f64 {
+        self.tail.iter().find(|(n, _)| n == name).map_or(f64::NAN, |(_, v)| *v)
     }
 
     /// The permutation as the tables name it: `normal`, `steep 8`, `relief 16+5`.
@@ -122,6 +130,10 @@ pub fn parse_csv(text: &str) -> Result<Vec<CsvRow>, String> {
                 *value = number(5 + k)?;
             }
             let samples_min = header.iter().position(|h| *h == "samples_min").map_or(Ok(0), count)?;
+            let tail = (15..header.len())
+                .filter(|&c| header[c] != "samples_min")
+                .map(|c| Ok((header[c].to_string(), number(c)?)))
+                .collect::<Result<Vec<_>, String>>()?;
             Ok(CsvRow {
                 technique: fields[0].to_string(),
                 samples: count(1)?,
@@ -130,6 +142,7 @@ pub fn parse_csv(text: &str) -> Result<Vec<CsvRow>, String> {
                 view_deg: number(3)?,
                 heightmap: fields[4].to_string(),
                 values,
+                tail,
             })
         })
         .collect()
@@ -293,4 +306,41 @@ fn key_permutations() -> Vec<String> {
             .map(|n| format!("relief {n}+{}", super::sweep::FULL_RELIEF_REFINE)),
     );
     keys
+}
+
+/// Every row of one height map as a table, view by view: the error's mean and tail over all
+/// azimuths, the worst azimuth, the fetches and the time ratio to the median baseline. This is
+/// the table of a user's own map (`relief sweep --material`), and of Bevy's in `docs/accuracy.md`.
+pub fn rows_markdown(csv: &str, heightmap: &str) -> Result<String, String> {
+    let rows = parse_csv(csv)?;
+    let views = distinct(rows.iter().filter(|r| r.heightmap == heightmap).map(|r| r.view_deg));
+    if views.is_empty() {
+        return Err(format!("the sweep has no rows for height map `{heightmap}`"));
+    }
+    let mut s = String::new();
+    for view in views {
+        let (here, baseline) = group(&rows, heightmap, view);
+        let _ = write!(
+            s,
+            "\n#### {heightmap}, {view} degrees\n\n| permutation | uv mean | uv p95 | uv p99 | > 1 texel | worst azimuth (mean) | \
+             fetches mean / p95 / max | ratio (median baseline) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n"
+        );
+        for r in here {
+            let _ = writeln!(
+                s,
+                "| {} | {:.3} | {:.3} | {:.2} | {:.1}% | {:.3} | {:.1} / {:.0} / {:.0} | {:.2} |",
+                r.label(),
+                r.uv_mean(),
+                r.uv_p95(),
+                r.column("uv_err_p99"),
+                100.0 * r.column("uv_bad_frac"),
+                r.column("uv_err_worst_azimuth"),
+                r.fetches(),
+                r.column("fetches_p95"),
+                r.column("fetches_max"),
+                r.time_ms() / baseline
+            );
+        }
+    }
+    Ok(s)
 }

@@ -142,6 +142,24 @@ pub fn difference_image(a: &Frame, b: &Frame) -> image::RgbaImage {
 /// - Out of `tol` (or a different size): fails, writing `NAME-actual.png` and
 ///   `NAME-difference.png` beside the reference (git-ignored); a pass removes stale ones.
 pub fn check_against_reference(actual: &Frame, reference_png: &Path, tol: Tolerance) -> Result<ImageDiff, String> {
+    against_reference(actual, reference_png, |actual, reference| {
+        let result = diff_with_threshold(actual, reference, tol.channel_threshold);
+        if tol.accepts(&result) {
+            Ok(result)
+        } else {
+            Err(format!("{result:?} is outside {tol:?}"))
+        }
+    })
+}
+
+/// The steps both reference checks share: write a missing reference (unless `CI` is set),
+/// compare sizes, `judge` the 8-bit frame against the reference, and on a failure write the
+/// actual and difference images beside it (a pass removes stale ones).
+fn against_reference<D: Default>(
+    actual: &Frame,
+    reference_png: &Path,
+    judge: impl FnOnce(&Frame, &Frame) -> Result<D, String>,
+) -> Result<D, String> {
     let actual = Frame::from_rgba8_image(&actual.to_rgba8_image());
     let actual_path = sibling(reference_png, "actual");
     let difference_path = sibling(reference_png, "difference");
@@ -159,12 +177,9 @@ pub fn check_against_reference(actual: &Frame, reference_png: &Path, tol: Tolera
             .save_png(reference_png)
             .map_err(|err| format!("writing reference {}: {err}", reference_png.display()))?;
         eprintln!("wrote missing reference {}", reference_png.display());
-        return Ok(ImageDiff::default());
+        return Ok(D::default());
     }
-    let reference = image::open(reference_png)
-        .map_err(|err| format!("reading reference {}: {err}", reference_png.display()))?
-        .to_rgba8();
-    let reference = Frame::from_rgba8_image(&reference);
+    let reference = load_reference(reference_png)?;
     let save_actual = || {
         actual
             .save_png(&actual_path)
@@ -182,23 +197,26 @@ pub fn check_against_reference(actual: &Frame, reference_png: &Path, tol: Tolera
             actual_path.display()
         ));
     }
-    let result = diff_with_threshold(&actual, &reference, tol.channel_threshold);
-    if tol.accepts(&result) {
-        for stale in [&actual_path, &difference_path] {
-            let _ = std::fs::remove_file(stale);
+    match judge(&actual, &reference) {
+        Ok(result) => {
+            for stale in [&actual_path, &difference_path] {
+                let _ = std::fs::remove_file(stale);
+            }
+            Ok(result)
         }
-        return Ok(result);
+        Err(why) => {
+            save_actual()?;
+            difference_image(&actual, &reference)
+                .save(&difference_path)
+                .map_err(|err| format!("writing {}: {err}", difference_path.display()))?;
+            Err(format!(
+                "{} differs: {why}; wrote {} and {}",
+                reference_png.display(),
+                actual_path.display(),
+                difference_path.display()
+            ))
+        }
     }
-    save_actual()?;
-    difference_image(&actual, &reference)
-        .save(&difference_path)
-        .map_err(|err| format!("writing {}: {err}", difference_path.display()))?;
-    Err(format!(
-        "{} differs: {result:?} is outside {tol:?}; wrote {} and {}",
-        reference_png.display(),
-        actual_path.display(),
-        difference_path.display()
-    ))
 }
 
 /// Side of the square tiles [`diff_covered`] takes median biases over.
@@ -370,61 +388,17 @@ pub fn check_covered_against_reference(
     reference_png: &Path,
     tol: CoveredTolerance,
 ) -> Result<CoveredDiff, String> {
-    let actual = Frame::from_rgba8_image(&actual.to_rgba8_image());
-    let actual_path = sibling(reference_png, "actual");
-    let difference_path = sibling(reference_png, "difference");
-    if !reference_png.exists() {
-        if std::env::var_os("CI").is_some() {
-            return Err(format!(
-                "reference {} is missing (CI is set, so it is not written)",
-                reference_png.display()
-            ));
+    against_reference(actual, reference_png, |actual, reference| {
+        let result = diff_covered(actual, reference, tol.cluster_threshold);
+        if tol.accepts(&result) {
+            Ok(result)
+        } else {
+            Err(format!(
+                "{} out of bounds: {result:?} is outside {tol:?}",
+                tol.exceeded(&result).join(", ")
+            ))
         }
-        if let Some(parent) = reference_png.parent() {
-            std::fs::create_dir_all(parent).map_err(|err| format!("creating {}: {err}", parent.display()))?;
-        }
-        actual
-            .save_png(reference_png)
-            .map_err(|err| format!("writing reference {}: {err}", reference_png.display()))?;
-        eprintln!("wrote missing reference {}", reference_png.display());
-        return Ok(CoveredDiff::default());
-    }
-    let reference = load_reference(reference_png)?;
-    let save_actual = || {
-        actual
-            .save_png(&actual_path)
-            .map_err(|err| format!("writing {}: {err}", actual_path.display()))
-    };
-    if (reference.width, reference.height) != (actual.width, actual.height) {
-        save_actual()?;
-        return Err(format!(
-            "{} is {}x{}, the frame is {}x{}; wrote {}",
-            reference_png.display(),
-            reference.width,
-            reference.height,
-            actual.width,
-            actual.height,
-            actual_path.display()
-        ));
-    }
-    let result = diff_covered(&actual, &reference, tol.cluster_threshold);
-    if tol.accepts(&result) {
-        for stale in [&actual_path, &difference_path] {
-            let _ = std::fs::remove_file(stale);
-        }
-        return Ok(result);
-    }
-    save_actual()?;
-    difference_image(&actual, &reference)
-        .save(&difference_path)
-        .map_err(|err| format!("writing {}: {err}", difference_path.display()))?;
-    Err(format!(
-        "{} differs ({} out of bounds): {result:?} is outside {tol:?}; wrote {} and {}",
-        reference_png.display(),
-        tol.exceeded(&result).join(", "),
-        actual_path.display(),
-        difference_path.display()
-    ))
+    })
 }
 
 /// A reference PNG as a frame (8-bit RGBA).
