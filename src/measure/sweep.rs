@@ -606,8 +606,8 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
     Ok(())
 }
 
-/// Writes `sweep.csv`, `sweep.md`, `budget.md` (the tables of [`super::budget`], computed from
-/// the CSV text) and `sweep.svg` into `dir` (created if missing).
+/// Writes `sweep.csv`, `sweep.md`, `budget.md` and `rows.md` (the tables of [`super::budget`],
+/// computed from the CSV text) and `sweep.svg` into `dir` (created if missing).
 pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let write = |name: &str, text: String| {
@@ -616,6 +616,11 @@ pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
     };
     let csv = to_csv(result);
     write("budget.md", super::budget::budget_markdown(&csv)?)?;
+    let mut rows = String::from("# Every row, with the error's tail\n");
+    for surface in &result.config.surfaces {
+        rows.push_str(&super::budget::rows_markdown(&csv, &surface.name())?);
+    }
+    write("rows.md", rows)?;
     write("sweep.csv", csv)?;
     write("sweep.md", to_markdown(result))?;
     write_svg(result, &dir.join("sweep.svg"))
