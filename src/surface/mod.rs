@@ -3,6 +3,8 @@
 //! Every module follows ARCHITECTURE.md "Conventions" (top-left uv origin, T = dP/du,
 //! B = dP/dv' with v' = 1 - v, `T.w = sign(det[T; B; N])`).
 
+/// Acceleration data for the empty-space-skipping searches: max pyramid and cone map.
+pub mod accel;
 /// glTF 2.0 loading: primitives, node transforms, base-colour and normal-map textures.
 pub mod gltf_load;
 /// Heightfields: bilinear sampling, Blinn normals and offsets, the ray-intersection ground truth.
@@ -18,6 +20,7 @@ pub mod tangent;
 /// PNG textures and a GPU-exact bilinear/repeat sampler.
 pub mod texture;
 
+pub use accel::{Accel, ConeMap, MaxPyramid};
 pub use gltf_load::{GltfError, GltfPrimitive, load_gltf};
 pub use heightfield::{Heightfield, HeightfieldError, MIN_VIEW_COS};
 pub use mesh::{BUILTIN_NAMES, Mesh, builtin, displaced_grid, grid};
