@@ -10,7 +10,7 @@ const MIN_VIEW_COS: f32 = {{MIN_VIEW_COS}};
 const MIN_SAMPLES: u32 = {{MIN_SAMPLES}}u;
 const MAX_SAMPLES: u32 = {{MAX_SAMPLES}}u;
 #endif
-#if UV_RELIEF
+#if REFINE
 const REFINE_STEPS: u32 = {{REFINE_STEPS}}u;
 #endif
 #if LIGHT_ARRAY

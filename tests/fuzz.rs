@@ -133,7 +133,7 @@ const EXTREMES: [&str; 9] = [
     "inf",
     "1.0000001",
 ];
-const WORDS: [&str; 36] = [
+const WORDS: [&str; 38] = [
     "mode",
     "textures",
     "albedo",
@@ -146,6 +146,8 @@ const WORDS: [&str; 36] = [
     "lighting",
     "debug",
     "Relief",
+    "ConeStep",
+    "MaxMip",
     "Steep",
     "NormalMap",
     "TextureOnly",

@@ -75,10 +75,7 @@ fn compare(gpu: &render::Frame, cpu: &reference::ReferenceFrame) -> Stats {
 /// - Debug `Samples` output counts (integers), so a flipped layer changes a value by >= 1:
 ///   mean 0.05, p99 1 in count units.
 fn tolerance(plan: &relief::plan::Plan) -> (f32, f32, Option<f32>) {
-    let marching = matches!(
-        plan.key.uv_search,
-        UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
-    );
+    let marching = plan.key.uv_search.samples().is_some();
     let single_step = matches!(plan.key.uv_search, UvSearch::Parallax | UvSearch::ParallaxLimited);
     if plan.key.debug == Some(relief::material::DebugOutput::Samples) {
         return (0.05, 1.0, None);

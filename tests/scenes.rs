@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use naga::{Block, Statement};
 use relief::Compiled;
 use relief::material::MAX_LIGHTS;
-use relief::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, Space, UvSearch};
+use relief::plan::{AUTO_TANGENT_SPACE_MAX_LIGHTS, HeightRead, Space};
 use relief::scene::{self, MAX_OBJECTS, MAX_SCENE_BYTES, ScenePlan};
 
 fn ron_files(dir: &str) -> Vec<PathBuf> {
@@ -114,10 +114,7 @@ fn assert_minimal(key: &str, c: &Compiled) {
         !plan.key.slots.is_empty(),
         "{key}: material sampler"
     );
-    let marches = matches!(
-        plan.key.uv_search,
-        UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
-    );
+    let marches = plan.key.uv_search.samples().is_some();
     let light_loop = plan.key.lighting == Space::World && plan.key.lights > 1;
     assert_eq!(module_loops(c), marches || light_loop, "{key}: loops");
     let has_tangent = c.layout.vertex_attributes.iter().any(|a| a.name == "tangent");
@@ -415,6 +412,10 @@ fn size_table_is_documented() {
         scene::size::material_sizes(Path::new("materials"), relief::SceneNeeds::default()).expect("materials compile");
     assert!(rows.len() >= 16);
     for row in &rows {
+        // The uber shader has no search that reads acceleration data: no bound for those.
+        if row.material == "cone_step" || row.material == "max_mip" {
+            continue;
+        }
         assert!(
             row.size.expressions < uber_size.expressions,
             "{}: {:?} vs uber {:?}",

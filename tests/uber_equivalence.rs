@@ -41,6 +41,11 @@ fn uber_renders_each_material_like_its_minimal_module() {
     let mut differences = Vec::new();
     for path in materials() {
         let compiled = relief::compile_file(&path, needs).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        if compiled.plan.key.uv_search.derived().is_some() {
+            // The uber shader has no search that reads acceleration data (its cost binding
+            // refuses them: cli::permutation_cost).
+            continue;
+        }
         let textures = render::material::load_textures(&compiled).expect("textures");
         let minimal =
             PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).expect("minimal draw");

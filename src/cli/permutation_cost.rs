@@ -110,7 +110,7 @@ impl Uber {
             };
             material.write(&mut material_bytes, param.name.name(), values)?;
         }
-        for (name, value) in switches(plan) {
+        for (name, value) in switches(plan)? {
             material.write(&mut material_bytes, name, &[f32::from_bits(value)])?;
         }
         if textures.len() != plan.textures.len() {
@@ -172,8 +172,14 @@ impl Uber {
 
 /// The uber shader's `MaterialParams` switches (u32 fields) for a plan: the constants at the
 /// top of `templates/uber.wgsl`.
-fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
+fn switches(plan: &Plan) -> Result<Vec<(&'static str, u32)>, String> {
     let (uv_search, min, max, refine) = match plan.key.uv_search {
+        UvSearch::ConeStep { .. } | UvSearch::MaxMip { .. } => {
+            return Err(format!(
+                "the uber shader has no search that reads acceleration data ({}); cost it with its own module only",
+                plan.key
+            ));
+        }
         UvSearch::None => (0, 0, 0, 0),
         UvSearch::Parallax => (1, 0, 0, 0),
         UvSearch::ParallaxLimited => (2, 0, 0, 0),
@@ -217,7 +223,7 @@ fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
         Some(DebugOutput::Normal) => 2,
         Some(DebugOutput::Samples) => 3,
     };
-    vec![
+    Ok(vec![
         ("uv_search", uv_search),
         ("min_samples", min),
         ("max_samples", max),
@@ -231,7 +237,7 @@ fn switches(plan: &Plan) -> Vec<(&'static str, u32)> {
         ("height_depth", depth),
         ("albedo_texture", u32::from(plan.key.albedo.is_some())),
         ("debug", debug),
-    ]
+    ])
 }
 
 /// The measurement view: the built-in quad filling a square target, seen 30 degrees off its

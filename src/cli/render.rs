@@ -419,7 +419,9 @@ pub fn render_scene(
         };
         let mesh = load_mesh(&mesh_name).map_err(|e| format!("object {}: {e}", object.name))?;
         let compiled = &plan.permutations[object.permutation].1;
-        let textures = render::material::load_slot_textures(&object.textures, &object.material_dir)
+        let mut textures = render::material::load_slot_textures(&object.textures, &object.material_dir)
+            .map_err(|e| format!("object {}: {e}", object.name))?;
+        render::material::derive_slot_textures(&compiled.plan.key, &mut textures)
             .map_err(|e| format!("object {}: {e}", object.name))?;
         let params = (!object.params_bytes.is_empty()).then(|| object.params_bytes.clone());
         let draw = PreparedDraw::new(compiled, &textures, &mesh, object.transform, &view, params)

@@ -63,6 +63,9 @@ features! {
     UvSteep = "UV_STEEP": "Steep parallax mapping.",
     UvOcclusion = "UV_OCCLUSION": "Parallax occlusion mapping.",
     UvRelief = "UV_RELIEF": "Relief mapping.",
+    UvConeStep = "UV_CONE_STEP": "Cone step mapping on a derived cone map.",
+    UvMaxMip = "UV_MAX_MIP": "Maximum-mipmap traversal of a derived max pyramid.",
+    Refine = "REFINE": "A binary search of the last bracket (`REFINE_STEPS`).",
     March = "MARCH": "The layer march shared by the marching modes.",
     NeedsViewOffset = "NEEDS_VIEW_OFFSET": "`view_offset` (uv travel per unit height, v.z clamped).",
     NormalMap = "NORMAL_MAP": "A normal map.",
@@ -172,6 +175,7 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
         set(feature, true);
     }
     set(F::March, key.uv_search.samples().is_some());
+    set(F::Refine, key.uv_search.refine_steps().is_some());
     set(
         F::NeedsViewOffset,
         uv_search && key.uv_search != UvSearch::ParallaxLimited,
@@ -234,8 +238,22 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
     let (min, max) = key.uv_search.samples().unwrap_or((0, 0));
     vars.insert("MIN_SAMPLES", min.to_string());
     vars.insert("MAX_SAMPLES", max.to_string());
-    if let UvSearch::Relief { refine_steps, .. } = key.uv_search {
+    if let Some(refine_steps) = key.uv_search.refine_steps() {
         vars.insert("REFINE_STEPS", refine_steps.to_string());
+    }
+    vars.insert(
+        "CONE_MIN_STEP_TEXELS",
+        format!("{:?}", technique::cpu::CONE_MIN_STEP_TEXELS),
+    );
+    vars.insert("MAX_MIP_START_LEVEL", technique::cpu::MAX_MIP_START_LEVEL.to_string());
+    use crate::plan::DerivedKind;
+    for (name, kind) in [
+        ("CONE_TEXTURE", DerivedKind::ConeMap),
+        ("MAX_PYRAMID_TEXTURE", DerivedKind::MaxPyramid),
+    ] {
+        if let Some(slot) = key.derived_slot(kind) {
+            vars.insert(name, key.slot_variable(slot));
+        }
     }
     vars.insert("LIGHT_COUNT", key.lights.to_string());
     // `#repeat` count of the per-light tangent-space code (fragment.wgsl, vertex.wgsl).

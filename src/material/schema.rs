@@ -80,10 +80,16 @@ pub enum Mode {
     Occlusion,
     /// Policarpo et al. 2005: steep march, then a binary search.
     Relief,
+    /// Dummer 2006 cone steps on a cone map relief builds, relaxed as Policarpo and Oliveira
+    /// 2007, then a binary search of the last bracket.
+    ConeStep,
+    /// Tevs et al. 2008: a traversal of a maximum-height pyramid relief builds, with an exact
+    /// ray/bilinear-cell hit; never misses the first intersection.
+    MaxMip,
 }
 
 impl Mode {
-    pub const ALL: [Mode; 9] = [
+    pub const ALL: [Mode; 11] = [
         Mode::TextureOnly,
         Mode::OffsetVector,
         Mode::HeightField,
@@ -93,19 +99,40 @@ impl Mode {
         Mode::Steep,
         Mode::Occlusion,
         Mode::Relief,
+        Mode::ConeStep,
+        Mode::MaxMip,
     ];
 
     /// Modes that move the texture coordinate along the view ray.
     pub const fn shifts_uv(self) -> bool {
         matches!(
             self,
-            Mode::Parallax | Mode::ParallaxLimited | Mode::Steep | Mode::Occlusion | Mode::Relief
+            Mode::Parallax
+                | Mode::ParallaxLimited
+                | Mode::Steep
+                | Mode::Occlusion
+                | Mode::Relief
+                | Mode::ConeStep
+                | Mode::MaxMip
         )
     }
 
-    /// Modes that march layers and so take sample counts.
+    /// Modes that take sample counts (layers; cone steps; max-mip iterations), bounded loops.
     pub const fn marches(self) -> bool {
-        matches!(self, Mode::Steep | Mode::Occlusion | Mode::Relief)
+        matches!(
+            self,
+            Mode::Steep | Mode::Occlusion | Mode::Relief | Mode::ConeStep | Mode::MaxMip
+        )
+    }
+
+    /// Modes that read acceleration data relief derives from the height texture.
+    pub const fn derives(self) -> bool {
+        matches!(self, Mode::ConeStep | Mode::MaxMip)
+    }
+
+    /// Modes that end with a binary search and so take `refine_steps`.
+    pub const fn refines(self) -> bool {
+        matches!(self, Mode::Relief | Mode::ConeStep)
     }
 
     /// The name used in permutation keys, CSV files and the CLI (from its technique record).

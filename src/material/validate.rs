@@ -246,6 +246,16 @@ pub(super) fn check(
                             "use a height texture, or mode TextureOnly",
                         );
                     }
+                    if mode.derives() {
+                        c.error(
+                            ErrorKind::Conflict,
+                            "height.source",
+                            format!(
+                                "mode {mode:?} builds acceleration data from a height texture; a constant has none"
+                            ),
+                            "use a height texture, or mode Parallax for a flat offset",
+                        );
+                    }
                 }
             }
             c.range(
@@ -407,9 +417,14 @@ pub(super) fn check(
             );
         }
     } else {
-        c.unused(&material.samples, "samples", mode, "Steep, Occlusion or Relief");
+        c.unused(
+            &material.samples,
+            "samples",
+            mode,
+            "Steep, Occlusion, Relief, ConeStep or MaxMip",
+        );
     }
-    if mode == Mode::Relief {
+    if mode.refines() {
         let steps = *material.refine_steps.get_or_insert(5);
         if steps > MAX_REFINE_STEPS {
             c.error(
@@ -420,7 +435,7 @@ pub(super) fn check(
             );
         }
     } else {
-        c.unused(&material.refine_steps, "refine_steps", mode, "Relief");
+        c.unused(&material.refine_steps, "refine_steps", mode, "Relief or ConeStep");
     }
 
     // Runtime values.

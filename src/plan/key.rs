@@ -44,15 +44,39 @@ pub enum UvSearch {
     Occlusion { min: u32, max: u32 },
     /// A layer march and a binary search (Policarpo et al. 2005).
     Relief { min: u32, max: u32, refine_steps: u32 },
+    /// Cone steps on a derived cone map, then a binary search of the last bracket (Dummer 2006;
+    /// Policarpo and Oliveira 2007); `min..max` steps.
+    ConeStep { min: u32, max: u32, refine_steps: u32 },
+    /// A max-pyramid traversal with an exact cell hit (Tevs et al. 2008); `min..max` iterations.
+    MaxMip { min: u32, max: u32 },
 }
 
 impl UvSearch {
     /// `(min, max)` layer counts of a marching search.
     pub const fn samples(self) -> Option<(u32, u32)> {
         match self {
-            UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } | UvSearch::Relief { min, max, .. } => {
-                Some((min, max))
-            }
+            UvSearch::Steep { min, max }
+            | UvSearch::Occlusion { min, max }
+            | UvSearch::Relief { min, max, .. }
+            | UvSearch::ConeStep { min, max, .. }
+            | UvSearch::MaxMip { min, max } => Some((min, max)),
+            _ => None,
+        }
+    }
+
+    /// Binary-search steps of a search that refines its last bracket.
+    pub const fn refine_steps(self) -> Option<u32> {
+        match self {
+            UvSearch::Relief { refine_steps, .. } | UvSearch::ConeStep { refine_steps, .. } => Some(refine_steps),
+            _ => None,
+        }
+    }
+
+    /// The acceleration texture the search reads, derived from the height texture.
+    pub const fn derived(self) -> Option<DerivedKind> {
+        match self {
+            UvSearch::ConeStep { .. } => Some(DerivedKind::ConeMap),
+            UvSearch::MaxMip { .. } => Some(DerivedKind::MaxPyramid),
             _ => None,
         }
     }
@@ -110,16 +134,24 @@ pub enum Space {
 }
 
 /// A texture that relief computes from another slot's image before rendering (acceleration
-/// data for the search modes). No technique derives one yet; the cone map and maximum-height
-/// pyramid of the planned search modes will be its variants, so they get a binding, a key
-/// part, a layout entry and a manifest line like any declared image.
+/// data for the search modes, `surface::accel`), built from the height channel the key reads
+/// (depth maps converted). Each gets a binding, a key part, a layout entry and a manifest line
+/// like any declared image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum DerivedKind {}
+pub enum DerivedKind {
+    /// Conservative cone ratios per bilinear cell ([`crate::surface::ConeMap::texture`]).
+    ConeMap,
+    /// Levels 1 and up of the max pyramid in one atlas ([`crate::surface::MaxPyramid::atlas`]).
+    MaxPyramid,
+}
 
 impl DerivedKind {
-    /// The name in keys and manifests.
+    /// The name in keys and manifests (and of the WGSL variable, `t_<name>`).
     pub const fn name(self) -> &'static str {
-        match self {}
+        match self {
+            DerivedKind::ConeMap => "cone",
+            DerivedKind::MaxPyramid => "maxmip",
+        }
     }
 }
 
@@ -276,12 +308,22 @@ impl Key {
         }
     }
 
-    /// The WGSL variable of slot `slot`: `t_` and its first role.
+    /// The WGSL variable of slot `slot`: `t_` and its first role (a derived slot: its kind).
     pub fn slot_variable(&self, slot: usize) -> String {
+        if let Some(SlotKind::Derived { kind, .. }) = self.slots.get(slot) {
+            return format!("t_{}", kind.name());
+        }
         match self.roles(slot).first() {
             Some(role) => format!("t_{}", role.name()),
             None => format!("t_slot{slot}"),
         }
+    }
+
+    /// The slot holding the derived texture of kind `kind`, if any.
+    pub fn derived_slot(&self, kind: DerivedKind) -> Option<usize> {
+        self.slots
+            .iter()
+            .position(|s| matches!(s, SlotKind::Derived { kind: k, .. } if *k == kind))
     }
 
     /// The `MaterialParams` fields this module reads, in declaration order: only those some
@@ -322,7 +364,10 @@ impl fmt::Display for Key {
         f.write_str(self.technique().key)?;
         match self.uv_search {
             UvSearch::Steep { min, max } | UvSearch::Occlusion { min, max } => write!(f, "-s{min}-{max}")?,
-            UvSearch::Relief { min, max, refine_steps } => write!(f, "-s{min}-{max}-r{refine_steps}")?,
+            UvSearch::Relief { min, max, refine_steps } | UvSearch::ConeStep { min, max, refine_steps } => {
+                write!(f, "-s{min}-{max}-r{refine_steps}")?
+            }
+            UvSearch::MaxMip { min, max } => write!(f, "-s{min}-{max}")?,
             _ => {}
         }
         match self.normal {

@@ -51,9 +51,13 @@ pub struct TextureSlot {
 }
 
 impl TextureSlot {
-    /// The WGSL variable name: `t_` and the first role.
+    /// The WGSL variable name: `t_` and the first role (a derived slot: its kind's name).
     pub fn variable(&self) -> String {
-        format!("t_{}", self.roles[0].name())
+        match (self.kind, self.roles.first()) {
+            (SlotKind::Derived { kind, .. }, _) => format!("t_{}", kind.name()),
+            (SlotKind::Image, Some(role)) => format!("t_{}", role.name()),
+            (SlotKind::Image, None) => format!("t_slot{}", self.binding - 2),
+        }
     }
 }
 
@@ -116,11 +120,17 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     let uv_search = match m.mode {
         Mode::Parallax => UvSearch::Parallax,
         Mode::ParallaxLimited => UvSearch::ParallaxLimited,
-        Mode::Steep | Mode::Occlusion | Mode::Relief => {
+        Mode::Steep | Mode::Occlusion | Mode::Relief | Mode::ConeStep | Mode::MaxMip => {
             let s = m.samples.expect("validated: marching modes have samples");
             match m.mode {
                 Mode::Steep => UvSearch::Steep { min: s.min, max: s.max },
                 Mode::Occlusion => UvSearch::Occlusion { min: s.min, max: s.max },
+                Mode::MaxMip => UvSearch::MaxMip { min: s.min, max: s.max },
+                Mode::ConeStep => UvSearch::ConeStep {
+                    min: s.min,
+                    max: s.max,
+                    refine_steps: m.refine_steps.unwrap_or(0),
+                },
                 _ => UvSearch::Relief {
                     min: s.min,
                     max: s.max,
@@ -246,18 +256,26 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         lighting
     };
 
+    // Acceleration data comes last, derived from the height texture's slot (validated: these
+    // searches read heights from a texture).
+    let mut slots = vec![SlotKind::Image; images.len()];
+    let mut sources: Vec<&str> = images.clone();
+    if let (Some(kind), Some(HeightRead::Texture { slot, .. })) = (uv_search.derived(), height) {
+        slots.push(SlotKind::Derived { kind, from: slot });
+        sources.push(images[slot]);
+    }
     let key = Key {
         uv_search,
         normal,
         height,
         albedo,
-        slots: vec![SlotKind::Image; images.len()],
+        slots,
         lighting,
         lights,
         reflections,
         debug,
     };
-    let textures = images
+    let textures = sources
         .iter()
         .enumerate()
         .map(|(slot, name)| TextureSlot {

@@ -12,7 +12,8 @@
 //!
 //! Combinations that are rejected by design are skipped, and checked to be rejected with the
 //! expected error, so that a rule that stops rejecting them is noticed:
-//! - `HeightField`, or `shading_normal: FromHeight`, with a constant height (`Conflict`);
+//! - `HeightField`, `shading_normal: FromHeight`, or a search that derives acceleration data
+//!   (`ConeStep`, `MaxMip`), with a constant height (`Conflict`);
 //! - tangent-space lighting with an object- or world-space normal map (`Conflict`);
 //! - tangent-space lighting with reflections (a plan error on `lighting.space`).
 
@@ -112,7 +113,7 @@ pub fn enumerate() -> Enumeration {
                     let material = build(mode, shading, map.clone(), height, lighting, debug);
                     let description = describe(&material, height);
                     let expect_conflict = (height == Some(Height::Constant)
-                        && (mode == Mode::HeightField || shading == Some(ShadingNormal::FromHeight)))
+                        && (mode == Mode::HeightField || mode.derives() || shading == Some(ShadingNormal::FromHeight)))
                         || (lighting == LightingSpace::Tangent
                             && map.as_ref().is_some_and(|m| m.space != NormalSpace::Tangent));
                     let text = to_ron(&material).expect("a Material serialises");
@@ -252,7 +253,7 @@ fn build(
         offset_map,
         shading_normal,
         samples: mode.marches().then_some(Samples { min: 8, max: 32 }),
-        refine_steps: (mode == Mode::Relief).then_some(5),
+        refine_steps: mode.refines().then_some(5),
         lighting: Lighting {
             space,
             ..Lighting::default()

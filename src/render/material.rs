@@ -114,12 +114,57 @@ impl View {
     }
 }
 
-/// Loads or generates the image of each of a module's texture slots, in binding order.
+/// Loads or generates the image of each of a module's texture slots, in binding order, and
+/// builds its derived slots (acceleration data) from them.
 pub fn load_textures(compiled: &Compiled) -> Result<Vec<Texture>, RenderError> {
-    load_slot_textures(&compiled.plan.textures, &compiled.base_dir)
+    let mut textures = load_slot_textures(&compiled.plan.textures, &compiled.base_dir)?;
+    derive_slot_textures(&compiled.plan.key, &mut textures)?;
+    Ok(textures)
 }
 
-/// Loads or generates the image of each slot; files are relative to `base_dir`.
+/// Replaces the image of each derived slot of `key` (loaded as its source image by
+/// [`load_slot_textures`]) with the acceleration data built from the height channel the key
+/// reads: the max-pyramid atlas or the cone map (`surface::accel`).
+pub fn derive_slot_textures(key: &crate::plan::Key, textures: &mut [Texture]) -> Result<(), RenderError> {
+    use crate::plan::{DerivedKind, HeightRead, SlotKind};
+    for (slot, kind) in key.slots.iter().enumerate() {
+        let SlotKind::Derived { kind, from } = *kind else {
+            continue;
+        };
+        let Some(HeightRead::Texture { channel, depth, .. }) = key.height else {
+            return Err(RenderError::InvalidSpec(format!(
+                "slot {slot} derives from heights, but {key} reads no height texture"
+            )));
+        };
+        let field = height_field(&textures[from], channel, depth)?;
+        let pyramid = crate::surface::MaxPyramid::build(&field);
+        textures[slot] = match kind {
+            DerivedKind::MaxPyramid => pyramid.atlas(),
+            DerivedKind::ConeMap => crate::surface::ConeMap::build(&field, &pyramid).texture(),
+        };
+    }
+    Ok(())
+}
+
+/// The normalised heights a shader reads from `texture`: channel `channel` of the expanded RGBA
+/// texel (textures.wgsl `height_at`), `1 - d` for a depth map.
+pub fn height_field(
+    texture: &Texture,
+    channel: crate::material::Channel,
+    depth: bool,
+) -> Result<crate::surface::Heightfield, RenderError> {
+    let i = channel.index();
+    let heights = texture
+        .texels
+        .iter()
+        .map(|t| if depth { 1.0 - t[i] } else { t[i] })
+        .collect();
+    crate::surface::Heightfield::new(texture.width, texture.height, heights)
+        .map_err(|e| RenderError::InvalidSpec(e.to_string()))
+}
+
+/// Loads or generates the image of each slot; files are relative to `base_dir`. A derived slot
+/// gets its source image: [`derive_slot_textures`] builds it.
 pub fn load_slot_textures(
     slots: &[crate::plan::TextureSlot],
     base_dir: &std::path::Path,

@@ -14,7 +14,7 @@
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
 use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace};
-use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole, UvSearch};
+use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole};
 use crate::surface::normal_map;
 use crate::surface::texture::Texture;
 use crate::technique::cpu::{self, Field};
@@ -122,6 +122,8 @@ pub struct Shader<'a> {
     height: Option<&'a Texture>,
     normal: Option<&'a Texture>,
     offset: Option<&'a Texture>,
+    /// The key's derived slot (acceleration data), if it has one.
+    derived: Option<&'a Texture>,
     lights: Vec<Light>,
     camera: Vec3,
     normal_matrix: Mat3,
@@ -169,6 +171,12 @@ impl<'a> Shader<'a> {
             height: role(TextureRole::Height),
             normal: role(TextureRole::Normal),
             offset: role(TextureRole::Offset),
+            derived: plan
+                .key
+                .slots
+                .iter()
+                .position(|s| matches!(s, crate::plan::SlotKind::Derived { .. }))
+                .map(|i| &textures[i]),
             lights: view.lights.iter().take(plan.key.lights as usize).copied().collect(),
             camera: view.camera.eye,
             normal_matrix: Mat3::from_mat4(model.inverse().transpose()),
@@ -209,6 +217,9 @@ impl<'a> Shader<'a> {
             fetches.set(fetches.get() + 1);
             self.height_at(uv)
         };
+        let texel = |x: i32, y: i32| self.height_texel(x, y);
+        let derived = |x: i32, y: i32| self.derived.map_or(0.0, |t| t.fetch(x, y).x);
+        let fetched = || fetches.set(fetches.get() + 1);
 
         // ---- texture coordinate: the technique record's CPU reference of `search_uv` ----
         let uv = match technique::search_mode(plan.key.uv_search).map(|m| technique::of_mode(m).stage) {
@@ -217,6 +228,15 @@ impl<'a> Shader<'a> {
                     height_at: &height_at,
                     scale: self.height_scale,
                     bias: self.height_bias,
+                    accel: match (self.derived, self.height) {
+                        (Some(_), Some(h)) => Some(cpu::Accel {
+                            size: glam::IVec2::new(h.width as i32, h.height as i32),
+                            texel: &texel,
+                            derived: &derived,
+                            fetched: &fetched,
+                        }),
+                        _ => None,
+                    },
                 };
                 reference(plan.key.uv_search, f.uv, view_ts, &field)
             }
@@ -252,11 +272,9 @@ impl<'a> Shader<'a> {
             Some(DebugOutput::Uv) => return Vec4::new(uv.x, uv.y, 0.0, 1.0),
             Some(DebugOutput::Normal) => return n.extend(1.0),
             Some(DebugOutput::Samples) => {
-                let layers = match plan.key.uv_search {
-                    UvSearch::Steep { min, max }
-                    | UvSearch::Occlusion { min, max }
-                    | UvSearch::Relief { min, max, .. } => layer_count(view_ts, min, max) as f32,
-                    _ => 0.0,
+                let layers = match plan.key.uv_search.samples() {
+                    Some((min, max)) => layer_count(view_ts, min, max) as f32,
+                    None => 0.0,
                 };
                 let counted = if plan.key.height.is_some() {
                     fetches.get() as f32
@@ -295,6 +313,15 @@ impl<'a> Shader<'a> {
             _ => self.height_constant,
         };
         self.height_scale * h + self.height_bias
+    }
+
+    /// max_mip.wgsl `height_texel`: the normalised height of texel `(x, y)` (textureLoad).
+    fn height_texel(&self, x: i32, y: i32) -> f32 {
+        let Some(HeightRead::Texture { channel, depth, .. }) = self.plan.key.height else {
+            return self.height_constant;
+        };
+        let sample = self.height.expect("the plan has a height texture").fetch(x, y)[channel.index()];
+        if depth { 1.0 - sample } else { sample }
     }
 
     /// normal_map.wgsl `decode_normal_map` (the same steps as [`normal_map::decode`]).

@@ -230,6 +230,14 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             format!("uv search: relief march, {min}..{max} layers (loop bound {max}) + {refine_steps} binary steps"),
             by_objects("mode Relief"),
         ),
+        UvSearch::ConeStep { min, max, refine_steps } => add(
+            format!("uv search: cone steps, {min}..{max} (loop bound {max}) + {refine_steps} binary steps; cone map"),
+            by_objects("mode ConeStep"),
+        ),
+        UvSearch::MaxMip { min, max } => add(
+            format!("uv search: max-mip traversal, {min}..{max} iterations (loop bound {max}); max pyramid"),
+            by_objects("mode MaxMip"),
+        ),
     }
     match plan.height {
         Some(HeightRead::Texture { depth, .. }) => add(

@@ -2,7 +2,7 @@
 //! order, so the GPU output can be checked pixel by pixel (`render::reference` draws with them).
 //! Every function names the template it mirrors; change both together.
 
-use glam::{Vec2, Vec3};
+use glam::{IVec2, Vec2, Vec3};
 
 use crate::plan::UvSearch;
 use crate::surface::heightfield::MIN_VIEW_COS;
@@ -13,6 +13,23 @@ pub struct Field<'a> {
     pub height_at: &'a dyn Fn(Vec2) -> f32,
     pub scale: f32,
     pub bias: f32,
+    /// The texel reads of the searches that use acceleration data (`None` for the others).
+    pub accel: Option<Accel<'a>>,
+}
+
+/// What the acceleration searches read besides `height_at`, as the shader reads it:
+/// `textureLoad` of the height texture and of the derived texture of the key (the pyramid
+/// atlas of [`crate::surface::MaxPyramid::atlas`] or the ratios of
+/// [`crate::surface::ConeMap::texture`]).
+pub struct Accel<'a> {
+    /// Size of the height texture in texels (= cells).
+    pub size: IVec2,
+    /// Normalised height `h` (depth maps converted) of texel `(x, y)`, `0 <= x < size.x`.
+    pub texel: &'a dyn Fn(i32, i32) -> f32,
+    /// Channel 0 of the derived texture at `(x, y)`.
+    pub derived: &'a dyn Fn(i32, i32) -> f32,
+    /// Called once per counted fetch (a node, a cone, or a cell's four texels).
+    pub fetched: &'a dyn Fn(),
 }
 
 /// A technique's `search_uv(uv0, view_ts)`; `search` carries its compile-time bounds.
@@ -68,6 +85,246 @@ pub fn relief(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2
     }
     uv0 + below * dir
 }
+
+/// cone_step.wgsl: cone steps (Dummer 2006, "Cone step mapping") on the conservative per-cell
+/// cones of [`crate::surface::ConeMap`], relaxed as Policarpo and Oliveira 2007 (GPU Gems 3
+/// ch. 18) do: a step is at least [`CONE_MIN_STEP_TEXELS`] of travel (Ban et al. 2024 enforce
+/// a minimum step too), so the ray may cross the surface once; a binary search then refines
+/// only that last bracket.
+pub fn cone_step(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2 {
+    let UvSearch::ConeStep { min, max, refine_steps } = search else {
+        unreachable!("the cone-step record is only called for UvSearch::ConeStep")
+    };
+    let accel = field.accel.as_ref().expect("a cone-step search reads a cone map");
+    let dir = view_offset(view_ts);
+    let travel = dir.length();
+    let size = accel.size.as_vec2();
+    let steps = layer_count(view_ts, min, max);
+    // Cone ratios are uv per unit of h; per unit of z they are ratio / scale.
+    let inv_scale = 1.0 / field.scale.max(1e-6);
+    let min_dz = CONE_MIN_STEP_TEXELS / (size.max_element() * travel.max(1e-6));
+    let mut z = field.scale + field.bias;
+    let mut above = z;
+    let mut hit = false;
+    for i in 0..max {
+        if i >= steps {
+            break;
+        }
+        let uv = uv0 + z * dir;
+        let gap = z - (field.height_at)(uv);
+        if gap <= 0.0 {
+            hit = true;
+            break;
+        }
+        above = z;
+        let cell = cell_of(uv, accel.size);
+        (accel.fetched)();
+        let cone = (accel.derived)(cell.x, cell.y) * inv_scale;
+        // The ray reaches the cone's wall after descending gap * c / (c + travel).
+        let dz = gap * cone / (cone + travel);
+        z = (z - dz.max(min_dz)).max(field.bias);
+    }
+    let mut below = z;
+    if hit && above > below {
+        for _ in 0..refine_steps {
+            let middle = 0.5 * (above + below);
+            if middle - (field.height_at)(uv0 + middle * dir) > 0.0 {
+                above = middle;
+            } else {
+                below = middle;
+            }
+        }
+    }
+    uv0 + below * dir
+}
+
+/// Shortest cone step, in texels of uv travel (cone_step.wgsl): a conservative cone shrinks to
+/// nothing as the ray nears the surface; a quarter texel can only skip a sliver of surface.
+pub const CONE_MIN_STEP_TEXELS: f32 = 0.25;
+
+/// Level at which max_mip.wgsl starts: measured (DESIGN.md, "Beyond the textbook") 25% fewer
+/// fetches than starting at the root on Bevy's depth map.
+pub const MAX_MIP_START_LEVEL: u32 = 4;
+
+/// The bilinear cell holding `uv`: `floor(uv * size - 0.5)` wrapped into `[0, size)`.
+pub fn cell_of(uv: Vec2, size: IVec2) -> IVec2 {
+    let p = (uv * size.as_vec2() - 0.5).floor().as_ivec2();
+    IVec2::new(p.x.rem_euclid(size.x), p.y.rem_euclid(size.y))
+}
+
+/// The top level of a max pyramid over `size` cells: `ceil(log2(max(w, h)))`.
+pub fn pyramid_top(size: IVec2) -> u32 {
+    let m = size.max_element().max(1) as u32;
+    32 - (m - 1).leading_zeros()
+}
+
+/// max_mip.wgsl: a hierarchical traversal of the max pyramid (Tevs, Ihrke and Seidel 2008,
+/// "Maximum mipmaps"; Drobot 2009, "Quadtree displacement mapping"). Above a node's maximum the
+/// ray jumps to the node's exit wall and climbs a level when it leaves its parent; below it, it
+/// descends; at level 0 it intersects the cell's bilinear patch exactly (a quadratic in the ray
+/// parameter), so it never misses the first intersection. Loop bound MAX_SAMPLES, budget
+/// `layer_count`; a ray out of budget returns where it got to (above the surface).
+pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2 {
+    let UvSearch::MaxMip { min, max } = search else {
+        unreachable!("the max-mip record is only called for UvSearch::MaxMip")
+    };
+    let accel = field.accel.as_ref().expect("a max-mip search reads a max pyramid");
+    let (scale, bias) = (field.scale, field.bias);
+    let dir = view_offset(view_ts);
+    let size = accel.size;
+    let sizef = size.as_vec2();
+    let top = pyramid_top(size);
+    let span = 1i32 << top;
+    let budget = layer_count(view_ts, min, max);
+    // The ray in cell coordinates: p(t) = p_top + t e, at height z(t) = z_top - t.
+    let z_top = scale + bias;
+    let p_top = (uv0 + z_top * dir) * sizef - 0.5;
+    let e = -dir * sizef;
+    // `offset`: the period (a multiple of the size) the ray is in; `node`: its node there.
+    let mut offset = (p_top / sizef).floor() * sizef;
+    let mut level = MAX_MIP_START_LEVEL.min(top);
+    let nodes = |level: u32| {
+        IVec2::new(
+            (size.x + (1 << level) - 1) >> level,
+            (size.y + (1 << level) - 1) >> level,
+        )
+    };
+    let mut node = ((p_top - offset).floor().as_ivec2() >> level as i32).clamp(IVec2::ZERO, nodes(level) - 1);
+    let mut t = 0.0f32;
+    let inf = FAR;
+    for i in 0..max {
+        if i >= budget {
+            break;
+        }
+        let lo = (node << level as i32).as_vec2() + offset;
+        let hi = ((node + 1) << level as i32).min(size).as_vec2() + offset;
+        let exit_x = if e.x > 0.0 {
+            (hi.x - p_top.x) / e.x
+        } else if e.x < 0.0 {
+            (lo.x - p_top.x) / e.x
+        } else {
+            inf
+        };
+        let exit_y = if e.y > 0.0 {
+            (hi.y - p_top.y) / e.y
+        } else if e.y < 0.0 {
+            (lo.y - p_top.y) / e.y
+        } else {
+            inf
+        };
+        let t_exit = exit_x.min(exit_y).max(t);
+        if level == 0 {
+            (accel.fetched)();
+            let next = IVec2::new(
+                if node.x + 1 == size.x { 0 } else { node.x + 1 },
+                if node.y + 1 == size.y { 0 } else { node.y + 1 },
+            );
+            let h00 = (accel.texel)(node.x, node.y);
+            let h10 = (accel.texel)(next.x, node.y);
+            let h01 = (accel.texel)(node.x, next.y);
+            let h11 = (accel.texel)(next.x, next.y);
+            let f0 = p_top + t * e - lo;
+            if let Some(tau) = cell_hit(f0, e, z_top - t, t_exit - t, [h00, h10, h01, h11], scale, bias) {
+                return uv0 + (z_top - t - tau) * dir;
+            }
+        } else {
+            (accel.fetched)();
+            let atlas_row = span - (span >> (level - 1));
+            let node_max = scale * (accel.derived)(node.x, atlas_row + node.y) + bias;
+            if z_top - t_exit <= node_max {
+                // The ray gets below this node's maximum inside it: go down to where it does.
+                t = t.max(z_top - node_max);
+                level -= 1;
+                let p = p_top + t * e - offset;
+                let child = p.floor().as_ivec2() >> level as i32;
+                node = child.clamp(node * 2, (node * 2 + 1).min(nodes(level) - 1));
+                continue;
+            }
+        }
+        // Step into the neighbour through the exit wall; climb when the parent changes.
+        t = t_exit;
+        let old = node;
+        let count = nodes(level);
+        if exit_x <= exit_y {
+            node.x += if e.x > 0.0 { 1 } else { -1 };
+            if node.x >= count.x {
+                node.x = 0;
+                offset.x += sizef.x;
+            } else if node.x < 0 {
+                node.x = count.x - 1;
+                offset.x -= sizef.x;
+            }
+        } else {
+            node.y += if e.y > 0.0 { 1 } else { -1 };
+            if node.y >= count.y {
+                node.y = 0;
+                offset.y += sizef.y;
+            } else if node.y < 0 {
+                node.y = count.y - 1;
+                offset.y -= sizef.y;
+            }
+        }
+        if level < top && (node >> 1) != (old >> 1) {
+            level += 1;
+            node = node >> 1;
+        }
+        if z_top - t < bias {
+            break;
+        }
+    }
+    uv0 + (z_top - t) * dir
+}
+
+/// max_mip.wgsl `cell_hit`: the first `tau` in `[0, tau_max]` where the ray, at cell fraction
+/// `f0 + tau e` and height `z0 - tau`, meets the bilinear patch of corners `h` (h00, h10, h01,
+/// h11). The gap is a quadratic in `tau`; its smallest root in range is the first hit.
+pub fn cell_hit(f0: Vec2, e: Vec2, z0: f32, tau_max: f32, h: [f32; 4], scale: f32, bias: f32) -> Option<f32> {
+    let a_x = h[1] - h[0];
+    let a_y = h[2] - h[0];
+    let c = h[0] - h[1] - h[2] + h[3];
+    let h0 = h[0] + a_x * f0.x + a_y * f0.y + c * f0.x * f0.y;
+    let k1 = a_x * e.x + a_y * e.y + c * (f0.x * e.y + f0.y * e.x);
+    let k2 = c * e.x * e.y;
+    // gap(tau) = g0 + b tau + a tau^2
+    let g0 = z0 - (scale * h0 + bias);
+    if g0 <= 0.0 {
+        return Some(0.0);
+    }
+    let b = -(1.0 + scale * k1);
+    let a = -scale * k2;
+    let mut root = inf_root();
+    if a.abs() <= 1e-6 * b.abs() {
+        if b < 0.0 {
+            root = -g0 / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * g0;
+        if disc >= 0.0 {
+            // The stable pair of roots (no cancellation between b and the square root).
+            let sign = if b >= 0.0 { 1.0 } else { -1.0 };
+            let q = -0.5 * (b + sign * disc.sqrt());
+            let (r1, r2) = (q / a, if q != 0.0 { g0 / q } else { inf_root() });
+            for r in [r1, r2] {
+                if r >= 0.0 && r < root {
+                    root = r;
+                }
+            }
+        }
+    }
+    if root <= tau_max {
+        return Some(root);
+    }
+    // Rounding can push a root that ends the segment just past it; the end's gap decides.
+    let g_end = g0 + b * tau_max + a * tau_max * tau_max;
+    (g_end <= 0.0).then_some(tau_max)
+}
+
+fn inf_root() -> f32 {
+    FAR
+}
+
+/// max_mip.wgsl `FAR`: "never" in exit distances (WGSL has no infinity literal).
+const FAR: f32 = 1e30;
 
 fn march_search(search: UvSearch, uv0: Vec2, dir: Vec2, view_ts: Vec3, field: &Field) -> March {
     let (min, max) = search.samples().expect("a marching search has sample counts");
@@ -151,4 +408,44 @@ pub fn blinn_phong(m: BlinnPhong, n: Vec3, l: Vec3, v: Vec3, geometric_cos: f32,
         0.0
     };
     radiance * self_shadow * (albedo * n_dot_l + Vec3::splat(m.specular * specular))
+}
+
+/// Runs `search` on a height field the way its shader runs on the field's texture (exact
+/// bilinear sampling, repeat wrap), for measurements and tests: `derived` is the search's
+/// derived texture ([`crate::surface::MaxPyramid::atlas`] or [`crate::surface::ConeMap::texture`];
+/// `None` for the other searches). Returns the uv found and the fetches counted as the samples
+/// view counts them (a height sample, a pyramid node, a cone or a cell's four texels: one each).
+pub fn search_heightfield(
+    search: UvSearch,
+    heights: &crate::surface::Heightfield,
+    derived: Option<&crate::surface::Texture>,
+    scale: f32,
+    bias: f32,
+    uv0: Vec2,
+    view_ts: Vec3,
+) -> (Vec2, u32) {
+    let fetches = std::cell::Cell::new(0u32);
+    let height_at = |uv: Vec2| {
+        fetches.set(fetches.get() + 1);
+        scale * heights.sample(uv) + bias
+    };
+    let texel = |x: i32, y: i32| heights.fetch(x, y);
+    let load = |x: i32, y: i32| derived.map_or(0.0, |t| t.fetch(x, y).x);
+    let fetched = || fetches.set(fetches.get() + 1);
+    let field = Field {
+        height_at: &height_at,
+        scale,
+        bias,
+        accel: derived.map(|_| Accel {
+            size: IVec2::new(heights.width as i32, heights.height as i32),
+            texel: &texel,
+            derived: &load,
+            fetched: &fetched,
+        }),
+    };
+    let uv = match crate::technique::search_mode(search).map(|m| crate::technique::of_mode(m).stage) {
+        Some(crate::technique::Stage::UvSearch { reference, .. }) => reference(search, uv0, view_ts, &field),
+        _ => uv0,
+    };
+    (uv, fetches.get())
 }

@@ -80,7 +80,7 @@ pub struct Technique {
 }
 
 /// Every technique, in [`Mode::ALL`] order.
-pub const TECHNIQUES: [Technique; 9] = [
+pub const TECHNIQUES: [Technique; 11] = [
     Technique {
         mode: Mode::TextureOnly,
         key: "texture",
@@ -177,6 +177,31 @@ pub const TECHNIQUES: [Technique; 9] = [
         },
         paper: "Policarpo, Oliveira and Comba 2005, Real-time relief mapping on arbitrary polygonal surfaces",
     },
+    Technique {
+        mode: Mode::ConeStep,
+        key: "cone",
+        templates: &[template!("march.wgsl"), template!("cone_step.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvConeStep,
+            reference: cpu::cone_step,
+        },
+        knobs: Knobs {
+            samples: true,
+            refine_steps: true,
+        },
+        paper: "Dummer 2006, Cone step mapping; Policarpo and Oliveira 2007, Relaxed cone stepping for relief mapping (GPU Gems 3 ch. 18)",
+    },
+    Technique {
+        mode: Mode::MaxMip,
+        key: "maxmip",
+        templates: &[template!("march.wgsl"), template!("max_mip.wgsl")],
+        stage: Stage::UvSearch {
+            feature: Feature::UvMaxMip,
+            reference: cpu::max_mip,
+        },
+        knobs: MARCH_KNOBS,
+        paper: "Tevs, Ihrke and Seidel 2008, Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering; Drobot 2009, Quadtree displacement mapping",
+    },
 ];
 
 /// The record of a mode.
@@ -217,6 +242,8 @@ pub const fn search_mode(search: UvSearch) -> Option<Mode> {
         UvSearch::Steep { .. } => Some(Mode::Steep),
         UvSearch::Occlusion { .. } => Some(Mode::Occlusion),
         UvSearch::Relief { .. } => Some(Mode::Relief),
+        UvSearch::ConeStep { .. } => Some(Mode::ConeStep),
+        UvSearch::MaxMip { .. } => Some(Mode::MaxMip),
     }
 }
 
@@ -245,6 +272,7 @@ mod tests {
         for (mode, record) in Mode::ALL.into_iter().zip(&TECHNIQUES) {
             assert_eq!(record.mode, mode);
             assert_eq!(record.knobs.samples, mode.marches(), "{mode:?}");
+            assert_eq!(record.knobs.refine_steps, mode.refines(), "{mode:?}");
             assert_eq!(
                 matches!(record.stage, Stage::UvSearch { .. }),
                 mode.shifts_uv(),
