@@ -22,6 +22,8 @@ enum Command {
     Compile(cli::compile::CompileArgs),
     /// Check materials and report every error, writing nothing.
     Check(cli::compile::CheckArgs),
+    /// Write a material's acceleration data (max pyramid atlas, cone map) as 16-bit PNGs.
+    Bake(cli::bake::BakeArgs),
     /// Generate tangent frames for a built-in mesh or a glTF file and write them as CSV.
     Tangents(cli::tangents::TangentsArgs),
     /// Measure GPU frame time of tangent- versus world-space lighting for 1 to 16 lights.
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Compile(args) => cli::compile::compile(args).map(|failed| failed == 0),
         Command::Check(args) => Ok(cli::compile::check(args) == 0),
+        Command::Bake(args) => cli::bake::run(args).map(|()| true),
         Command::Tangents(args) => cli::tangents::run(args).map(|()| true),
         Command::LightingCost(args) => cli::lighting::run(args).map(|()| true),
         Command::PermutationCost(args) => cli::permutation_cost::run(args).map(|()| true),

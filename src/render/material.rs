@@ -153,13 +153,7 @@ pub fn height_field(
     channel: crate::material::Channel,
     depth: bool,
 ) -> Result<crate::surface::Heightfield, RenderError> {
-    let i = channel.index();
-    let heights = texture
-        .texels
-        .iter()
-        .map(|t| if depth { 1.0 - t[i] } else { t[i] })
-        .collect();
-    crate::surface::Heightfield::new(texture.width, texture.height, heights)
+    crate::surface::Heightfield::from_rgba_component(texture, channel.index(), depth)
         .map_err(|e| RenderError::InvalidSpec(e.to_string()))
 }
 

@@ -155,14 +155,14 @@ impl MaxPyramid {
         p - (p >> (level - 1))
     }
 
-    /// Levels 1 and up packed in one texture for the GPU (`textureLoad` at
-    /// `(x, atlas_row(level) + y)`), every channel the node's maximum height. Level 0 is not
+    /// Levels 1 and up packed in one grey texture for the GPU (`textureLoad` at
+    /// `(x, atlas_row(level) + y)`), each texel the node's maximum height. Level 0 is not
     /// stored: at level 0 the search reads the four height texels of the cell itself.
     /// `ceil(w / 2)` wide and `atlas_span` high (1x1 for a 1x1 field).
     pub fn atlas(&self) -> Texture {
         let width = self.width.div_ceil(2).max(1);
         let height = if self.levels.len() > 1 { self.atlas_span() } else { 1 };
-        let mut texels = vec![[0.0f32; 4]; (width * height) as usize];
+        let mut texels = vec![[0.0f32, 0.0, 0.0, 1.0]; (width * height) as usize];
         for (k, level) in self.levels.iter().enumerate().skip(1) {
             let row0 = self.atlas_row(k);
             for y in 0..level.height {
@@ -175,7 +175,7 @@ impl MaxPyramid {
         Texture {
             width,
             height,
-            channels: 4,
+            channels: 1,
             bits: 16,
             texels,
         }
@@ -229,13 +229,13 @@ impl ConeMap {
         }
     }
 
-    /// The ratios as a texture for the GPU (every channel the ratio; 16-bit, so it uploads as
-    /// `Rgba16Float`, which holds the f16-rounded ratios exactly).
+    /// The ratios as a grey texture for the GPU (16-bit, so it uploads as `Rgba16Float`, which
+    /// holds the f16-rounded ratios exactly).
     pub fn texture(&self) -> Texture {
         Texture {
             width: self.width,
             height: self.height,
-            channels: 4,
+            channels: 1,
             bits: 16,
             texels: self.ratios.iter().map(|&r| [r, r, r, 1.0]).collect(),
         }
@@ -449,4 +449,50 @@ impl Accel {
         let cones = ConeMap::build(field, &pyramid);
         Accel { pyramid, cones }
     }
+}
+
+/// `relief bake`: builds both structures from `texture` (component `index` of its RGBA texels,
+/// `depth`: a depth map) and writes them as 16-bit grey PNGs in `dir`: `STEM.maxmip.png` (the
+/// pyramid atlas, [`MaxPyramid::atlas`]) and `STEM.cone.png` (one ratio per cell, `ratio /
+/// CONE_RATIO_MAX`). A PNG holds k / 65535, so maxima are rounded up and ratios down: the files
+/// stay conservative. Returns the files written.
+pub fn bake(
+    texture: &Texture,
+    index: usize,
+    depth: bool,
+    dir: &std::path::Path,
+    stem: &str,
+) -> Result<Vec<std::path::PathBuf>, String> {
+    let field = Heightfield::from_rgba_component(texture, index, depth).map_err(|e| e.to_string())?;
+    let accel = Accel::build(&field);
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let quantised = |t: Texture, up: bool, unit: f32| Texture {
+        texels: t
+            .texels
+            .iter()
+            .map(|p| {
+                let k = p[0] / unit * 65535.0;
+                let v = if up { k.ceil() } else { k.floor() }.clamp(0.0, 65535.0) / 65535.0;
+                [v, v, v, 1.0]
+            })
+            .collect(),
+        ..t
+    };
+    let files = [
+        (
+            format!("{stem}.maxmip.png"),
+            quantised(accel.pyramid.atlas(), true, 1.0),
+        ),
+        (
+            format!("{stem}.cone.png"),
+            quantised(accel.cones.texture(), false, CONE_RATIO_MAX),
+        ),
+    ];
+    let mut written = Vec::new();
+    for (name, image) in files {
+        let path = dir.join(name);
+        image.save_png(&path, 16).map_err(|e| e.to_string())?;
+        written.push(path);
+    }
+    Ok(written)
 }

@@ -100,6 +100,24 @@ impl Heightfield {
         Self::new(texture.width, texture.height, heights)
     }
 
+    /// The heights a shader reads from `texture`: component `index` (0..=3) of the expanded
+    /// RGBA texel (grey is (l, l, l, 1)), as textures.wgsl `height_at` swizzles it; `1 - d` for a
+    /// depth map.
+    pub fn from_rgba_component(texture: &Texture, index: usize, depth_map: bool) -> Result<Self, HeightfieldError> {
+        if index > 3 {
+            return Err(HeightfieldError::NoSuchChannel {
+                channel: index,
+                channels: texture.channels,
+            });
+        }
+        let heights = texture
+            .texels
+            .iter()
+            .map(|t| if depth_map { 1.0 - t[index] } else { t[index] })
+            .collect();
+        Self::new(texture.width, texture.height, heights)
+    }
+
     /// The height of texel `(x, y)`, wrapped (repeat).
     pub fn fetch(&self, x: i32, y: i32) -> f32 {
         let xi = (x as i64).rem_euclid(self.width as i64) as usize;
