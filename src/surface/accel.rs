@@ -218,8 +218,9 @@ impl ConeMap {
         let mut ratios = vec![0.0; (w * h) as usize];
         for_rows(&mut ratios, w as usize, |j, row| {
             let mut heap = BinaryHeap::with_capacity(256);
+            let mut hint = None;
             for (i, out) in row.iter_mut().enumerate() {
-                *out = f16_round_down(cone_of_cell(&cells, pyramid, i as i32, j as i32, &mut heap));
+                *out = f16_round_down(cone_of_cell(&cells, pyramid, i as i32, j as i32, &mut heap, &mut hint));
             }
         });
         ConeMap {
@@ -296,7 +297,17 @@ fn circle_gap(c: i32, lo: i32, hi: i32, n: i32) -> i32 {
         .unwrap_or(0)
 }
 
-fn cone_of_cell(cells: &Cells, pyramid: &MaxPyramid, i: i32, j: i32, heap: &mut BinaryHeap<Reverse<Node>>) -> f32 {
+/// `hint`: the offset from the previous cell of the row to the cell that bound its cone. Its
+/// bound for this cell is a valid start (any cell's constraint is), and neighbours are mostly
+/// bound by the same feature, so the search starts tight and prunes most of the pyramid.
+fn cone_of_cell(
+    cells: &Cells,
+    pyramid: &MaxPyramid,
+    i: i32,
+    j: i32,
+    heap: &mut BinaryHeap<Reverse<Node>>,
+    hint: &mut Option<(i32, i32)>,
+) -> f32 {
     let (w, h) = (cells.w, cells.h);
     let k = (j * w + i) as usize;
     let min_c = cells.min[k];
@@ -307,6 +318,26 @@ fn cone_of_cell(cells: &Cells, pyramid: &MaxPyramid, i: i32, j: i32, heap: &mut 
         CONE_RATIO_MAX
     };
     let (tx, ty) = (1.0 / w as f32, 1.0 / h as f32);
+    let mut bound_by = None;
+    let level0 = &pyramid.levels[0];
+    let mut consider = |ox: i32, oy: i32, rise: f32, best: &mut f32| {
+        if ox.abs() <= 1 && oy.abs() <= 1 {
+            return;
+        }
+        let (gx, gy) = ((ox.abs() - 1).max(0) as f32 * tx, (oy.abs() - 1).max(0) as f32 * ty);
+        let limit = *best * rise;
+        let g2 = gx * gx + gy * gy;
+        if g2 < limit * limit {
+            *best = g2.sqrt() / rise;
+            bound_by = Some((ox, oy));
+        }
+    };
+    if let Some((ox, oy)) = hint.map(|(x, y)| (x - 1, y)) {
+        let d = level0.get((i + ox).rem_euclid(w) as u32, (j + oy).rem_euclid(h) as u32);
+        if d > min_c {
+            consider(ox, oy, d - min_c, &mut best);
+        }
+    }
     // Best first: nodes in order of the smallest ratio they could allow, so the first node
     // whose bound is no better than `best` ends the search.
     heap.clear();
@@ -345,24 +376,13 @@ fn cone_of_cell(cells: &Cells, pyramid: &MaxPyramid, i: i32, j: i32, heap: &mut 
                 // inside; on a small map another image of a block cell can be farther out).
                 let near_x = nearest_offset(cx as i32 - i, w);
                 let near_y = nearest_offset(cy as i32 - j, h);
-                let mut consider = |ox: i32, oy: i32| {
-                    if ox.abs() <= 1 && oy.abs() <= 1 {
-                        return;
-                    }
-                    let (gx, gy) = ((ox.abs() - 1).max(0) as f32 * tx, (oy.abs() - 1).max(0) as f32 * ty);
-                    let limit = best * rise;
-                    let g2 = gx * gx + gy * gy;
-                    if g2 < limit * limit {
-                        best = g2.sqrt() / rise;
-                    }
-                };
                 if near_x.abs() > 1 || near_y.abs() > 1 {
                     // Outside the block, the nearest image binds; the others are farther.
-                    consider(near_x, near_y);
+                    consider(near_x, near_y, rise, &mut best);
                 } else {
                     for ox in [near_x - w, near_x, near_x + w] {
                         for oy in [near_y - h, near_y, near_y + h] {
-                            consider(ox, oy);
+                            consider(ox, oy, rise, &mut best);
                         }
                     }
                 }
@@ -386,6 +406,7 @@ fn cone_of_cell(cells: &Cells, pyramid: &MaxPyramid, i: i32, j: i32, heap: &mut 
             }
         }
     }
+    *hint = bound_by.or(hint.map(|(x, y)| (x - 1, y)));
     best
 }
 
