@@ -71,8 +71,8 @@ fn main() {
         "{}x{} depth map {path}, scale {scale}, bias {bias}",
         field.width, field.height
     );
-    println!("| view | search | mean err (texels) | p95 | max | mean fetches | p95 fetches |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| view | search | mean err (texels) | p95 | max | mean fetches | p95 fetches | hits before truth |");
+    println!("|---|---|---|---|---|---|---|---|");
     for view_deg in [60.0f32, 75.0, 85.0] {
         // 16 azimuths x a 24x24 grid of uv0 over the tile.
         let mut rays = Vec::new();
@@ -91,14 +91,26 @@ fn main() {
         for (name, search, derived) in &configs {
             let mut errors = Vec::with_capacity(rays.len());
             let mut fetches = Vec::with_capacity(rays.len());
+            let mut earlier = 0;
             for (uv0, view, truth) in &rays {
                 let (uv, n) = search_heightfield(*search, &field, *derived, scale, bias, *uv0, *view);
-                errors.push((uv - *truth).length() * size);
+                let error = (uv - *truth).length() * size;
+                // A hit before the truth's, on the surface: the truth's 1/8-texel march stepped
+                // over a sliver (counted, and still in the error).
+                let dir = Vec2::new(view.x, -view.y) / view.z;
+                let z = (uv - *uv0).dot(dir) / dir.length_squared();
+                let on_surface = (z - (scale * field.sample(uv) + bias)).abs() < 1e-4;
+                if error > 0.01 && on_surface && (uv - *uv0).length() < (*truth - *uv0).length() {
+                    earlier += 1;
+                }
+                errors.push(error);
                 fetches.push(n as f32);
             }
             let (e_mean, e_p95, e_max) = stats(&mut errors);
             let (f_mean, f_p95, _) = stats(&mut fetches);
-            println!("| {view_deg} | {name} | {e_mean:.3} | {e_p95:.3} | {e_max:.1} | {f_mean:.1} | {f_p95:.0} |");
+            println!(
+                "| {view_deg} | {name} | {e_mean:.3} | {e_p95:.3} | {e_max:.1} | {f_mean:.1} | {f_p95:.0} | {earlier} |"
+            );
         }
     }
 }
