@@ -266,7 +266,7 @@ pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec
         }
         if level < top && (node >> 1) != (old >> 1) {
             level += 1;
-            node = node >> 1;
+            node >>= 1;
         }
         if z_top - t < bias {
             break;
