@@ -122,6 +122,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
     let usage: &[(&str, &[&str])] = &[
         ("compile", &[]),
         ("check", &[]),
+        ("bake", &[]),
         ("tangents", &[]),
         ("lighting-cost", &["--frames", "0"]),
         ("permutation-cost", &["--frames", "many"]),
@@ -137,6 +138,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
     let bad: &[(&str, &[&str])] = &[
         ("compile", &["materials/does_not_exist.ron", "-o", out]),
         ("check", &["tests/bad/min_above_max.ron"]),
+        ("bake", &["materials/does_not_exist.ron", "-o", out]),
         ("tangents", &["teapot"]),
         // The output is checked before measuring: a path under a file cannot be created.
         ("lighting-cost", &["-o", "Cargo.toml/lighting.md"]),

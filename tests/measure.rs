@@ -478,6 +478,7 @@ fn azimuth_averaged_error_matches_an_independent_cpu_loop() {
         height_at: &height_at,
         scale: surface.scale,
         bias: surface.bias,
+        accel: None,
     };
     // A fixed-seed LCG: reproducible random starting points and azimuths.
     let mut state = 0x2545_f491_4f6c_dd1du64;

@@ -2,6 +2,7 @@
 //! `run` function, so `src/main.rs` only dispatches. Everything they compute is in the library;
 //! this is argument parsing and printing.
 
+pub mod bake;
 pub mod compile;
 pub mod lighting;
 pub mod permutation_cost;

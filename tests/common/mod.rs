@@ -34,7 +34,11 @@ pub fn class(plan: &Plan) -> Class {
         return Class::Samples;
     }
     match plan.key.uv_search {
-        UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. } => Class::Marching,
+        UvSearch::Steep { .. }
+        | UvSearch::Occlusion { .. }
+        | UvSearch::Relief { .. }
+        | UvSearch::ConeStep { .. }
+        | UvSearch::MaxMip { .. } => Class::Marching,
         UvSearch::Parallax | UvSearch::ParallaxLimited => Class::SingleStep,
         UvSearch::None if plan.key.normal == NormalSource::Height => Class::HeightNormals,
         UvSearch::None => Class::ClosedForm,
