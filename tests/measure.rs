@@ -524,3 +524,77 @@ fn azimuth_averaged_error_matches_an_independent_cpu_loop() {
         cpu_error.p95
     );
 }
+
+/// `relief tune`'s search: the cheapest candidate under the budget by mean fetches, dropped at
+/// the first view over it; the tuned material compiles; an impossible budget finds nothing.
+#[test]
+fn tune_picks_the_cheapest_setting_under_the_budget() {
+    use relief::measure::tune::{self, TuneConfig};
+    let gpu = gpu();
+    let surface = Surface::pattern(relief::surface::procedural::Pattern::Bumps);
+    let mut config = TuneConfig::new(0.5);
+    config.views = vec![60.0];
+    config.azimuths = 2;
+    config.size = 32;
+    config.candidates = vec![
+        config_of(Technique::Steep, 4, 0),
+        config_of(Technique::Occlusion, 32, 0),
+        config_of(Technique::Occlusion, 8, 0),
+        config_of(Technique::Relief, 16, 5),
+    ];
+    let result = tune::tune(gpu, &surface, &config, |_, _, _| {}).unwrap();
+    let best = result
+        .best()
+        .expect("occlusion 8 is under 0.5 texel at 60 degrees on bumps");
+    // Steep 4 is cheaper but over the budget (p95 ~2.6 texels at 8 layers already).
+    assert_eq!(
+        best.config,
+        config_of(Technique::Occlusion, 8, 0),
+        "{:#?}",
+        result.candidates
+    );
+    let steep = result
+        .candidates
+        .iter()
+        .find(|c| c.config.technique == Technique::Steep)
+        .unwrap();
+    assert!(!steep.feasible && steep.worst_p95 > 0.5);
+    assert!(
+        result
+            .candidates
+            .iter()
+            .filter(|c| c.feasible)
+            .all(|c| c.mean_fetches >= best.mean_fetches)
+    );
+
+    let mut material = relief::material::load_material(std::path::Path::new("materials/relief_height_normals.ron"))
+        .unwrap()
+        .material;
+    tune::apply(&mut material, &best.config);
+    let text = relief::material::to_ron_pretty(&material).unwrap();
+    let tuned = relief::compile_str(
+        &text,
+        "tuned.ron",
+        std::path::Path::new("materials"),
+        Default::default(),
+    )
+    .unwrap_or_else(|e| panic!("the tuned material compiles: {e}\n{text}"));
+    assert!(
+        tuned.key().to_string().starts_with("occlusion-s8-8."),
+        "{}",
+        tuned.key()
+    );
+
+    config.budget = 1e-4;
+    config.candidates.truncate(2);
+    assert!(
+        tune::tune(gpu, &surface, &config, |_, _, _| {})
+            .unwrap()
+            .best()
+            .is_none()
+    );
+}
+
+fn config_of(technique: Technique, samples: u32, refine_steps: u32) -> TechniqueConfig {
+    TechniqueConfig::fixed(technique, samples, refine_steps)
+}

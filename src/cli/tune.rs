@@ -107,7 +107,7 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
     if let Some((path, file)) = output {
         let mut material = checked.material.clone();
         tune::apply(&mut material, &best.config);
-        let text = relief::material::to_ron(&material).map_err(|e| e.to_string())?;
+        let text = relief::material::to_ron_pretty(&material).map_err(|e| e.to_string())?;
         // The tuned material must itself compile before it is written.
         relief::compile_str(
             &text,

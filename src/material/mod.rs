@@ -103,6 +103,11 @@ pub fn to_ron(material: &Material) -> Result<String, ron::Error> {
     ron_options().to_string(material)
 }
 
+/// [`to_ron`], indented one field a line, as a person would write the file.
+pub fn to_ron_pretty(material: &Material) -> Result<String, ron::Error> {
+    ron_options().to_string_pretty(material, ron::ser::PrettyConfig::default())
+}
+
 /// RON as materials are written: `Some(..)` may be left out, and newtype variants unwrap, so
 /// `Procedural(pattern: Bricks, output: Height)` needs no double parentheses.
 pub(crate) fn ron_options() -> ron::Options {

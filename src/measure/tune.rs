@@ -31,6 +31,8 @@ pub struct TuneConfig {
     pub size: u32,
     /// Timing frames for the tie-break (at 256x256).
     pub timing_frames: u32,
+    /// The settings tried ([`candidates`] by default).
+    pub candidates: Vec<TechniqueConfig>,
 }
 
 impl TuneConfig {
@@ -42,6 +44,7 @@ impl TuneConfig {
             azimuths: 4,
             size: 128,
             timing_frames: 10,
+            candidates: candidates(),
         }
     }
 }
@@ -125,7 +128,7 @@ pub fn tune(
         .iter()
         .map(|&v| Ok((v, azimuth_truths(gpu, surface, v, config.azimuths, config.size)?)))
         .collect::<Result<_, String>>()?;
-    let all = candidates();
+    let all = config.candidates.clone();
     let total = all.len() * truths.len();
     let mut done = 0;
     let mut measured = Vec::new();
