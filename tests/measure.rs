@@ -598,3 +598,78 @@ fn tune_picks_the_cheapest_setting_under_the_budget() {
 fn config_of(technique: Technique, samples: u32, refine_steps: u32) -> TechniqueConfig {
     TechniqueConfig::fixed(technique, samples, refine_steps)
 }
+
+/// A user's own 16-bit depth map, through a material: the truth uses the half floats the
+/// renderer uploads (not k / 65535), the depth kind and the channel; the GPU's uv agrees with it
+/// on a flat region to float precision.
+#[test]
+fn a_sixteen_bit_depth_map_through_a_material_is_measured_as_the_gpu_samples_it() {
+    let dir = std::env::temp_dir().join(format!("relief-measure-16bit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 16-bit value that f16 cannot hold exactly: 12345 / 65535.
+    let d = 12345.0 / 65535.0;
+    Texture::new(8, 8, 1, 16, vec![[d, d, d, 1.0]; 64])
+        .unwrap()
+        .save_png(&dir.join("depth16.png"), 16)
+        .unwrap();
+    let material = dir.join("user.ron");
+    std::fs::write(
+        &material,
+        r#"(
+    mode: Relief,
+    textures: { "d": File("depth16.png") },
+    height: (source: Texture(texture: "d"), kind: Depth, scale: 0.1, bias: -0.1),
+    shading_normal: Geometric,
+    samples: (min: 8, max: 8),
+    refine_steps: 4,
+)"#,
+    )
+    .unwrap();
+    let surface = Surface::from_material(&material).unwrap();
+    assert_eq!(surface.name(), "user");
+    let field = surface.heightfield().unwrap();
+    let loaded = relief::surface::texture::load_png(&dir.join("depth16.png"))
+        .unwrap()
+        .texels[0][0];
+    let half = render::f16_to_f32(relief_f16(loaded));
+    assert_ne!(half, loaded, "the test value is not a half float");
+    assert_eq!(
+        field.fetch(3, 3),
+        1.0 - half,
+        "truth = 1 - the half float the GPU samples"
+    );
+    // Flat: relief finds the plane at z = 0.1 (1 - d) - 0.1 everywhere.
+    let gpu = gpu();
+    let truths = sweep::azimuth_truths(gpu, &surface, 60.0, 2, SIZE).unwrap();
+    let compile = |output| {
+        relief::measure::compile(
+            &relief::measure::material_source(&config(Technique::Relief, 8, 4), &surface, output),
+            &surface,
+        )
+        .unwrap()
+    };
+    let uv = compile(relief::measure::Output::Debug(relief::material::DebugOutput::Uv));
+    let samples = compile(relief::measure::Output::Debug(relief::material::DebugOutput::Samples));
+    let (error, _, _) = sweep::azimuth_errors(gpu, &uv, &samples, &truths).unwrap();
+    // The bisection stops within 1/16 of a layer (0.1 / 8 / 16 in z) of the plane, times the
+    // uv travel per unit height at 60 degrees (tan 60), in texels of the 8-texel map.
+    let bound = 0.1 / 8.0 / 16.0 * 60f32.to_radians().tan() * 8.0 + 1e-3;
+    assert!(error.max <= bound, "max {} > {bound}", error.max);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// IEEE binary16 rounding (to nearest even) of a value in [0, 1].
+fn relief_f16(value: f32) -> u16 {
+    let bits = value.to_bits();
+    let exponent = ((bits >> 23) & 0xff) as i32 - 127 + 15;
+    if exponent <= 0 {
+        return 0;
+    }
+    let mantissa = bits & 0x7f_ffff;
+    let mut half = ((exponent as u32) << 10) | (mantissa >> 13);
+    let rest = mantissa & 0x1fff;
+    if rest > 0x1000 || (rest == 0x1000 && half & 1 == 1) {
+        half += 1;
+    }
+    half as u16
+}
