@@ -143,28 +143,41 @@ fn on_plane(uv0: Vec2) -> bool {
     (0.01..=0.85).contains(&uv0.y)
 }
 
-#[test]
-fn parallax_occlusion_is_exact_on_a_tilted_plane() {
-    let gpu = gpu();
+/// The ramp as a surface, `z = 0.05 h - 0.05`, and its ground truth at 60 degrees.
+fn tilted_plane(gpu: &Gpu) -> (Surface, relief::measure::ground_truth::GroundTruth) {
     let surface = Surface {
         source: HeightSource::File(ramp_png()),
         scale: 0.05,
         bias: -0.05,
     };
-    let view = 60.0;
-    let truth = sweep::ground_truth(gpu, &surface, view, SIZE).unwrap();
-    let errors = |config: &TechniqueConfig| {
-        let (_, frame) = sweep::uv_error(gpu, config, &surface, view, &truth).unwrap();
-        let per_pixel = truth.pixel_errors(&frame).unwrap();
-        let kept: Vec<f32> = per_pixel
-            .iter()
-            .zip(&truth.uv0)
-            .filter(|(_, uv)| uv.is_some_and(on_plane))
-            .filter_map(|(e, _)| *e)
-            .collect();
-        assert!(kept.len() > (SIZE * SIZE / 2) as usize, "most pixels see the plane");
-        summarise(&kept, 0)
-    };
+    let truth = sweep::ground_truth(gpu, &surface, 60.0, SIZE).unwrap();
+    (surface, truth)
+}
+
+/// uv error of `config` on [`tilted_plane`] over the pixels whose march stays on the plane.
+fn plane_errors(
+    gpu: &Gpu,
+    surface: &Surface,
+    truth: &relief::measure::ground_truth::GroundTruth,
+    config: &TechniqueConfig,
+) -> relief::measure::ground_truth::UvError {
+    let (_, frame) = sweep::uv_error(gpu, config, surface, 60.0, truth).unwrap();
+    let per_pixel = truth.pixel_errors(&frame).unwrap();
+    let kept: Vec<f32> = per_pixel
+        .iter()
+        .zip(&truth.uv0)
+        .filter(|(_, uv)| uv.is_some_and(on_plane))
+        .filter_map(|(e, _)| *e)
+        .collect();
+    assert!(kept.len() > (SIZE * SIZE / 2) as usize, "most pixels see the plane");
+    summarise(&kept, 0)
+}
+
+#[test]
+fn parallax_occlusion_is_exact_on_a_tilted_plane() {
+    let gpu = gpu();
+    let (surface, truth) = tilted_plane(gpu);
+    let errors = |config: &TechniqueConfig| plane_errors(gpu, &surface, &truth, config);
     // POM intersects the ray with the segment between two samples on the plane: the segment is
     // the plane, so only the samples' own error remains. llvmpipe filters unorm8 textures in
     // 8-bit arithmetic, so a filtered height is rounded to the nearest k / 255 (|dh| <= 1/510;
@@ -197,25 +210,8 @@ fn relief_refinement_converges_on_a_tilted_plane_and_beats_the_plain_march() {
     // computed in the test above (~0.04 texels here). With 0 steps relief mapping is the plain
     // march; with any step it must beat steep parallax at equal layers.
     let gpu = gpu();
-    let surface = Surface {
-        source: HeightSource::File(ramp_png()),
-        scale: 0.05,
-        bias: -0.05,
-    };
-    let view = 60.0;
-    let truth = sweep::ground_truth(gpu, &surface, view, SIZE).unwrap();
-    let errors = |config: &TechniqueConfig| {
-        let (_, frame) = sweep::uv_error(gpu, config, &surface, view, &truth).unwrap();
-        let per_pixel = truth.pixel_errors(&frame).unwrap();
-        let kept: Vec<f32> = per_pixel
-            .iter()
-            .zip(&truth.uv0)
-            .filter(|(_, uv)| uv.is_some_and(on_plane))
-            .filter_map(|(e, _)| *e)
-            .collect();
-        assert!(kept.len() > (SIZE * SIZE / 2) as usize, "most pixels see the plane");
-        summarise(&kept, 0)
-    };
+    let (surface, truth) = tilted_plane(gpu);
+    let errors = |config: &TechniqueConfig| plane_errors(gpu, &surface, &truth, config);
     let steep = errors(&config(Technique::Steep, 8, 0));
     let floor = (surface.scale / 510.0) / (1.0 / 60f32.to_radians().tan() + surface.scale * 256.0 / 255.0) * 256.0;
     let mut previous = steep.mean;
@@ -391,8 +387,9 @@ fn bad_input_is_an_error() {
 fn flat_fields_are_exact_at_every_azimuth() {
     let gpu = gpu();
     let surface = flat(0.5, 0.1, -0.1);
+    let field = surface.heightfield().unwrap();
     for view in [30.0, 75.0] {
-        let truths = sweep::azimuth_truths(gpu, &surface, view, 4, SIZE).unwrap();
+        let truths = sweep::azimuth_truths(gpu, &surface, &field, view, 4, SIZE).unwrap();
         assert_eq!(truths.views.len(), 4);
         for c in marching() {
             let compile = |output| {
@@ -425,8 +422,9 @@ fn flat_fields_are_exact_at_every_azimuth() {
 fn starting_uvs_cover_the_tile_evenly() {
     let gpu = gpu();
     let surface = flat(0.5, 0.1, -0.1);
+    let field = surface.heightfield().unwrap();
     for view in [0.0, 60.0, 85.0] {
-        let truths = sweep::azimuth_truths(gpu, &surface, view, 8, SIZE).unwrap();
+        let truths = sweep::azimuth_truths(gpu, &surface, &field, view, 8, SIZE).unwrap();
         let mut cells = [0usize; 64];
         for (_, truth) in &truths.views {
             for uv in truth.uv0.iter().flatten() {
@@ -456,7 +454,7 @@ fn azimuth_averaged_error_matches_an_independent_cpu_loop() {
     let field = surface.heightfield().unwrap();
     let view = 75.0f32;
     let relief = config(Technique::Relief, 16, 5);
-    let truths = sweep::azimuth_truths(gpu, &surface, view, 8, 64).unwrap();
+    let truths = sweep::azimuth_truths(gpu, &surface, &field, view, 8, 64).unwrap();
     let compile = |output| {
         relief::measure::compile(&relief::measure::material_source(&relief, &surface, output), &surface).unwrap()
     };
@@ -640,7 +638,7 @@ fn a_sixteen_bit_depth_map_through_a_material_is_measured_as_the_gpu_samples_it(
     );
     // Flat: relief finds the plane at z = 0.1 (1 - d) - 0.1 everywhere.
     let gpu = gpu();
-    let truths = sweep::azimuth_truths(gpu, &surface, 60.0, 2, SIZE).unwrap();
+    let truths = sweep::azimuth_truths(gpu, &surface, &field, 60.0, 2, SIZE).unwrap();
     let compile = |output| {
         relief::measure::compile(
             &relief::measure::material_source(&config(Technique::Relief, 8, 4), &surface, output),

@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 
 use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace};
 use crate::plan::{HeightRead, Key, NormalSource, Space, UvSearch};
-use crate::technique::{self, Stage, Template};
+use crate::technique::{self, Stage, Template, template};
 
 pub use preprocess::{PreprocessError, preprocess};
 
@@ -98,29 +98,11 @@ features! {
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
 const HEADER: [Template; 3] = [
-    Template {
-        file: "header.wgsl",
-        text: include_str!("../../templates/header.wgsl"),
-    },
-    Template {
-        file: "common.wgsl",
-        text: include_str!("../../templates/common.wgsl"),
-    },
-    Template {
-        file: "textures.wgsl",
-        text: include_str!("../../templates/textures.wgsl"),
-    },
+    template!("header.wgsl"),
+    template!("common.wgsl"),
+    template!("textures.wgsl"),
 ];
-const STAGES: [Template; 2] = [
-    Template {
-        file: "vertex.wgsl",
-        text: include_str!("../../templates/vertex.wgsl"),
-    },
-    Template {
-        file: "fragment.wgsl",
-        text: include_str!("../../templates/fragment.wgsl"),
-    },
-];
+const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
 /// normal source's, the lighting model's (when lit), then the two stages.

@@ -256,51 +256,23 @@ impl Surface {
     /// The heights the GPU samples, as the CPU ground truth sees them: 8-bit values k / 255,
     /// deeper PNGs rounded to the half floats the renderer uploads them as.
     pub fn heightfield(&self) -> Result<Heightfield, String> {
-        let (texture, channel, depth, what) = match &self.source {
+        let (texture, channel, depth) = match &self.source {
             HeightSource::Pattern(p) => return Ok(procedural::heightfield(*p, procedural::DEFAULT_SIZE)),
             HeightSource::Constant(c) => return Heightfield::new(1, 1, vec![*c]).map_err(|e| e.to_string()),
-            HeightSource::File(path) => (
-                load_png(path).map_err(|e| e.to_string())?,
-                Channel::R,
-                false,
-                path.display().to_string(),
-            ),
+            HeightSource::File(path) => (load_png(path).map_err(|e| e.to_string())?, Channel::R, false),
             HeightSource::Texture {
                 source,
                 channel,
                 depth,
                 base_dir,
                 ..
-            } => match source {
-                TextureSource::File(file) => {
-                    let path = base_dir.join(file);
-                    let texture = load_png(&path).map_err(|e| e.to_string())?;
-                    (texture, *channel, *depth, path.display().to_string())
-                }
-                TextureSource::Procedural(p) => (
-                    procedural::generate(p.pattern, p.output, p.size.unwrap_or(procedural::DEFAULT_SIZE)),
-                    *channel,
-                    *depth,
-                    format!("{:?} {:?}", p.pattern, p.output),
-                ),
-            },
+            } => (
+                crate::render::material::load_source(source, base_dir).map_err(|e| e.to_string())?,
+                *channel,
+                *depth,
+            ),
         };
-        // Textures hold RGBA as the GPU samples it (grey expanded, alpha 1 where absent).
-        let deep = texture.bits > 8;
-        let heights = texture
-            .texels
-            .iter()
-            .map(|t| {
-                let sample = t[channel.index()];
-                let sample = if deep {
-                    crate::render::f16_to_f32(crate::render::texture::f32_to_f16(sample))
-                } else {
-                    sample
-                };
-                if depth { 1.0 - sample } else { sample }
-            })
-            .collect();
-        Heightfield::new(texture.width, texture.height, heights).map_err(|e| format!("{what}: {e}"))
+        crate::render::material::height_field(&texture, channel, depth).map_err(|e| format!("{}: {e}", self.name()))
     }
 
     /// Folder the material's texture files are relative to.

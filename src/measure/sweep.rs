@@ -10,6 +10,7 @@ use glam::Vec2;
 use crate::Compiled;
 use crate::material::DebugOutput;
 use crate::render::{self, Frame, Gpu, PreparedDraw, TargetFormat, View, median, time_draws};
+use crate::surface::heightfield::Heightfield;
 use crate::surface::mesh::{Mesh, builtin};
 use crate::surface::procedural::Pattern;
 
@@ -282,7 +283,7 @@ pub fn uv_error(
 }
 
 /// Texels per uv unit of a field: the unit of every error (a constant field counts 256).
-fn texels_of(field: &crate::surface::heightfield::Heightfield) -> Vec2 {
+fn texels_of(field: &Heightfield) -> Vec2 {
     if field.width * field.height == 1 {
         Vec2::splat(256.0)
     } else {
@@ -309,15 +310,16 @@ pub struct AzimuthTruths {
 }
 
 /// Renders the unshifted uv of a [`scene::tiled_quad`] at `view_deg` from `azimuths` directions
-/// and computes each one's ground truth.
+/// and computes each one's ground truth on `field` (the surface's [`Surface::heightfield`],
+/// read once by the caller for all its views).
 pub fn azimuth_truths(
     gpu: &Gpu,
     surface: &Surface,
+    field: &Heightfield,
     view_deg: f32,
     azimuths: u32,
     size: u32,
 ) -> Result<AzimuthTruths, String> {
-    let field = surface.heightfield()?;
     let uv0_module = compile_for(
         &TechniqueConfig::plain(Technique::Normal),
         surface,
@@ -335,10 +337,10 @@ pub fn azimuth_truths(
             &uv0,
             &view.camera,
             tiles,
-            &field,
+            field,
             surface.scale,
             surface.bias,
-            texels_of(&field),
+            texels_of(field),
         );
         views.push((view, truth));
     }
@@ -361,7 +363,7 @@ pub fn azimuth_errors(
         let frame = render_frame(gpu, uv_module, &truths.mesh, view)?;
         let here: Vec<f32> = truth.pixel_errors(&frame)?.into_iter().flatten().collect();
         let mean = summarise(&here, 0).mean;
-        if mean.is_finite() || mean.is_infinite() {
+        if !mean.is_nan() {
             worst = worst.max(mean);
         }
         errors.extend(here);
@@ -393,7 +395,7 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
             })
             .collect::<Result<Vec<_>, String>>()?;
         for &view_deg in &config.views {
-            let truths = azimuth_truths(gpu, surface, view_deg, config.azimuths, config.error_size)?;
+            let truths = azimuth_truths(gpu, surface, &field, view_deg, config.azimuths, config.error_size)?;
             // Image error and timing: one azimuth, the built-in quad filling the frame.
             let shaded_view = scene::view(view_deg, config.error_size, TargetFormat::Rgba8)?;
             let timing_view = scene::view(view_deg, config.timing_size, TargetFormat::Rgba8)?;

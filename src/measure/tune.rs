@@ -124,9 +124,15 @@ pub fn tune(
     // Hardest (most grazing) view first: it rejects most candidates.
     let mut views = config.views.clone();
     views.sort_by(|a, b| b.total_cmp(a));
+    let field = surface.heightfield()?;
     let truths: Vec<(f32, AzimuthTruths)> = views
         .iter()
-        .map(|&v| Ok((v, azimuth_truths(gpu, surface, v, config.azimuths, config.size)?)))
+        .map(|&v| {
+            Ok((
+                v,
+                azimuth_truths(gpu, surface, &field, v, config.azimuths, config.size)?,
+            ))
+        })
         .collect::<Result<_, String>>()?;
     let all = config.candidates.clone();
     let total = all.len() * truths.len();

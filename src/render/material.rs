@@ -192,14 +192,39 @@ pub fn derive_slot_textures(key: &crate::plan::Key, textures: &mut [Texture]) ->
 }
 
 /// The normalised heights a shader reads from `texture`: channel `channel` of the expanded RGBA
-/// texel (textures.wgsl `height_at`), `1 - d` for a depth map.
+/// texel (textures.wgsl `height_at`), `1 - d` for a depth map. A deeper-than-8-bit image is
+/// read as the half floats [`gpu_image`] uploads it as, not as k / 65535.
 pub fn height_field(
     texture: &Texture,
     channel: crate::material::Channel,
     depth: bool,
 ) -> Result<crate::surface::Heightfield, RenderError> {
-    crate::surface::Heightfield::from_rgba_component(texture, channel.index(), depth)
-        .map_err(|e| RenderError::InvalidSpec(e.to_string()))
+    let deep = texture.bits > 8;
+    let width = texture.width;
+    crate::surface::Heightfield::from_fn(width, texture.height, |x, y| {
+        let sample = texture.texels[(y * width + x) as usize][channel.index()];
+        let sample = if deep {
+            super::texture::f16_to_f32(super::texture::f32_to_f16(sample))
+        } else {
+            sample
+        };
+        if depth { 1.0 - sample } else { sample }
+    })
+    .map_err(|e| RenderError::InvalidSpec(e.to_string()))
+}
+
+/// Loads (a file, relative to `base_dir`) or generates (a procedural pattern) one image.
+pub(crate) fn load_source(source: &TextureSource, base_dir: &std::path::Path) -> Result<Texture, RenderError> {
+    match source {
+        TextureSource::Procedural(p) => Ok(procedural::generate(
+            p.pattern,
+            p.output,
+            p.size.unwrap_or(procedural::DEFAULT_SIZE),
+        )),
+        TextureSource::File(file) => {
+            load_png(&base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string()))
+        }
+    }
 }
 
 /// Loads or generates the image of each slot; files are relative to `base_dir`. A derived slot
@@ -208,19 +233,7 @@ pub fn load_slot_textures(
     slots: &[crate::plan::TextureSlot],
     base_dir: &std::path::Path,
 ) -> Result<Vec<Texture>, RenderError> {
-    slots
-        .iter()
-        .map(|slot| match &slot.source {
-            TextureSource::Procedural(p) => Ok(procedural::generate(
-                p.pattern,
-                p.output,
-                p.size.unwrap_or(procedural::DEFAULT_SIZE),
-            )),
-            TextureSource::File(file) => {
-                load_png(&base_dir.join(file)).map_err(|e| RenderError::InvalidSpec(e.to_string()))
-            }
-        })
-        .collect()
+    slots.iter().map(|slot| load_source(&slot.source, base_dir)).collect()
 }
 
 /// A texture as the GPU takes it: 8-bit images stay exact unorm, 16-bit ones go to half floats.

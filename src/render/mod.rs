@@ -24,7 +24,7 @@ pub mod reference;
 pub mod scene;
 pub mod sky;
 mod target;
-pub(crate) mod texture;
+mod texture;
 mod timing;
 
 pub use compare::{

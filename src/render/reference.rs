@@ -446,18 +446,7 @@ fn cube_texel(image: &GpuImage, face: u32, x: i32, y: i32) -> Vec4 {
     let (face, x, y) = if (0..size).contains(&x) && (0..size).contains(&y) {
         (face, x, y)
     } else {
-        let s = (x as f32 + 0.5) / size as f32 * 2.0 - 1.0;
-        let t = (y as f32 + 0.5) / size as f32 * 2.0 - 1.0;
-        // sky.rs `cube_direction`, unnormalised and off the face.
-        let d = match face {
-            0 => Vec3::new(1.0, -t, -s),
-            1 => Vec3::new(-1.0, -t, s),
-            2 => Vec3::new(s, 1.0, t),
-            3 => Vec3::new(s, -1.0, -t),
-            4 => Vec3::new(s, -t, 1.0),
-            _ => Vec3::new(-s, -t, -1.0),
-        };
-        let (face, s, t) = cube_face(d);
+        let (face, s, t) = cube_face(super::sky::face_direction(face, x, y, image.width));
         let index = |c: f32| ((c * size as f32).floor() as i32).clamp(0, size - 1);
         (face, index(s), index(t))
     };

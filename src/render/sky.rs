@@ -66,17 +66,22 @@ pub(crate) fn sky_radiance(sky: Sky, d: Vec3) -> Vec3 {
 /// The world direction through texel (`x`, `y`) of cube face `face` (+X, -X, +Y, -Y, +Z, -Z),
 /// in the WebGPU / Vulkan cube-map convention (face rows top to bottom).
 pub(crate) fn cube_direction(face: u32, x: u32, y: u32, size: u32) -> Vec3 {
+    face_direction(face, x as i32, y as i32, size).normalize()
+}
+
+/// [`cube_direction`] unnormalised, for any integer texel (off the face too: the seamless
+/// filtering of the CPU reference reads neighbours through it).
+pub(crate) fn face_direction(face: u32, x: i32, y: i32, size: u32) -> Vec3 {
     let s = (x as f32 + 0.5) / size as f32 * 2.0 - 1.0;
     let t = (y as f32 + 0.5) / size as f32 * 2.0 - 1.0;
-    let d = match face {
+    match face {
         0 => Vec3::new(1.0, -t, -s),
         1 => Vec3::new(-1.0, -t, s),
         2 => Vec3::new(s, 1.0, t),
         3 => Vec3::new(s, -1.0, -t),
         4 => Vec3::new(s, -t, 1.0),
         _ => Vec3::new(-s, -t, -1.0),
-    };
-    d.normalize()
+    }
 }
 
 /// `sky` as a cube map of six `size x size` float faces (stacked +X, -X, +Y, -Y, +Z, -Z); the

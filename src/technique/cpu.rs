@@ -75,18 +75,26 @@ pub fn relief(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2
     };
     let dir = view_offset(view_ts);
     let found = march_search(search, uv0, dir, view_ts, field);
-    let (mut above, mut below) = (found.z_above, found.z_below);
-    if found.gap_above > 0.0 {
-        for _ in 0..refine_steps {
-            let middle = 0.5 * (above + below);
-            if middle - (field.height_at)(uv0 + middle * dir) > 0.0 {
-                above = middle;
-            } else {
-                below = middle;
-            }
+    let below = if found.gap_above > 0.0 {
+        bisect(uv0, dir, found.z_above, found.z_below, refine_steps, field)
+    } else {
+        found.z_below
+    };
+    uv0 + below * dir
+}
+
+/// The binary search of relief.wgsl and cone_step.wgsl: `steps` halvings of the bracket
+/// (`above` over the surface, `below` at or under it); the ray height under the surface.
+fn bisect(uv0: Vec2, dir: Vec2, mut above: f32, mut below: f32, steps: u32, field: &Field) -> f32 {
+    for _ in 0..steps {
+        let middle = 0.5 * (above + below);
+        if middle - (field.height_at)(uv0 + middle * dir) > 0.0 {
+            above = middle;
+        } else {
+            below = middle;
         }
     }
-    uv0 + below * dir
+    below
 }
 
 /// cone_step.wgsl: cone steps (Dummer 2006, "Cone step mapping") on the conservative per-cell
@@ -127,17 +135,11 @@ pub fn cone_step(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> V
         let dz = gap * cone / (cone + travel);
         z = (z - dz.max(min_dz)).max(field.bias);
     }
-    let mut below = z;
-    if hit && above > below {
-        for _ in 0..refine_steps {
-            let middle = 0.5 * (above + below);
-            if middle - (field.height_at)(uv0 + middle * dir) > 0.0 {
-                above = middle;
-            } else {
-                below = middle;
-            }
-        }
-    }
+    let below = if hit && above > z {
+        bisect(uv0, dir, above, z, refine_steps, field)
+    } else {
+        z
+    };
     uv0 + below * dir
 }
 

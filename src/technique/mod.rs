@@ -21,14 +21,16 @@ pub struct Template {
     pub text: &'static str,
 }
 
+/// `template!("x.wgsl")`: the [`Template`] of `templates/x.wgsl`, embedded.
 macro_rules! template {
     ($file:literal) => {
-        Template {
+        $crate::technique::Template {
             file: $file,
             text: include_str!(concat!("../../templates/", $file)),
         }
     };
 }
+pub(crate) use template;
 
 /// Which material fields a technique reads beyond its inputs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -220,12 +222,10 @@ pub fn of_mode(mode: Mode) -> &'static Technique {
 /// The record of a key's uv search; without a search, the record of its normal source (so a
 /// debug-uv view of a normal-mapped material is named `texture`, like the module it is).
 pub fn of_key(key: &Key) -> &'static Technique {
-    of_mode(search_mode(key.uv_search).unwrap_or(match key.normal {
-        NormalSource::Geometric => Mode::TextureOnly,
-        NormalSource::Offset { .. } => Mode::OffsetVector,
-        NormalSource::Height => Mode::HeightField,
-        NormalSource::Map { .. } => Mode::NormalMap,
-    }))
+    match search_mode(key.uv_search) {
+        Some(mode) => of_mode(mode),
+        None => of_normal(key.normal),
+    }
 }
 
 /// The record providing a key's shading normal.
