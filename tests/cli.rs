@@ -211,4 +211,12 @@ fn tune_and_sweep_refuse_materials_without_a_height_map() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("--budget -1"));
     let output = relief(&["sweep", "--samples", "8-4"]);
     assert_eq!(output.status.code(), Some(2), "a reversed range is a usage error");
+    let output = relief(&["sweep", "--techniques", "relief,cones"]);
+    assert_eq!(output.status.code(), Some(2), "an unknown technique is a usage error");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("`cones` is not a technique") && stderr.contains("cone, maxmip"),
+        "names the technique and lists the right ones:
+{stderr}"
+    );
 }

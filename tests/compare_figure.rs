@@ -1,5 +1,5 @@
 //! `relief compare`, the README's main job, through the library function it calls: the grid
-//! has the stated size, twelve cells (six techniques x two views), and every cell shows the
+//! has the stated size, one cell per technique and view, and every cell shows the
 //! surface rather than the background.
 
 use relief::render::figure::{COMPARE_SET, COMPARE_VIEWS, compare_grid, compare_set, default_lights};
@@ -10,20 +10,21 @@ use relief::render::{self, CLEAR};
 const CELL: u32 = 48;
 
 #[test]
-fn compare_grid_has_twelve_cells_each_showing_the_surface() {
+fn compare_grid_has_a_cell_per_technique_and_view_each_showing_the_surface() {
     let gpu = render::shared().expect("an adapter (lavapipe in CI)");
     let lights = default_lights();
     let materials = compare_set(&lights).expect("the built-in set compiles");
-    assert_eq!(materials.len(), 6);
+    let n = COMPARE_SET.len() as u32;
+    assert_eq!(materials.len(), 8, "texture, normal, the four textbook uv searches, cone and max-mip");
     let mut drawn = Vec::new();
     let grid = compare_grid(gpu, &materials, &COMPARE_VIEWS, &lights, CELL, |caption, view| {
         drawn.push((caption.to_string(), view))
     })
     .expect("the grid renders");
-    assert_eq!(drawn.len(), 12, "{drawn:?}");
+    assert_eq!(drawn.len(), 2 * COMPARE_SET.len(), "{drawn:?}");
     for (i, (caption, view)) in drawn.iter().enumerate() {
-        assert_eq!(caption, COMPARE_SET[i % 6].0);
-        assert_eq!(*view, COMPARE_VIEWS[i / 6]);
+        assert_eq!(caption, COMPARE_SET[i % COMPARE_SET.len()].0);
+        assert_eq!(*view, COMPARE_VIEWS[i / COMPARE_SET.len()]);
     }
 
     // The layout documented on `render::grid`, at text scale 1.
@@ -33,13 +34,13 @@ fn compare_grid_has_twelve_cells_each_showing_the_surface() {
     let pitch_y = CELL + caption_h + GRID_PADDING;
     assert_eq!(
         grid.dimensions(),
-        (label_w + 6 * pitch_x + GRID_PADDING, 2 * pitch_y + GRID_PADDING)
+        (label_w + n * pitch_x + GRID_PADDING, 2 * pitch_y + GRID_PADDING)
     );
 
     let background = CLEAR.map(|c| (c * 255.0).round() as i32);
     let mut cells = Vec::new();
     for row in 0..2 {
-        for column in 0..6 {
+        for column in 0..n {
             let (left, top) = (label_w + GRID_PADDING + column * pitch_x, GRID_PADDING + row * pitch_y);
             let cell: Vec<[u8; 4]> = (0..CELL * CELL)
                 .map(|i| grid.get_pixel(left + i % CELL, top + i / CELL).0)
@@ -64,10 +65,10 @@ fn compare_grid_has_twelve_cells_each_showing_the_surface() {
             cells.push(cell);
         }
     }
-    for column in 0..6 {
+    for column in 0..COMPARE_SET.len() {
         assert_ne!(
             cells[column],
-            cells[6 + column],
+            cells[COMPARE_SET.len() + column],
             "{}: the two views render the same picture",
             COMPARE_SET[column].0
         );
@@ -89,7 +90,7 @@ fn relief_compare_writes_the_grid_png() {
     assert_eq!(
         image.dimensions(),
         (
-            label_w + 6 * (32 + GRID_PADDING) + GRID_PADDING,
+            label_w + COMPARE_SET.len() as u32 * (32 + GRID_PADDING) + GRID_PADDING,
             2 * (32 + GLYPH_SIZE + 2 * GRID_PADDING) + GRID_PADDING
         )
     );

@@ -1,4 +1,4 @@
-//! `relief render` (one material to a PNG) and `relief compare` (the lecture's figure: one surface, six techniques, two views).
+//! `relief render` (one material to a PNG) and `relief compare` (the lecture's figure: one surface, eight techniques, two views).
 
 use std::path::{Path, PathBuf};
 

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use relief::measure::Surface;
+use relief::measure::{Surface, Technique};
 use relief::measure::sweep::{self, SweepConfig};
 use relief::render;
 
@@ -61,6 +61,15 @@ pub fn parse_refine(text: &str) -> Result<u32, String> {
     }
 }
 
+/// One `--techniques` entry: a technique's name as the CSV writes it.
+pub fn parse_technique(text: &str) -> Result<Technique, String> {
+    let t = text.trim();
+    Technique::ALL.into_iter().find(|k| k.name() == t).ok_or_else(|| {
+        let names: Vec<&str> = Technique::ALL.iter().map(|k| k.name()).collect();
+        format!("`{t}` is not a technique of the sweep; expected one of {}", names.join(", "))
+    })
+}
+
 /// A list option: `None` when it was not given.
 fn given<T: Clone>(values: &[T]) -> Option<Vec<T>> {
     (!values.is_empty()).then(|| values.to_vec())
@@ -99,6 +108,10 @@ pub struct SweepArgs {
     /// Relief's refinement steps, e.g. 0,3,5 (default: 5, plus 0..=8 at 16 layers; 0,5 with --quick).
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_refine)]
     pub refine: Vec<u32>,
+    /// Measure only these techniques, e.g. relief,occlusion,cone,maxmip (default: all of
+    /// normal, parallax, parallax_limited, steep, occlusion, relief, cone, maxmip).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_technique)]
+    pub techniques: Vec<Technique>,
     /// View azimuths per angle, evenly spread over 360 degrees; uv errors and fetches aggregate
     /// them all, and the worst one's mean is reported too.
     #[arg(long, value_name = "N", default_value_t = sweep::DEFAULT_AZIMUTHS, value_parser = clap::value_parser!(u32).range(1..=64))]
@@ -143,6 +156,7 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
         given(&args.refine),
         args.azimuths,
     );
+    config.configs = sweep::only(std::mem::take(&mut config.configs), &args.techniques);
     if !args.materials.is_empty() {
         config.surfaces = args
             .materials

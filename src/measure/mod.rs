@@ -40,17 +40,23 @@ pub enum Technique {
     Occlusion,
     /// Policarpo et al. 2005: a layer march and a binary search.
     Relief,
+    /// Dummer 2006 cones read per bilinear cell, then a binary search of the last bracket.
+    ConeStep,
+    /// Tevs, Ihrke and Seidel 2008: a max-pyramid traversal that never misses.
+    MaxMip,
 }
 
 impl Technique {
     /// Every technique, in the CSV's order.
-    pub const ALL: [Technique; 6] = [
+    pub const ALL: [Technique; 8] = [
         Technique::Normal,
         Technique::Parallax,
         Technique::ParallaxLimited,
         Technique::Steep,
         Technique::Occlusion,
         Technique::Relief,
+        Technique::ConeStep,
+        Technique::MaxMip,
     ];
 
     /// The material mode it measures; its name and knobs come from that mode's record.
@@ -62,7 +68,14 @@ impl Technique {
             Technique::Steep => Mode::Steep,
             Technique::Occlusion => Mode::Occlusion,
             Technique::Relief => Mode::Relief,
+            Technique::ConeStep => Mode::ConeStep,
+            Technique::MaxMip => Mode::MaxMip,
         }
+    }
+
+    /// The technique measuring `mode`, if the sweep measures it (every uv search does).
+    pub fn of_mode(mode: Mode) -> Option<Technique> {
+        Technique::ALL.into_iter().find(|t| t.material_mode() == mode)
     }
 
     /// The name in CSV files and tables (the technique record's key).
@@ -79,6 +92,11 @@ impl Technique {
     pub fn marches(self) -> bool {
         crate::technique::of_mode(self.material_mode()).knobs.samples
     }
+
+    /// Whether the technique takes `refine_steps` (relief and cone stepping).
+    pub fn refines(self) -> bool {
+        crate::technique::of_mode(self.material_mode()).knobs.refine_steps
+    }
 }
 
 /// One permutation of the sweep: a technique, its layer counts and refinement steps.
@@ -91,7 +109,7 @@ pub struct TechniqueConfig {
     /// Fewest layers (seen head-on), `n = mix(max, min, |v.z|)`; 0 means `samples` (a fixed
     /// count). Bevy's default is 1 to 16.
     pub min_samples: u32,
-    /// Binary-search steps; relief only.
+    /// Binary-search steps; techniques that refine only ([`Technique::refines`]).
     pub refine_steps: u32,
 }
 
@@ -130,23 +148,23 @@ impl TechniqueConfig {
         }
     }
 
-    /// Refinement steps as the CSV writes it: 0 except for relief.
+    /// Refinement steps as the CSV writes it: 0 for techniques that do not refine.
     pub(crate) fn refine_column(&self) -> u32 {
-        if self.technique == Technique::Relief {
+        if self.technique.refines() {
             self.refine_steps
         } else {
             0
         }
     }
 
-    /// A short unique label, e.g. `relief-s32-r5`, `occlusion-s1-16`.
+    /// A short unique label, e.g. `relief-s32-r5`, `occlusion-s1-16`, `cone-s16-r5`.
     pub fn label(&self) -> String {
         let samples = match self.min_samples_column() {
             min if min != self.samples => format!("s{min}-{}", self.samples),
             _ => format!("s{}", self.samples),
         };
         match self.technique {
-            Technique::Relief => format!("relief-{samples}-r{}", self.refine_steps),
+            t if t.refines() => format!("{}-{samples}-r{}", t.name(), self.refine_steps),
             t if t.marches() => format!("{}-{samples}", t.name()),
             t => t.name().to_string(),
         }
@@ -404,7 +422,7 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
             config.samples
         );
     }
-    if technique == Technique::Relief {
+    if technique.refines() {
         let _ = writeln!(s, "    refine_steps: {},", config.refine_steps);
     }
     if let Output::Debug(d) = output {

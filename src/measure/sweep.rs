@@ -52,25 +52,37 @@ pub const FULL_REFINE_SWEEP_SAMPLES: u32 = 16;
 /// Refinement steps of relief at every layer count (Policarpo et al. 2005 use 5 or 6).
 pub const FULL_RELIEF_REFINE: u32 = 5;
 
-/// Every technique at every layer range `(min, max)` (a fixed count is `(n, n)`); relief at
-/// every range with each of `refine` steps.
+/// Every technique at every layer range `(min, max)` (a fixed count is `(n, n)`); the techniques
+/// that refine (relief, cone stepping) at every range with each of `refine` steps. For max-mip
+/// the range bounds its traversal's iterations.
 pub fn technique_grid(samples: &[(u32, u32)], refine: &[u32]) -> Vec<TechniqueConfig> {
-    let mut configs: Vec<TechniqueConfig> = [Technique::Normal, Technique::Parallax, Technique::ParallaxLimited]
-        .map(TechniqueConfig::plain)
-        .to_vec();
-    let config = |technique, (min, max): (u32, u32), refine_steps| TechniqueConfig {
-        technique,
-        samples: max,
-        min_samples: if min == max { 0 } else { min },
-        refine_steps,
-    };
-    for technique in [Technique::Steep, Technique::Occlusion] {
-        configs.extend(samples.iter().map(|&range| config(technique, range, 0)));
-    }
-    for &range in samples {
-        configs.extend(refine.iter().map(|&steps| config(Technique::Relief, range, steps)));
+    let mut configs = Vec::new();
+    for technique in Technique::ALL {
+        let config = |(min, max): (u32, u32), refine_steps| TechniqueConfig {
+            technique,
+            samples: max,
+            min_samples: if min == max { 0 } else { min },
+            refine_steps,
+        };
+        match (technique.marches(), technique.refines()) {
+            (false, _) => configs.push(TechniqueConfig::plain(technique)),
+            (true, false) => configs.extend(samples.iter().map(|&range| config(range, 0))),
+            (true, true) => {
+                for &range in samples {
+                    configs.extend(refine.iter().map(|&steps| config(range, steps)));
+                }
+            }
+        }
     }
     configs
+}
+
+/// Keeps only the configurations of `techniques` (all of them when it is empty).
+pub fn only(configs: Vec<TechniqueConfig>, techniques: &[Technique]) -> Vec<TechniqueConfig> {
+    if techniques.is_empty() {
+        return configs;
+    }
+    configs.into_iter().filter(|c| techniques.contains(&c.technique)).collect()
 }
 
 /// Fixed layer counts as the ranges [`technique_grid`] takes.
@@ -138,7 +150,7 @@ impl SweepConfig {
                 if !ranges.contains(&range) {
                     ranges.push(range);
                 }
-                if c.technique == Technique::Relief && !steps.contains(&c.refine_steps) {
+                if c.technique.refines() && !steps.contains(&c.refine_steps) {
                     steps.push(c.refine_steps);
                 }
             }
@@ -511,12 +523,12 @@ pub(crate) fn to_markdown(result: &SweepResult) -> String {
     s
 }
 
-/// Relief's curve in the plot: the refinement count nearest 5 that the sweep has.
+/// The refining techniques' curves in the plot: the refinement count nearest 5 that the sweep has.
 fn plotted_refine(result: &SweepResult) -> u32 {
     let steps: Vec<u32> = result
         .rows
         .iter()
-        .filter(|r| r.config.technique == Technique::Relief)
+        .filter(|r| r.config.technique.refines())
         .map(|r| r.config.refine_steps)
         .collect();
     steps.iter().copied().min_by_key(|s| s.abs_diff(5)).unwrap_or(0)
@@ -534,7 +546,16 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let panels = root.split_evenly((rows, cols));
-    let colours = [BLACK, RED, MAGENTA, BLUE, GREEN, CYAN];
+    let colours = [
+        BLACK,
+        RED,
+        MAGENTA,
+        BLUE,
+        GREEN,
+        CYAN,
+        RGBColor(230, 140, 0),
+        RGBColor(120, 60, 160),
+    ];
     let floor = 1e-3f64;
     for (i, panel) in panels.iter().enumerate() {
         let (map, view) = (&maps[i / cols], views[i % cols]);
@@ -572,15 +593,18 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
                 .iter()
                 .filter(|r| {
                     r.config.technique == *technique
-                        && (*technique != Technique::Relief || r.config.refine_steps == refine)
+                        && (!technique.refines() || r.config.refine_steps == refine)
                 })
                 .map(|r| (r.config.samples, r.time_ratio, f64::from(r.uv.p95).max(floor)))
                 .filter(|p| finite(p.1) && finite(p.2))
                 .collect();
             points.sort_by_key(|p| p.0);
             let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();
-            let label = if *technique == Technique::Relief {
-                format!("relief (r={refine})")
+            if points.is_empty() {
+                continue;
+            }
+            let label = if technique.refines() {
+                format!("{} (r={refine})", technique.name())
             } else {
                 technique.name().to_string()
             };

@@ -1,8 +1,9 @@
 //! `relief tune`: the cheapest marching setting whose uv error stays under a budget on a
 //! material's own height map, at every listed view and from every azimuth.
 //!
-//! Candidates are the marching techniques (steep, occlusion, relief) at layer ranges
-//! `(min, max)` and, for relief, refinement steps ([`candidates`]). Each is measured like a sweep
+//! Candidates are the marching techniques (steep, occlusion, relief, cone stepping, max-mip) at
+//! layer ranges `(min, max)` (for max-mip: its iteration bound) and, for relief and cone stepping,
+//! refinement steps ([`candidates`]). Each is measured like a sweep
 //! row (the tiled quad from every azimuth against the exact first intersection), hardest view
 //! first, and dropped at the first view whose p95 is over the budget, so most candidates cost
 //! one view. The cheapest survivor is the one with the fewest mean fetches over the views; the
@@ -94,7 +95,8 @@ pub fn layer_ranges() -> Vec<(u32, u32)> {
     ranges
 }
 
-/// Every candidate: steep and occlusion at each range, relief at each range with 2..=6 steps.
+/// Every candidate: steep, occlusion and max-mip at each range, relief and cone stepping at each
+/// range with 2..=6 steps.
 pub fn candidates() -> Vec<TechniqueConfig> {
     let mut out = Vec::new();
     for (min, max) in layer_ranges() {
@@ -106,8 +108,10 @@ pub fn candidates() -> Vec<TechniqueConfig> {
         };
         out.push(config(Technique::Steep, 0));
         out.push(config(Technique::Occlusion, 0));
+        out.push(config(Technique::MaxMip, 0));
         for steps in 2..=6 {
             out.push(config(Technique::Relief, steps));
+            out.push(config(Technique::ConeStep, steps));
         }
     }
     out
@@ -211,5 +215,5 @@ pub fn apply(material: &mut crate::material::Material, config: &TechniqueConfig)
         min: config.min_samples_column(),
         max: config.samples,
     });
-    material.refine_steps = (config.technique == Technique::Relief).then_some(config.refine_steps);
+    material.refine_steps = config.technique.refines().then_some(config.refine_steps);
 }

@@ -19,7 +19,7 @@ pub const COMPARE_VIEWS: [f32; 2] = [20.0, 70.0];
 
 /// The comparison figure's default columns: the same bricks, the same surface (scale 0.05
 /// below the polygon), only the technique differs. (caption, file name, RON text)
-pub const COMPARE_SET: [(&str, &str, &str); 6] = [
+pub const COMPARE_SET: [(&str, &str, &str); 8] = [
     (
         "texture",
         "texture.ron",
@@ -45,6 +45,16 @@ pub const COMPARE_SET: [(&str, &str, &str); 6] = [
         "relief",
         "relief.ron",
         include_str!("../../materials/compare/relief.ron"),
+    ),
+    (
+        "cone",
+        "cone_step.ron",
+        include_str!("../../materials/compare/cone_step.ron"),
+    ),
+    (
+        "max-mip",
+        "max_mip.ron",
+        include_str!("../../materials/compare/max_mip.ron"),
     ),
 ];
 
