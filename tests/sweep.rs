@@ -164,3 +164,28 @@ fn readme_accuracy_table_matches_the_budget_table() {
         .collect();
     assert_eq!(table, expected, "README.md's accuracy table against docs/accuracy.csv");
 }
+
+/// The accuracy-per-fetch table compares with relief at the same mean fetches, interpolated in
+/// log-log between the relief rows that bracket them, and finds the cheapest row under a target.
+#[test]
+fn per_fetch_table_interpolates_relief_at_equal_fetches() {
+    // technique,samples,refine,view,map, mean,p95,max,rmse,ratio,fetches,pixels,no_hit,ms,base_ms,
+    // p99,bad,fetches_p95,fetches_max,worst,samples_min,azimuths
+    let row = |t: &str, n: u32, r: u32, mean: f64, fetches: f64| {
+        format!("{t},{n},{r},75,m,{mean},{mean},{mean},0.1,2,{fetches},100,0,2,1,{mean},0,{fetches},{fetches},{mean},{n},8")
+    };
+    let csv = [
+        CSV_HEADER.to_string(),
+        row("relief", 8, 5, 1.0, 10.0),
+        row("relief", 16, 5, 0.25, 20.0),
+        row("maxmip", 32, 0, 0.05, 200f64.sqrt()),
+        row("maxmip", 64, 0, 0.01, 40.0),
+    ]
+    .join("\n");
+    let table = relief::measure::budget::per_fetch_markdown(&csv).expect("the CSV parses");
+    // sqrt(10 * 20) fetches is halfway in log-log: relief's error there is sqrt(1 * 0.25) = 0.5.
+    assert!(table.contains("| maxmip 32 | 0.050 | 0.050 | 14.1 / 14 | 0.500 | 0.10 | 2.00 |"), "{table}");
+    assert!(table.contains("| maxmip 64 | 0.010 | 0.010 | 40.0 / 40 | outside relief's range | n/a |"), "{table}");
+    assert!(table.contains("| m | 75 | 0.1 | maxmip | maxmip 32 | 0.050 | 14.1 |"), "{table}");
+    assert!(table.contains("| m | 75 | 0.1 | relief | none measured | | |"), "{table}");
+}

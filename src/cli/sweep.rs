@@ -1,5 +1,6 @@
 //! `relief sweep`: measure every technique's uv error, image error, GPU time and height fetches
-//! against the CPU ground truth, and write `sweep.csv`, `sweep.md`, `budget.md` and `sweep.svg`.
+//! against the CPU ground truth, and write `sweep.csv`, `sweep.md`, `budget.md`, `per_fetch.md`, `rows.md`,
+//! `sweep.svg` and `per_fetch.svg`.
 
 use std::path::PathBuf;
 
@@ -78,7 +79,8 @@ fn given<T: Clone>(values: &[T]) -> Option<Vec<T>> {
 /// Arguments of `relief sweep`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct SweepArgs {
-    /// Folder for sweep.csv, sweep.md, budget.md and sweep.svg (created if missing).
+    /// Folder for sweep.csv, sweep.md, budget.md, per_fetch.md, rows.md, sweep.svg and
+    /// per_fetch.svg (created if missing).
     #[arg(short = 'o', long = "output", value_name = "DIR", default_value = "out/sweep")]
     pub output: PathBuf,
     /// A smoke run: sample counts 8 and 32, relief with 0 and 5 refinement steps, views 0, 60
@@ -188,7 +190,7 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
         "{} rows in {:.1} s -> {}",
         result.rows.len(),
         result.duration.as_secs_f64(),
-        args.output.join("{sweep.csv,sweep.md,budget.md,sweep.svg}").display()
+        args.output.join("{sweep.csv,sweep.md,budget.md,per_fetch.md,rows.md,sweep.svg,per_fetch.svg}").display()
     );
     Ok(args.output.clone())
 }

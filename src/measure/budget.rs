@@ -26,7 +26,7 @@ pub struct CsvRow {
     pub samples: u32,
     /// Fewest layers (equal to `samples` for a fixed count).
     pub samples_min: u32,
-    /// Relief's refinement steps (0 for every other technique).
+    /// Refinement steps of relief and cone stepping (0 for every other technique).
     pub refine_steps: u32,
     /// View angle from the normal, in degrees.
     pub view_deg: f64,
@@ -88,8 +88,8 @@ impl CsvRow {
             self.samples.to_string()
         };
         match self.technique.as_str() {
-            "relief" => format!("relief {samples}+{}", self.refine_steps),
-            "steep" | "occlusion" => format!("{} {samples}", self.technique),
+            "relief" | "cone" => format!("{} {samples}+{}", self.technique, self.refine_steps),
+            "steep" | "occlusion" | "maxmip" => format!("{} {samples}", self.technique),
             other => other.to_string(),
         }
     }
@@ -340,6 +340,113 @@ pub fn rows_markdown(csv: &str, heightmap: &str) -> Result<String, String> {
                 r.column("fetches_max"),
                 r.time_ms() / baseline
             );
+        }
+    }
+    Ok(s)
+}
+
+/// The mean-error targets of the accuracy-per-fetch tables: (view, mean uv error in texels),
+/// the goals of issue #12 (at most 9 and 12 mean fetches for them on Bevy's depth map).
+pub const PER_FETCH_TARGETS: [(f64, f64); 2] = [(75.0, 0.1), (85.0, 0.25)];
+
+/// Relief's mean error at `fetches` mean fetches, interpolated in log-log between the two relief
+/// rows (of `refine` steps) whose fetches bracket it; `None` outside relief's measured range.
+fn relief_at(here: &[&CsvRow], refine: u32, fetches: f64) -> Option<f64> {
+    let mut relief: Vec<(f64, f64)> = here
+        .iter()
+        .filter(|r| r.technique == "relief" && r.refine_steps == refine && r.samples_min == r.samples)
+        .map(|r| (r.fetches(), r.uv_mean()))
+        .filter(|(f, e)| *f > 0.0 && *e > 0.0)
+        .collect();
+    relief.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let pair = relief.windows(2).find(|w| w[0].0 <= fetches && fetches <= w[1].0)?;
+    let (a, b) = (pair[0], pair[1]);
+    if a.0 == b.0 {
+        return Some(a.1.min(b.1));
+    }
+    let t = (fetches.ln() - a.0.ln()) / (b.0.ln() - a.0.ln());
+    Some((a.1.ln() + t * (b.1.ln() - a.1.ln())).exp())
+}
+
+/// `per_fetch.md`: accuracy per fetch. For every height map and view, each permutation's mean
+/// error and fetches beside relief's mean error at the same mean fetches (log-log interpolation
+/// between relief's rows at the refinement count nearest 5), and the ratio of the two; then, for
+/// the [`PER_FETCH_TARGETS`], the fewest mean fetches with which each technique reaches the
+/// target mean error.
+pub fn per_fetch_markdown(csv: &str) -> Result<String, String> {
+    let rows = parse_csv(csv)?;
+    let maps = distinct(rows.iter().map(|r| r.heightmap.clone()));
+    let views = distinct(rows.iter().map(|r| r.view_deg));
+    let refine = distinct(rows.iter().filter(|r| r.technique == "relief").map(|r| r.refine_steps))
+        .into_iter()
+        .min_by_key(|s| s.abs_diff(super::sweep::FULL_RELIEF_REFINE));
+    let mut s = String::from(
+        "# Accuracy per fetch\n\nWritten by `relief sweep` from `sweep.csv`. Relief at equal fetches is relief's \
+         mean uv error interpolated (log-log) between its two rows whose mean fetches bracket the row's; \
+         ratio = the row's mean error over it (under 1/3 is the goal of the acceleration searches).\n",
+    );
+    for map in &maps {
+        for &view in &views {
+            let (here, baseline) = group(&rows, map, view);
+            let marching: Vec<&&CsvRow> = here.iter().filter(|r| r.fetches() > 0.0 && r.samples > 0).collect();
+            if marching.is_empty() {
+                continue;
+            }
+            let _ = write!(
+                s,
+                "\n#### {map}, {view} degrees: error per fetch\n\n| permutation | uv mean | uv p95 | fetches mean / p95 | \
+                 relief at equal fetches | ratio | time (median baseline) |\n|---|---:|---:|---:|---:|---:|---:|\n"
+            );
+            for r in marching {
+                let at = refine.and_then(|k| relief_at(&here, k, r.fetches()));
+                let (at_text, ratio) = match at {
+                    Some(e) => (format!("{e:.3}"), format!("{:.2}", r.uv_mean() / e)),
+                    None => ("outside relief's range".to_string(), "n/a".to_string()),
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.3} | {:.3} | {:.1} / {:.0} | {at_text} | {ratio} | {:.2} |",
+                    r.label(),
+                    r.uv_mean(),
+                    r.uv_p95(),
+                    r.fetches(),
+                    r.column("fetches_p95"),
+                    r.time_ms() / baseline
+                );
+            }
+        }
+    }
+    let targets: Vec<(f64, f64)> = PER_FETCH_TARGETS.into_iter().filter(|(v, _)| views.contains(v)).collect();
+    if !targets.is_empty() {
+        s.push_str(
+            "\n#### Fewest mean fetches for a mean error target\n\n| heightmap | view | target (texels) | technique | \
+             cheapest row | uv mean | fetches |\n|---|---:|---:|---|---|---:|---:|\n",
+        );
+        let techniques = distinct(rows.iter().filter(|r| r.samples > 0).map(|r| r.technique.clone()));
+        for map in &maps {
+            for &(view, target) in &targets {
+                let (here, _) = group(&rows, map, view);
+                for technique in &techniques {
+                    let best = here
+                        .iter()
+                        .filter(|r| &r.technique == technique && r.uv_mean() <= target)
+                        .min_by(|a, b| a.fetches().total_cmp(&b.fetches()));
+                    match best {
+                        Some(r) => {
+                            let _ = writeln!(
+                                s,
+                                "| {map} | {view} | {target} | {technique} | {} | {:.3} | {:.1} |",
+                                r.label(),
+                                r.uv_mean(),
+                                r.fetches()
+                            );
+                        }
+                        None => {
+                            let _ = writeln!(s, "| {map} | {view} | {target} | {technique} | none measured | | |");
+                        }
+                    }
+                }
+            }
         }
     }
     Ok(s)

@@ -534,9 +534,41 @@ fn plotted_refine(result: &SweepResult) -> u32 {
     steps.iter().copied().min_by_key(|s| s.abs_diff(5)).unwrap_or(0)
 }
 
-/// uv error p95 against time ratio, log axes, one curve per technique (sample counts along it;
-/// relief at one refinement count), one panel per height map and view angle.
-pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String> {
+/// What a plot of the sweep draws: uv error p95 against the time ratio (`sweep.svg`), or mean
+/// uv error against mean fetches (`per_fetch.svg`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Plot {
+    /// p95 against GPU time over texture-only.
+    ErrorPerTime,
+    /// Mean against mean height fetches.
+    ErrorPerFetch,
+}
+
+impl Plot {
+    fn x(self, r: &Row) -> f64 {
+        match self {
+            Plot::ErrorPerTime => r.time_ratio,
+            Plot::ErrorPerFetch => f64::from(r.fetches.mean),
+        }
+    }
+    fn y(self, r: &Row) -> f64 {
+        match self {
+            Plot::ErrorPerTime => f64::from(r.uv.p95),
+            Plot::ErrorPerFetch => f64::from(r.uv.mean),
+        }
+    }
+    fn axes(self) -> (&'static str, &'static str) {
+        match self {
+            Plot::ErrorPerTime => ("GPU time / texture-only", "uv error p95 (texels)"),
+            Plot::ErrorPerFetch => ("mean height fetches", "uv error mean (texels)"),
+        }
+    }
+}
+
+/// uv error against time ratio or fetches ([`Plot`]), log axes, one curve per technique (sample
+/// counts along it; the refining techniques at one refinement count), one panel per height map
+/// and view angle; techniques that fetch nothing are left out of the per-fetch plot.
+pub(crate) fn write_svg(result: &SweepResult, path: &Path, plot: Plot) -> Result<(), String> {
     use plotters::prelude::*;
     let views = &result.config.views;
     let maps: Vec<String> = result.config.surfaces.iter().map(Surface::name).collect();
@@ -565,10 +597,10 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
             .filter(|r| &r.heightmap == map && r.view_deg == view)
             .collect();
         let finite = |v: f64| v.is_finite() && v > 0.0;
-        let xs: Vec<f64> = here.iter().map(|r| r.time_ratio).filter(|v| finite(*v)).collect();
+        let xs: Vec<f64> = here.iter().map(|r| plot.x(r)).filter(|v| finite(*v)).collect();
         let ys: Vec<f64> = here
             .iter()
-            .map(|r| f64::from(r.uv.p95).max(floor))
+            .map(|r| plot.y(r).max(floor))
             .filter(|v| finite(*v))
             .collect();
         let (x0, x1) = xs.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
@@ -582,10 +614,11 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
             .y_label_area_size(48)
             .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(|e| err(&e))?;
+        let (x_desc, y_desc) = plot.axes();
         chart
             .configure_mesh()
-            .x_desc("GPU time / texture-only")
-            .y_desc("uv error p95 (texels)")
+            .x_desc(x_desc)
+            .y_desc(y_desc)
             .draw()
             .map_err(|e| err(&e))?;
         for (technique, colour) in Technique::ALL.iter().zip(colours) {
@@ -595,7 +628,7 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
                     r.config.technique == *technique
                         && (!technique.refines() || r.config.refine_steps == refine)
                 })
-                .map(|r| (r.config.samples, r.time_ratio, f64::from(r.uv.p95).max(floor)))
+                .map(|r| (r.config.samples, plot.x(r), plot.y(r).max(floor)))
                 .filter(|p| finite(p.1) && finite(p.2))
                 .collect();
             points.sort_by_key(|p| p.0);
@@ -632,8 +665,9 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path) -> Result<(), String>
     Ok(())
 }
 
-/// Writes `sweep.csv`, `sweep.md`, `budget.md` and `rows.md` (the tables of [`super::budget`],
-/// computed from the CSV text) and `sweep.svg` into `dir` (created if missing).
+/// Writes `sweep.csv`, `sweep.md`, `budget.md`, `per_fetch.md` and `rows.md` (the tables of
+/// [`super::budget`], computed from the CSV text), `sweep.svg` and `per_fetch.svg` into `dir`
+/// (created if missing).
 pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let write = |name: &str, text: String| {
@@ -642,6 +676,7 @@ pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
     };
     let csv = to_csv(result);
     write("budget.md", super::budget::budget_markdown(&csv)?)?;
+    write("per_fetch.md", super::budget::per_fetch_markdown(&csv)?)?;
     let mut rows = String::from("# Every row, with the error's tail\n");
     for surface in &result.config.surfaces {
         rows.push_str(&super::budget::rows_markdown(&csv, &surface.name())?);
@@ -649,5 +684,6 @@ pub fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), String> {
     write("rows.md", rows)?;
     write("sweep.csv", csv)?;
     write("sweep.md", to_markdown(result))?;
-    write_svg(result, &dir.join("sweep.svg"))
+    write_svg(result, &dir.join("sweep.svg"), Plot::ErrorPerTime)?;
+    write_svg(result, &dir.join("per_fetch.svg"), Plot::ErrorPerFetch)
 }
