@@ -34,6 +34,7 @@ pub mod render;
 pub mod scene;
 pub mod surface;
 pub mod technique;
+pub mod testing;
 
 use std::path::{Path, PathBuf};
 

@@ -49,6 +49,9 @@ enum Command {
     /// Find the cheapest marching setting (technique, layers, refinement) whose p95 uv error on
     /// a material's own height map stays under a budget at every view and azimuth.
     Tune(cli::tune::TuneArgs),
+    /// Snapshot every permutation of a materials folder or a scene (WGSL, layout, renders), or
+    /// --check against the references and exit 1 on a change.
+    Snapshot(cli::snapshot::SnapshotArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
         Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
         Command::Sweep(args) => cli::sweep::run(args).map(|_| true),
         Command::Tune(args) => cli::tune::run(args),
+        Command::Snapshot(args) => cli::snapshot::run_snapshot(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -132,6 +132,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
         ("compare", &["--views", "steep"]),
         ("sweep", &["--timing-size", "5"]),
         ("tune", &["materials/relief_height_normals.ron"]),
+        ("snapshot", &["materials"]),
     ];
     let out = scratch("cli-exit-status");
     let out = out.to_str().unwrap();
@@ -149,6 +150,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
         ("compare", &["materials/does_not_exist.ron"]),
         ("sweep", &["-o", "Cargo.toml/sweep"]),
         ("tune", &["materials/relief_height_normals.ron", "--budget", "0"]),
+        ("snapshot", &["materials/does_not_exist", "-o", out]),
     ];
     let listed = subcommands();
     for (cases, code) in [(usage, 2), (bad, 1)] {

@@ -15,11 +15,10 @@ mod common;
 
 use std::path::Path;
 
-use glam::{Mat4, Vec3};
-use relief::render::{self, Camera, CoveredTolerance, Frame, Light, Projection, TargetFormat, View};
+use relief::render::{self, CoveredTolerance, Frame};
 use relief::{SceneNeeds, compile_file};
 
-const SIZE: u32 = 128;
+const SIZE: u32 = relief::testing::RENDER_SIZE;
 /// A frontal and an oblique view: the oblique one is where the parallax modes differ.
 const VIEWS_DEG: [u32; 2] = [0, 60];
 
@@ -113,8 +112,7 @@ fn defects_are_caught(stem: &str, actual: &Frame, reference: &Frame, tol: Covere
 fn every_material_renders_like_its_reference() {
     let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
     eprintln!("adapter: {} ({:?})", gpu.adapter_info.name, gpu.adapter_info.backend);
-    let quad = relief::surface::builtin("quad").expect("built-in quad");
-    let lights = vec![Light::directional(Vec3::new(0.6, 0.5, 0.6), Vec3::ONE)];
+    let lights = relief::testing::material_lights();
     let mut failures = Vec::new();
     let mut defects = Vec::new();
     for file in common::material_files() {
@@ -122,11 +120,9 @@ fn every_material_renders_like_its_reference() {
         let stem = common::snapshot_stem(&file);
         let tol = common::tolerance(&compiled.plan, false);
         for view_deg in VIEWS_DEG {
-            let camera = Camera::tilted(view_deg as f32, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
-            let mut view = View::new(camera, lights.clone(), SIZE, SIZE, TargetFormat::Rgba8);
-            // Alpha 0 where nothing is drawn: the coverage travels in the PNG.
-            view.clear = [0.0; 4];
-            let frame = render::render_material(gpu, &compiled, &quad, Mat4::IDENTITY, &view)
+            // The kit's render (alpha 0 where nothing is drawn: the coverage travels in the PNG),
+            // so `relief snapshot` and these references are drawn alike.
+            let frame = relief::testing::render_view(gpu, &compiled, view_deg as f32, &lights, None)
                 .unwrap_or_else(|e| panic!("{stem}: {e}"));
             let name = format!("{stem}@{view_deg}");
             let reference_png = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("snapshots/renders/{name}.png"));

@@ -8,6 +8,7 @@ pub mod lighting;
 pub mod permutation_cost;
 pub mod render;
 pub mod scene;
+pub mod snapshot;
 pub mod sweep;
 pub mod tangents;
 pub mod tune;

@@ -26,6 +26,7 @@ pub mod sky;
 mod target;
 mod texture;
 mod timing;
+pub mod tolerance;
 
 pub use compare::{
     CoveredDiff, CoveredTolerance, ImageDiff, Tolerance, check_against_reference, check_covered_against_reference,

@@ -8,130 +8,13 @@
 
 #![allow(dead_code)]
 
-use relief::material::DebugOutput;
-use relief::plan::{NormalSource, Plan, UvSearch};
-use relief::render::CoveredTolerance;
+// The classes and bounds live in the library, where `relief::testing` judges with them too.
+pub use relief::render::tolerance::{Class, class, tolerance};
 
-/// How a technique turns filtering noise into pixel differences.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Class {
-    /// A uv and a normal in closed form from texture samples (texture, normal and offset maps).
-    ClosedForm,
-    /// Normals differentiated from heights (height field, or a search shaded `FromHeight`
-    /// without marching).
-    HeightNormals,
-    /// One height fetch moves the uv (Kaneko, Welsh).
-    SingleStep,
-    /// A march compares the ray with the surface per layer (steep, occlusion, relief).
-    Marching,
-    /// The debug fetch and layer counts (integers).
-    Samples,
-}
-
-/// The class of the permutation `plan` (the only place the render tests read plan fields).
-pub fn class(plan: &Plan) -> Class {
-    if plan.key.debug == Some(DebugOutput::Samples) {
-        return Class::Samples;
-    }
-    match plan.key.uv_search {
-        UvSearch::Steep { .. }
-        | UvSearch::Occlusion { .. }
-        | UvSearch::Relief { .. }
-        | UvSearch::ConeStep { .. }
-        | UvSearch::MaxMip { .. } => Class::Marching,
-        UvSearch::Parallax | UvSearch::ParallaxLimited => Class::SingleStep,
-        UvSearch::None if plan.key.normal == NormalSource::Height => Class::HeightNormals,
-        UvSearch::None => Class::ClosedForm,
-    }
-}
-
-/// Bounds for the permutation `plan` (its [`class`], and whether it reflects the sky), from the
-/// GPU-vs-CPU differences measured on lavapipe (`llvmpipe (LLVM 15.0.6, 256 bits)`, Vulkan;
-/// the table is in docs/rendering.md, `tests/render_reference.rs` prints every figure), each set
-/// a little above the largest value measured in its class. `grazing` is for views of 80 degrees
-/// and more (85, 89 and 89.7 in the measurements). Units are 0..1 per channel (uv units for the debug uv output).
-///
-/// Where the differences come from: lavapipe filters unorm8 textures in 8-bit fixed point, so
-/// every filtered sample is off by up to ~2e-3; height-derived normals multiply that by
-/// `scale * size / 2` (about 5); a height off by 1/255 moves a single-step parallax lookup
-/// (by `h / v.z`, so by texels at grazing angles) and flips a march's layer where the ray grazes
-/// a brick edge (single pixels jump by up to 0.45: mortar for brick). At grazing views the
-/// rasterizer's interpolated uv and the CPU's ray-plane intersection part by ~1e-3 uv as well.
-/// None of that shifts an area or makes a blob: the tile bias stays below 3e-3 (1.1e-3 outside
-/// height-derived normals) and no 3x3 block of pixels differs by more than 0.05 anywhere, so
-/// those two bounds are tight for every class, and they are what catches a shifted patch
-/// (+2/255 = 7.8e-3) or a black block in `tests/render_snapshots.rs`.
-pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
-    // Measured 0 everywhere (pixel centres on the edge fall the same way on both sides).
-    let strict = CoveredTolerance {
-        coverage_mismatch: 16,
-        mean: 0.0,
-        p99: 0.0,
-        max: 0.0,
-        // 1.1e-3 (normal_map_two_channel at 0 degrees: the filtered x, y round the same way
-        // over a bevel, and z = sqrt(1 - x^2 - y^2) follows); elsewhere below 1.4e-4.
-        tile_bias: 1.5e-3,
-        cluster_threshold: 0.05,
-        clusters: 0,
-    };
-    // (mean, p99, max) by class, measured maxima in the comments (normal views: materials/ at 0
-    // and 60 degrees and the transformed quad at 35; grazing: the transformed quad at 85, 89
-    // and 89.7 degrees).
-    let (mean, p99, max): (f32, f32, f32) = match (class(plan), grazing) {
-        // 4.6e-4 / 6.7e-3 / 2.7e-2 (1.3e-1 with reflections: the sun disc's rim)
-        (Class::ClosedForm, false) => (1e-3, 0.01, 0.04),
-        // 2.4e-3 / 5.4e-2 / 2.1e-1
-        (Class::ClosedForm, true) => (3e-3, 0.06, 0.25),
-        // 5.1e-3 / 2.0e-2 / 3.8e-2 (tile bias 2.8e-3)
-        (Class::HeightNormals, false) => (6e-3, 0.025, 0.05),
-        // 1.6e-3 / 2.9e-2 / 1.5e-1
-        (Class::HeightNormals, true) => (3e-3, 0.035, 0.2),
-        // 1.3e-3 / 3.1e-2 / 5.4e-2
-        (Class::SingleStep, false) => (2e-3, 0.04, 0.07),
-        // 9.1e-3 / 3.7e-1 / 6.5e-1: at 89 degrees 1/255 of height is 1.4 texels of uv
-        (Class::SingleStep, true) => (0.012, 0.4, 0.7),
-        // 1.6e-3 / 7.1e-3 / 4.5e-1 (layer flips)
-        (Class::Marching, false) => (2e-3, 0.01, 0.5),
-        // 3.0e-3 / 5.1e-2 / 4.6e-1
-        (Class::Marching, true) => (4e-3, 0.06, 0.5),
-        // Integer counts: a flipped layer changes one by 1 or more (kept from the earlier test;
-        // no material in materials/ writes counts).
-        (Class::Samples, _) => (0.05, 1.0, 1e9),
-    };
-    let max = if plan.key.reflections && !grazing {
-        max.max(0.15)
-    } else {
-        max
-    };
-    let tile_bias = if class(plan) == Class::HeightNormals {
-        3.5e-3
-    } else {
-        strict.tile_bias
-    };
-    CoveredTolerance {
-        mean,
-        p99,
-        max,
-        tile_bias,
-        ..strict
-    }
-}
-
-/// Every `.ron` file under `materials/`, subfolders included (`materials/compare/`), sorted.
+/// Every `.ron` file under `materials/`, subfolders included (`materials/compare/`), sorted
+/// (the kit's walk: `relief::testing::material_files`).
 pub fn material_files() -> Vec<std::path::PathBuf> {
-    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
-        for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
-            let path = entry.expect("a directory entry").path();
-            if path.is_dir() {
-                walk(&path, out);
-            } else if path.extension().is_some_and(|e| e == "ron") {
-                out.push(path);
-            }
-        }
-    }
-    let mut files = Vec::new();
-    walk(&materials_dir(), &mut files);
-    files.sort();
+    let files = relief::testing::material_files(&materials_dir()).unwrap_or_else(|e| panic!("{e}"));
     assert!(!files.is_empty(), "no materials");
     files
 }
@@ -143,10 +26,5 @@ pub fn materials_dir() -> std::path::PathBuf {
 /// A material's name for snapshots: its path under `materials/` without `.ron`, folders joined
 /// by `__` (`compare__relief`), so `compare/parallax.ron` and `parallax.ron` do not collide.
 pub fn snapshot_stem(path: &std::path::Path) -> String {
-    let relative = path.strip_prefix(materials_dir()).unwrap_or(path).with_extension("");
-    relative
-        .components()
-        .map(|c| c.as_os_str().to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join("__")
+    relief::testing::snapshot_stem(path, &materials_dir())
 }
