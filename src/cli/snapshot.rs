@@ -27,6 +27,10 @@ pub struct SnapshotArgs {
     /// Snapshot shader text and layouts only: no renders, no GPU needed.
     #[arg(long, conflicts_with = "views")]
     pub no_renders: bool,
+    /// Print every render's covered-pixel statistics against its reference, changed or not
+    /// (how much of its tolerance another adapter uses).
+    #[arg(long)]
+    pub stats: bool,
 }
 
 /// Runs `relief snapshot`. Returns false when `--check` found a difference.
@@ -48,11 +52,21 @@ pub fn run_snapshot(args: &SnapshotArgs) -> Result<bool, String> {
         },
         targets: args.targets.clone(),
     };
+    if !options.views.is_empty() {
+        let gpu = relief::render::shared().map_err(|e| e.to_string())?;
+        eprintln!("adapter: {} ({:?})", gpu.adapter_info.name, gpu.adapter_info.backend);
+    }
     let mode = if args.check { Mode::Check } else { Mode::Write };
     let outcomes = run(&args.source, &args.output, &options, mode)?;
     let mut differ = 0;
     for outcome in &outcomes {
         let (name, permutation) = (&outcome.name, &outcome.permutation);
+        if let (true, Some(d)) = (args.stats, &outcome.render_diff) {
+            println!(
+                "stats: {name}: covered {} mismatch {} mean {:.2e} p99 {:.2e} max {:.2e} tile bias {:.2e} clusters {}",
+                d.covered, d.coverage_mismatch, d.mean, d.p99, d.max, d.tile_bias, d.clusters
+            );
+        }
         match (&outcome.status, mode) {
             (Status::Unchanged, _) => {}
             (Status::New, Mode::Write) => eprintln!("wrote {name} ({permutation})"),

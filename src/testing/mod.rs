@@ -296,7 +296,7 @@ pub enum Status {
 }
 
 /// One snapshot's outcome.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
     /// File name in the snapshot folder.
     pub name: String,
@@ -304,6 +304,8 @@ pub struct Outcome {
     pub permutation: String,
     /// What was found.
     pub status: Status,
+    /// For a render with a reference: how it differs from it, covered pixels only.
+    pub render_diff: Option<render::CoveredDiff>,
 }
 
 /// Snapshot files that [`run`] reads as its own: what a stale reference looks like.
@@ -321,6 +323,7 @@ pub fn run(source: &Path, snapshots: &Path, options: &Options, mode: Mode) -> Re
     for entry in &entries {
         let path = snapshots.join(&entry.name);
         let status = compare(entry, &path)?;
+        let render_diff = render_diff(entry, &path);
         if mode == Mode::Write && status != Status::Unchanged {
             write(entry, &path)?;
         }
@@ -328,6 +331,7 @@ pub fn run(source: &Path, snapshots: &Path, options: &Options, mode: Mode) -> Re
             name: entry.name.clone(),
             permutation: entry.permutation.clone(),
             status,
+            render_diff,
         });
     }
     for name in existing_snapshots(snapshots) {
@@ -336,6 +340,7 @@ pub fn run(source: &Path, snapshots: &Path, options: &Options, mode: Mode) -> Re
                 name,
                 permutation: String::new(),
                 status: Status::Removed,
+                render_diff: None,
             });
         }
     }
@@ -357,6 +362,17 @@ fn existing_snapshots(dir: &Path) -> Vec<String> {
         .collect();
     names.sort();
     names
+}
+
+/// The covered-pixel difference of a render from its reference, when both exist and agree in size.
+fn render_diff(entry: &Entry, reference_png: &Path) -> Option<render::CoveredDiff> {
+    let Content::Render { frame, tolerance } = &entry.content else {
+        return None;
+    };
+    let reference = render::compare::load_reference(reference_png).ok()?;
+    let actual = Frame::from_rgba8_image(&frame.to_rgba8_image());
+    ((actual.width, actual.height) == (reference.width, reference.height))
+        .then(|| render::diff_covered(&actual, &reference, tolerance.cluster_threshold))
 }
 
 /// How `entry` stands against the reference at `path`. A changed render writes its
