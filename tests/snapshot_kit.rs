@@ -214,3 +214,44 @@ fn the_kit_passes_on_the_example_crate_and_fails_on_a_changed_material() {
     assert!(!message.contains("floor__tiles"), "{message}");
     assert!(dir.join("snapshots/walls__cobbles@60-difference.png").is_file());
 }
+
+#[test]
+fn targets_are_snapshotted_and_no_renders_needs_no_views() {
+    let dir = scratch("snapshot-targets");
+    let materials = Path::new(EXAMPLE).join("materials");
+    let run = |check: bool| {
+        let mut args: Vec<&Path> = vec![Path::new("snapshot"), &materials, Path::new("-o"), &dir];
+        args.extend(["--targets", "spirv,glsl,hlsl,msl", "--no-renders"].map(Path::new));
+        if check {
+            args.push(Path::new("--check"));
+        }
+        relief(&args)
+    };
+    assert!(run(false).status.success());
+    let names: Vec<String> = files(&dir).into_iter().map(|f| f.0).collect();
+    for suffix in [
+        ".wgsl",
+        ".layout.ron",
+        ".spv",
+        ".vert.glsl",
+        ".frag.glsl",
+        ".hlsl",
+        ".metal",
+    ] {
+        assert!(
+            names.contains(&format!("walls__bricks{suffix}")),
+            "{suffix} in {names:?}"
+        );
+    }
+    assert!(!names.iter().any(|n| n.ends_with(".png")), "{names:?}");
+    assert!(run(true).status.success());
+    // A changed SPIR-V file is reported as bytes.
+    std::fs::write(dir.join("walls__bricks.spv"), b"not spir-v").unwrap();
+    let output = run(true);
+    assert_eq!(output.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("changed: walls__bricks.spv") && stdout.contains("first difference at byte 0"),
+        "{stdout}"
+    );
+}

@@ -366,13 +366,10 @@ fn existing_snapshots(dir: &Path) -> Vec<String> {
 
 /// The covered-pixel difference of a render from its reference, when both exist and agree in size.
 fn render_diff(entry: &Entry, reference_png: &Path) -> Option<render::CoveredDiff> {
-    let Content::Render { frame, tolerance } = &entry.content else {
-        return None;
-    };
-    let reference = render::compare::load_reference(reference_png).ok()?;
-    let actual = Frame::from_rgba8_image(&frame.to_rgba8_image());
-    ((actual.width, actual.height) == (reference.width, reference.height))
-        .then(|| render::diff_covered(&actual, &reference, tolerance.cluster_threshold))
+    match &entry.content {
+        Content::Render { frame, tolerance } => covered_diff(frame, reference_png, tolerance.cluster_threshold),
+        _ => None,
+    }
 }
 
 /// How `entry` stands against the reference at `path`. A changed render writes its
@@ -418,48 +415,47 @@ fn compare(entry: &Entry, path: &Path) -> Result<Status, String> {
 /// The covered-pixel statistics of a changed render, each beside its bound (`None` when the
 /// sizes differ: the comparator's own message says so).
 fn render_change(frame: &Frame, reference_png: &Path, tol: &CoveredTolerance) -> Option<String> {
+    let d = covered_diff(frame, reference_png, tol.cluster_threshold)?;
+    let stem = reference_png.file_stem()?.to_string_lossy().into_owned();
+    let rows = [
+        (
+            "coverage mismatch",
+            d.coverage_mismatch as f32,
+            tol.coverage_mismatch as f32,
+        ),
+        ("mean", d.mean, tol.mean),
+        ("p99", d.p99, tol.p99),
+        ("max", d.max, tol.max),
+        ("tile bias", d.tile_bias, tol.tile_bias),
+        (
+            "3x3 clusters over the cluster threshold",
+            d.clusters as f32,
+            tol.clusters as f32,
+        ),
+    ];
+    let mut lines = vec![format!(
+        "covered pixels {} of {RENDER_SIZE}x{RENDER_SIZE}; bounds exceeded: {}",
+        d.covered,
+        tol.exceeded(&d).join(", ")
+    )];
+    for (name, value, bound) in rows {
+        let over = if value > bound { "  <- over" } else { "" };
+        lines.push(format!("{name} {value:.2e} (bound {bound:.2e}){over}"));
+    }
+    lines.push(format!(
+        "wrote {stem}-actual.png and {stem}-difference.png (differences x{}) beside it",
+        render::compare::DIFFERENCE_AMPLIFICATION
+    ));
+    Some(lines.join("\n"))
+}
+
+/// [`render::diff_covered`] of `frame` (quantised to 8 bits, as it would be saved) against the
+/// PNG at `reference_png`, when it can be read and has the frame's size.
+fn covered_diff(frame: &Frame, reference_png: &Path, cluster_threshold: f32) -> Option<render::CoveredDiff> {
     let reference = render::compare::load_reference(reference_png).ok()?;
     let actual = Frame::from_rgba8_image(&frame.to_rgba8_image());
-    if (actual.width, actual.height) != (reference.width, reference.height) {
-        return None;
-    }
-    let d = render::diff_covered(&actual, &reference, tol.cluster_threshold);
-    let mark = |over: bool| if over { "  <- over" } else { "" };
-    let stem = reference_png.file_stem()?.to_string_lossy().into_owned();
-    Some(format!(
-        "covered pixels {} of {}x{}; bounds exceeded: {}\n\
-         coverage mismatch {} (bound {}){}\n\
-         mean {:.2e} (bound {:.2e}){}\n\
-         p99 {:.2e} (bound {:.2e}){}\n\
-         max {:.2e} (bound {:.2e}){}\n\
-         tile bias {:.2e} (bound {:.2e}){}\n\
-         3x3 clusters over {:.2} {} (bound {}){}\n\
-         wrote {stem}-actual.png and {stem}-difference.png (differences x{}) beside it",
-        d.covered,
-        actual.width,
-        actual.height,
-        tol.exceeded(&d).join(", "),
-        d.coverage_mismatch,
-        tol.coverage_mismatch,
-        mark(d.coverage_mismatch > tol.coverage_mismatch),
-        d.mean,
-        tol.mean,
-        mark(d.mean > tol.mean),
-        d.p99,
-        tol.p99,
-        mark(d.p99 > tol.p99),
-        d.max,
-        tol.max,
-        mark(d.max > tol.max),
-        d.tile_bias,
-        tol.tile_bias,
-        mark(d.tile_bias > tol.tile_bias),
-        tol.cluster_threshold,
-        d.clusters,
-        tol.clusters,
-        mark(d.clusters > tol.clusters),
-        render::compare::DIFFERENCE_AMPLIFICATION,
-    ))
+    ((actual.width, actual.height) == (reference.width, reference.height))
+        .then(|| render::diff_covered(&actual, &reference, cluster_threshold))
 }
 
 fn write(entry: &Entry, path: &Path) -> Result<(), String> {
