@@ -417,20 +417,23 @@ fn compare(entry: &Entry, path: &Path) -> Result<Status, String> {
 fn render_change(frame: &Frame, reference_png: &Path, tol: &CoveredTolerance) -> Option<String> {
     let d = covered_diff(frame, reference_png, tol.cluster_threshold)?;
     let stem = reference_png.file_stem()?.to_string_lossy().into_owned();
+    // (name, value, bound, whether it is a count of pixels)
     let rows = [
         (
             "coverage mismatch",
             d.coverage_mismatch as f32,
             tol.coverage_mismatch as f32,
+            true,
         ),
-        ("mean", d.mean, tol.mean),
-        ("p99", d.p99, tol.p99),
-        ("max", d.max, tol.max),
-        ("tile bias", d.tile_bias, tol.tile_bias),
+        ("mean", d.mean, tol.mean, false),
+        ("p99", d.p99, tol.p99, false),
+        ("max", d.max, tol.max, false),
+        ("tile bias", d.tile_bias, tol.tile_bias, false),
         (
             "3x3 clusters over the cluster threshold",
             d.clusters as f32,
             tol.clusters as f32,
+            true,
         ),
     ];
     let mut lines = vec![format!(
@@ -438,9 +441,13 @@ fn render_change(frame: &Frame, reference_png: &Path, tol: &CoveredTolerance) ->
         d.covered,
         tol.exceeded(&d).join(", ")
     )];
-    for (name, value, bound) in rows {
+    for (name, value, bound, count) in rows {
         let over = if value > bound { "  <- over" } else { "" };
-        lines.push(format!("{name} {value:.2e} (bound {bound:.2e}){over}"));
+        lines.push(if count {
+            format!("{name} {value} (bound {bound}){over}")
+        } else {
+            format!("{name} {value:.2e} (bound {bound:.2e}){over}")
+        });
     }
     lines.push(format!(
         "wrote {stem}-actual.png and {stem}-difference.png (differences x{}) beside it",
