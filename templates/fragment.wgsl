@@ -1,6 +1,6 @@
 @fragment
 fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
-#if TEXTURES
+#if UV_DERIVATIVES
     uv_ddx = dpdx(in.uv);
     uv_ddy = dpdy(in.uv);
 #endif

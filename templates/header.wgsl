@@ -61,7 +61,8 @@ struct MaterialParams {
 #if TEXTURES
 @group(2) @binding(1) var s_material: sampler;
 {{TEXTURE_BINDINGS}}
-
+#endif
+#if UV_DERIVATIVES
 var<private> uv_ddx: vec2<f32>;
 var<private> uv_ddy: vec2<f32>;
 #endif

@@ -1,6 +1,7 @@
-// Texture reads. Every read uses the derivatives of the unshifted uv, taken once in uniform
-// control flow: inside a march the shifted uv jumps between neighbours, and implicit
-// derivatives there would be garbage (Tatarchuk 2006 samples with tex2Dgrad for this reason).
+// Texture reads. Colour and normal reads use the derivatives of the unshifted uv, taken once in
+// uniform control flow: inside a march the shifted uv jumps between neighbours, and implicit
+// derivatives there would be garbage (Tatarchuk 2006 samples with tex2Dgrad for this reason);
+// with them a mipmapped draw picks its level and anisotropic footprint.
 #if ALBEDO_TEXTURE
 fn sample_albedo(uv: vec2<f32>) -> vec3<f32> {
     return textureSampleGrad({{ALBEDO_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).rgb;
@@ -20,7 +21,10 @@ fn height_at(uv: vec2<f32>) -> f32 {
     height_fetches = height_fetches + 1u;
 #endif
 #if HEIGHT_TEXTURE
-    let sample = textureSampleGrad({{HEIGHT_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).{{HEIGHT_CHANNEL}};
+    // Level 0, always: the searches and the ground truth assume the full-resolution surface,
+    // and a coarser level under a march would move its intersections (mipmapped draws give
+    // the colour and normal reads their levels, not the heights).
+    let sample = textureSampleLevel({{HEIGHT_TEXTURE}}, s_material, uv, 0.0).{{HEIGHT_CHANNEL}};
 #if HEIGHT_DEPTH
     // A depth map stores white = low.
     let h = 1.0 - sample;

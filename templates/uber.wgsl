@@ -122,7 +122,7 @@ fn height_at(uv: vec2<f32>) -> f32 {
     height_fetches = height_fetches + 1u;
     var h = material.height_constant;
     if material.height_from_texture != 0u {
-        let texel = textureSampleGrad(t_height, s_material, uv, uv_ddx, uv_ddy);
+        let texel = textureSampleLevel(t_height, s_material, uv, 0.0);
         h = texel[min(material.height_channel, 3u)];
         if material.height_depth != 0u {
             h = 1.0 - h;

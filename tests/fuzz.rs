@@ -426,6 +426,7 @@ fn material() -> impl Strategy<Value = Material> {
                 name,
                 mode,
                 textures,
+                color_spaces: Default::default(),
                 albedo,
                 base_color,
                 height,

@@ -123,6 +123,7 @@ fn spec<'a>(
         height,
         clear: [1.0, 0.0, 1.0, 1.0],
         cull_back: true,
+        max_anisotropy: 1,
     }
 }
 

@@ -207,7 +207,7 @@ fn run_render_scene(path: &Path, args: &RenderArgs) -> Result<(), String> {
         args.size.0,
         args.size.1
     );
-    let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, TargetFormat::Rgba8, None)?;
+    let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, TargetFormat::Rgba8Srgb, None)?;
     let output = args.output.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "{}.png",

@@ -50,7 +50,8 @@ macro_rules! features {
 }
 
 features! {
-    Textures = "TEXTURES": "Any texture: the material sampler and the uv derivatives.",
+    Textures = "TEXTURES": "Any texture: the material sampler and the texture bindings.",
+    UvDerivatives = "UV_DERIVATIVES": "Screen-space uv derivatives for `textureSampleGrad` (colour, normal and offset reads; heights read level 0).",
     HasParams = "HAS_PARAMS": "The `MaterialParams` uniform (some code reads a runtime value).",
     AlbedoTexture = "ALBEDO_TEXTURE": "The albedo is read from a texture.",
     NeedsHeight = "NEEDS_HEIGHT": "`height_at` exists.",
@@ -136,6 +137,10 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     let debug_normal = key.debug == Some(DebugOutput::Normal);
 
     set(F::Textures, !key.slots.is_empty());
+    set(
+        F::UvDerivatives,
+        key.albedo.is_some() || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
+    );
     // An unlit view that reads no runtime value has no `MaterialParams` at all (WGSL has no
     // empty structs, and an unused binding would be one more thing to bind).
     set(F::HasParams, !key.params().is_empty());

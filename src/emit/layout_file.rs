@@ -41,6 +41,8 @@ struct TextureFile {
     variable: String,
     texture: String,
     roles: Vec<&'static str>,
+    /// `Srgb`: create the texture in an sRGB format (the GPU decodes it); `Linear`: as it is.
+    color_space: crate::material::ColorSpace,
 }
 
 /// The text of a compiled material's layout file, in `format`.
@@ -59,6 +61,7 @@ pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<S
                 variable: t.variable(),
                 texture: t.texture.clone(),
                 roles: t.roles.iter().map(|r| r.name()).collect(),
+                color_space: t.color_space,
             })
             .collect(),
         params: plan

@@ -22,6 +22,11 @@ pub struct Material {
     /// Named images the inputs below refer to.
     #[serde(default)]
     pub textures: BTreeMap<String, TextureSource>,
+    /// The colour space of a texture whose default is wrong for it: colour inputs (the albedo)
+    /// of files default to `Srgb`, data inputs and procedural textures to `Linear`
+    /// (`plan::TextureSlot::color_space` has the rule).
+    #[serde(default)]
+    pub color_spaces: BTreeMap<String, ColorSpace>,
     /// Base colour: a texture's RGB (times `base_color`) or `base_color` alone.
     #[serde(default)]
     pub albedo: Option<String>,
@@ -391,6 +396,16 @@ impl Default for Lighting {
             reflectivity: default_reflectivity(),
         }
     }
+}
+
+/// How a texture's RGB values relate to light (alpha is always linear).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum ColorSpace {
+    /// sRGB-encoded (IEC 61966-2-1): the GPU decodes to linear light on sampling (an sRGB
+    /// texture format), before filtering. What painted and photographed colour images are.
+    Srgb,
+    /// Values are used as they are: data (heights, normals, offsets) and linear colour.
+    Linear,
 }
 
 /// A debug quantity written (raw, as floats) instead of shaded colour.

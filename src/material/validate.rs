@@ -476,6 +476,17 @@ pub(super) fn check(
         "a weight in [0, 1]",
     );
 
+    for key in material.color_spaces.keys() {
+        if !material.textures.contains_key(key) {
+            c.error(
+                ErrorKind::UnknownTexture,
+                &format!("color_spaces.\"{key}\""),
+                format!("texture \"{key}\" is not declared in `textures`"),
+                "name a texture declared in `textures`",
+            );
+        }
+    }
+
     // Declared textures that nothing reads would be dead bindings: say so.
     let mut used: Vec<&str> = Vec::new();
     used.extend(material.albedo.as_deref());

@@ -115,7 +115,7 @@ impl Uber {
                 .find(|(slot, _)| slot.roles.contains(&role))
                 .map_or_else(
                     || GpuImage::rgba8(1, 1, vec![128, 128, 255, 255]),
-                    |(_, t)| render::material::gpu_image(t),
+                    |(slot, t)| render::material::slot_image(t, slot, &plan.key, view.sampling),
                 )
         };
         let roles = [
@@ -267,6 +267,7 @@ pub fn uber_spec<'a>(
         height: view.height,
         clear: view.clear,
         cull_back: true,
+        max_anisotropy: 1,
     }
 }
 

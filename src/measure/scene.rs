@@ -10,7 +10,7 @@
 
 use glam::{Mat4, Vec2, Vec3};
 
-use crate::render::{Camera, Light, Projection, TargetFormat, View};
+use crate::render::{Camera, Light, Projection, Sampling, TargetFormat, View};
 use crate::surface::heightfield::{Heightfield, MIN_VIEW_COS};
 use crate::surface::mesh::{Mesh, displaced_grid};
 
@@ -50,6 +50,9 @@ pub fn view(view_deg: f32, size: u32, format: TargetFormat) -> Result<View, Stri
     }
     let mut view = View::new(camera(view_deg)?, vec![light()], size, size, format);
     view.clear = [0.0, 0.0, 0.0, 0.0];
+    // Measurements are exact, whatever a picture's default: level 0, no anisotropy (what the
+    // ground truth assumes), into the linear target the caller names.
+    view.sampling = Sampling::Level0;
     Ok(view)
 }
 
@@ -190,6 +193,7 @@ pub fn uv_view(view_deg: f32, azimuth: &Azimuth, size: u32) -> Result<View, Stri
     );
     let mut view = View::new(camera, vec![light()], size, size, TargetFormat::Rgba32Float);
     view.clear = [0.0, 0.0, 0.0, 0.0];
+    view.sampling = Sampling::Level0;
     Ok(view)
 }
 

@@ -50,6 +50,40 @@ pub struct TextureSlot {
     pub roles: Vec<TextureRole>,
     /// A declared image or a derived one (as the key has it).
     pub kind: SlotKind,
+    /// How its RGB relates to light: `Srgb` slots are uploaded in an sRGB format, which the
+    /// GPU decodes on sampling (no shader code, so not in the key). See [`color_space`].
+    pub color_space: ColorSpace,
+}
+
+/// The colour space of a slot: the material's `color_spaces` entry for the image if it has
+/// one; otherwise a procedural texture's authored space
+/// ([`crate::surface::procedural::ProceduralOutput::authored_space`]), and for a file `Srgb`
+/// exactly when the slot is read as colour (albedo) and nothing reads its RGB as data (a
+/// normal or offset map, or heights from r, g or b; heights in alpha are fine: sRGB formats
+/// leave alpha linear). Derived slots (acceleration data) are `Linear`.
+pub fn color_space(key: &Key, slot: usize, m: &Material, image: &str) -> ColorSpace {
+    if matches!(key.slots.get(slot), Some(SlotKind::Derived { .. })) {
+        return ColorSpace::Linear;
+    }
+    if let Some(space) = m.color_spaces.get(image) {
+        return *space;
+    }
+    match m.textures.get(image) {
+        Some(TextureSource::Procedural(p)) => p.output.authored_space(),
+        _ => {
+            let roles = key.roles(slot);
+            let data_in_rgb = roles.iter().any(|role| match role {
+                TextureRole::Albedo => false,
+                TextureRole::Height => !matches!(key.height, Some(HeightRead::Texture { channel: Channel::A, .. })),
+                TextureRole::Normal | TextureRole::Offset => true,
+            });
+            if roles.contains(&TextureRole::Albedo) && !data_in_rgb {
+                ColorSpace::Srgb
+            } else {
+                ColorSpace::Linear
+            }
+        }
+    }
 }
 
 impl TextureSlot {
@@ -294,6 +328,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
             binding: 2 + slot as u32,
             roles: key.roles(slot),
             kind: key.slots[slot],
+            color_space: color_space(&key, slot, m, name),
         })
         .collect();
     // Runtime values: exactly the fields the key declares.

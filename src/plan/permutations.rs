@@ -249,6 +249,7 @@ fn build(
         name: Some("permutation".into()),
         mode,
         textures,
+        color_spaces: Default::default(),
         albedo: Some("albedo".into()),
         base_color: [1.0, 1.0, 1.0],
         height,

@@ -39,7 +39,8 @@ pub enum Binding {
         /// Whether it is a cube map (six faces).
         cube: bool,
     },
-    /// A filtering sampler: linear min/mag, repeat addressing, no mipmaps.
+    /// A filtering sampler: linear min/mag/mip, repeat addressing, anisotropic up to the
+    /// draw's `max_anisotropy`. On a one-level texture it reads level 0 bilinearly.
     Sampler {
         /// The `@binding` index.
         binding: u32,
@@ -89,6 +90,10 @@ pub struct DrawSpec<'a> {
     pub clear: [f64; 4],
     /// Whether back faces are culled.
     pub cull_back: bool,
+    /// Largest anisotropy of the sampler (1: none; at most 16, and 1 where the adapter lacks
+    /// anisotropic filtering). Anisotropy takes more than one tap even at level 0, so exact
+    /// (reference and measurement) draws use 1.
+    pub max_anisotropy: u16,
 }
 
 /// Draws `spec` once and reads the colour target back.
@@ -261,7 +266,12 @@ fn prepare_pass(gpu: &Gpu, spec: &DrawSpec) -> Result<PreparedPass, RenderError>
         address_mode_w: wgpu::AddressMode::Repeat,
         mag_filter: wgpu::FilterMode::Linear,
         min_filter: wgpu::FilterMode::Linear,
-        mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        anisotropy_clamp: if gpu.anisotropic {
+            spec.max_anisotropy.clamp(1, 16)
+        } else {
+            1
+        },
         ..Default::default()
     });
 

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use glam::{Mat4, Vec3};
 
-use super::{Camera, Gpu, Light, PreparedDraw, Projection, TargetFormat, View};
+use super::{Camera, Gpu, Light, PreparedDraw, Projection, Sampling, TargetFormat, View};
 use crate::surface::builtin;
 use crate::surface::mesh::Mesh;
 use crate::{Compiled, SceneNeeds};
@@ -94,7 +94,8 @@ pub fn framing_camera(mesh: &Mesh, view_deg: f32) -> Camera {
     camera
 }
 
-/// Draws one compiled material on `mesh` into an 8-bit image, over [`super::CLEAR`].
+/// Draws one compiled material on `mesh` into an 8-bit image, over [`super::CLEAR`], as a
+/// picture: an sRGB target and [`Sampling::DISPLAY`] (mip chains, 16x anisotropy).
 pub fn render_image(
     gpu: &Gpu,
     compiled: &Compiled,
@@ -106,7 +107,8 @@ pub fn render_image(
     let textures = super::material::load_textures(compiled).map_err(|e| e.to_string())?;
     let view = View {
         clear: super::CLEAR,
-        ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8)
+        sampling: Sampling::DISPLAY,
+        ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8Srgb)
     };
     let draw = PreparedDraw::new(compiled, &textures, mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
     let frame = super::render(gpu, &draw.spec(compiled, &view)).map_err(|e| e.to_string())?;

@@ -23,6 +23,9 @@ pub struct Gpu {
     /// [`TargetFormat::Rgba32Float`](super::TargetFormat) then fail with
     /// [`RenderError::UnsupportedTarget`].
     pub float32_target: bool,
+    /// Whether samplers may filter anisotropically (`DownlevelFlags::ANISOTROPIC_FILTERING`);
+    /// without it a draw's `max_anisotropy` is ignored (wgpu would ignore it too).
+    pub anisotropic: bool,
 }
 
 impl Gpu {
@@ -106,6 +109,10 @@ fn open_device(adapter: wgpu::Adapter) -> Result<Gpu, RenderError> {
         .get_texture_format_features(wgpu::TextureFormat::Rgba32Float)
         .allowed_usages
         .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
+    let anisotropic = adapter
+        .get_downlevel_capabilities()
+        .flags
+        .contains(wgpu::DownlevelFlags::ANISOTROPIC_FILTERING);
     let required_features = if timestamps {
         wgpu::Features::TIMESTAMP_QUERY
     } else {
@@ -126,5 +133,6 @@ fn open_device(adapter: wgpu::Adapter) -> Result<Gpu, RenderError> {
         adapter_info,
         timestamps,
         float32_target,
+        anisotropic,
     })
 }

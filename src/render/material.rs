@@ -125,6 +125,36 @@ impl Light {
     }
 }
 
+/// How material textures are filtered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sampling {
+    /// One level, bilinear: what the CPU reference ([`super::reference`]), the ground truth and
+    /// the measurements assume, so it is what they render with.
+    Level0,
+    /// Full mip chains ([`Texture::mip_chain`]: box filter in linear light for sRGB colour,
+    /// linear for data, renormalised for normal maps), read trilinearly through the
+    /// derivatives the templates pass to `textureSampleGrad`, and anisotropically up to
+    /// `max_anisotropy` taps where the adapter can. Height reads stay on level 0
+    /// (textures.wgsl `height_at`), so the searches see the surface the truth assumes.
+    Mipmapped {
+        /// 1 to 16.
+        max_anisotropy: u16,
+    },
+}
+
+impl Sampling {
+    /// What pictures are made with: mip chains and 16x anisotropy.
+    pub const DISPLAY: Sampling = Sampling::Mipmapped { max_anisotropy: 16 };
+
+    /// The sampler's anisotropy clamp.
+    pub const fn max_anisotropy(self) -> u16 {
+        match self {
+            Sampling::Level0 => 1,
+            Sampling::Mipmapped { max_anisotropy } => max_anisotropy,
+        }
+    }
+}
+
 /// What to draw into: the camera, the lights and the target.
 #[derive(Clone, Debug)]
 pub struct View {
@@ -142,10 +172,13 @@ pub struct View {
     pub clear: [f64; 4],
     /// A cube map (6 faces, +X -X +Y -Y +Z -Z), bound where the module has reflections.
     pub environment: Option<GpuImage>,
+    /// How material textures are filtered.
+    pub sampling: Sampling,
 }
 
 impl View {
-    /// A view with a dark grey clear colour and no environment.
+    /// A view with a black clear colour, no environment and exact [`Sampling::Level0`]
+    /// filtering (pictures for people set [`Sampling::DISPLAY`] and an sRGB target).
     pub fn new(camera: Camera, lights: Vec<Light>, width: u32, height: u32, format: TargetFormat) -> View {
         View {
             camera,
@@ -155,6 +188,7 @@ impl View {
             format,
             clear: [0.0, 0.0, 0.0, 1.0],
             environment: None,
+            sampling: Sampling::Level0,
         }
     }
 }
@@ -243,6 +277,46 @@ pub(crate) fn gpu_image(texture: &Texture) -> GpuImage {
     } else {
         GpuImage::rgba_f32(texture.width, texture.height, &texture.texels)
     }
+}
+
+/// The image of one material slot as the GPU takes it: [`gpu_image`], uploaded in an sRGB
+/// format when the slot's colour space is sRGB, with its mip chain under
+/// [`Sampling::Mipmapped`] (not for derived slots, read texel by texel, nor for slots read only
+/// for heights, which are read at level 0).
+pub fn slot_image(texture: &Texture, slot: &crate::plan::TextureSlot, key: &crate::plan::Key, sampling: Sampling) -> GpuImage {
+    use crate::material::{ColorSpace, NormalFormat};
+    use crate::plan::{NormalSource, SlotKind, TextureRole};
+    use crate::surface::texture::MipFilter;
+    let srgb = slot.color_space == ColorSpace::Srgb;
+    // No sRGB format holds more than 8 bits: deeper sRGB colour is decoded here, to half floats.
+    let decoded;
+    let texture = if srgb && texture.bits > 8 {
+        let mut linear = texture.clone();
+        linear.texels.iter_mut().for_each(|t| *t = crate::surface::color::decode_texel(*t));
+        decoded = linear;
+        &decoded
+    } else {
+        texture
+    };
+    let mut image = gpu_image(texture);
+    image.srgb = srgb && texture.bits <= 8;
+    let heights_only = slot.roles == [TextureRole::Height];
+    if sampling == Sampling::Level0 || slot.kind != SlotKind::Image || heights_only {
+        return image;
+    }
+    let filter = match key.normal {
+        NormalSource::Map { format, .. } if slot.roles.contains(&TextureRole::Normal) => MipFilter::NormalMap {
+            rg: format == NormalFormat::Rg,
+        },
+        _ if image.srgb => MipFilter::Srgb,
+        _ => MipFilter::Linear,
+    };
+    image.mips = texture
+        .mip_chain(filter)
+        .iter()
+        .map(|level| gpu_image(level).texels)
+        .collect();
+    image
 }
 
 /// Interleaved vertices (ARCHITECTURE.md, "Vertex layout"); tangents are generated (Lengyel)
@@ -381,7 +455,7 @@ impl PreparedDraw {
         for (slot, texture) in compiled.plan.textures.iter().zip(textures) {
             material_group.push(Binding::Texture {
                 binding: slot.binding,
-                image: gpu_image(texture),
+                image: slot_image(texture, slot, &compiled.plan.key, view.sampling),
                 cube: false,
             });
         }
@@ -420,6 +494,7 @@ impl PreparedDraw {
             height: view.height,
             clear: view.clear,
             cull_back: true,
+            max_anisotropy: view.sampling.max_anisotropy(),
         }
     }
 }

@@ -36,7 +36,7 @@ pub use draw::{
 };
 pub use gpu::{BACKEND_ENV, Gpu, shared};
 pub use label::{draw_text, grid};
-pub use material::{Camera, Light, PreparedDraw, Projection, View, render_material};
+pub use material::{Camera, Light, PreparedDraw, Projection, Sampling, View, render_material};
 pub use scene::{CLEAR, render_scene};
 pub use sky::sky_cube;
 pub use target::{DEPTH_FORMAT, Frame, TargetFormat};

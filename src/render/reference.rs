@@ -7,7 +7,11 @@
 //! tangent, and the tangent-space view and light vectors) is an affine function of the position,
 //! so perspective-correct interpolation reproduces it exactly: the reference needs no rasterizer.
 //! Textures are read with [`Texture::sample_bilinear`], which is a GPU linear/repeat sampler at
-//! level 0 (the harness binds no mipmaps, so `textureSampleGrad` always reads level 0).
+//! level 0: the reference is the GPU drawn with [`Sampling::Level0`](super::Sampling) (one
+//! level, no anisotropy), where `textureSampleGrad` reads level 0. Colour management is the
+//! GPU's: sRGB slots are decoded to linear light texel by texel before filtering (as sRGB
+//! formats are), lighting is linear, and an sRGB target's encode is applied last
+//! (`surface::color`).
 //!
 //! The environment of reflections is read from the same cube map the GPU gets
 //! ([`View::environment`], half floats), with seamless bilinear filtering as Vulkan does it
@@ -19,7 +23,7 @@ use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
 use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace};
 use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole};
-use crate::surface::normal_map;
+use crate::surface::{color, normal_map};
 use crate::surface::texture::Texture;
 use crate::technique::cpu::{self, Field};
 use crate::technique::{self, Stage};
@@ -61,7 +65,22 @@ pub fn render_quad(
     view: &View,
     params: Option<&[(&str, f32)]>,
 ) -> ReferenceFrame {
-    let shader = Shader::new(plan, textures, model, view, params);
+    // sRGB slots: what the shader samples is the decoded texel (deep images are decoded
+    // before upload, 8-bit ones by the sRGB format: the same values).
+    let decoded: Vec<Texture> = plan
+        .textures
+        .iter()
+        .zip(textures)
+        .map(|(slot, texture)| {
+            let mut texture = texture.clone();
+            if slot.color_space == crate::material::ColorSpace::Srgb {
+                texture.texels.iter_mut().for_each(|t| *t = color::decode_texel(*t));
+            }
+            texture
+        })
+        .collect();
+    let encode = view.format == super::TargetFormat::Rgba8Srgb;
+    let shader = Shader::new(plan, &decoded, model, view, params);
     let aspect = view.width as f32 / view.height.max(1) as f32;
     let inverse = view.camera.view_proj(aspect).inverse();
     let model_inverse = model.inverse();
@@ -97,7 +116,8 @@ pub fn render_quad(
                         world_normal: safe_normalize(shader.normal_matrix * Vec3::Z),
                         world_tangent: safe_normalize(model.transform_vector3(Vec3::X)).extend(1.0),
                     };
-                    pixels.push(shader.shade(&fragment).to_array());
+                    let shaded = shader.shade(&fragment).to_array();
+                    pixels.push(if encode { color::encode_texel(shaded) } else { shaded });
                     covered.push(true);
                 }
                 None => {

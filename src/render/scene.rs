@@ -77,9 +77,16 @@ pub fn render_scene(
     format: TargetFormat,
     only: Option<&[usize]>,
 ) -> Result<Frame, String> {
+    // A picture (an sRGB target) is filtered as renderers filter; a linear target exactly.
+    let sampling = if format == TargetFormat::Rgba8Srgb {
+        super::Sampling::DISPLAY
+    } else {
+        super::Sampling::Level0
+    };
     let view = View {
         clear: CLEAR,
         environment: scene_environment(plan, base_dir)?,
+        sampling,
         ..View::new(scene_camera(&plan.camera), scene_lights(plan), width, height, format)
     };
     let mut draws = Vec::new();

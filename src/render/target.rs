@@ -7,8 +7,13 @@ use super::{Gpu, RenderError};
 /// The format of the colour target a draw renders into.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TargetFormat {
-    /// `Rgba8Unorm`: what a display shows (no sRGB encoding is applied). Blendable.
+    /// `Rgba8Unorm`: the shader's linear output quantised as it is (measurements and timings;
+    /// no transfer curve). Blendable.
     Rgba8,
+    /// `Rgba8UnormSrgb`: what a display shows. The shader writes linear light and the target
+    /// encodes it with the sRGB curve on store (`surface::color::linear_to_srgb`); read back,
+    /// pixels are the encoded `k / 255`. Blendable (in linear light).
+    Rgba8Srgb,
     /// `Rgba32Float`: exact debug outputs and measurements. Not blendable: pipelines drawing
     /// into it use no blending.
     Rgba32Float,
@@ -19,6 +24,7 @@ impl TargetFormat {
     pub fn wgpu(self) -> wgpu::TextureFormat {
         match self {
             TargetFormat::Rgba8 => wgpu::TextureFormat::Rgba8Unorm,
+            TargetFormat::Rgba8Srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
             TargetFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
         }
     }
@@ -26,7 +32,7 @@ impl TargetFormat {
     /// Bytes per pixel.
     pub(crate) fn bytes_per_pixel(self) -> u32 {
         match self {
-            TargetFormat::Rgba8 => 4,
+            TargetFormat::Rgba8 | TargetFormat::Rgba8Srgb => 4,
             TargetFormat::Rgba32Float => 16,
         }
     }
@@ -176,7 +182,7 @@ impl Targets {
         for row in bytes.chunks_exact(padded).take(self.height as usize) {
             let row = &row[..row_bytes];
             match self.format {
-                TargetFormat::Rgba8 => pixels.extend(
+                TargetFormat::Rgba8 | TargetFormat::Rgba8Srgb => pixels.extend(
                     row.chunks_exact(4)
                         .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0)),
                 ),

@@ -1,4 +1,5 @@
-//! Texture data for draws: 8-bit RGBA or float RGBA uploaded as `Rgba16Float`.
+//! Texture data for draws: 8-bit RGBA (linear `Rgba8Unorm` or decoded-on-sampling
+//! `Rgba8UnormSrgb`) or float RGBA uploaded as `Rgba16Float`, with an optional mip chain.
 //!
 //! Float data goes to the GPU as `Rgba16Float`, not `Rgba32Float`, because `Rgba16Float` is
 //! filterable on every adapter while filtering `Rgba32Float` needs `FLOAT32_FILTERABLE`. The
@@ -23,8 +24,14 @@ pub struct GpuImage {
     pub width: u32,
     /// Height in texels (of one face, for a cube map).
     pub height: u32,
-    /// The texels.
+    /// The texels (level 0).
     pub texels: Texels,
+    /// 8-bit texels are sRGB-encoded colour: uploaded as `Rgba8UnormSrgb`, which the GPU decodes
+    /// to linear light on sampling, before filtering.
+    pub srgb: bool,
+    /// Levels 1 and up, each half the size of the one above (`Texture::mip_chain`), same
+    /// texel kind as level 0; empty: the texture has one level.
+    pub mips: Vec<Texels>,
 }
 
 impl GpuImage {
@@ -34,6 +41,8 @@ impl GpuImage {
             width,
             height,
             texels: Texels::Rgba8(bytes),
+            srgb: false,
+            mips: Vec::new(),
         }
     }
 
@@ -43,6 +52,8 @@ impl GpuImage {
             width,
             height,
             texels: Texels::Rgba16Float(texels.iter().flatten().map(|&v| f32_to_f16(v)).collect()),
+            srgb: false,
+            mips: Vec::new(),
         }
     }
 
@@ -51,18 +62,21 @@ impl GpuImage {
         GpuImage::rgba8(image.width(), image.height(), image.as_raw().clone())
     }
 
+    /// Number of mip levels.
+    pub fn mip_level_count(&self) -> u32 {
+        1 + self.mips.len() as u32
+    }
+
     fn format(&self) -> wgpu::TextureFormat {
         match self.texels {
+            Texels::Rgba8(_) if self.srgb => wgpu::TextureFormat::Rgba8UnormSrgb,
             Texels::Rgba8(_) => wgpu::TextureFormat::Rgba8Unorm,
             Texels::Rgba16Float(_) => wgpu::TextureFormat::Rgba16Float,
         }
     }
 
     fn bytes(&self) -> &[u8] {
-        match &self.texels {
-            Texels::Rgba8(bytes) => bytes,
-            Texels::Rgba16Float(halves) => bytemuck::cast_slice(halves),
-        }
+        texel_bytes(&self.texels)
     }
 
     fn bytes_per_texel(&self) -> u32 {
@@ -73,7 +87,14 @@ impl GpuImage {
     }
 }
 
-/// Uploads `image` as a sampled texture (one mip level) and returns it with its view
+fn texel_bytes(texels: &Texels) -> &[u8] {
+    match texels {
+        Texels::Rgba8(bytes) => bytes,
+        Texels::Rgba16Float(halves) => bytemuck::cast_slice(halves),
+    }
+}
+
+/// Uploads `image` as a sampled texture (level 0 and its `mips`) and returns it with its view
 /// (`D2`, or `Cube` over six layers when `cube`).
 pub(crate) fn upload_texture(
     gpu: &Gpu,
@@ -91,6 +112,21 @@ pub(crate) fn upload_texture(
             image.bytes().len()
         )));
     }
+    let mut level_size = (image.width, image.height);
+    for (level, mip) in image.mips.iter().enumerate() {
+        level_size = ((level_size.0 / 2).max(1), (level_size.1 / 2).max(1));
+        let wanted = u64::from(level_size.0) * u64::from(level_size.1) * u64::from(image.bytes_per_texel()) * layers;
+        let same_kind = std::mem::discriminant(mip) == std::mem::discriminant(&image.texels);
+        if cube || !same_kind || texel_bytes(mip).len() as u64 != wanted {
+            return Err(RenderError::InvalidSpec(format!(
+                "mip level {} of a {}x{} texture needs {wanted} bytes of level-0 kind texels{}",
+                level + 1,
+                image.width,
+                image.height,
+                if cube { " (cube maps take no mips)" } else { "" }
+            )));
+        }
+    }
     if cube && image.width != image.height {
         return Err(RenderError::InvalidSpec(format!(
             "cube faces must be square, got {}x{}",
@@ -105,28 +141,33 @@ pub(crate) fn upload_texture(
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("relief sampled texture"),
         size,
-        mip_level_count: 1,
+        mip_level_count: image.mip_level_count(),
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: image.format(),
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
-    gpu.queue.write_texture(
-        wgpu::TexelCopyTextureInfo {
-            texture: &texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        image.bytes(),
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(image.width * image.bytes_per_texel()),
-            rows_per_image: Some(image.height),
-        },
-        size,
-    );
+    let mut level_size = size;
+    for (level, texels) in std::iter::once(&image.texels).chain(&image.mips).enumerate() {
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            texel_bytes(texels),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(level_size.width * image.bytes_per_texel()),
+                rows_per_image: Some(level_size.height),
+            },
+            level_size,
+        );
+        level_size.width = (level_size.width / 2).max(1);
+        level_size.height = (level_size.height / 2).max(1);
+    }
     let view = texture.create_view(&wgpu::TextureViewDescriptor {
         dimension: Some(if cube {
             wgpu::TextureViewDimension::Cube

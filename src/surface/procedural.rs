@@ -47,6 +47,15 @@ impl ProceduralOutput {
             ProceduralOutput::Normal | ProceduralOutput::NormalRg | ProceduralOutput::Offset => 3,
         }
     }
+
+    /// The colour space the image is authored in. Every output is linear: heights, normals
+    /// and offsets are data, and the albedo's colours are linear reflectances, mixed per
+    /// brick and per height in linear arithmetic (`colour`), stored as `k / 255` with no
+    /// transfer curve. (It also keeps the sweep's shaded figures, which use these albedos,
+    /// where they were measured.)
+    pub const fn authored_space(self) -> crate::material::ColorSpace {
+        crate::material::ColorSpace::Linear
+    }
 }
 
 /// Default edge length, in texels, of a procedural texture.

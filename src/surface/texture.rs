@@ -215,6 +215,22 @@ fn grey(l: f32, a: f32) -> [f32; 4] {
     [l, l, l, a]
 }
 
+/// What a mip level averages ([`Texture::mip_chain`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MipFilter {
+    /// The values as they are (data, and linear colour).
+    Linear,
+    /// sRGB colour: decoded to linear light, averaged, encoded again (averaging the encoded
+    /// values would darken every level).
+    Srgb,
+    /// A normal map (`2k - 1` per channel, z reconstructed for two-channel `rg` maps):
+    /// vectors averaged, renormalised, encoded again.
+    NormalMap {
+        /// Two channels, z reconstructed (blue written as 0, as relief's RG maps have it).
+        rg: bool,
+    },
+}
+
 /// Index of a texel after repeat wrapping (GPU `repeat` address mode).
 fn wrap(i: i64, n: u32) -> usize {
     i.rem_euclid(n as i64) as usize
@@ -259,6 +275,68 @@ impl Texture {
     /// centre at `(i + 0.5) / width`, so `uv = (0.5 / w, 0.5 / h)` returns texel (0, 0) exactly.
     pub fn sample_bilinear(&self, uv: Vec2) -> Vec4 {
         bilinear(uv, self.width, self.height, |x, y| self.fetch(x, y))
+    }
+
+    /// The mip chain below this texture (levels 1 and up, down to 1x1), each level half the
+    /// size of the one above (rounded down, at least 1, as GPUs size levels) and each texel the
+    /// box average of the 2x2 texels above it (the last row or column of an odd size is left
+    /// out, as a 2x2 box of wgpu's level sizes has to). `filter` says what is averaged.
+    /// Values stay unquantised: the upload quantises each level like level 0.
+    pub fn mip_chain(&self, filter: MipFilter) -> Vec<Texture> {
+        use crate::surface::color::{decode_texel, encode_texel};
+        let to_filtered = |t: [f32; 4]| -> [f32; 4] {
+            match filter {
+                MipFilter::Linear => t,
+                MipFilter::Srgb => decode_texel(t),
+                MipFilter::NormalMap { rg } => {
+                    let (x, y) = (2.0 * t[0] - 1.0, 2.0 * t[1] - 1.0);
+                    let z = if rg { (1.0 - x * x - y * y).max(0.0).sqrt() } else { 2.0 * t[2] - 1.0 };
+                    [x, y, z, t[3]]
+                }
+            }
+        };
+        let from_filtered = |t: [f32; 4]| -> [f32; 4] {
+            match filter {
+                MipFilter::Linear => t,
+                MipFilter::Srgb => encode_texel(t),
+                MipFilter::NormalMap { rg } => {
+                    // Renormalised per level: an average of unit vectors is shorter than unit.
+                    let n = glam::Vec3::new(t[0], t[1], t[2]).normalize_or(glam::Vec3::Z);
+                    let b = if rg { 0.0 } else { n.z * 0.5 + 0.5 };
+                    [n.x * 0.5 + 0.5, n.y * 0.5 + 0.5, b, t[3]]
+                }
+            }
+        };
+        let mut levels = Vec::new();
+        let (mut w, mut h) = (self.width, self.height);
+        let mut above: Vec<[f32; 4]> = self.texels.iter().map(|&t| to_filtered(t)).collect();
+        while w > 1 || h > 1 {
+            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+            let mut texels = Vec::with_capacity((nw * nh) as usize);
+            for y in 0..nh {
+                for x in 0..nw {
+                    let mut sum = [0.0f32; 4];
+                    let (xs, ys) = ([2 * x, (2 * x + 1).min(w - 1)], [2 * y, (2 * y + 1).min(h - 1)]);
+                    for yy in ys {
+                        for xx in xs {
+                            let t = above[(yy * w + xx) as usize];
+                            (0..4).for_each(|c| sum[c] += 0.25 * t[c]);
+                        }
+                    }
+                    texels.push(sum);
+                }
+            }
+            levels.push(Texture {
+                width: nw,
+                height: nh,
+                channels: self.channels,
+                bits: self.bits,
+                texels: texels.iter().map(|&t| from_filtered(t)).collect(),
+            });
+            above = texels;
+            (w, h) = (nw, nh);
+        }
+        levels
     }
 
     /// Quantises every texel to 8-bit RGBA, row-major from the top row (for image comparisons).
