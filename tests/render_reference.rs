@@ -515,3 +515,45 @@ fn object_and_world_space_maps_baked_from_the_tangent_map_draw_like_it() {
         failures.join("\n")
     );
 }
+
+/// The same comparison through an sRGB target (what pictures are drawn into): the GPU encodes
+/// on store and quantises to 8 bits, the CPU reference encodes (`surface::color`). The sRGB
+/// curve is steep in the darks (slope 12.92 at black), so the bounds are the linear ones
+/// restated in encoded units (`common::srgb_tolerance`, measured here, docs/rendering.md).
+#[test]
+fn every_material_matches_the_cpu_reference_through_an_srgb_target() {
+    let gpu = render::shared().unwrap_or_else(|err| panic!("{err}"));
+    let lights = vec![Light::directional(Vec3::new(0.6, 0.5, 0.6), Vec3::ONE)];
+    let mut failures = Vec::new();
+    let quad = relief::surface::builtin("quad").expect("built-in quad");
+    for file in common::material_files() {
+        let compiled = relief::compile_file(&file, SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
+        let stem = common::snapshot_stem(&file);
+        for view_deg in VIEWS_DEG {
+            let camera = Camera::tilted(view_deg, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
+            let mut view = View::new(camera, lights.clone(), SIZE, SIZE, TargetFormat::Rgba8Srgb);
+            view.clear = [0.0; 4];
+            let textures = render::material::load_textures(&compiled).unwrap_or_else(|e| panic!("{e}"));
+            let draw = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let frame = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
+            let cpu = reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
+            let tol = common::srgb_tolerance(&compiled.plan);
+            let diff = render::diff_covered(&frame, &cpu.frame, tol.cluster_threshold);
+            eprintln!(
+                "srgb {stem:<36} {view_deg:>2} {:?}: mean {:.2e} p99 {:.2e} max {:.2e} bias {:.2e} clusters {} ({} px)",
+                common::class(&compiled.plan),
+                diff.mean,
+                diff.p99,
+                diff.max,
+                diff.tile_bias,
+                diff.clusters,
+                diff.covered
+            );
+            if diff.covered < (SIZE * SIZE / 8) as usize || !tol.accepts(&diff) {
+                failures.push(format!("{stem} {view_deg}: {} out of bounds: {diff:?}", tol.exceeded(&diff).join(", ")));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "GPU and CPU disagree:\n{}", failures.join("\n"));
+}

@@ -150,3 +150,17 @@ pub fn snapshot_stem(path: &std::path::Path) -> String {
         .collect::<Vec<_>>()
         .join("__")
 }
+
+/// [`tolerance`] restated for an sRGB target (encoded values, 0..1, the GPU's quantised to 8
+/// bits): measured on lavapipe GPU against the encoded CPU reference
+/// (`tests/render_reference.rs`, docs/rendering.md).
+pub fn srgb_tolerance(plan: &Plan) -> CoveredTolerance {
+    let linear = tolerance(plan, false);
+    CoveredTolerance {
+        mean: linear.mean * 4.0 + 2e-3,
+        p99: (linear.p99 * 4.0 + 4e-3).min(1.0),
+        max: (linear.max * 4.0 + 4e-3).min(1.0),
+        tile_bias: linear.tile_bias * 2.0 + 2e-3,
+        ..linear
+    }
+}
