@@ -159,7 +159,7 @@ fn uniform_colour_fills_every_pixel_of_both_formats() {
     // Multiples of 1/255 that f32 holds closely enough to convert to unorm8 without a tie;
     // the odd width makes rows need padding (67 * 4 and 67 * 16 bytes are not multiples of 256).
     let color = [0.2f32, 0.4, 0.8, 1.0];
-    for format in [TargetFormat::Rgba8, TargetFormat::Rgba32Float] {
+    for format in [TargetFormat::Rgba8, TargetFormat::Rgba8Srgb, TargetFormat::Rgba32Float] {
         let draw = spec(
             &module,
             &vertices,
@@ -174,10 +174,16 @@ fn uniform_colour_fills_every_pixel_of_both_formats() {
         assert_eq!((frame.width, frame.height, frame.pixels.len()), (67, 13, 67 * 13));
         let expected = match format {
             TargetFormat::Rgba8 => color.map(|c| (c * 255.0).round() / 255.0),
+            // Encoded on store (alpha stays linear); the conversion may land one code off.
+            TargetFormat::Rgba8Srgb => {
+                relief::surface::color::encode_texel(color).map(|c| (c * 255.0).round() / 255.0)
+            }
             TargetFormat::Rgba32Float => color,
         };
+        let slack = if format == TargetFormat::Rgba8Srgb { 1.01 / 255.0 } else { 0.0 };
         for (i, pixel) in frame.pixels.iter().enumerate() {
-            assert_eq!(*pixel, expected, "{format:?} pixel ({}, {})", i % 67, i / 67);
+            let off = pixel.iter().zip(expected).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+            assert!(off <= slack, "{format:?} pixel ({}, {}): {pixel:?}, expected {expected:?}", i % 67, i / 67);
         }
     }
 }
