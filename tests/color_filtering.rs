@@ -210,14 +210,20 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
         )
         .expect("render");
         let (e0, e1) = (rgb_rmse(&level0, &reference), rgb_rmse(&filtered, &reference));
+        let e_mips = rgb_rmse(&trilinear, &reference);
         eprintln!(
             "{name} at {view_deg} degrees: RMSE against {SUPERSAMPLE}x{SUPERSAMPLE} supersampling: \
              level 0 {e0:.4}, mipmaps + anisotropy {e1:.4} (ratio {:.2}), mipmaps alone {:.4}",
             e1 / e0,
-            rgb_rmse(&trilinear, &reference)
+            e_mips
         );
         // Measured on lavapipe: 0.22 (checker) and 0.56 (bricks).
         assert!(e1 < 0.7 * e0, "{name}: filtered {e1} is not well below level 0 {e0}");
+        // Anisotropic taps alone filter level 0 too; the checker shows the mip chain's own
+        // share (0.21 of level 0's error with no anisotropy; the bricks gain only with both).
+        if name == "checker" {
+            assert!(e_mips < 0.5 * e0, "checker: mipmaps alone {e_mips} against level 0 {e0}");
+        }
         for (caption, frame) in [("level 0", &level0), ("mip+16x", &filtered), ("16x16 ss", &reference)] {
             cells.push((caption.to_string(), frame.to_rgba8_image()));
         }
