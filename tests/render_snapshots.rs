@@ -16,7 +16,7 @@ mod common;
 use std::path::Path;
 
 use glam::{Mat4, Vec3};
-use relief::render::{self, Camera, CoveredTolerance, Frame, Light, Projection, Sampling, TargetFormat, View};
+use relief::render::{self, Camera, CoveredTolerance, Frame, Light, Projection, Sampling, View};
 use relief::{SceneNeeds, compile_file};
 
 const SIZE: u32 = 128;
@@ -124,7 +124,8 @@ fn every_material_renders_like_its_reference() {
         for view_deg in VIEWS_DEG {
             let camera = Camera::tilted(view_deg as f32, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
             // A picture as renderers make it: sRGB target, mip chains, anisotropic filtering.
-            let mut view = View::new(camera, lights.clone(), SIZE, SIZE, TargetFormat::Rgba8Srgb);
+            let format = render::figure::picture_format(&compiled);
+            let mut view = View::new(camera, lights.clone(), SIZE, SIZE, format);
             view.sampling = Sampling::DISPLAY;
             // Alpha 0 where nothing is drawn: the coverage travels in the PNG.
             view.clear = [0.0; 4];

@@ -207,7 +207,13 @@ fn run_render_scene(path: &Path, args: &RenderArgs) -> Result<(), String> {
         args.size.0,
         args.size.1
     );
-    let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, TargetFormat::Rgba8Srgb, None)?;
+    // Pictures are encoded for display; a scene of debug views only keeps its raw quantities.
+    let format = if plan.permutations.iter().all(|(_, c)| c.plan.key.debug.is_some()) {
+        TargetFormat::Rgba8
+    } else {
+        TargetFormat::Rgba8Srgb
+    };
+    let frame = render_scene(gpu, &plan, &scene.base_dir(), args.size, format, None)?;
     let output = args.output.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "{}.png",

@@ -108,11 +108,21 @@ pub fn render_image(
     let view = View {
         clear: super::CLEAR,
         sampling: Sampling::DISPLAY,
-        ..View::new(camera, lights.to_vec(), width, height, TargetFormat::Rgba8Srgb)
+        ..View::new(camera, lights.to_vec(), width, height, picture_format(compiled))
     };
     let draw = PreparedDraw::new(compiled, &textures, mesh, Mat4::IDENTITY, &view, None).map_err(|e| e.to_string())?;
     let frame = super::render(gpu, &draw.spec(compiled, &view)).map_err(|e| e.to_string())?;
     Ok(frame.to_rgba8_image())
+}
+
+/// The target a picture of `compiled` is drawn into: `Rgba8Srgb` (linear light encoded for
+/// display), but a debug view's quantities (uv, normal, counts) are written raw into `Rgba8`.
+pub fn picture_format(compiled: &Compiled) -> TargetFormat {
+    if compiled.plan.key.debug.is_some() {
+        TargetFormat::Rgba8
+    } else {
+        TargetFormat::Rgba8Srgb
+    }
 }
 
 /// The comparison grid: one column per material, one row per view angle, each cell `cell`

@@ -134,8 +134,9 @@ pub enum Sampling {
     /// Full mip chains ([`Texture::mip_chain`]: box filter in linear light for sRGB colour,
     /// linear for data, renormalised for normal maps), read trilinearly through the
     /// derivatives the templates pass to `textureSampleGrad`, and anisotropically up to
-    /// `max_anisotropy` taps where the adapter can. Height reads stay on level 0
-    /// (textures.wgsl `height_at`), so the searches see the surface the truth assumes.
+    /// `max_anisotropy` taps where the adapter can, except in draws that read heights from a
+    /// texture ([`max_anisotropy`]). Height reads stay on level 0 (textures.wgsl
+    /// `height_at`), so the searches see the surface the truth assumes.
     Mipmapped {
         /// 1 to 16.
         max_anisotropy: u16,
@@ -494,8 +495,22 @@ impl PreparedDraw {
             height: view.height,
             clear: view.clear,
             cull_back: true,
-            max_anisotropy: view.sampling.max_anisotropy(),
+            max_anisotropy: max_anisotropy(&compiled.plan.key, view.sampling),
         }
+    }
+}
+
+/// The sampler anisotropy of a draw of `key`: the view's, but 1 when heights are read from a
+/// texture. Heights go through the same sampler (`textureSampleLevel(.., 0.0)`), and lavapipe
+/// applies a sampler's anisotropy even at an explicit level: the uv view of
+/// `materials/debug_uv_occlusion.ron` moved by up to 19/255 at 60 degrees. Searches keep exact
+/// level-0 heights and get trilinear colour and normal reads; a sampler of their own for the
+/// heights would give them both.
+pub fn max_anisotropy(key: &crate::plan::Key, sampling: Sampling) -> u16 {
+    if matches!(key.height, Some(crate::plan::HeightRead::Texture { .. })) {
+        1
+    } else {
+        sampling.max_anisotropy()
     }
 }
 

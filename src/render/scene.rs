@@ -77,8 +77,8 @@ pub fn render_scene(
     format: TargetFormat,
     only: Option<&[usize]>,
 ) -> Result<Frame, String> {
-    // A picture (an sRGB target) is filtered as renderers filter; a linear target exactly.
-    let sampling = if format == TargetFormat::Rgba8Srgb {
+    // Pictures (8-bit targets) are filtered as renderers filter; float targets exactly.
+    let sampling = if format != TargetFormat::Rgba32Float {
         super::Sampling::DISPLAY
     } else {
         super::Sampling::Level0
