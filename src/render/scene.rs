@@ -77,9 +77,16 @@ pub fn render_scene(
     format: TargetFormat,
     only: Option<&[usize]>,
 ) -> Result<Frame, String> {
+    // Pictures (8-bit targets) are filtered as renderers filter; float targets exactly.
+    let sampling = if format != TargetFormat::Rgba32Float {
+        super::Sampling::DISPLAY
+    } else {
+        super::Sampling::Level0
+    };
     let view = View {
         clear: CLEAR,
         environment: scene_environment(plan, base_dir)?,
+        sampling,
         ..View::new(scene_camera(&plan.camera), scene_lights(plan), width, height, format)
     };
     let mut draws = Vec::new();

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 
 use crate::emit::{LayoutFormat, Target, layout_text};
-use crate::render::{self, Camera, CoveredTolerance, Frame, Light, Projection, TargetFormat, View};
+use crate::render::{self, Camera, CoveredTolerance, Frame, Light, Projection, View};
 use crate::{Compiled, SceneNeeds};
 
 pub use diff::text_diff;
@@ -127,7 +127,11 @@ pub fn render_view(
 ) -> Result<Frame, String> {
     let quad = crate::surface::builtin("quad").expect("the built-in quad");
     let camera = Camera::tilted(view_deg, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
-    let mut view = View::new(camera, lights.to_vec(), RENDER_SIZE, RENDER_SIZE, TargetFormat::Rgba8);
+    // A picture as renderers make it: sRGB target (raw Rgba8 for debug views), mip chains,
+    // anisotropic filtering.
+    let format = render::figure::picture_format(compiled);
+    let mut view = View::new(camera, lights.to_vec(), RENDER_SIZE, RENDER_SIZE, format);
+    view.sampling = render::Sampling::DISPLAY;
     view.clear = [0.0; 4];
     view.environment = environment;
     render::render_material(gpu, compiled, &quad, Mat4::IDENTITY, &view).map_err(|e| e.to_string())
@@ -206,7 +210,12 @@ pub fn collect(source: &Path, options: &Options) -> Result<Vec<Entry>, String> {
                     permutation: p.label.clone(),
                     content: Content::Render {
                         frame,
-                        tolerance: render::tolerance::tolerance(&p.compiled.plan, grazing),
+                        // Pictures are sRGB-encoded (debug views raw): bounds in the target's units.
+                        tolerance: if render::figure::picture_format(&p.compiled) == render::TargetFormat::Rgba8Srgb {
+                            render::tolerance::srgb_tolerance(&p.compiled.plan, grazing)
+                        } else {
+                            render::tolerance::tolerance(&p.compiled.plan, grazing)
+                        },
                     },
                 });
             }

@@ -9,7 +9,8 @@
 #![allow(dead_code)]
 
 // The classes and bounds live in the library, where `relief::testing` judges with them too.
-pub use relief::render::tolerance::{Class, class, tolerance};
+#[allow(unused_imports)] // each test binary uses some of them
+pub use relief::render::tolerance::{Class, class, srgb_tolerance, tolerance};
 
 /// Every `.ron` file under `materials/`, subfolders included (`materials/compare/`), sorted
 /// (the kit's walk: `relief::testing::material_files`).
