@@ -3,31 +3,38 @@
 // height blending"). The ray walks a pyramid of cell maxima (surface::accel): above a node's
 // maximum it jumps to the node's exit wall and climbs a level when it leaves the parent; when
 // it gets below the maximum it descends; at level 0 it intersects the cell's bilinear patch
-// exactly. Nothing is skipped, so it never misses the first intersection; the loop is bounded
-// by MAX_SAMPLES and the budget by layer_count (a ray out of budget returns where it got to).
-// Levels 1 and up are packed in one texture, level k starting at row P - (P >> (k - 1)),
+// exactly. Nothing is skipped, so it never misses the first intersection. Each atlas texel holds
+// the maxima of a node's four children (Drobot's packing): one fetch tests four nodes, and a move
+// between siblings costs none. The budget is layer_count fetches, the loop 4 MAX_SAMPLES moves
+// (a ray crosses at most three siblings between fetches); a ray out of budget returns where it
+// got to. Levels 1 and up are packed in one texture, level k starting at row P - (P >> (k - 1)),
 // P = next_power_of_two(max(w, h)), the atlas height (ARCHITECTURE.md).
 const MAX_MIP_START_LEVEL: u32 = {{MAX_MIP_START_LEVEL}}u;
 // Stands for "never" in exit distances.
 const FAR: f32 = 1e30;
 
-// Normalised height h of texel p (0 <= p < size), as height_at reads it.
-fn height_texel(p: vec2<i32>) -> f32 {
-    let sample = textureLoad({{HEIGHT_TEXTURE}}, p, 0).{{HEIGHT_CHANNEL}};
+// The normalised heights h of the four texels around cell `cell` (h00, h10, h01, h11), as
+// height_at reads them: one gather at the cell's centre (the sampler repeats, as the pyramid
+// was built). Gather order is (i, j+1), (i+1, j+1), (i+1, j), (i, j).
+fn cell_corners(cell: vec2<i32>, size: vec2<f32>) -> vec4<f32> {
+#if COUNT_FETCHES
+    height_fetches = height_fetches + 1u;
+#endif
+    let g = textureGather({{HEIGHT_GATHER_COMPONENT}}, {{HEIGHT_TEXTURE}}, s_material, (vec2<f32>(cell) + 1.0) / size);
 #if HEIGHT_DEPTH
-    return 1.0 - sample;
+    return 1.0 - g.wzxy;
 #else
-    return sample;
+    return g.wzxy;
 #endif
 }
 
-// The maximum of node `node` of level `level >= 1`.
-fn pyramid_node(level: u32, node: vec2<i32>, span: i32) -> f32 {
+// The maxima of the four children of node `node` of level `level >= 1` (see surface::accel).
+fn pyramid_children(level: u32, node: vec2<i32>, span: i32) -> vec4<f32> {
 #if COUNT_FETCHES
     height_fetches = height_fetches + 1u;
 #endif
     let row = span - (span >> (level - 1u));
-    return textureLoad({{MAX_PYRAMID_TEXTURE}}, vec2<i32>(node.x, row + node.y), 0).r;
+    return textureLoad({{MAX_PYRAMID_TEXTURE}}, vec2<i32>(node.x, row + node.y), 0);
 }
 
 // Nodes per row and column at `level`: ceil(size / 2^level).
@@ -96,13 +103,20 @@ fn search_uv(uv0: vec2<f32>, view_ts: vec3<f32>) -> vec2<f32> {
     let z_top = scale + bias;
     let p_top = (uv0 + z_top * dir) * sizef - 0.5;
     let e = -dir * sizef;
-    // `offset`: the period (a multiple of the size) the ray is in; `node`: its node there.
+    // `offset`: the period (a multiple of the size) the ray is in; `node`: its node there;
+    // `siblings`: the maxima of the node and its siblings (its parent's texel).
     var offset = floor(p_top / sizef) * sizef;
-    var level = min(MAX_MIP_START_LEVEL, top);
+    var level = min(MAX_MIP_START_LEVEL, max(top, 1u) - 1u);
     var node = clamp(vec2<i32>(floor(p_top - offset)) >> vec2<u32>(level), vec2<i32>(0), nodes_at(size, level) - 1);
+    var spent = 0u;
+    var siblings = vec4<f32>(FAR);
+    if top > 0u {
+        siblings = pyramid_children(level + 1u, node >> vec2<u32>(1u), span);
+        spent = spent + 1u;
+    }
     var t = 0.0;
-    for (var i = 0u; i < MAX_SAMPLES; i = i + 1u) {
-        if i >= budget {
+    for (var i = 0u; i < 4u * MAX_SAMPLES; i = i + 1u) {
+        if spent >= budget {
             break;
         }
         let lo = vec2<f32>(node << vec2<u32>(level)) + offset;
@@ -120,27 +134,22 @@ fn search_uv(uv0: vec2<f32>, view_ts: vec3<f32>) -> vec2<f32> {
             exit_y = (lo.y - p_top.y) / e.y;
         }
         let t_exit = max(min(exit_x, exit_y), t);
-        if level == 0u {
-#if COUNT_FETCHES
-            height_fetches = height_fetches + 1u;
-#endif
-            let next = select(node + 1, vec2<i32>(0), node + 1 == size);
-            let h = vec4<f32>(
-                height_texel(node),
-                height_texel(vec2<i32>(next.x, node.y)),
-                height_texel(vec2<i32>(node.x, next.y)),
-                height_texel(next),
-            );
-            let f0 = p_top + t * e - lo;
-            let tau = cell_hit(f0, e, z_top - t, t_exit - t, h, scale, bias);
-            if tau >= 0.0 {
-                return uv0 + (z_top - t - tau) * dir;
-            }
-        } else {
-            let node_max = scale * pyramid_node(level, node, span) + bias;
-            if z_top - t_exit <= node_max {
-                // The ray gets below this node's maximum inside it: go down to where it does.
+        let node_max = scale * siblings[(node.x & 1) + 2 * (node.y & 1)] + bias;
+        if z_top - t_exit <= node_max {
+            // The ray gets below this node's maximum inside it.
+            if level == 0u {
+                let h = cell_corners(node, sizef);
+                spent = spent + 1u;
+                let f0 = p_top + t * e - lo;
+                let tau = cell_hit(f0, e, z_top - t, t_exit - t, h, scale, bias);
+                if tau >= 0.0 {
+                    return uv0 + (z_top - t - tau) * dir;
+                }
+            } else {
+                // Go down to where it does, reading the four children at once.
                 t = max(t, z_top - node_max);
+                siblings = pyramid_children(level, node, span);
+                spent = spent + 1u;
                 level = level - 1u;
                 let p = p_top + t * e - offset;
                 let child = vec2<i32>(floor(p)) >> vec2<u32>(level);
@@ -148,7 +157,8 @@ fn search_uv(uv0: vec2<f32>, view_ts: vec3<f32>) -> vec2<f32> {
                 continue;
             }
         }
-        // Step into the neighbour through the exit wall; climb when the parent changes.
+        // Step into the neighbour through the exit wall; a sibling is free, a new parent means
+        // climbing to it (its maximum is in the grandparent's texel).
         t = t_exit;
         let old = node;
         let count = nodes_at(size, level);
@@ -171,12 +181,15 @@ fn search_uv(uv0: vec2<f32>, view_ts: vec3<f32>) -> vec2<f32> {
                 offset.y = offset.y - sizef.y;
             }
         }
-        if level < top && any((node >> vec2<u32>(1u)) != (old >> vec2<u32>(1u))) {
-            level = level + 1u;
-            node = node >> vec2<u32>(1u);
-        }
         if z_top - t < bias {
             break;
+        }
+        if any((node >> vec2<u32>(1u)) != (old >> vec2<u32>(1u))) {
+            // Below the top's children the parent never changes, so level + 2 <= top here.
+            level = level + 1u;
+            node = node >> vec2<u32>(1u);
+            siblings = pyramid_children(level + 1u, node >> vec2<u32>(1u), span);
+            spent = spent + 1u;
         }
     }
     return uv0 + (z_top - t) * dir;

@@ -32,10 +32,12 @@ fn bake_writes_a_conservative_pyramid_and_cone_map() {
         (atlas.width, atlas.height, 16)
     );
     for (file, exact) in pyramid.texels.iter().zip(&atlas.texels) {
-        assert!(
-            file[0] >= exact[0] && file[0] - exact[0] < 2.0 / 65535.0,
-            "{file:?} {exact:?}"
-        );
+        for c in 0..4 {
+            assert!(
+                file[c] >= exact[c] && file[c] - exact[c] < 2.0 / 65535.0,
+                "{file:?} {exact:?}"
+            );
+        }
     }
     let cones = load_png(&out.join("max_mip.cone.png")).unwrap();
     assert_eq!((cones.width, cones.height), (field.width, field.height));

@@ -272,6 +272,9 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
     vars.insert("OFFSET_TEXTURE", role_variable(TextureRole::Offset));
     if let Some(HeightRead::Texture { channel, .. }) = key.height {
         vars.insert("HEIGHT_CHANNEL", channel.swizzle().to_string());
+        // textureGather's component: the channel's index (max_mip.wgsl gathers cell corners).
+        let component = "rgba".find(channel.swizzle()).unwrap_or(0);
+        vars.insert("HEIGHT_GATHER_COMPONENT", component.to_string());
     }
     vars.insert(
         "TANGENT_NORMAL_EXPR",

@@ -242,7 +242,7 @@ impl<'a> Shader<'a> {
             self.height_at(uv)
         };
         let texel = |x: i32, y: i32| self.height_texel(x, y);
-        let derived = |x: i32, y: i32| self.derived.map_or(0.0, |t| t.fetch(x, y).x);
+        let derived = |x: i32, y: i32| self.derived.map_or([0.0; 4], |t| t.fetch(x, y).to_array());
         let fetched = || fetches.set(fetches.get() + 1);
 
         // ---- texture coordinate: the technique record's CPU reference of `search_uv` ----

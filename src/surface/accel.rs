@@ -161,27 +161,34 @@ impl MaxPyramid {
         p - (p >> (level - 1))
     }
 
-    /// Levels 1 and up packed in one grey texture for the GPU (`textureLoad` at
-    /// `(x, atlas_row(level) + y)`), each texel the node's maximum height. Level 0 is not
-    /// stored: at level 0 the search reads the four height texels of the cell itself.
-    /// `ceil(w / 2)` wide and `atlas_span` high (1x1 for a 1x1 field).
+    /// Levels 1 and up packed in one RGBA texture for the GPU (`textureLoad` at
+    /// `(x, atlas_row(level) + y)`), each texel of node `(x, y)` the maxima of its four children
+    /// at `level - 1` (R: `(2x, 2y)`, G: `(2x + 1, 2y)`, B: `(2x, 2y + 1)`, A: `(2x + 1, 2y + 1)`;
+    /// a child past the edge is 0 and never read), so one fetch tests four nodes (Drobot 2009).
+    /// `ceil(w / 2)` wide and `atlas_span` high (1x1 for a 1x1 field, never read).
     pub fn atlas(&self) -> Texture {
         let width = self.width.div_ceil(2).max(1);
         let height = if self.levels.len() > 1 { self.atlas_span() } else { 1 };
-        let mut texels = vec![[0.0f32, 0.0, 0.0, 1.0]; (width * height) as usize];
+        let mut texels = vec![[0.0f32; 4]; (width * height) as usize];
         for (k, level) in self.levels.iter().enumerate().skip(1) {
             let row0 = self.atlas_row(k);
+            let child = &self.levels[k - 1];
+            let at = |x: u32, y: u32| if x < child.width && y < child.height { child.get(x, y) } else { 0.0 };
             for y in 0..level.height {
                 for x in 0..level.width {
-                    let v = level.get(x, y);
-                    texels[((row0 + y) * width + x) as usize] = [v, v, v, 1.0];
+                    texels[((row0 + y) * width + x) as usize] = [
+                        at(2 * x, 2 * y),
+                        at(2 * x + 1, 2 * y),
+                        at(2 * x, 2 * y + 1),
+                        at(2 * x + 1, 2 * y + 1),
+                    ];
                 }
             }
         }
         Texture {
             width,
             height,
-            channels: 1,
+            channels: 4,
             bits: 16,
             texels,
         }
@@ -484,7 +491,7 @@ impl Accel {
 }
 
 /// `relief bake`: builds both structures from `texture` (component `index` of its RGBA texels,
-/// `depth`: a depth map) and writes them as 16-bit grey PNGs in `dir`: `STEM.maxmip.png` (the
+/// `depth`: a depth map) and writes them as 16-bit PNGs in `dir`: `STEM.maxmip.png` (RGBA, the
 /// pyramid atlas, [`MaxPyramid::atlas`]) and `STEM.cone.png` (one ratio per cell, `ratio /
 /// CONE_RATIO_MAX`). A PNG holds k / 65535, so maxima are rounded up and ratios down: the files
 /// stay conservative. Returns the files written.
@@ -503,9 +510,15 @@ pub fn bake(
             .texels
             .iter()
             .map(|p| {
-                let k = p[0] / unit * 65535.0;
-                let v = if up { k.ceil() } else { k.floor() }.clamp(0.0, 65535.0) / 65535.0;
-                [v, v, v, 1.0]
+                let q = |v: f32| {
+                    let k = v / unit * 65535.0;
+                    if up { k.ceil() } else { k.floor() }.clamp(0.0, 65535.0) / 65535.0
+                };
+                if t.channels == 1 {
+                    [q(p[0]), q(p[0]), q(p[0]), 1.0]
+                } else {
+                    p.map(q)
+                }
             })
             .collect(),
         ..t

@@ -29,9 +29,10 @@ pub struct Accel<'a> {
     pub size: IVec2,
     /// Normalised height `h` (depth maps converted) of texel `(x, y)`, `0 <= x < size.x`.
     pub texel: &'a dyn Fn(i32, i32) -> f32,
-    /// Channel 0 of the derived texture at `(x, y)`.
-    pub derived: &'a dyn Fn(i32, i32) -> f32,
-    /// Called once per counted fetch (a node, a cone, or a cell's four texels).
+    /// The RGBA texel of the derived texture at `(x, y)`.
+    pub derived: &'a dyn Fn(i32, i32) -> [f32; 4],
+    /// Called once per counted fetch (a `textureLoad` of a node's texel or a cone, or the
+    /// `textureGather` of a cell's four texels).
     pub fetched: &'a dyn Fn(),
 }
 
@@ -130,7 +131,7 @@ pub fn cone_step(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> V
         above = z;
         let cell = cell_of(uv, accel.size);
         (accel.fetched)();
-        let cone = (accel.derived)(cell.x, cell.y) * inv_scale;
+        let cone = (accel.derived)(cell.x, cell.y)[0] * inv_scale;
         // The ray reaches the cone's wall after descending gap * c / (c + travel).
         let dz = gap * cone / (cone + travel);
         z = (z - dz.max(min_dz)).max(field.bias);
@@ -147,8 +148,8 @@ pub fn cone_step(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> V
 /// nothing as the ray nears the surface; a quarter texel can only skip a sliver of surface.
 pub const CONE_MIN_STEP_TEXELS: f32 = 0.25;
 
-/// Level at which max_mip.wgsl starts: measured (DESIGN.md, "Beyond the textbook") 25% fewer
-/// fetches than starting at the root on Bevy's depth map.
+/// Level at which max_mip.wgsl starts (clamped below the root): measured (DESIGN.md, "Beyond
+/// the textbook") 25% fewer fetches than starting at the root on Bevy's depth map.
 pub const MAX_MIP_START_LEVEL: u32 = 4;
 
 /// The bilinear cell holding `uv`: `floor(uv * size - 0.5)` wrapped into `[0, size)`.
@@ -164,11 +165,15 @@ pub fn pyramid_top(size: IVec2) -> u32 {
 }
 
 /// max_mip.wgsl: a hierarchical traversal of the max pyramid (Tevs, Ihrke and Seidel 2008,
-/// "Maximum mipmaps"; Drobot 2009, "Quadtree displacement mapping"). Above a node's maximum the
-/// ray jumps to the node's exit wall and climbs a level when it leaves its parent; below it, it
-/// descends; at level 0 it intersects the cell's bilinear patch exactly (a quadratic in the ray
-/// parameter), so it never misses the first intersection. Loop bound MAX_SAMPLES, budget
-/// `layer_count`; a ray out of budget returns where it got to (above the surface).
+/// "Maximum mipmaps"; Drobot 2009, "Quadtree displacement mapping"). Each atlas texel holds the
+/// maxima of a node's four children ([`crate::surface::MaxPyramid::atlas`]), so one fetch
+/// tests all four and a move to a sibling costs none. Above a node's maximum the ray jumps to
+/// the node's exit wall (climbing a level when it leaves its parent: one fetch of the
+/// grandparent's texel); below it, it descends (one fetch of the node's texel); at level 0, below
+/// the cell's maximum, it intersects the cell's bilinear patch exactly (one `textureGather` of
+/// its corners; a quadratic in the ray parameter), so it never misses the first intersection.
+/// Budget `layer_count` fetches, loop bound `4 MAX_SAMPLES` moves (a ray crosses at most three
+/// siblings between fetches); a ray out of budget returns where it got to (above the surface).
 pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2 {
     let UvSearch::MaxMip { min, max } = search else {
         unreachable!("the max-mip record is only called for UvSearch::MaxMip")
@@ -185,20 +190,33 @@ pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec
     let z_top = scale + bias;
     let p_top = (uv0 + z_top * dir) * sizef - 0.5;
     let e = -dir * sizef;
-    // `offset`: the period (a multiple of the size) the ray is in; `node`: its node there.
-    let mut offset = (p_top / sizef).floor() * sizef;
-    let mut level = MAX_MIP_START_LEVEL.min(top);
     let nodes = |level: u32| {
         IVec2::new(
             (size.x + (1 << level) - 1) >> level,
             (size.y + (1 << level) - 1) >> level,
         )
     };
+    // The children maxima of node `n` of level `level >= 1`: one fetch.
+    let spent = std::cell::Cell::new(0u32);
+    let children = |level: u32, n: IVec2| -> [f32; 4] {
+        (accel.fetched)();
+        spent.set(spent.get() + 1);
+        let atlas_row = span - (span >> (level - 1));
+        (accel.derived)(n.x, atlas_row + n.y)
+    };
+    // `offset`: the period (a multiple of the size) the ray is in; `node`: its node there;
+    // `siblings`: the maxima of the node and its siblings (its parent's texel).
+    let mut offset = (p_top / sizef).floor() * sizef;
+    let mut level = MAX_MIP_START_LEVEL.min(top.max(1) - 1);
     let mut node = ((p_top - offset).floor().as_ivec2() >> level as i32).clamp(IVec2::ZERO, nodes(level) - 1);
+    let mut siblings = if top > 0 {
+        children(level + 1, node >> 1)
+    } else {
+        [FAR; 4]
+    };
     let mut t = 0.0f32;
-    let inf = FAR;
-    for i in 0..max {
-        if i >= budget {
+    for _ in 0..4 * max {
+        if spent.get() >= budget {
             break;
         }
         let lo = (node << level as i32).as_vec2() + offset;
@@ -208,37 +226,38 @@ pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec
         } else if e.x < 0.0 {
             (lo.x - p_top.x) / e.x
         } else {
-            inf
+            FAR
         };
         let exit_y = if e.y > 0.0 {
             (hi.y - p_top.y) / e.y
         } else if e.y < 0.0 {
             (lo.y - p_top.y) / e.y
         } else {
-            inf
+            FAR
         };
         let t_exit = exit_x.min(exit_y).max(t);
-        if level == 0 {
-            (accel.fetched)();
-            let next = IVec2::new(
-                if node.x + 1 == size.x { 0 } else { node.x + 1 },
-                if node.y + 1 == size.y { 0 } else { node.y + 1 },
-            );
-            let h00 = (accel.texel)(node.x, node.y);
-            let h10 = (accel.texel)(next.x, node.y);
-            let h01 = (accel.texel)(node.x, next.y);
-            let h11 = (accel.texel)(next.x, next.y);
-            let f0 = p_top + t * e - lo;
-            if let Some(tau) = cell_hit(f0, e, z_top - t, t_exit - t, [h00, h10, h01, h11], scale, bias) {
-                return uv0 + (z_top - t - tau) * dir;
-            }
-        } else {
-            (accel.fetched)();
-            let atlas_row = span - (span >> (level - 1));
-            let node_max = scale * (accel.derived)(node.x, atlas_row + node.y) + bias;
-            if z_top - t_exit <= node_max {
-                // The ray gets below this node's maximum inside it: go down to where it does.
+        let node_max = scale * siblings[((node.x & 1) + 2 * (node.y & 1)) as usize] + bias;
+        if z_top - t_exit <= node_max {
+            // The ray gets below this node's maximum inside it.
+            if level == 0 {
+                (accel.fetched)();
+                spent.set(spent.get() + 1);
+                let next = IVec2::new(
+                    if node.x + 1 == size.x { 0 } else { node.x + 1 },
+                    if node.y + 1 == size.y { 0 } else { node.y + 1 },
+                );
+                let h00 = (accel.texel)(node.x, node.y);
+                let h10 = (accel.texel)(next.x, node.y);
+                let h01 = (accel.texel)(node.x, next.y);
+                let h11 = (accel.texel)(next.x, next.y);
+                let f0 = p_top + t * e - lo;
+                if let Some(tau) = cell_hit(f0, e, z_top - t, t_exit - t, [h00, h10, h01, h11], scale, bias) {
+                    return uv0 + (z_top - t - tau) * dir;
+                }
+            } else {
+                // Go down to where it does, reading the four children at once.
                 t = t.max(z_top - node_max);
+                siblings = children(level, node);
                 level -= 1;
                 let p = p_top + t * e - offset;
                 let child = p.floor().as_ivec2() >> level as i32;
@@ -246,7 +265,8 @@ pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec
                 continue;
             }
         }
-        // Step into the neighbour through the exit wall; climb when the parent changes.
+        // Step into the neighbour through the exit wall; a sibling is free, a new parent means
+        // climbing to it (its maximum is in the grandparent's texel).
         t = t_exit;
         let old = node;
         let count = nodes(level);
@@ -269,12 +289,15 @@ pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec
                 offset.y -= sizef.y;
             }
         }
-        if level < top && (node >> 1) != (old >> 1) {
-            level += 1;
-            node >>= 1;
-        }
         if z_top - t < bias {
             break;
+        }
+        if (node >> 1) != (old >> 1) {
+            // Below the top's children the parent never changes (one parent, the root), so
+            // level + 2 <= top here.
+            level += 1;
+            node >>= 1;
+            siblings = children(level + 1, node >> 1);
         }
     }
     uv0 + (z_top - t) * dir
@@ -441,7 +464,7 @@ pub fn search_heightfield(
         scale * heights.sample(uv) + bias
     };
     let texel = |x: i32, y: i32| heights.fetch(x, y);
-    let load = |x: i32, y: i32| derived.map_or(0.0, |t| t.fetch(x, y).x);
+    let load = |x: i32, y: i32| derived.map_or([0.0; 4], |t| t.fetch(x, y).to_array());
     let fetched = || fetches.set(fetches.get() + 1);
     let field = Field {
         height_at: &height_at,
