@@ -7,7 +7,7 @@
 
 use glam::{Vec2, Vec3};
 use relief::plan::UvSearch;
-use relief::surface::{Accel, Heightfield, Texture, load_png};
+use relief::surface::{Accel, ConeMap, Heightfield, Texture, load_png};
 use relief::technique::cpu::search_heightfield;
 
 fn main() {
@@ -19,9 +19,11 @@ fn main() {
     let (scale, bias) = (0.1f32, -0.1f32);
     let accel = Accel::build(&field);
     let atlas = accel.pyramid.atlas();
+    // What ConeStep reads (relaxed), and the conservative map for comparison.
     let cones = accel.cones.texture();
+    let conservative = ConeMap::build(&field, &accel.pyramid).texture();
     let size = field.width.max(field.height) as f32;
-    let configs: Vec<(String, UvSearch, Option<&Texture>)> = vec![
+    let mut configs: Vec<(String, UvSearch, Option<&Texture>)> = vec![
         (
             "relief 16+5".into(),
             UvSearch::Relief {
@@ -41,32 +43,33 @@ fn main() {
             None,
         ),
         (
-            "cone 8+4".into(),
-            UvSearch::ConeStep {
-                min: 8,
-                max: 8,
-                refine_steps: 4,
-            },
-            Some(&cones),
-        ),
-        (
-            "cone 16+5".into(),
+            "conservative cone 16+5".into(),
             UvSearch::ConeStep {
                 min: 16,
                 max: 16,
                 refine_steps: 5,
             },
-            Some(&cones),
-        ),
-        ("maxmip 12".into(), UvSearch::MaxMip { min: 12, max: 12 }, Some(&atlas)),
-        ("maxmip 24".into(), UvSearch::MaxMip { min: 24, max: 24 }, Some(&atlas)),
-        ("maxmip 64".into(), UvSearch::MaxMip { min: 64, max: 64 }, Some(&atlas)),
-        (
-            "maxmip 256".into(),
-            UvSearch::MaxMip { min: 256, max: 256 },
-            Some(&atlas),
+            Some(&conservative),
         ),
     ];
+    for (steps, refine) in [(4u32, 4u32), (6, 4), (8, 4), (8, 5), (12, 5), (16, 5)] {
+        configs.push((
+            format!("relaxed cone {steps}+{refine}"),
+            UvSearch::ConeStep {
+                min: steps,
+                max: steps,
+                refine_steps: refine,
+            },
+            Some(&cones),
+        ));
+    }
+    configs.extend([
+        ("maxmip 8".into(), UvSearch::MaxMip { min: 8, max: 8 }, Some(&atlas)),
+        ("maxmip 12".into(), UvSearch::MaxMip { min: 12, max: 12 }, Some(&atlas)),
+        ("maxmip 16".into(), UvSearch::MaxMip { min: 16, max: 16 }, Some(&atlas)),
+        ("maxmip 24".into(), UvSearch::MaxMip { min: 24, max: 24 }, Some(&atlas)),
+        ("maxmip 64".into(), UvSearch::MaxMip { min: 64, max: 64 }, Some(&atlas)),
+    ]);
     println!(
         "{}x{} depth map {path}, scale {scale}, bias {bias}",
         field.width, field.height

@@ -185,7 +185,7 @@ pub fn derive_slot_textures(key: &crate::plan::Key, textures: &mut [Texture]) ->
         let pyramid = crate::surface::MaxPyramid::build(&field);
         textures[slot] = match kind {
             DerivedKind::MaxPyramid => pyramid.atlas(),
-            DerivedKind::ConeMap => crate::surface::ConeMap::build(&field, &pyramid).texture(),
+            DerivedKind::ConeMap => crate::surface::ConeMap::build_relaxed(&field, &pyramid).texture(),
         };
     }
     Ok(())

@@ -245,6 +245,12 @@ impl ConeMap {
         }
     }
 
+    /// Builds the relaxed cone map (see [`relaxed_cones`] for the property it guarantees):
+    /// what cone_step.wgsl reads.
+    pub fn build_relaxed(field: &Heightfield, pyramid: &MaxPyramid) -> ConeMap {
+        relaxed_cones(field, pyramid)
+    }
+
     /// The ratios as a grey texture for the GPU (16-bit, so it uploads as `Rgba16Float`, which
     /// holds the f16-rounded ratios exactly).
     pub fn texture(&self) -> Texture {
@@ -264,6 +270,8 @@ struct Cells {
     h: i32,
     min: Vec<f32>,
     slope3: Vec<f32>,
+    /// Not a plane (h00 - h10 - h01 + h11 != 0).
+    twisted: Vec<bool>,
 }
 
 impl Cells {
@@ -271,6 +279,7 @@ impl Cells {
         let (w, h) = (field.width as i32, field.height as i32);
         let n = (w * h) as usize;
         let (mut min, mut slope) = (vec![0.0; n], vec![0.0; n]);
+        let mut twisted = vec![false; n];
         let (sx, sy) = (w as f32, h as f32);
         for j in 0..h {
             for i in 0..w {
@@ -278,6 +287,7 @@ impl Cells {
                 let (h01, h11) = (field.fetch(i, j + 1), field.fetch(i + 1, j + 1));
                 let k = (j * w + i) as usize;
                 min[k] = h00.min(h10).min(h01).min(h11);
+                twisted[k] = h00 - h10 - h01 + h11 != 0.0;
                 // Corner gradients of the patch, in h per uv (one texel is 1 / size of uv).
                 let norm = |gx: f32, gy: f32| Vec2::new(gx * sx, gy * sy).length();
                 slope[k] = norm(h10 - h00, h01 - h00)
@@ -299,7 +309,13 @@ impl Cells {
                 slope3[(j * w + i) as usize] = s;
             }
         }
-        Cells { w, h, min, slope3 }
+        Cells {
+            w,
+            h,
+            min,
+            slope3,
+            twisted,
+        }
     }
 }
 
@@ -425,6 +441,255 @@ fn cone_of_cell(
     best
 }
 
+/// A relaxed cone per bilinear cell (Policarpo and Oliveira 2007, "Relaxed cone stepping for
+/// relief mapping", GPU Gems 3 ch. 18), made safe per cell as Ban et al. 2024 ("Robust cone step
+/// mapping") ask. With `h` the bilinear field (wrapped as the sampler repeats), call `y` an
+/// *exit point seen from* `q` when `h` is differentiable at `y` and falls along the way out
+/// from `q`: `grad h(y) . (y - q) < 0`. The guarantee, for every point `q` of cell `(i, j)`
+/// (closed) and every exit point `y` seen from it:
+///
+/// `h(y) - h(q) <= |y - q| / ratio(i, j)` (uv units).
+///
+/// So a ray that starts above the surface on the vertical through `q` and descends cannot pass
+/// from under the surface back above it strictly inside the cone: where it emerged it would sit
+/// on a falling surface inside the cone. A step to the cone's wall therefore crosses the surface
+/// at most once, from above to below, and the bracket of the first step that ends below holds
+/// exactly that crossing. Unlike the original construction (its cones checked only rays through
+/// the texel's top, the flaw Ban et al. fix), every start height and direction is covered.
+///
+/// [`ConeMap::build_relaxed`] builds it like [`ConeMap::build`], but far cells count only where they fall as seen from the
+/// cell: a patch whose gradient cannot point against every direction from the cell to it (flat
+/// tops, faces rising away) never bounds a relaxed cone, so cones open past rising walls up to
+/// the next falling edge. Four extra max pyramids (cells falling along +x, -x, +y, -y) prune the
+/// search the way the max pyramid does for the conservative cones.
+pub(crate) fn relaxed_cones(field: &Heightfield, pyramid: &MaxPyramid) -> ConeMap {
+    let (w, h) = (field.width, field.height);
+    let cells = Cells::new(field);
+    let falling = Falling::build(field, pyramid);
+    let mut ratios = vec![0.0; (w * h) as usize];
+    for_rows(&mut ratios, w as usize, |j, row| {
+        let mut heap = BinaryHeap::with_capacity(256);
+        let mut hint = None;
+        for (i, out) in row.iter_mut().enumerate() {
+            let r = relaxed_cone_of_cell(&cells, &falling, i as i32, j as i32, &mut heap, &mut hint);
+            *out = f16_round_down(r);
+        }
+    });
+    ConeMap {
+        width: w,
+        height: h,
+        ratios,
+    }
+}
+
+/// Per node of the max pyramid's shape, the highest corner of the cells below it that fall
+/// somewhere along +x, -x, +y and -y (`-1`: none): `[x+, x-, y+, y-]`.
+struct Falling {
+    levels: Vec<(u32, u32, Vec<[f32; 4]>)>,
+}
+
+/// Which of +x, -x, +y, -y the patch of corners `h` (h00, h10, h01, h11) falls along somewhere:
+/// its gradient is affine, so each component's extremes are the two edge differences.
+fn falls(h: [f32; 4]) -> [bool; 4] {
+    let (gx0, gx1) = (h[1] - h[0], h[3] - h[2]);
+    let (gy0, gy1) = (h[2] - h[0], h[3] - h[1]);
+    [gx0.min(gx1) < 0.0, gx0.max(gx1) > 0.0, gy0.min(gy1) < 0.0, gy0.max(gy1) > 0.0]
+}
+
+impl Falling {
+    fn build(field: &Heightfield, pyramid: &MaxPyramid) -> Falling {
+        let (w, h) = (field.width, field.height);
+        let mut base = vec![[-1.0f32; 4]; (w * h) as usize];
+        for j in 0..h as i32 {
+            for i in 0..w as i32 {
+                let f = falls(corners(field, i, j));
+                let m = pyramid.levels[0].get(i as u32, j as u32);
+                base[(j * w as i32 + i) as usize] = f.map(|b| if b { m } else { -1.0 });
+            }
+        }
+        let mut levels = vec![(w, h, base)];
+        while let Some((lw, lh, last)) = levels.last().filter(|(lw, lh, _)| *lw > 1 || *lh > 1) {
+            let (lw, lh) = (*lw, *lh);
+            let (pw, ph) = (lw.div_ceil(2), lh.div_ceil(2));
+            let mut next = Vec::with_capacity((pw * ph) as usize);
+            for y in 0..ph {
+                for x in 0..pw {
+                    let mut m = [-1.0f32; 4];
+                    for (cx, cy) in [(2 * x, 2 * y), (2 * x + 1, 2 * y), (2 * x, 2 * y + 1), (2 * x + 1, 2 * y + 1)] {
+                        if cx < lw && cy < lh {
+                            let c = last[(cy * lw + cx) as usize];
+                            for k in 0..4 {
+                                m[k] = m[k].max(c[k]);
+                            }
+                        }
+                    }
+                    next.push(m);
+                }
+            }
+            levels.push((pw, ph, next));
+        }
+        Falling { levels }
+    }
+
+    /// The highest falling corner under node `(x, y)` of `level` that can be an exit point seen
+    /// from a cell `sx`, `sy` of it (`+1`: the node lies wholly on the + side; `0`: on both).
+    fn max(&self, level: usize, x: u32, y: u32, sx: i32, sy: i32) -> f32 {
+        let (lw, _, values) = &self.levels[level];
+        let m = values[(y * lw + x) as usize];
+        // Directions with dx > 0 meet a gradient with gx < 0 ("falls along +x"); dx of both
+        // signs meet any gx != 0.
+        let fx = match sx {
+            1 => m[0],
+            -1 => m[1],
+            _ => m[0].max(m[1]),
+        };
+        let fy = match sy {
+            1 => m[2],
+            -1 => m[3],
+            _ => m[2].max(m[3]),
+        };
+        fx.max(fy)
+    }
+}
+
+/// The corners (h00, h10, h01, h11) of cell `(i, j)`, wrapped.
+fn corners(field: &Heightfield, i: i32, j: i32) -> [f32; 4] {
+    [field.fetch(i, j), field.fetch(i + 1, j), field.fetch(i, j + 1), field.fetch(i + 1, j + 1)]
+}
+
+/// The relaxed cone of cell `(i, j)`. Near (its 3x3 block, a convex square holding both points)
+/// the Lipschitz bound of [`cone_of_cell`] applies, needed only when a block cell higher than
+/// the cell's lowest corner can hold an exit point (a twisted patch can hold one seen from its
+/// own points: along a line it is a parabola). Far, one pyramid image of the tile per period
+/// around the cell (9; images farther than a tile cannot beat [`CONE_RATIO_MAX`]), searched best
+/// first on `gap / (falling max - min(C))`.
+fn relaxed_cone_of_cell(
+    cells: &Cells,
+    falling: &Falling,
+    i: i32,
+    j: i32,
+    heap: &mut BinaryHeap<Reverse<ImageNode>>,
+    hint: &mut Option<(i32, i32)>,
+) -> f32 {
+    let (w, h) = (cells.w, cells.h);
+    let k = (j * w + i) as usize;
+    let min_c = cells.min[k];
+    let mut best = CONE_RATIO_MAX;
+    let mut near = cells.twisted[k];
+    for oy in -1..=1 {
+        for ox in -1..=1 {
+            if (ox, oy) != (0, 0) && falling.max(0, (i + ox).rem_euclid(w) as u32, (j + oy).rem_euclid(h) as u32, ox, oy) > min_c {
+                near = true;
+            }
+        }
+    }
+    if near && cells.slope3[k] > 0.0 {
+        best = best.min(1.0 / cells.slope3[k]);
+    }
+    let (tx, ty) = (1.0 / w as f32, 1.0 / h as f32);
+    let mut bound_by = None;
+    // A cell at offset (ox, oy) outside the block: gap / rise.
+    let mut consider = |ox: i32, oy: i32, best: &mut f32| {
+        if ox.abs() <= 1 && oy.abs() <= 1 {
+            return;
+        }
+        let rise = falling.max(0, (i + ox).rem_euclid(w) as u32, (j + oy).rem_euclid(h) as u32, ox.signum(), oy.signum()) - min_c;
+        if rise <= 0.0 {
+            return;
+        }
+        let (gx, gy) = ((ox.abs() - 1).max(0) as f32 * tx, (oy.abs() - 1).max(0) as f32 * ty);
+        let limit = *best * rise;
+        let g2 = gx * gx + gy * gy;
+        if g2 < limit * limit {
+            *best = g2.sqrt() / rise;
+            bound_by = Some((ox, oy));
+        }
+    };
+    if let Some((ox, oy)) = hint.map(|(x, y)| (x - 1, y)) {
+        consider(ox, oy, &mut best);
+    }
+    let top = falling.levels.len() - 1;
+    heap.clear();
+    for ky in -1..=1 {
+        for kx in -1..=1 {
+            heap.push(Reverse(ImageNode {
+                bound: 0,
+                level: top as u32,
+                x: 0,
+                y: 0,
+                kx,
+                ky,
+            }));
+        }
+    }
+    while let Some(Reverse(node)) = heap.pop() {
+        if f32::from_bits(node.bound) >= best * best {
+            break;
+        }
+        let level = node.level as usize;
+        let (cw, ch, _) = falling.levels[level - 1];
+        let span = 1i32 << (level - 1);
+        for (cx, cy) in [
+            (2 * node.x, 2 * node.y),
+            (2 * node.x + 1, 2 * node.y),
+            (2 * node.x, 2 * node.y + 1),
+            (2 * node.x + 1, 2 * node.y + 1),
+        ] {
+            if cx >= cw || cy >= ch {
+                continue;
+            }
+            if level == 1 {
+                consider(cx as i32 + node.kx * w - i, cy as i32 + node.ky * h - j, &mut best);
+                continue;
+            }
+            // The child's cells, as this image places them, against the cell [i, i + 1].
+            let lo_x = cx as i32 * span + node.kx * w;
+            let hi_x = ((cx as i32 + 1) * span).min(w) + node.kx * w;
+            let lo_y = cy as i32 * span + node.ky * h;
+            let hi_y = ((cy as i32 + 1) * span).min(h) + node.ky * h;
+            let side = |lo: i32, hi: i32, c: i32| {
+                if lo >= c + 1 {
+                    1
+                } else if hi <= c {
+                    -1
+                } else {
+                    0
+                }
+            };
+            let rise = falling.max(level - 1, cx, cy, side(lo_x, hi_x, i), side(lo_y, hi_y, j)) - min_c;
+            if rise <= 0.0 {
+                continue;
+            }
+            let gx = (lo_x - (i + 1)).max(i - hi_x).max(0) as f32 * tx;
+            let gy = (lo_y - (j + 1)).max(j - hi_y).max(0) as f32 * ty;
+            let bound2 = (gx * gx + gy * gy) / (rise * rise);
+            if bound2 < best * best {
+                heap.push(Reverse(ImageNode {
+                    bound: bound2.to_bits(),
+                    level: level as u32 - 1,
+                    x: cx,
+                    y: cy,
+                    kx: node.kx,
+                    ky: node.ky,
+                }));
+            }
+        }
+    }
+    *hint = bound_by.or(hint.map(|(x, y)| (x - 1, y)));
+    best
+}
+
+/// A node of one image of the tile (`kx`, `ky` periods away) in the relaxed cone search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct ImageNode {
+    bound: u32,
+    level: u32,
+    x: u32,
+    y: u32,
+    kx: i32,
+    ky: i32,
+}
+
 /// A pyramid node waiting in the cone search, ordered by `bound`, the squared smallest ratio it
 /// could allow (the bits of a non-negative f32 order as the value does).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -477,7 +742,8 @@ where
 pub struct Accel {
     /// The maximum-height pyramid.
     pub pyramid: MaxPyramid,
-    /// The cone map built from it.
+    /// The relaxed cone map built from it (what `ConeStep` reads; the conservative one is
+    /// [`ConeMap::build`]).
     pub cones: ConeMap,
 }
 
@@ -485,7 +751,7 @@ impl Accel {
     /// Builds both.
     pub fn build(field: &Heightfield) -> Accel {
         let pyramid = MaxPyramid::build(field);
-        let cones = ConeMap::build(field, &pyramid);
+        let cones = ConeMap::build_relaxed(field, &pyramid);
         Accel { pyramid, cones }
     }
 }
