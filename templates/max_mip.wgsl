@@ -1,8 +1,8 @@
 // Maximum mipmaps (Tevs, Ihrke and Seidel 2008, "Maximum mipmaps for fast, accurate, and
 // scalable dynamic height field rendering"; Drobot 2009, "Quadtree displacement mapping with
 // height blending"). The ray walks a pyramid of cell maxima (surface::accel): above a node's
-// maximum it jumps to the node's exit wall and climbs a level when it leaves the parent; when
-// it gets below the maximum it descends; at level 0 it intersects the cell's bilinear patch
+// maximum it jumps to the node's exit wall (climbing to the new parent when it leaves its parent
+// over the old parent's maximum); when it gets below the maximum it descends; at level 0 it intersects the cell's bilinear patch
 // exactly. Nothing is skipped, so it never misses the first intersection. Each atlas texel holds
 // the maxima of a node's four children (Drobot's packing): one fetch tests four nodes, and a move
 // between siblings costs none. The budget is layer_count fetches, the loop 4 MAX_SAMPLES moves
@@ -185,9 +185,14 @@ fn search_uv(uv0: vec2<f32>, view_ts: vec3<f32>) -> vec2<f32> {
             break;
         }
         if any((node >> vec2<u32>(1u)) != (old >> vec2<u32>(1u))) {
-            // Below the top's children the parent never changes, so level + 2 <= top here.
-            level = level + 1u;
-            node = node >> vec2<u32>(1u);
+            // A new parent (below the top's children the parent never changes, so level + 2 <=
+            // top here). Over the old parent's maximum, climb to the new parent; under it, stay
+            // and read the new parent's texel.
+            let parent_max = scale * max(max(siblings.x, siblings.y), max(siblings.z, siblings.w)) + bias;
+            if z_top - t > parent_max {
+                level = level + 1u;
+                node = node >> vec2<u32>(1u);
+            }
             siblings = pyramid_children(level + 1u, node >> vec2<u32>(1u), span);
             spent = spent + 1u;
         }

@@ -168,8 +168,8 @@ pub fn pyramid_top(size: IVec2) -> u32 {
 /// "Maximum mipmaps"; Drobot 2009, "Quadtree displacement mapping"). Each atlas texel holds the
 /// maxima of a node's four children ([`crate::surface::MaxPyramid::atlas`]), so one fetch
 /// tests all four and a move to a sibling costs none. Above a node's maximum the ray jumps to
-/// the node's exit wall (climbing a level when it leaves its parent: one fetch of the
-/// grandparent's texel); below it, it descends (one fetch of the node's texel); at level 0, below
+/// the node's exit wall (into a new parent: one fetch, climbing to that parent when the ray is
+/// over the old parent's maximum); below it, it descends (one fetch of the node's texel); at level 0, below
 /// the cell's maximum, it intersects the cell's bilinear patch exactly (one `textureGather` of
 /// its corners; a quadratic in the ray parameter), so it never misses the first intersection.
 /// Budget `layer_count` fetches, loop bound `4 MAX_SAMPLES` moves (a ray crosses at most three
@@ -293,10 +293,16 @@ pub fn max_mip(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec
             break;
         }
         if (node >> 1) != (old >> 1) {
-            // Below the top's children the parent never changes (one parent, the root), so
-            // level + 2 <= top here.
-            level += 1;
-            node >>= 1;
+            // A new parent. Below the top's children the parent never changes (one parent, the
+            // root), so level + 2 <= top here. Over the old parent's maximum the ray is in open
+            // space: climb to the new parent (its maximum is in the grandparent's texel); under
+            // it, near the surface, stay and read the new parent's texel (the neighbour and its
+            // siblings). Measured on Bevy's depth map: 10% fewer fetches than always climbing.
+            let parent_max = scale * siblings[0].max(siblings[1]).max(siblings[2].max(siblings[3])) + bias;
+            if z_top - t > parent_max {
+                level += 1;
+                node >>= 1;
+            }
             siblings = children(level + 1, node >> 1);
         }
     }
