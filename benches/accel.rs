@@ -1,6 +1,7 @@
-//! Building the acceleration data of the searches: the max pyramid (O(N^2)) and the cone map
-//! (a pyramid traversal per cell), at 1024x1024 (goal: a cone map in at most 1 s on 2 cores)
-//! and 4096x4096 (the largest texture relief accepts).
+//! Building the acceleration data of the searches: the max pyramid (O(N^2)), the conservative
+//! cone map and the relaxed one ConeStep reads (pyramid traversals per cell), at 1024x1024
+//! (goal: a cone map in at most 1 s on 2 cores) and 4096x4096 (the largest texture relief
+//! accepts).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use relief::surface::{ConeMap, MaxPyramid, procedural};
@@ -15,6 +16,9 @@ fn bench(c: &mut Criterion) {
         group.sample_size(10);
         group.bench_function("max_pyramid", |b| b.iter(|| MaxPyramid::build(&field)));
         group.bench_function("cone_map", |b| b.iter(|| ConeMap::build(&field, &pyramid)));
+        group.bench_function("cone_map_relaxed", |b| {
+            b.iter(|| ConeMap::build_relaxed(&field, &pyramid))
+        });
         group.finish();
     }
 }
