@@ -231,7 +231,14 @@ fn relaxed_cone_map_keeps_every_exit_point_outside_against_brute_force() {
         ("bricks 16x16", Heightfield::from_texture(&bricks, 0, false).unwrap()),
         (
             "block 13x9",
-            Heightfield::from_fn(13, 9, |x, y| if (3..8).contains(&x) && (2..6).contains(&y) { 0.9 } else { 0.1 }).unwrap(),
+            Heightfield::from_fn(13, 9, |x, y| {
+                if (3..8).contains(&x) && (2..6).contains(&y) {
+                    0.9
+                } else {
+                    0.1
+                }
+            })
+            .unwrap(),
         ),
     ];
     for (name, field) in fields {
@@ -257,7 +264,10 @@ fn relaxed_cone_map_keeps_every_exit_point_outside_against_brute_force() {
             built / brute,
             built / narrow
         );
-        assert!(built > 0.25 * brute, "{name}: cones {built} against brute force {brute}");
+        assert!(
+            built > 0.25 * brute,
+            "{name}: cones {built} against brute force {brute}"
+        );
     }
 }
 
@@ -267,7 +277,10 @@ fn relaxed_cones_open_past_a_rising_face_to_the_falling_edge() {
     // the face itself (2 cells away); the relaxed one only by the far, falling side (12 cells).
     let field = Heightfield::from_fn(32, 32, |x, _| if (10..20).contains(&x) { 0.9 } else { 0.1 }).unwrap();
     let pyramid = MaxPyramid::build(&field);
-    let (relaxed, conservative) = (ConeMap::build_relaxed(&field, &pyramid), ConeMap::build(&field, &pyramid));
+    let (relaxed, conservative) = (
+        ConeMap::build_relaxed(&field, &pyramid),
+        ConeMap::build(&field, &pyramid),
+    );
     let (r, c) = (relaxed.get(6, 14), conservative.get(6, 14));
     assert!(r > 3.0 * c, "relaxed {r} against conservative {c}");
     // The ridge's top never falls above itself: its cells are capped only by CONE_RATIO_MAX.

@@ -173,7 +173,13 @@ impl MaxPyramid {
         for (k, level) in self.levels.iter().enumerate().skip(1) {
             let row0 = self.atlas_row(k);
             let child = &self.levels[k - 1];
-            let at = |x: u32, y: u32| if x < child.width && y < child.height { child.get(x, y) } else { 0.0 };
+            let at = |x: u32, y: u32| {
+                if x < child.width && y < child.height {
+                    child.get(x, y)
+                } else {
+                    0.0
+                }
+            };
             for y in 0..level.height {
                 for x in 0..level.width {
                     texels[((row0 + y) * width + x) as usize] = [
@@ -493,7 +499,12 @@ struct Falling {
 fn falls(h: [f32; 4]) -> [bool; 4] {
     let (gx0, gx1) = (h[1] - h[0], h[3] - h[2]);
     let (gy0, gy1) = (h[2] - h[0], h[3] - h[1]);
-    [gx0.min(gx1) < 0.0, gx0.max(gx1) > 0.0, gy0.min(gy1) < 0.0, gy0.max(gy1) > 0.0]
+    [
+        gx0.min(gx1) < 0.0,
+        gx0.max(gx1) > 0.0,
+        gy0.min(gy1) < 0.0,
+        gy0.max(gy1) > 0.0,
+    ]
 }
 
 impl Falling {
@@ -515,7 +526,12 @@ impl Falling {
             for y in 0..ph {
                 for x in 0..pw {
                     let mut m = [-1.0f32; 4];
-                    for (cx, cy) in [(2 * x, 2 * y), (2 * x + 1, 2 * y), (2 * x, 2 * y + 1), (2 * x + 1, 2 * y + 1)] {
+                    for (cx, cy) in [
+                        (2 * x, 2 * y),
+                        (2 * x + 1, 2 * y),
+                        (2 * x, 2 * y + 1),
+                        (2 * x + 1, 2 * y + 1),
+                    ] {
                         if cx < lw && cy < lh {
                             let c = last[(cy * lw + cx) as usize];
                             for k in 0..4 {
@@ -554,7 +570,12 @@ impl Falling {
 
 /// The corners (h00, h10, h01, h11) of cell `(i, j)`, wrapped.
 fn corners(field: &Heightfield, i: i32, j: i32) -> [f32; 4] {
-    [field.fetch(i, j), field.fetch(i + 1, j), field.fetch(i, j + 1), field.fetch(i + 1, j + 1)]
+    [
+        field.fetch(i, j),
+        field.fetch(i + 1, j),
+        field.fetch(i, j + 1),
+        field.fetch(i + 1, j + 1),
+    ]
 }
 
 /// The relaxed cone of cell `(i, j)`. Near (its 3x3 block, a convex square holding both points)
@@ -578,7 +599,9 @@ fn relaxed_cone_of_cell(
     let mut near = cells.twisted[k];
     for oy in -1..=1 {
         for ox in -1..=1 {
-            if (ox, oy) != (0, 0) && falling.max(0, (i + ox).rem_euclid(w) as u32, (j + oy).rem_euclid(h) as u32, ox, oy) > min_c {
+            if (ox, oy) != (0, 0)
+                && falling.max(0, (i + ox).rem_euclid(w) as u32, (j + oy).rem_euclid(h) as u32, ox, oy) > min_c
+            {
                 near = true;
             }
         }
@@ -593,7 +616,13 @@ fn relaxed_cone_of_cell(
         if ox.abs() <= 1 && oy.abs() <= 1 {
             return;
         }
-        let rise = falling.max(0, (i + ox).rem_euclid(w) as u32, (j + oy).rem_euclid(h) as u32, ox.signum(), oy.signum()) - min_c;
+        let rise = falling.max(
+            0,
+            (i + ox).rem_euclid(w) as u32,
+            (j + oy).rem_euclid(h) as u32,
+            ox.signum(),
+            oy.signum(),
+        ) - min_c;
         if rise <= 0.0 {
             return;
         }
@@ -648,7 +677,7 @@ fn relaxed_cone_of_cell(
             let lo_y = cy as i32 * span + node.ky * h;
             let hi_y = ((cy as i32 + 1) * span).min(h) + node.ky * h;
             let side = |lo: i32, hi: i32, c: i32| {
-                if lo >= c + 1 {
+                if lo > c {
                     1
                 } else if hi <= c {
                     -1
