@@ -3,7 +3,8 @@
 //!
 //! `cargo run --release --example accel_bevy [DEPTH.png]`. Errors are in texels against
 //! `Heightfield::first_intersection`; fetches are counted as the samples view counts them (a
-//! height sample, a pyramid node, a cone, or a cell's four texels: one each).
+//! height sample, a pyramid texel of four nodes, a cone, or the gather of a cell's four
+//! texels: one each).
 
 use glam::{Vec2, Vec3};
 use relief::plan::UvSearch;

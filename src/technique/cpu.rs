@@ -454,7 +454,8 @@ pub fn blinn_phong(m: BlinnPhong, n: Vec3, l: Vec3, v: Vec3, geometric_cos: f32,
 /// bilinear sampling, repeat wrap), for measurements and tests: `derived` is the search's
 /// derived texture ([`crate::surface::MaxPyramid::atlas`] or [`crate::surface::ConeMap::texture`];
 /// `None` for the other searches). Returns the uv found and the fetches counted as the samples
-/// view counts them (a height sample, a pyramid node, a cone or a cell's four texels: one each).
+/// view counts them (a height sample, a pyramid texel of four nodes, a cone, or the gather of
+/// a cell's four texels: one each).
 pub fn search_heightfield(
     search: UvSearch,
     heights: &crate::surface::Heightfield,
