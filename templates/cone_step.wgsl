@@ -1,10 +1,11 @@
 // Cone step mapping (Dummer 2006, "Cone step mapping: an iterative ray-heightfield intersection
 // algorithm"), relaxed as Policarpo and Oliveira 2007 ("Relaxed cone stepping for relief
 // mapping", GPU Gems 3 ch. 18). The ray advances to the wall of the cone of the bilinear cell
-// it is over: the cones are conservative for every point of their cell (surface::accel), and
-// read with textureLoad, never filtered (an interpolated cone map is not conservative: Ban et
-// al. 2024, "Robust cone step mapping"). A step is at least CONE_MIN_STEP_TEXELS of travel, so
-// the ray may cross the surface once; the binary search then refines only that last bracket.
+// it is over: the relaxed cones hold for every point of their cell (surface::accel, no exit
+// point inside), and are read with textureLoad, never filtered (an interpolated cone map is not
+// safe: Ban et al. 2024, "Robust cone step mapping"). So a step crosses the surface at most
+// once and the binary search refines only that last bracket. A step is at least
+// CONE_MIN_STEP_TEXELS of travel (the one place a thinner sliver can be stepped over).
 const CONE_MIN_STEP_TEXELS: f32 = {{CONE_MIN_STEP_TEXELS}};
 
 // The cone ratio of the cell holding uv, in uv per unit of normalised height.

@@ -98,11 +98,12 @@ fn bisect(uv0: Vec2, dir: Vec2, mut above: f32, mut below: f32, steps: u32, fiel
     below
 }
 
-/// cone_step.wgsl: cone steps (Dummer 2006, "Cone step mapping") on the conservative per-cell
-/// cones of [`crate::surface::ConeMap`], relaxed as Policarpo and Oliveira 2007 (GPU Gems 3
-/// ch. 18) do: a step is at least [`CONE_MIN_STEP_TEXELS`] of travel (Ban et al. 2024 enforce
-/// a minimum step too), so the ray may cross the surface once; a binary search then refines
-/// only that last bracket.
+/// cone_step.wgsl: cone steps (Dummer 2006, "Cone step mapping") on the relaxed per-cell cones
+/// of [`crate::surface::ConeMap::build_relaxed`] (Policarpo and Oliveira 2007, GPU Gems 3
+/// ch. 18): a step to the cone's wall crosses the surface at most once, so a binary search
+/// refines only the last bracket. A step is at least [`CONE_MIN_STEP_TEXELS`] of travel (Ban et
+/// al. 2024 enforce a minimum step too); such a step is the one place a sliver thinner than it
+/// can be stepped over. The conservative map ([`crate::surface::ConeMap::build`]) works too.
 pub fn cone_step(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2 {
     let UvSearch::ConeStep { min, max, refine_steps } = search else {
         unreachable!("the cone-step record is only called for UvSearch::ConeStep")
