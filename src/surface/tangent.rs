@@ -42,7 +42,7 @@
 //! Every output tangent, by either method, is finite, unit within 1e-5, orthogonal to the unit
 //! normal within 1e-5, with `w = +1` or `-1`.
 
-use glam::{DVec3, Vec3, Vec4};
+use glam::{DVec3, Vec4};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -227,14 +227,6 @@ fn triangle_frame(mesh: &Mesh, tri: [u32; 3]) -> Option<(DVec3, DVec3, f64)> {
     Some((t, b, det))
 }
 
-/// Angle of the triangle at corner `c` (0, 1, 2), in f64.
-fn corner_angle(mesh: &Mesh, tri: [u32; 3], c: usize) -> f64 {
-    let p = |k: usize| mesh.positions[tri[k % 3] as usize].as_dvec3();
-    let e1 = (p(c + 1) - p(c)).normalize_or_zero();
-    let e2 = (p(c + 2) - p(c)).normalize_or_zero();
-    e1.dot(e2).clamp(-1.0, 1.0).acos()
-}
-
 /// Per-vertex accumulator for one handedness.
 #[derive(Clone, Copy, Default)]
 struct Sum {
@@ -243,31 +235,92 @@ struct Sum {
     used: bool,
 }
 
+/// One triangle's contribution: unit T and B, `T x B`, the uv determinant and the corner angles
+/// (the weights), or `None` when degenerate. The same arithmetic as [`triangle_frame`] (whose
+/// degeneracy tests it repeats verbatim), plus the angles from three normalised edges instead of
+/// six: `normalize(-e) = -normalize(e)` and a negated dot product are exact, so the angles are
+/// bit for bit those of the per-corner formula `acos(clamp(e1 . e2))`.
+#[inline(always)]
+fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, DVec3, DVec3, f64, [f64; 3])> {
+    let [p0, p1, p2] = p;
+    let [w0, w1, w2] = w;
+    let (q1, q2) = (p1 - p0, p2 - p0);
+    let (l1, l2) = (q1.length(), q2.length());
+    if q1.cross(q2).length() <= DEGENERATE_SINE * l1 * l2 {
+        return None;
+    }
+    let (s1, t1) = (w1.x - w0.x, -(w1.y - w0.y));
+    let (s2, t2) = (w2.x - w0.x, -(w2.y - w0.y));
+    let det = s1 * t2 - s2 * t1;
+    let uv_lengths = (s1 * s1 + t1 * t1).sqrt() * (s2 * s2 + t2 * t2).sqrt();
+    if !(det.abs() > DEGENERATE_SINE * uv_lengths) {
+        return None;
+    }
+    let r = 1.0 / det;
+    let t = ((q1 * t2 - q2 * t1) * r).try_normalize()?;
+    let b = ((q2 * s1 - q1 * s2) * r).try_normalize()?;
+    // normalize_or_zero, spelled with the lengths already at hand (same rounding).
+    let unit = |e: DVec3, len: f64| {
+        let rcp = 1.0 / len;
+        if rcp.is_finite() && rcp > 0.0 { e * rcp } else { DVec3::ZERO }
+    };
+    let d01 = unit(q1, l1);
+    let d02 = unit(q2, l2);
+    let q12 = p2 - p1;
+    let d12 = unit(q12, q12.length());
+    let angle = |d: f64| d.clamp(-1.0, 1.0).acos();
+    let angles = [angle(d01.dot(d02)), angle(d12.dot(-d01)), angle((-d02).dot(-d12))];
+    Some((t, b, t.cross(b), det, angles))
+}
+
+/// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
+/// triangle's frame and angles computed once (not per corner), the handedness the vertex keeps
+/// summed in a dense array and the rare other handedness in a side list.
 fn lengyel(mesh: &Mesh) -> TangentOutput {
     let n = mesh.positions.len();
-    // sums[v][0] for the handedness the vertex keeps, sums[v][1] for the other one.
-    let mut sums = vec![[Sum::default(); 2]; n];
-    // +1.0 / -1.0 once the first non-degenerate corner fixes the vertex's own handedness.
-    let mut own = vec![0.0f64; n];
-    let mut corner_slot = vec![0u8; mesh.indices.len()];
+    let unit_normals: Vec<DVec3> = mesh.normals.iter().map(|v| v.as_dvec3().normalize()).collect();
+    let mut sums = vec![Sum::default(); n];
+    // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness.
+    let mut own = vec![0i8; n];
+    // Per vertex: index into `others` of its other-handedness sum, or u32::MAX.
+    let mut other_of = vec![u32::MAX; n];
+    let mut others: Vec<(u32, Sum)> = Vec::new();
+    // Corners re-indexed to the other-handedness copy.
+    let mut mirrored_corners: Vec<u32> = Vec::new();
     let mut degenerate_triangles = 0;
+    let (positions, uvs) = (&mesh.positions, &mesh.uvs);
     for (k, tri) in mesh.indices.chunks_exact(3).enumerate() {
-        let tri = [tri[0], tri[1], tri[2]];
-        let Some((t, b, det)) = triangle_frame(mesh, tri) else {
+        let tri = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
+        let p = tri.map(|i| positions[i].as_dvec3());
+        let w = tri.map(|i| uvs[i].as_dvec2());
+        let Some((t, b, txb, det, angles)) = triangle_contribution(p, w) else {
             degenerate_triangles += 1;
             continue;
         };
         for c in 0..3 {
-            let v = tri[c] as usize;
-            let normal = mesh.normals[v].as_dvec3();
-            let h = corner_handedness(t, b, det, normal);
-            if own[v] == 0.0 {
+            let v = tri[c];
+            let d = txb.dot(unit_normals[v]);
+            let h: i8 = if d.abs() > 1e-9 {
+                if d > 0.0 { 1 } else { -1 }
+            } else if det > 0.0 {
+                1
+            } else {
+                -1
+            };
+            if own[v] == 0 {
                 own[v] = h;
             }
-            let slot = usize::from(h != own[v]);
-            corner_slot[3 * k + c] = slot as u8;
-            let weight = corner_angle(mesh, tri, c);
-            let s = &mut sums[v][slot];
+            let weight = angles[c];
+            let s = if h == own[v] {
+                &mut sums[v]
+            } else {
+                mirrored_corners.push((3 * k + c) as u32);
+                if other_of[v] == u32::MAX {
+                    other_of[v] = others.len() as u32;
+                    others.push((v as u32, Sum::default()));
+                }
+                &mut others[other_of[v] as usize].1
+            };
             s.t += t * weight;
             s.b += b * weight;
             s.used = true;
@@ -275,22 +328,24 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
     }
 
     let mut out = mesh.clone();
-    let mut tangents: Vec<Vec4> = (0..n).map(|v| finish(sums[v][0], own[v], mesh.normals[v])).collect();
-    // Append one copy per vertex that also has corners of the other handedness.
-    let mut copy_of = vec![u32::MAX; n];
-    for v in 0..n {
-        if sums[v][1].used {
-            copy_of[v] = out.positions.len() as u32;
-            out.positions.push(mesh.positions[v]);
-            out.normals.push(mesh.normals[v]);
-            out.uvs.push(mesh.uvs[v]);
-            tangents.push(finish(sums[v][1], -own[v], mesh.normals[v]));
-        }
+    let mut tangents: Vec<Vec4> = Vec::with_capacity(n + others.len());
+    tangents.extend((0..n).map(|v| finish(sums[v], own[v] as f64, unit_normals[v])));
+    // Copies in vertex order, appended after all original vertices.
+    let mut order: Vec<usize> = (0..others.len()).collect();
+    order.sort_unstable_by_key(|&i| others[i].0);
+    let mut copy_of = vec![0u32; others.len()];
+    for i in order {
+        let (v, sum) = others[i];
+        let v = v as usize;
+        copy_of[i] = out.positions.len() as u32;
+        out.positions.push(mesh.positions[v]);
+        out.normals.push(mesh.normals[v]);
+        out.uvs.push(mesh.uvs[v]);
+        tangents.push(finish(sum, -own[v] as f64, unit_normals[v]));
     }
-    for (i, index) in out.indices.iter_mut().enumerate() {
-        if corner_slot[i] == 1 {
-            *index = copy_of[*index as usize];
-        }
+    for corner in mirrored_corners {
+        let index = &mut out.indices[corner as usize];
+        *index = copy_of[other_of[*index as usize] as usize];
     }
     let split_vertices = out.positions.len() - n;
     out.tangents = Some(tangents);
@@ -301,16 +356,8 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
     }
 }
 
-/// `sign(det[T; B; N])` for one corner, where `T x B = (Q1 x Q2) / det`; the uv determinant's
-/// sign alone where the vertex normal lies in the face plane.
-fn corner_handedness(t: DVec3, b: DVec3, det: f64, normal: DVec3) -> f64 {
-    let d = t.cross(b).dot(normal.normalize());
-    if d.abs() > 1e-9 { d.signum() } else { det.signum() }
-}
-
 /// Gram-Schmidt against the unit normal, handedness, and the fallbacks of the module doc.
-fn finish(sum: Sum, handedness: f64, normal: Vec3) -> Vec4 {
-    let n = normal.as_dvec3().normalize();
+fn finish(sum: Sum, handedness: f64, n: DVec3) -> Vec4 {
     let h = if handedness < 0.0 { -1.0 } else { 1.0 };
     if !sum.used {
         return fallback(n);
