@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use thiserror::Error;
 
+use super::gltf_check::{self, Problem};
 use super::mesh::{Mesh, area_weighted_normals};
 use super::texture::{Texture, TextureError, load_png, load_png_bytes};
 
@@ -27,6 +28,17 @@ pub struct GltfPrimitive {
 /// Why a glTF file could not be loaded.
 #[derive(Debug, Error)]
 pub enum GltfError {
+    /// The file's structure is broken: a buffer, buffer view, accessor or node is inconsistent
+    /// (see `gltf_check` for the rules and the allocation cap).
+    #[error("glTF file {path}: {object} {message}")]
+    Structure {
+        /// The file.
+        path: PathBuf,
+        /// The object, e.g. `accessor 3 "positions"` or `node 7`.
+        object: String,
+        /// What is wrong and what would be right.
+        message: String,
+    },
     /// The file could not be opened or parsed.
     #[error("cannot read glTF file {path}: {message}")]
     Open {
@@ -79,17 +91,39 @@ pub enum GltfError {
 /// if it has no scene), in node order. A primitive without NORMAL gets area-weighted vertex
 /// normals; without TEXCOORD_0 it gets uv (0, 0) everywhere (every triangle is then degenerate
 /// for tangent generation, which falls back); without indices it is an unindexed list.
+///
+/// The structure is checked before any data is read (see `gltf_check`): a broken file is an
+/// error naming the object, never a panic, and nothing over the stated caps is allocated.
 pub fn load_gltf(path: &Path) -> Result<Vec<GltfPrimitive>, GltfError> {
-    let gltf = gltf::Gltf::open(path).map_err(|e| GltfError::Open {
+    let structure = |p: Problem| GltfError::Structure {
         path: path.into(),
-        message: e.to_string(),
-    })?;
+        object: p.object,
+        message: p.message,
+    };
+    gltf_check::check_file_size(path).map_err(structure)?;
+    let open = |message: String| GltfError::Open {
+        path: path.into(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| open(e.to_string()))?;
+    gltf_check::check_glb_header(&bytes).map_err(structure)?;
+    // Parsed without validation first: gltf-json's own validation indexes the accessors with a
+    // primitive's POSITION unchecked (a panic), so that index is checked before it runs.
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| open(e.to_string()))?;
+    let json = document.into_json();
+    gltf_check::check_raw_json(&json).map_err(structure)?;
+    let document = gltf::Document::from_json(json).map_err(|e| open(e.to_string()))?;
+    let gltf = gltf::Gltf { document, blob };
     let base = path.parent().unwrap_or(Path::new("."));
+    gltf_check::check_buffers(&gltf.document, base, gltf.blob.as_ref().map(Vec::len)).map_err(structure)?;
     let buffers =
         gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone()).map_err(|e| GltfError::Buffers {
             path: path.into(),
             message: e.to_string(),
         })?;
+    gltf_check::check_views_and_accessors(&gltf.document, &buffers).map_err(structure)?;
+    gltf_check::check_nodes(&gltf.document).map_err(structure)?;
     let mut loader = Loader {
         path,
         base,
@@ -121,17 +155,29 @@ struct Loader<'p> {
 }
 
 impl Loader<'_> {
-    fn node(&mut self, node: &gltf::Node, parent: Mat4) -> Result<(), GltfError> {
-        let transform = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if let Some(mesh) = node.mesh() {
-            let name = node
-                .name()
-                .map(str::to_owned)
-                .unwrap_or_else(|| format!("node{}", node.index()));
-            self.mesh(&mesh, &name, transform)?;
-        }
-        for child in node.children() {
-            self.node(&child, transform)?;
+    /// Depth-first in node order, with an explicit stack: `check_nodes` made the hierarchy a
+    /// forest, and no depth can overflow the call stack.
+    fn node(&mut self, root: &gltf::Node, parent: Mat4) -> Result<(), GltfError> {
+        let mut stack = vec![(root.clone(), parent)];
+        while let Some((node, parent)) = stack.pop() {
+            let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+            if !local.is_finite() {
+                return Err(GltfError::Structure {
+                    path: self.path.into(),
+                    object: format!("node {}", node.index()),
+                    message: "has a non-finite transform (NaN or infinity)".into(),
+                });
+            }
+            let transform = parent * local;
+            if let Some(mesh) = node.mesh() {
+                let name = node
+                    .name()
+                    .map(str::to_owned)
+                    .unwrap_or_else(|| format!("node{}", node.index()));
+                self.mesh(&mesh, &name, transform)?;
+            }
+            let children: Vec<_> = node.children().collect();
+            stack.extend(children.into_iter().rev().map(|c| (c, transform)));
         }
         Ok(())
     }
@@ -152,6 +198,50 @@ impl Loader<'_> {
                 return Err(err(format!(
                     "mode {:?} is not supported (only triangle lists)",
                     primitive.mode()
+                )));
+            }
+            // Types and counts before anything is read: the readers trust both.
+            let structure = |p: Problem| GltfError::Primitive {
+                path: self.path.into(),
+                primitive: name.clone(),
+                message: format!("{} {}", p.object, p.message),
+            };
+            let mut count = None;
+            for (semantic, accessor) in primitive.attributes() {
+                let role = match semantic {
+                    gltf::Semantic::Positions => "POSITION",
+                    gltf::Semantic::Normals => "NORMAL",
+                    gltf::Semantic::Tangents => "TANGENT",
+                    gltf::Semantic::TexCoords(0) => "TEXCOORD_0",
+                    _ => continue,
+                };
+                gltf_check::check_attribute(role, &accessor).map_err(structure)?;
+                match count {
+                    None => count = Some((role, accessor.count())),
+                    Some((first, n)) if n != accessor.count() => {
+                        return Err(err(format!(
+                            "{role} (accessor {}) has {} elements but {first} has {n}: all attributes need the same count",
+                            accessor.index(),
+                            accessor.count()
+                        )));
+                    }
+                    Some(_) => {}
+                }
+            }
+            if let Some(indices) = primitive.indices() {
+                gltf_check::check_attribute("indices", &indices).map_err(structure)?;
+                if indices.count() % 3 != 0 {
+                    return Err(err(format!(
+                        "indices (accessor {}) count {} is not a multiple of 3 (a triangle list)",
+                        indices.index(),
+                        indices.count()
+                    )));
+                }
+            } else if let Some((_, n)) = count
+                && n % 3 != 0
+            {
+                return Err(err(format!(
+                    "has no indices and {n} vertices, not a multiple of 3 (a triangle list)"
                 )));
             }
             let reader = primitive.reader(|b| self.buffers.get(b.index()).map(|d| &d[..]));
@@ -177,6 +267,15 @@ impl Loader<'_> {
                 None => vec![Vec2::ZERO; n],
             };
             let tangents: Option<Vec<Vec4>> = reader.read_tangents().map(|it| it.map(Vec4::from_array).collect());
+            let finite = [
+                ("POSITION", positions.iter().position(|p| !p.is_finite())),
+                ("NORMAL", normals.iter().position(|p| !p.is_finite())),
+                ("TEXCOORD_0", uvs.iter().position(|p| !p.is_finite())),
+                ("TANGENT", tangents.iter().flatten().position(|p| !p.is_finite())),
+            ];
+            if let Some((attribute, Some(i))) = finite.into_iter().find(|(_, i)| i.is_some()) {
+                return Err(err(format!("{attribute} element {i} is not finite (NaN or infinity)")));
+            }
             for (attribute, len) in [
                 ("NORMAL", normals.len()),
                 ("TEXCOORD_0", uvs.len()),
@@ -259,7 +358,7 @@ impl Loader<'_> {
 }
 
 /// Decodes `%XX` escapes in a relative URI (glTF URIs are percent-encoded; spaces are common).
-fn percent_decode(uri: &str) -> String {
+pub(crate) fn percent_decode(uri: &str) -> String {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;

@@ -5,6 +5,8 @@
 
 /// Acceleration data for the empty-space-skipping searches: max pyramid and cone map.
 pub mod accel;
+/// Structural checks of glTF documents (bounds, counts, types, node forest) and the allocation cap.
+pub mod gltf_check;
 /// glTF 2.0 loading: primitives, node transforms, base-colour and normal-map textures.
 pub mod gltf_load;
 /// Heightfields: bilinear sampling, Blinn normals and offsets, the ray-intersection ground truth.
