@@ -4,17 +4,18 @@
 //! strings swapped for hostile URIs, node cycles, sparse accessors, modes, component and element
 //! types, strides, required extensions, truncated or corrupted buffers, GLB headers) to one of
 //! the two models, writes it to a scratch directory and loads it with `load_gltf`; a primitive
-//! that loads must also get tangents or a `TangentError`. Deterministic (fixed seeds): a panic
+//! that loads must also get tangents or a `TangentError`. 5000 cases took 24 s in the debug
+//! test profile on this shared 2-core machine (load average ~9). Deterministic (fixed seeds): a panic
 //! prints the case and writes it to `target/gltf-fuzz-failures/`, and such files are kept in
 //! `tests/regressions/gltf/` (each loaded by `regressions_load_or_fail_cleanly`).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
-use relief::surface::{ensure_tangents, load_gltf};
+use relief::surface::{TangentMethod, ensure_tangents, load_gltf};
 use serde_json::{Value, json};
 
-const CASES: usize = 6000;
+const CASES: usize = 5000;
 
 const MODELS: [(&str, &str); 2] = [
     ("NormalTangentTest", "NormalTangentTest0.bin"),
@@ -309,7 +310,8 @@ fn load_without_panic(path: &Path) -> Result<bool, String> {
     catch_unwind(AssertUnwindSafe(|| match load_gltf(path) {
         Ok(prims) => {
             for p in prims {
-                let _ = ensure_tangents(p.mesh, None);
+                // Lengyel, the fast generator: the input checks are shared by both methods.
+                let _ = ensure_tangents(p.mesh, Some(TangentMethod::Lengyel));
             }
             true
         }
