@@ -238,8 +238,8 @@ struct Sum {
 /// One triangle's contribution: unit T and B, `T x B`, the uv determinant and the corner angles
 /// (the weights), or `None` when degenerate. The same arithmetic as [`triangle_frame`] (whose
 /// degeneracy tests it repeats verbatim), plus the angles from three normalised edges instead of
-/// six: `normalize(-e) = -normalize(e)` and a negated dot product are exact, so the angles are
-/// bit for bit those of the per-corner formula `acos(clamp(e1 . e2))`.
+/// six: `normalize(-e) = -normalize(e)` and a negated dot product are exact, so the first two
+/// angles are bit for bit those of the per-corner formula `acos(clamp(e1 . e2))`.
 #[inline(always)]
 fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, DVec3, DVec3, f64, [f64; 3])> {
     let [p0, p1, p2] = p;
@@ -269,7 +269,10 @@ fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, D
     let q12 = p2 - p1;
     let d12 = unit(q12, q12.length());
     let angle = |d: f64| d.clamp(-1.0, 1.0).acos();
-    let angles = [angle(d01.dot(d02)), angle(d12.dot(-d01)), angle((-d02).dot(-d12))];
+    // Two acos, not three: the angles sum to pi (to ~1e-16 absolute, far below the 1e-6 the
+    // reference comparison allows even where a vertex's sums nearly cancel).
+    let (a0, a1) = (angle(d01.dot(d02)), angle(d12.dot(-d01)));
+    let angles = [a0, a1, (std::f64::consts::PI - a0 - a1).max(0.0)];
     Some((t, b, t.cross(b), det, angles))
 }
 
@@ -366,8 +369,10 @@ fn finish(sum: Sum, handedness: f64, n: DVec3) -> Vec4 {
     let b = sum.b - n * n.dot(sum.b);
     // "Vanishes" relative to what was summed: the sums have magnitude ~ total corner angle.
     let tiny = 1e-9 * (sum.t.length() + sum.b.length());
-    let t = if t.length() > tiny {
-        t.normalize()
+    let t_length = t.length();
+    let t = if t_length > tiny {
+        // = t.normalize(), reusing the length.
+        t * (1.0 / t_length)
     } else if b.length() > tiny {
         (b.normalize().cross(n) * h).normalize()
     } else {
