@@ -242,11 +242,20 @@ fn mutate_json(doc: &mut Value, rng: &mut Rng) {
             let views = len(doc, "bufferViews");
             if views > 0 {
                 let stride = [0u64, 1, 4, 6, 8, 12, 16, 252, 256][rng.pick(9)];
-                set(doc, &format!("/bufferViews/{}", rng.pick(views)), "byteStride", json!(stride));
+                set(
+                    doc,
+                    &format!("/bufferViews/{}", rng.pick(views)),
+                    "byteStride",
+                    json!(stride),
+                );
             }
         }
         10 => {
-            let ext = ["KHR_mesh_quantization", "EXT_meshopt_compression", "KHR_texture_transform"][rng.pick(3)];
+            let ext = [
+                "KHR_mesh_quantization",
+                "EXT_meshopt_compression",
+                "KHR_texture_transform",
+            ][rng.pick(3)];
             doc["extensionsRequired"] = json!([ext]);
         }
         _ => {
@@ -254,7 +263,12 @@ fn mutate_json(doc: &mut Value, rng: &mut Rng) {
             let accessors = len(doc, "accessors");
             if len(doc, "meshes") > 0 && accessors > 0 {
                 let attr = ["POSITION", "NORMAL", "TEXCOORD_0", "TANGENT"][rng.pick(4)];
-                set(doc, &format!("{PRIMITIVE}/attributes"), attr, json!(rng.pick(accessors + 1)));
+                set(
+                    doc,
+                    &format!("{PRIMITIVE}/attributes"),
+                    attr,
+                    json!(rng.pick(accessors + 1)),
+                );
                 if rng.chance(2) {
                     set(doc, PRIMITIVE, "indices", json!(rng.pick(accessors + 1)));
                 }
@@ -350,7 +364,8 @@ fn mutated_models_load_or_fail_cleanly() {
         .iter()
         .map(|(model, bin)| {
             let base = root().join(format!("tests/assets/gltf/{model}/glTF"));
-            let doc: Value = serde_json::from_slice(&std::fs::read(base.join(format!("{model}.gltf"))).unwrap()).unwrap();
+            let doc: Value =
+                serde_json::from_slice(&std::fs::read(base.join(format!("{model}.gltf"))).unwrap()).unwrap();
             let data = std::fs::read(base.join(bin)).unwrap();
             std::fs::write(dir.join(bin), &data).unwrap();
             write_textures(&dir, &doc);
@@ -423,9 +438,15 @@ fn mutated_models_load_or_fail_cleanly() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
-    eprintln!("{CASES} cases in {:.1} s: {loaded} loaded, {rejected} rejected", start.elapsed().as_secs_f64());
+    eprintln!(
+        "{CASES} cases in {:.1} s: {loaded} loaded, {rejected} rejected",
+        start.elapsed().as_secs_f64()
+    );
     // Both outcomes must be exercised, or the mutations are not reaching the checks.
-    assert!(loaded > CASES / 20 && rejected > CASES / 4, "loaded {loaded}, rejected {rejected}");
+    assert!(
+        loaded > CASES / 20 && rejected > CASES / 4,
+        "loaded {loaded}, rejected {rejected}"
+    );
 }
 
 #[test]

@@ -176,28 +176,56 @@ fn hostile_gltf_files_exit_1_naming_the_object() {
         ("node_cycle.gltf", "node 0 is its own ancestor"),
         ("node_own_child.gltf", "node 0 lists itself as a child"),
         ("node_two_parents.gltf", "node 2 is a child of both node 0 and node 1"),
-        ("scene_root_is_child.gltf", "node 1 is a root of scene 0 but also a child of node 0"),
+        (
+            "scene_root_is_child.gltf",
+            "node 1 is a root of scene 0 but also a child of node 0",
+        ),
         ("accessor_count_zero.gltf", "accessor 3 count is 0"),
-        ("accessor_count_huge.gltf", "accessor 0 count 1099511627776 is over relief's cap"),
+        (
+            "accessor_count_huge.gltf",
+            "accessor 0 count 1099511627776 is over relief's cap",
+        ),
         ("accessor_offset_huge.gltf", "accessor 0 data: 3 elements"),
         ("view_offset_overflow.gltf", "bufferView 0 bytes"),
         ("position_unsigned_byte.gltf", "accessor 0 used as POSITION"),
         ("normal_vec2.gltf", "accessor 1 used as NORMAL"),
         ("sparse_values_short.gltf", "accessor 0 sparse.values"),
         ("sparse_indices_not_increasing.gltf", "accessor 0 sparse index"),
-        ("attribute_count_mismatch.gltf", "TEXCOORD_0 (accessor 2) has 2 elements but POSITION has 3"),
+        (
+            "attribute_count_mismatch.gltf",
+            "TEXCOORD_0 (accessor 2) has 2 elements but POSITION has 3",
+        ),
         ("stride_too_small.gltf", "bufferViews[0].byteStride: Invalid value"),
         ("mode_triangle_strip.gltf", "mode TriangleStrip is not supported"),
         ("required_extension.gltf", "extensionsRequired"),
-        ("buffer_uri_absolute.gltf", "buffer 0 URI \"/etc/passwd\" is not a relative path"),
-        ("buffer_length_huge.gltf", "buffer 0 byteLength 1099511627776 is over relief's cap"),
+        (
+            "buffer_uri_absolute.gltf",
+            "buffer 0 URI \"/etc/passwd\" is not a relative path",
+        ),
+        (
+            "buffer_length_huge.gltf",
+            "buffer 0 byteLength 1099511627776 is over relief's cap",
+        ),
         ("index_count_not_multiple_of_3.gltf", "count 2 is not a multiple of 3"),
-        ("position_accessor_missing.gltf", "refers to accessor 4, but the file has 4 accessors"),
-        ("image_without_source.gltf", "image 0 must have exactly one of uri and bufferView"),
-        ("glb_length_below_header.glb", "GLB header declares a total length of 3 bytes"),
+        (
+            "position_accessor_missing.gltf",
+            "refers to accessor 4, but the file has 4 accessors",
+        ),
+        (
+            "image_without_source.gltf",
+            "image 0 must have exactly one of uri and bufferView",
+        ),
+        (
+            "glb_length_below_header.glb",
+            "GLB header declares a total length of 3 bytes",
+        ),
     ];
     let listed = std::fs::read_dir(&dir).unwrap().count();
-    assert_eq!(listed, expect.len() + 1, "every regression has an expected message here");
+    assert_eq!(
+        listed,
+        expect.len() + 1,
+        "every regression has an expected message here"
+    );
     for (file, message) in expect {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_relief"))
             .args(["tangents", dir.join(file).to_str().unwrap()])

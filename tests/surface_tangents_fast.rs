@@ -49,7 +49,10 @@ fn displaced_grids_match_the_reference() {
     for pattern in [Pattern::Bricks, Pattern::Cobbles, Pattern::Tiles, Pattern::Bumps] {
         let field = procedural::heightfield(pattern, 64);
         for (n, scale) in [(1, 0.1), (17, 0.05), (64, 0.2), (64, 4.0)] {
-            compare(&format!("{pattern:?} {n} x {scale}"), &displaced_grid(n, &field, scale, 0.0));
+            compare(
+                &format!("{pattern:?} {n} x {scale}"),
+                &displaced_grid(n, &field, scale, 0.0),
+            );
         }
     }
 }
@@ -57,7 +60,8 @@ fn displaced_grids_match_the_reference() {
 #[test]
 fn khronos_models_match_the_reference() {
     for model in ["NormalTangentTest", "NormalTangentMirrorTest"] {
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/assets/gltf/{model}/glTF/{model}.gltf"));
+        let path =
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/assets/gltf/{model}/glTF/{model}.gltf"));
         for p in load_gltf(&path).unwrap() {
             compare(&p.name, &p.mesh);
         }
@@ -106,7 +110,9 @@ fn hard_mesh(rng: &mut Rng) -> Mesh {
         }
     }
     let triangles = 1 + rng.pick(3 * n);
-    let indices = (0..3 * triangles).map(|_| rng.pick(n.saturating_sub(1).max(1)) as u32).collect();
+    let indices = (0..3 * triangles)
+        .map(|_| rng.pick(n.saturating_sub(1).max(1)) as u32)
+        .collect();
     Mesh {
         positions,
         normals,
@@ -128,5 +134,8 @@ fn random_hard_case_meshes_match_the_reference() {
         degenerate += out.degenerate_triangles;
     }
     // The generator must actually exercise the split and degenerate paths.
-    assert!(splits > 100 && degenerate > 100, "splits {splits}, degenerate {degenerate}");
+    assert!(
+        splits > 100 && degenerate > 100,
+        "splits {splits}, degenerate {degenerate}"
+    );
 }

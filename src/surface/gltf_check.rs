@@ -146,13 +146,16 @@ pub(crate) fn check_buffers(document: &gltf::Document, base: &Path, blob: Option
                 check_uri(&object, uri)?;
                 if !uri.starts_with("data:") {
                     let file = base.join(super::gltf_load::percent_decode(uri));
-                    let size = std::fs::metadata(&file).map(|m| m.len()).map_err(|e| {
-                        problem(object.clone(), format!("cannot read {}: {e}", file.display()))
-                    })?;
+                    let size = std::fs::metadata(&file)
+                        .map(|m| m.len())
+                        .map_err(|e| problem(object.clone(), format!("cannot read {}: {e}", file.display())))?;
                     if size > MAX_FILE_BYTES {
                         return Err(problem(
                             object,
-                            format!("file {} is {size} bytes, over relief's cap of {MAX_FILE_BYTES}", file.display()),
+                            format!(
+                                "file {} is {size} bytes, over relief's cap of {MAX_FILE_BYTES}",
+                                file.display()
+                            ),
                         ));
                     }
                     if size < len {
@@ -275,10 +278,21 @@ fn check_accessor(accessor: &gltf::Accessor, data: &[gltf::buffer::Data]) -> Res
         if accessor.offset() % component != 0 || view.offset().wrapping_add(accessor.offset()) % component != 0 {
             return Err(problem(
                 object,
-                format!("byteOffset {} is not aligned to its {component}-byte components", accessor.offset()),
+                format!(
+                    "byteOffset {} is not aligned to its {component}-byte components",
+                    accessor.offset()
+                ),
             ));
         }
-        check_range(&object, "data", accessor.offset(), stride, count, element, view.length())?;
+        check_range(
+            &object,
+            "data",
+            accessor.offset(),
+            stride,
+            count,
+            element,
+            view.length(),
+        )?;
     }
     if let Some(sparse) = accessor.sparse() {
         let n = sparse.count();
@@ -308,7 +322,15 @@ fn check_accessor(accessor: &gltf::Accessor, data: &[gltf::buffer::Data]) -> Res
             index_size,
             indices.view().length(),
         )?;
-        check_range(&object, "sparse.values", values.offset(), element, n, element, values.view().length())?;
+        check_range(
+            &object,
+            "sparse.values",
+            values.offset(),
+            element,
+            n,
+            element,
+            values.view().length(),
+        )?;
         // The indices themselves: strictly increasing and inside the accessor.
         let view = indices.view();
         let bytes = data
@@ -346,9 +368,7 @@ pub(crate) fn check_attribute(role: &str, accessor: &gltf::Accessor) -> Result<(
             dims == Dimensions::Vec2
                 && (ty == DataType::F32 || (normalized && matches!(ty, DataType::U8 | DataType::U16)))
         }
-        _ => {
-            dims == Dimensions::Scalar && !normalized && matches!(ty, DataType::U8 | DataType::U16 | DataType::U32)
-        }
+        _ => dims == Dimensions::Scalar && !normalized && matches!(ty, DataType::U8 | DataType::U16 | DataType::U32),
     };
     if ok {
         return Ok(());
@@ -423,10 +443,7 @@ pub(crate) fn check_nodes(document: &gltf::Document) -> Result<(), Problem> {
             if let Some(p) = parent[root.index()] {
                 return Err(problem(
                     named("node", root.index(), root.name()),
-                    format!(
-                        "is a root of scene {} but also a child of node {p}",
-                        scene.index()
-                    ),
+                    format!("is a root of scene {} but also a child of node {p}", scene.index()),
                 ));
             }
         }

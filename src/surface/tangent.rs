@@ -262,7 +262,11 @@ fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, D
     // normalize_or_zero, spelled with the lengths already at hand (same rounding).
     let unit = |e: DVec3, len: f64| {
         let rcp = 1.0 / len;
-        if rcp.is_finite() && rcp > 0.0 { e * rcp } else { DVec3::ZERO }
+        if rcp.is_finite() && rcp > 0.0 {
+            e * rcp
+        } else {
+            DVec3::ZERO
+        }
     };
     let d01 = unit(q1, l1);
     let d02 = unit(q2, l2);
