@@ -4,7 +4,7 @@
 //! strings swapped for hostile URIs, node cycles, sparse accessors, modes, component and element
 //! types, strides, required extensions, truncated or corrupted buffers, GLB headers) to one of
 //! the two models, writes it to a scratch directory and loads it with `load_gltf`; a primitive
-//! that loads must also get tangents or a `TangentError`. 5000 cases took 24 s in the debug
+//! that loads must also get tangents or a `TangentError`. 5000 cases took 19 s in the debug
 //! test profile on this shared 2-core machine (load average ~9). Deterministic (fixed seeds): a panic
 //! prints the case and writes it to `target/gltf-fuzz-failures/`, and such files are kept in
 //! `tests/regressions/gltf/` (each loaded by `regressions_load_or_fail_cleanly`).
