@@ -1,8 +1,22 @@
+#if DEPTH_OFFSET
+// The found point's device depth, which the entry point below writes.
+var<private> found_depth: f32;
+
+fn shade(in: VertexOutput) -> vec4<f32> {
+#else
 @fragment
 fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
+#endif
 #if TEXTURES
     uv_ddx = dpdx(in.uv);
     uv_ddy = dpdy(in.uv);
+#endif
+#if DEPTH_OFFSET
+    // Derivatives in uniform control flow, before the search (depth_offset.wgsl).
+    let world_dx = dpdx(in.world_position);
+    let world_dy = dpdy(in.world_position);
+    let uv_dx = dpdx(in.uv);
+    let uv_dy = dpdy(in.uv);
 #endif
     // ---- frame and view ----
 #if LIGHTING_WORLD && WORLD_NORMAL_VARYING
@@ -28,6 +42,20 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     let uv = search_uv(in.uv, view_ts);
 #else
     let uv = in.uv;
+#endif
+#if SILHOUETTE_CLIP
+    // Bounds clipping (three.js PR #33953): a search that leaves the tile saw past the edge of
+    // the displaced surface, so the polygon shows nothing there.
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
+        discard;
+    }
+#endif
+#if FOUND_HEIGHT
+    // The surface height at the found uv: where light rays start and the depth offset ends.
+    let found_z = height_at(uv);
+#endif
+#if DEPTH_OFFSET
+    found_depth = offset_depth(in.world_position, in.clip_position.z, found_z, view_ts, world_dx, world_dy, uv_dx, uv_dy);
 #endif
 
     // ---- shading normal ----
@@ -82,23 +110,42 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     var color = albedo * material.ambient;
 #if LIGHTING_WORLD && ONE_LIGHT
     let l = safe_normalize(frame.light.position.xyz - in.world_position * frame.light.position.w);
+#if SHADOWS
+    let lit_fraction = light_visibility(uv, found_z, vec3<f32>(dot(l, t), dot(l, b), dot(l, ng)));
+    color = color + lit_fraction * blinn_phong(n, l, v, dot(ng, l), albedo, frame.light.color.rgb);
+#else
     color = color + blinn_phong(n, l, v, dot(ng, l), albedo, frame.light.color.rgb);
+#endif
 #endif
 #if LIGHTING_WORLD && LIGHT_ARRAY
     for (var i = 0u; i < LIGHT_COUNT; i = i + 1u) {
         let light = frame.lights[i];
         let l = safe_normalize(light.position.xyz - in.world_position * light.position.w);
+#if SHADOWS
+        let lit_fraction = light_visibility(uv, found_z, vec3<f32>(dot(l, t), dot(l, b), dot(l, ng)));
+        color = color + lit_fraction * blinn_phong(n, l, v, dot(ng, l), albedo, light.color.rgb);
+#else
         color = color + blinn_phong(n, l, v, dot(ng, l), albedo, light.color.rgb);
+#endif
     }
 #endif
     // Tangent space: one interpolated light vector per light (vertex.wgsl); its z is the
     // cosine with the geometric normal.
 #repeat TANGENT_LIGHTS
     let l_{{I}} = safe_normalize(in.light_ts_{{I}});
+#if SHADOWS
+    let lit_fraction_{{I}} = light_visibility(uv, found_z, l_{{I}});
+#if ONE_LIGHT
+    color = color + lit_fraction_{{I}} * blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.light.color.rgb);
+#else
+    color = color + lit_fraction_{{I}} * blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.lights[{{I}}].color.rgb);
+#endif
+#else
 #if ONE_LIGHT
     color = color + blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.light.color.rgb);
 #else
     color = color + blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.lights[{{I}}].color.rgb);
+#endif
 #endif
 #endrepeat
 #if REFLECTIONS
@@ -108,3 +155,17 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     return vec4<f32>(color, 1.0);
 #endif
 }
+#if DEPTH_OFFSET
+
+struct FragmentOutput {
+    @location(0) color: vec4<f32>,
+    @builtin(frag_depth) depth: f32,
+}
+
+// Writing frag_depth turns early depth testing off, so only modules that ask for it do.
+@fragment
+fn fs_main(in: VertexOutput) -> FragmentOutput {
+    let color = shade(in);
+    return FragmentOutput(color, found_depth);
+}
+#endif

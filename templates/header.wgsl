@@ -13,6 +13,9 @@ const MAX_SAMPLES: u32 = {{MAX_SAMPLES}}u;
 #if REFINE
 const REFINE_STEPS: u32 = {{REFINE_STEPS}}u;
 #endif
+#if SHADOWS
+const SHADOW_SAMPLES: u32 = {{SHADOW_SAMPLES}}u;
+#endif
 #if LIGHT_ARRAY
 const LIGHT_COUNT: u32 = {{LIGHT_COUNT}}u;
 #endif

@@ -22,6 +22,10 @@ fn vs_main(in: VertexInput) -> VertexOutput {
     out.world_tangent = vec4<f32>(world_tangent, in.tangent.w);
 #endif
 #endif
+#if LIGHTING_TANGENT && NEEDS_WORLD_POSITION
+    // Depth offset moves the world position along the view ray, in either lighting space.
+    out.world_position = world_position;
+#endif
 #if LIGHTING_TANGENT && TANGENT_FRAME
     // Gram-Schmidt once more (a shearing model matrix tilts T off N), then B = w cross(N, T).
     let t = safe_normalize(world_tangent - world_normal * dot(world_normal, world_tangent));

@@ -94,6 +94,11 @@ features! {
     DebugUv = "DEBUG_UV": "The uv view.",
     DebugNormal = "DEBUG_NORMAL": "The normal view.",
     DebugSamples = "DEBUG_SAMPLES": "The fetch-count view.",
+    Shadows = "SHADOWS": "Self-shadowing of the height field per light (`SHADOW_SAMPLES`).",
+    ShadowsSoft = "SHADOWS_SOFT": "Soft self-shadowing (Tatarchuk 2006) instead of hard.",
+    FoundHeight = "FOUND_HEIGHT": "The surface height at the found uv (shadows, depth offset).",
+    DepthOffset = "DEPTH_OFFSET": "The fragment writes the found point's depth (`frag_depth`).",
+    SilhouetteClip = "SILHOUETTE_CLIP": "Discard where the found uv leaves the [0, 1] tile.",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -102,6 +107,10 @@ const HEADER: [Template; 3] = [
     template!("common.wgsl"),
     template!("textures.wgsl"),
 ];
+/// Self-shadowing (`light_visibility`), in the modules that ask for it.
+const SHADOW: Template = template!("shadow.wgsl");
+/// The depth of the found point (`offset_depth`), in the modules that write depth.
+const DEPTH_OFFSET: Template = template!("depth_offset.wgsl");
 const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
@@ -112,6 +121,12 @@ pub fn templates(key: &Key) -> Vec<Template> {
         out.extend_from_slice(technique::of_mode(mode).templates);
     }
     out.extend_from_slice(technique::of_normal(key.normal).templates);
+    if key.shadows.is_some() {
+        out.push(SHADOW);
+    }
+    if key.depth_offset {
+        out.push(DEPTH_OFFSET);
+    }
     if key.lit() {
         out.extend_from_slice(technique::BLINN_PHONG.templates);
     }
@@ -188,7 +203,8 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(F::Reflections, key.reflections);
     set(F::NeedsCamera, lit || uv_search);
     set(F::NeedsViewTs, !world && (lit || uv_search));
-    set(F::NeedsWorldPosition, world && (lit || uv_search));
+    // Depth offset moves the world position along the view ray, in either lighting space.
+    set(F::NeedsWorldPosition, (world && (lit || uv_search)) || key.depth_offset);
     let world_normal_varying = world && (lit || tangent_frame || debug_normal);
     set(F::WorldNormalVarying, world_normal_varying);
     set(F::WorldTangentVarying, world && tangent_frame);
@@ -196,6 +212,11 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(F::DebugUv, key.debug == Some(DebugOutput::Uv));
     set(F::DebugNormal, debug_normal);
     set(F::DebugSamples, key.debug == Some(DebugOutput::Samples));
+    set(F::Shadows, key.shadows.is_some());
+    set(F::ShadowsSoft, key.shadows.is_some_and(|s| s.soft));
+    set(F::FoundHeight, key.shadows.is_some() || key.depth_offset);
+    set(F::DepthOffset, key.depth_offset);
+    set(F::SilhouetteClip, key.silhouette == Some(crate::material::Silhouette::Clip));
     f
 }
 
@@ -220,6 +241,9 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
     let (min, max) = key.uv_search.samples().unwrap_or((0, 0));
     vars.insert("MIN_SAMPLES", min.to_string());
     vars.insert("MAX_SAMPLES", max.to_string());
+    if let Some(shadows) = key.shadows {
+        vars.insert("SHADOW_SAMPLES", shadows.samples.to_string());
+    }
     if let Some(refine_steps) = key.uv_search.refine_steps() {
         vars.insert("REFINE_STEPS", refine_steps.to_string());
     }

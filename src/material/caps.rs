@@ -4,6 +4,10 @@
 pub const MAX_SAMPLES: u32 = 256;
 /// Largest number of binary-search steps of relief mapping (2^-16 of a layer is below f32 noise).
 pub const MAX_REFINE_STEPS: u32 = 16;
+/// Largest number of height samples along a light ray (self-shadowing's loop bound, per light).
+pub const MAX_SHADOW_SAMPLES: u32 = 64;
+/// Largest soft-shadow softness.
+pub const MAX_SHADOW_SOFTNESS: f32 = 256.0;
 /// Largest number of lights a module is compiled for.
 pub const MAX_LIGHTS: u32 = 16;
 /// Lights that tangent-space lighting can carry: each is one interpolated vec3, and WebGPU

@@ -53,6 +53,42 @@ pub struct Material {
     /// Write a debug quantity instead of shaded colour.
     #[serde(default)]
     pub debug: Option<DebugOutput>,
+    /// Self-shadowing of the height field, per light (marching modes).
+    #[serde(default)]
+    pub shadows: Option<Shadows>,
+    /// Write the depth of the found point (`@builtin(frag_depth)`, inward only).
+    #[serde(default)]
+    pub depth_offset: bool,
+    /// What happens where the search leaves the texture's tile.
+    #[serde(default)]
+    pub silhouette: Option<Silhouette>,
+}
+
+/// Self-shadowing: from the found point, a march toward each light through the height field.
+/// `samples` and `soft` are structural (a loop bound, a code path); `softness` is a runtime value.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shadows {
+    /// Height samples along each light ray (a compile-time loop bound).
+    pub samples: u32,
+    /// Soft penumbrae (Tatarchuk 2006) instead of hard shadows (Policarpo et al. 2005).
+    #[serde(default)]
+    pub soft: bool,
+    /// How fast a soft shadow darkens with the occluder's height excess (runtime value).
+    #[serde(default = "default_softness")]
+    pub softness: f32,
+}
+
+fn default_softness() -> f32 {
+    4.0
+}
+
+/// Silhouette handling of a uv search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Silhouette {
+    /// Discard the fragment where the found uv leaves the [0, 1] tile (three.js PR #33953,
+    /// "bounds clipping"), so a displaced box shows notches at its edges.
+    Clip,
 }
 
 fn white() -> [f32; 3] {

@@ -438,6 +438,47 @@ pub(super) fn check(
         c.unused(&material.refine_steps, "refine_steps", mode, "Relief or ConeStep");
     }
 
+    // Self-shadowing marches the same field toward each light: only where a march exists.
+    if mode.marches() {
+        if let Some(shadows) = material.shadows {
+            if shadows.samples == 0 || shadows.samples > MAX_SHADOW_SAMPLES {
+                c.error(
+                    ErrorKind::OutOfRange,
+                    "shadows.samples",
+                    format!(
+                        "`shadows.samples` is {}, outside [1, {MAX_SHADOW_SAMPLES}]",
+                        shadows.samples
+                    ),
+                    "8 to 32 samples per light; each is one height fetch per light",
+                );
+            }
+            if !(shadows.softness.is_finite() && shadows.softness > 0.0 && shadows.softness <= MAX_SHADOW_SOFTNESS) {
+                c.error(
+                    ErrorKind::OutOfRange,
+                    "shadows.softness",
+                    format!(
+                        "`shadows.softness` is {}, outside (0, {MAX_SHADOW_SOFTNESS}]",
+                        shadows.softness
+                    ),
+                    "a penumbra factor such as 4 (larger is sharper)",
+                );
+            }
+        }
+    } else {
+        c.unused(
+            &material.shadows,
+            "shadows",
+            mode,
+            "Steep, Occlusion, Relief, ConeStep or MaxMip",
+        );
+    }
+    // Depth offset and silhouettes need a found point that differs from the polygon's.
+    if !mode.shifts_uv() {
+        let depth_offset = material.depth_offset.then_some(());
+        c.unused(&depth_offset, "depth_offset", mode, "a parallax mode");
+        c.unused(&material.silhouette, "silhouette", mode, "a parallax mode");
+    }
+
     // Runtime values.
     for (i, component) in material.base_color.iter().enumerate() {
         c.range(

@@ -19,6 +19,7 @@
 //! .texN[+DERIVED@SLOT...]         texture slots (derived ones named)
 //! .lt|.lwLIGHTS                   lighting space and light count
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
+//! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
 //! ```
 //!
 //! For example `parallax.nmap@1-ts.h1a.a0.tex2.lt1`: parallax mapping, a tangent-space normal
@@ -26,7 +27,7 @@
 
 use std::fmt;
 
-use crate::material::{Channel, DebugOutput, GreenAxis, NormalFormat, NormalSpace};
+use crate::material::{Channel, DebugOutput, GreenAxis, NormalFormat, NormalSpace, Silhouette};
 use crate::technique;
 
 /// How the texture coordinate is found (the technique's search and its loop bounds).
@@ -109,6 +110,15 @@ impl UvSearch {
             _ => None,
         }
     }
+}
+
+/// Self-shadowing of the height field: the loop bound and the code path (hard or soft).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ShadowKey {
+    /// Height samples along each light ray (the loop bound).
+    pub samples: u32,
+    /// Soft penumbrae (Tatarchuk 2006) instead of hard shadows (Policarpo et al. 2005).
+    pub soft: bool,
 }
 
 /// Where the shading normal comes from.
@@ -266,11 +276,13 @@ pub enum ParamName {
     HeightConstant,
     /// Multiplier of Blinn's offsets.
     OffsetStrength,
+    /// How fast a soft shadow darkens with the occluder's height excess.
+    ShadowSoftness,
 }
 
 impl ParamName {
     /// Every field, in declaration order.
-    pub const ALL: [ParamName; 9] = [
+    pub const ALL: [ParamName; 10] = [
         ParamName::BaseColor,
         ParamName::Ambient,
         ParamName::Specular,
@@ -280,6 +292,7 @@ impl ParamName {
         ParamName::HeightBias,
         ParamName::HeightConstant,
         ParamName::OffsetStrength,
+        ParamName::ShadowSoftness,
     ];
 
     /// The field a WGSL name stands for.
@@ -299,6 +312,7 @@ impl ParamName {
             ParamName::HeightBias => "height_bias",
             ParamName::HeightConstant => "height_constant",
             ParamName::OffsetStrength => "offset_strength",
+            ParamName::ShadowSoftness => "shadow_softness",
         }
     }
 
@@ -332,6 +346,12 @@ pub struct Key {
     pub reflections: bool,
     /// A debug quantity written instead of shaded colour (unlit).
     pub debug: Option<DebugOutput>,
+    /// Self-shadowing per light (lit marching modes only).
+    pub shadows: Option<ShadowKey>,
+    /// The fragment writes the found point's depth.
+    pub depth_offset: bool,
+    /// Silhouette handling of the uv search.
+    pub silhouette: Option<Silhouette>,
 }
 
 impl Key {
@@ -416,6 +436,9 @@ impl Key {
         if let NormalSource::Offset { .. } = self.normal {
             params.push(ParamName::OffsetStrength);
         }
+        if self.shadows.is_some_and(|s| s.soft) {
+            params.push(ParamName::ShadowSoftness);
+        }
         params
     }
 
@@ -488,6 +511,16 @@ impl fmt::Display for Key {
             Some(DebugOutput::Uv) => f.write_str(".dbg-uv")?,
             Some(DebugOutput::Normal) => f.write_str(".dbg-normal")?,
             Some(DebugOutput::Samples) => f.write_str(".dbg-samples")?,
+            None => {}
+        }
+        if let Some(shadows) = self.shadows {
+            write!(f, ".sh{}{}", shadows.samples, if shadows.soft { "-soft" } else { "" })?;
+        }
+        if self.depth_offset {
+            f.write_str(".zoff")?;
+        }
+        match self.silhouette {
+            Some(Silhouette::Clip) => f.write_str(".clip")?,
             None => {}
         }
         Ok(())

@@ -7,7 +7,9 @@
 mod key;
 pub mod permutations;
 
-pub use key::{DerivedKind, HeightRead, Key, NormalSource, ParamName, SlotKind, Space, TextureRole, UvSearch};
+pub use key::{
+    DerivedKind, HeightRead, Key, NormalSource, ParamName, ShadowKey, SlotKind, Space, TextureRole, UvSearch,
+};
 
 use crate::material::*;
 
@@ -284,6 +286,13 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         lights,
         reflections,
         debug,
+        // Shadows darken lights: an unlit view (or a scene without lights) has none to darken.
+        shadows: m.shadows.filter(|_| lit && lights > 0).map(|s| ShadowKey {
+            samples: s.samples,
+            soft: s.soft,
+        }),
+        depth_offset: m.depth_offset && uv_search != UvSearch::None,
+        silhouette: m.silhouette.filter(|_| uv_search != UvSearch::None),
     };
     let textures = sources
         .iter()
@@ -336,6 +345,7 @@ fn param_value(m: &Material, name: ParamName) -> ParamValue {
             HeightSource::Texture(_) => unreachable!("height_constant is read only for constant heights"),
         },
         ParamName::OffsetStrength => m.offset_map.as_ref().expect("validated: an offset map").strength,
+        ParamName::ShadowSoftness => m.shadows.expect("the key reads softness only for soft shadows").softness,
     })
 }
 

@@ -262,6 +262,9 @@ fn build(
             ..Lighting::default()
         },
         debug,
+        shadows: None,
+        depth_offset: false,
+        silhouette: None,
     }
 }
 

@@ -17,7 +17,7 @@
 
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
-use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace};
+use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace, Silhouette};
 use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole};
 use crate::surface::normal_map;
 use crate::surface::texture::Texture;
@@ -97,8 +97,17 @@ pub fn render_quad(
                         world_normal: safe_normalize(shader.normal_matrix * Vec3::Z),
                         world_tangent: safe_normalize(model.transform_vector3(Vec3::X)).extend(1.0),
                     };
-                    pixels.push(shader.shade(&fragment).to_array());
-                    covered.push(true);
+                    match shader.shade(&fragment) {
+                        Some(color) => {
+                            pixels.push(color.to_array());
+                            covered.push(true);
+                        }
+                        // Discarded (silhouette clipping).
+                        None => {
+                            pixels.push(clear);
+                            covered.push(false);
+                        }
+                    }
                 }
                 None => {
                     pixels.push(clear);
@@ -147,6 +156,7 @@ pub struct Shader<'a> {
     height_constant: f32,
     offset_strength: f32,
     reflectivity: f32,
+    shadow_softness: f32,
 }
 
 impl<'a> Shader<'a> {
@@ -212,11 +222,12 @@ impl<'a> Shader<'a> {
             height_constant: scalar("height_constant"),
             offset_strength: scalar("offset_strength"),
             reflectivity: scalar("reflectivity"),
+            shadow_softness: scalar("shadow_softness"),
         }
     }
 
-    /// `fs_main` (fragment.wgsl) at one fragment.
-    pub fn shade(&self, f: &Fragment) -> Vec4 {
+    /// `fs_main` (fragment.wgsl) at one fragment; `None` where it discards.
+    pub fn shade(&self, f: &Fragment) -> Option<Vec4> {
         let plan = self.plan;
         let world = plan.key.lighting == Space::World;
         let fetches = std::cell::Cell::new(0u32);
@@ -266,6 +277,25 @@ impl<'a> Shader<'a> {
             }
             _ => f.uv,
         };
+        // fragment.wgsl SILHOUETTE_CLIP.
+        if plan.key.silhouette == Some(Silhouette::Clip)
+            && (uv.x < 0.0 || uv.y < 0.0 || uv.x > 1.0 || uv.y > 1.0)
+        {
+            return None;
+        }
+        // fragment.wgsl FOUND_HEIGHT: where light rays start.
+        let found_z = self.height_at(uv);
+        let plain_height = |uv: Vec2| self.height_at(uv);
+        let shadow_field = Field {
+            height_at: &plain_height,
+            scale: self.height_scale,
+            bias: self.height_bias,
+            accel: None,
+        };
+        let visibility = |l_ts: Vec3| match plan.key.shadows {
+            Some(shadows) => cpu::light_visibility(shadows, uv, found_z, l_ts, &shadow_field, self.shadow_softness),
+            None => 1.0,
+        };
 
         // ---- shading normal ----
         let n_ts = match plan.key.normal {
@@ -293,8 +323,8 @@ impl<'a> Shader<'a> {
 
         // ---- output ----
         match plan.key.debug {
-            Some(DebugOutput::Uv) => return Vec4::new(uv.x, uv.y, 0.0, 1.0),
-            Some(DebugOutput::Normal) => return n.extend(1.0),
+            Some(DebugOutput::Uv) => return Some(Vec4::new(uv.x, uv.y, 0.0, 1.0)),
+            Some(DebugOutput::Normal) => return Some(n.extend(1.0)),
             Some(DebugOutput::Samples) => {
                 let layers = match plan.key.uv_search.samples() {
                     Some((min, max)) => layer_count(view_ts, min, max) as f32,
@@ -305,7 +335,7 @@ impl<'a> Shader<'a> {
                 } else {
                     0.0
                 };
-                return Vec4::new(counted, layers, 0.0, 1.0);
+                return Some(Vec4::new(counted, layers, 0.0, 1.0));
             }
             None => {}
         }
@@ -317,18 +347,19 @@ impl<'a> Shader<'a> {
         for light in &self.lights {
             if world {
                 let l = safe_normalize(light.position.xyz() - f.world_position * light.position.w);
-                color += self.blinn_phong(n, l, v, ng.dot(l), albedo, light.color);
+                let lit = visibility(Vec3::new(l.dot(t), l.dot(b), l.dot(ng)));
+                color += lit * self.blinn_phong(n, l, v, ng.dot(l), albedo, light.color);
             } else {
                 let to_light = light.position.xyz() - f.world_position * light.position.w;
                 let l = safe_normalize(Vec3::new(to_light.dot(t), to_light.dot(b), to_light.dot(ng)));
-                color += self.blinn_phong(n, l, v, l.z, albedo, light.color);
+                color += visibility(l) * self.blinn_phong(n, l, v, l.z, albedo, light.color);
             }
         }
         // fragment.wgsl REFLECTIONS (world-space lighting only: planning refuses tangent space).
         if let Some(environment) = self.environment {
             color += self.reflectivity * sample_cube(environment, (-v).reflect(n));
         }
-        color.extend(1.0)
+        Some(color.extend(1.0))
     }
 
     /// textures.wgsl `height_at`.

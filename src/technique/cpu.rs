@@ -4,7 +4,7 @@
 
 use glam::{IVec2, Vec2, Vec3};
 
-use crate::plan::UvSearch;
+use crate::plan::{ShadowKey, UvSearch};
 use crate::surface::heightfield::MIN_VIEW_COS;
 
 /// The displaced surface a search walks: `height_at(uv) = scale * h(uv) + bias` (textures.wgsl
@@ -377,6 +377,34 @@ pub fn layer_count(view_ts: Vec3, min: u32, max: u32) -> u32 {
     let n = mix(max as f32, min as f32, view_ts.z.abs());
     // WGSL `round` rounds half to even; `u32()` of a negative value is 0 in naga's output.
     (n.round_ties_even().max(0.0) as u32).clamp(min, max)
+}
+
+/// shadow.wgsl `light_visibility`: the lit fraction of a light seen from the found point
+/// (`uv`, `z`) along the unit tangent-space light direction `l`; hard (Policarpo et al. 2005) or
+/// soft (Tatarchuk 2006) as `shadows` says, `softness` the runtime value of soft shadows.
+pub fn light_visibility(shadows: ShadowKey, uv: Vec2, z: f32, l: Vec3, field: &Field, softness: f32) -> f32 {
+    if l.z <= 0.0 {
+        return 0.0;
+    }
+    let dir = Vec2::new(l.x, -l.y) / l.z.max(MIN_VIEW_COS);
+    let rise = field.scale + field.bias - z;
+    let n = shadows.samples;
+    let mut excess = 0.0f32;
+    for i in 0..n {
+        let t = ((n - i) as f32 - 0.5) / n as f32;
+        let s = t * rise;
+        let gap = z + s - (field.height_at)(uv + s * dir);
+        if shadows.soft {
+            excess = excess.max(-gap * (1.0 - t));
+        } else if gap < 0.0 {
+            return 0.0;
+        }
+    }
+    if shadows.soft {
+        1.0 - (softness * excess / field.scale.abs().max(1e-6)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
 }
 
 /// common.wgsl `view_offset`, with the shared [`MIN_VIEW_COS`] clamp.
