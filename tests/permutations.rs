@@ -68,6 +68,19 @@ fn every_structural_permutation_compiles() {
             Ok(compiled) => {
                 index.add(&compiled, description);
                 keys.insert(compiled.key().to_string());
+                // The extras exist in the validated module exactly where the key asks for them
+                // (naga's output: a module without depth offset never writes depth, so the
+                // early depth test stays on).
+                let key = compiled.key();
+                for (wanted, needle) in [
+                    (key.shadows.is_some(), "fn light_visibility("),
+                    (key.depth_offset, "@builtin(frag_depth)"),
+                    (key.silhouette.is_some(), "discard;"),
+                ] {
+                    if wanted != compiled.wgsl.contains(needle) {
+                        failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));
+                    }
+                }
             }
             Err(error) => failures.push(format!("{description}: {error}")),
         }
@@ -113,6 +126,11 @@ fn every_structural_permutation_compiles() {
         "relief-",
         "offset.",
         ".nmap@0-ts",
+        ".sh8.",
+        ".sh8-soft",
+        ".zoff",
+        ".clip",
+        "dbg-uv.zoff",
     ] {
         assert!(
             keys.iter().any(|k| k.contains(needle)),

@@ -46,6 +46,11 @@ fn uber_renders_each_material_like_its_minimal_module() {
             // refuses them: cli::permutation_cost).
             continue;
         }
+        let key = &compiled.plan.key;
+        if key.shadows.is_some() || key.depth_offset || key.silhouette.is_some() {
+            // The uber shader has none of the extras (shadows, depth offset, clipping).
+            continue;
+        }
         let textures = render::material::load_textures(&compiled).expect("textures");
         let minimal =
             PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).expect("minimal draw");

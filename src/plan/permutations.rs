@@ -8,7 +8,9 @@
 //! lose no module: a debug output is unlit (the plan drops lights and reflections), so debug
 //! permutations use one scene; and a normal map is only declared where it is the shading
 //! normal (elsewhere validation rejects it as unused, and the map axes would not reach the plan).
-//! Runtime values (scales, colours) are fixed: they never change the module.
+//! Runtime values (scales, colours) are fixed: they never change the module. The extras
+//! (shadows, depth offset, silhouette clipping) are crossed with each other, the marching modes,
+//! the lighting spaces, the uv view and 0, 1 or 3 lights, on one normal and height choice.
 //!
 //! Combinations that are rejected by design are skipped, and checked to be rejected with the
 //! expected error, so that a rule that stops rejecting them is noticed:
@@ -168,6 +170,64 @@ pub fn enumerate() -> Enumeration {
                                     description,
                                     reason: format!("plan:{}", error.field),
                                 });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The extras axes (self-shadowing hard/soft, depth offset, silhouette clipping) on every
+    // marching mode, crossed with each other and the lighting spaces but not with the normal and
+    // height axes above (those reach the extras through the same template lines), so the count
+    // stays tractable; the uv view keeps depth offset and clipping and drops shadows.
+    let shadow_choices = [
+        None,
+        Some(Shadows {
+            samples: 8,
+            soft: false,
+            softness: 4.0,
+        }),
+        Some(Shadows {
+            samples: 8,
+            soft: true,
+            softness: 4.0,
+        }),
+    ];
+    for mode in Mode::ALL.into_iter().filter(|m| m.marches()) {
+        for lighting in [LightingSpace::Tangent, LightingSpace::World] {
+            for debug in [None, Some(DebugOutput::Uv)] {
+                for shadows in shadow_choices {
+                    for depth_offset in [false, true] {
+                        for silhouette in [None, Some(Silhouette::Clip)] {
+                            if shadows.is_none() && !depth_offset && silhouette.is_none() {
+                                continue;
+                            }
+                            let mut material = build(
+                                mode,
+                                Some(ShadingNormal::FromHeight),
+                                None,
+                                Some(Height::GreyR),
+                                lighting,
+                                debug,
+                            );
+                            material.shadows = shadows;
+                            material.depth_offset = depth_offset;
+                            material.silhouette = silhouette;
+                            let description = format!(
+                                "{}/shadows={}/depth_offset={depth_offset}/silhouette={silhouette:?}",
+                                describe(&material, Some(Height::GreyR)),
+                                shadows.map_or("none".into(), |s| format!("{}{}", s.samples, if s.soft { "-soft" } else { "" }))
+                            );
+                            let text = to_ron(&material).expect("a Material serialises");
+                            let checked = parse_material(&text, "permutation.ron", Path::new("."))
+                                .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
+                            let scenes: &[(u32, bool)] = if debug.is_some() { &scenes[1..2] } else { &scenes[..3] };
+                            for &(lights, reflections) in scenes {
+                                let needs = SceneNeeds { lights, reflections };
+                                crate::plan::plan(&checked, needs)
+                                    .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
+                                accepted.push((format!("{description}/lights={lights}"), checked.clone(), needs));
                             }
                         }
                     }

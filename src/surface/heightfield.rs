@@ -273,4 +273,65 @@ impl Heightfield {
         // against rounding in `sample`.
         Some(at(z_bottom))
     }
+
+    /// Ground truth of self-shadowing: where the light ray from the surface point at `uv`
+    /// (height `z = scale * h(uv) + bias`) toward the tangent-space light direction `light_ts`
+    /// first goes under the surface, as the rise in height above `z` at which it does; `None`
+    /// when it reaches the top of the field unblocked (the light is visible).
+    ///
+    /// A light at or below the horizon (`light_ts.z <= 0`) is blocked at once (`Some(0.0)`).
+    /// The ray's uv travel per unit of rise is `(l.x, -l.y) / max(l.z, MIN_VIEW_COS)`, the
+    /// shaders' formula. Rises of a step / 2^k (k = 24 down to 1) are probed first, for a ray
+    /// that dips under a curved surface right next to the point; then it marches up at most 1/8
+    /// texel of uv travel per step, and the first step under the surface is refined by
+    /// bisection to 1e-6 in height.
+    pub fn light_occlusion(&self, uv: Vec2, light_ts: Vec3, scale: f32, bias: f32) -> Option<f64> {
+        let l = light_ts.try_normalize()?;
+        if l.z <= 0.0 {
+            return Some(0.0);
+        }
+        let lz = l.z.max(MIN_VIEW_COS) as f64;
+        let dir = (l.x as f64 / lz, -l.y as f64 / lz);
+        let travel = (dir.0 * dir.0 + dir.1 * dir.1).sqrt();
+        let (s, b) = (scale as f64, bias as f64);
+        let z = s * self.sample(uv) as f64 + b;
+        let top = (s * self.min_height() as f64).max(s * self.max_height() as f64) + b;
+        if travel == 0.0 || top <= z {
+            return None;
+        }
+        let at = |rise: f64| Vec2::new((uv.x as f64 + rise * dir.0) as f32, (uv.y as f64 + rise * dir.1) as f32);
+        // > 0 while the ray is above the surface.
+        let gap = |rise: f64| z + rise - (s * self.sample(at(rise)) as f64 + b);
+        let texel = 1.0 / self.width.max(self.height) as f64;
+        let step = MARCH_STEP_TEXELS as f64 * texel / travel;
+        let steps = ((top - z) / step).ceil().max(1.0) as u64;
+        // Next to the point the ray may dip under a curved surface for less than a step: probe
+        // rises of step / 2^k first (nearest last), so such a sliver is not stepped over.
+        for k in (1..=24).rev() {
+            let rise = step / f64::from(1u32 << k);
+            if rise < top - z && gap(rise) < 0.0 {
+                return Some(rise);
+            }
+        }
+        let mut clear = 0.0;
+        for i in 1..=steps {
+            let rise = (i as f64 * step).min(top - z);
+            if gap(rise) < 0.0 {
+                let mut under = rise;
+                while under - clear > BISECTION_TOLERANCE_Z {
+                    let mid = 0.5 * (clear + under);
+                    if gap(mid) < 0.0 { under = mid } else { clear = mid }
+                }
+                return Some(0.5 * (clear + under));
+            }
+            clear = rise;
+        }
+        None
+    }
+
+    /// Whether the light `light_ts` is visible from the surface point at `uv`
+    /// ([`Heightfield::light_occlusion`] finds nothing in the way).
+    pub fn light_visible(&self, uv: Vec2, light_ts: Vec3, scale: f32, bias: f32) -> bool {
+        self.light_occlusion(uv, light_ts, scale, bias).is_none()
+    }
 }
