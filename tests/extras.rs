@@ -342,8 +342,9 @@ fn depth_offset_is_bracketed_by_the_displaced_grid() {
         }
         // Bracketed on all but 3% of the pixels (brick walls, where the march and the mesh's
         // triangles part most, may go either way).
-        if closed_at.is_none() && worst.0 < 0.03 && worst.1 > 0.97 {
+        if worst.0 < 0.03 && worst.1 > 0.97 {
             closed_at = Some(fraction_of_depth);
+            break;
         }
     }
     println!("bracketed within {closed_at:?} of the depth");
