@@ -417,11 +417,21 @@ fn material() -> impl Strategy<Value = Material> {
                 DebugOutput::Samples,
             ])),
         ),
+        (
+            prop::option::of((count(), any::<bool>(), float()).prop_map(|(samples, soft, softness)| Shadows {
+                samples,
+                soft,
+                softness,
+            })),
+            any::<bool>(),
+            prop::option::of(Just(Silhouette::Clip)),
+        ),
     )
         .prop_map(
             |(
                 (name, mode, textures, albedo, base_color, height, normal_map),
                 (offset_map, shading_normal, samples, refine_steps, lighting, debug),
+                (shadows, depth_offset, silhouette),
             )| Material {
                 name,
                 mode,
@@ -436,6 +446,9 @@ fn material() -> impl Strategy<Value = Material> {
                 refine_steps,
                 lighting,
                 debug,
+                shadows,
+                depth_offset,
+                silhouette,
             },
         )
 }

@@ -161,6 +161,12 @@ impl Uber {
 /// The uber shader's `MaterialParams` switches (u32 fields) for a plan: the constants at the
 /// top of `templates/uber.wgsl`.
 fn switches(plan: &Plan) -> Result<Vec<(&'static str, u32)>, String> {
+    if plan.key.shadows.is_some() || plan.key.depth_offset || plan.key.silhouette.is_some() {
+        return Err(format!(
+            "the uber shader has no shadows, depth offset or clipping ({}); `cargo run --example extras` costs them",
+            plan.key
+        ));
+    }
     let (uv_search, min, max, refine) = match plan.key.uv_search {
         UvSearch::ConeStep { .. } | UvSearch::MaxMip { .. } => {
             return Err(format!(
