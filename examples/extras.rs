@@ -5,7 +5,8 @@
 //! cube without and with clipping next to the clipped quad's coverage against the displaced mesh.
 //!
 //! `cargo run --example extras [FIGURE.png]` (default `docs/extras.png`); prints a markdown
-//! table. Timings are noisy on a shared machine: medians of 101 frames, ratios within one run.
+//! table. Timings are noisy on a shared machine: each row is the median over 5 interleaved rounds
+//! of a median of 101 frames; compare ratios within one run.
 
 use glam::{Mat4, Quat, Vec3};
 use relief::material::{CheckedMaterial, Shadows, Silhouette, load_material};
@@ -73,7 +74,7 @@ fn main() {
     // ---- cost: one run, one view filling the frame ----
     let timing_view = view(35.0, low_light, 512);
     let plain = with(&|_| {});
-    let mut rows = vec![("relief 8-32 + 5, no extras".to_string(), time(gpu, &plain, &timing_view))];
+    let mut variants: Vec<(String, Compiled)> = vec![("relief 8-32 + 5, no extras".into(), plain.clone())];
     for samples in [4, 8, 16, 32] {
         let c = with(&|m| {
             m.material.shadows = Some(Shadows {
@@ -82,7 +83,7 @@ fn main() {
                 softness: 4.0,
             })
         });
-        rows.push((format!("+ hard shadows, {samples} samples"), time(gpu, &c, &timing_view)));
+        variants.push((format!("+ hard shadows, {samples} samples"), c));
     }
     let soft = with(&|m| {
         m.material.shadows = Some(Shadows {
@@ -91,14 +92,29 @@ fn main() {
             softness: 4.0,
         })
     });
-    rows.push(("+ soft shadows, 16 samples".into(), time(gpu, &soft, &timing_view)));
+    variants.push(("+ soft shadows, 16 samples".into(), soft.clone()));
     let depth = with(&|m| m.material.depth_offset = true);
-    rows.push(("+ depth offset".into(), time(gpu, &depth, &timing_view)));
+    variants.push(("+ depth offset".into(), depth.clone()));
     let clip = with(&|m| m.material.silhouette = Some(Silhouette::Clip));
-    rows.push(("+ silhouette clip".into(), time(gpu, &clip, &timing_view)));
-    rows.push(("relief 8-32 + 5, no extras (again)".into(), time(gpu, &plain, &timing_view)));
-    let reference = 0.5 * (rows[0].1 + rows[rows.len() - 1].1);
-    println!("\n| module (512x512, 35 degrees, one light) | median GPU ms | vs no extras |\n|---|---|---|");
+    variants.push(("+ silhouette clip".into(), clip));
+    // Rounds over all variants, so slow spells of the shared machine hit every row alike; each
+    // row reports the median of its rounds' medians.
+    const ROUNDS: usize = 5;
+    let mut times = vec![Vec::new(); variants.len()];
+    for _ in 0..ROUNDS {
+        for (t, (_, compiled)) in times.iter_mut().zip(&variants) {
+            t.push(time(gpu, compiled, &timing_view));
+        }
+    }
+    let rows: Vec<(String, f64)> = variants
+        .iter()
+        .zip(&times)
+        .map(|((name, _), t)| (name.clone(), median(t)))
+        .collect();
+    let reference = rows[0].1;
+    println!(
+        "\n| module (512x512, 35 degrees, one light; median of {ROUNDS} rounds) | median GPU ms | vs no extras |\n|---|---|---|"
+    );
     for (name, ms) in &rows {
         println!("| {name} | {ms:.3} | {:.2}x |", ms / reference);
     }
