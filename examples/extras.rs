@@ -23,7 +23,13 @@ fn compile(checked: &CheckedMaterial) -> Compiled {
 
 fn view(view_deg: f32, light: Vec3, size: u32) -> View {
     let camera = Camera::tilted(view_deg, 2.8, Projection::Perspective { fov_y_deg: 45.0 });
-    let mut view = View::new(camera, vec![Light::directional(light, Vec3::ONE)], size, size, TargetFormat::Rgba8);
+    let mut view = View::new(
+        camera,
+        vec![Light::directional(light, Vec3::ONE)],
+        size,
+        size,
+        TargetFormat::Rgba8,
+    );
     view.clear = [0.05, 0.05, 0.06, 1.0];
     view
 }
@@ -131,8 +137,15 @@ fn main() {
         })
     });
     let mut cells = Vec::new();
-    for (caption, compiled) in [("no shadows", &plain), ("hard, 16 samples", &hard), ("soft, 16 samples", &soft)] {
-        cells.push((caption.to_string(), image(&draw(gpu, &[(compiled, &quad, Mat4::IDENTITY)], &wall_view))));
+    for (caption, compiled) in [
+        ("no shadows", &plain),
+        ("hard, 16 samples", &hard),
+        ("soft, 16 samples", &soft),
+    ] {
+        cells.push((
+            caption.to_string(),
+            image(&draw(gpu, &[(compiled, &quad, Mat4::IDENTITY)], &wall_view)),
+        ));
     }
     // A box through the wall: with depth offset it meets the bricks where they are, sunk into the
     // mortar less than into the brick faces.
@@ -151,7 +164,11 @@ fn main() {
     );
     let box_view = view(35.0, Vec3::new(0.6, 0.5, 0.6), CELL);
     for (caption, compiled) in [("box, no offset", &plain), ("box, offset", &depth)] {
-        let frame = draw(gpu, &[(compiled, &quad, Mat4::IDENTITY), (&blue, &cube, box_model)], &box_view);
+        let frame = draw(
+            gpu,
+            &[(compiled, &quad, Mat4::IDENTITY), (&blue, &cube, box_model)],
+            &box_view,
+        );
         cells.push((caption.to_string(), image(&frame)));
     }
     let cube_view = view(40.0, Vec3::new(0.6, 0.5, 0.6), CELL);
@@ -183,7 +200,11 @@ fn main() {
     };
     let clip_material = compile(&load_material("materials/silhouette_clip.ron".as_ref()).expect("material"));
     let textures = render::material::load_textures(&clip_material).expect("textures");
-    let slot = clip_material.plan.key.slot_of(relief::plan::TextureRole::Height).expect("heights");
+    let slot = clip_material
+        .plan
+        .key
+        .slot_of(relief::plan::TextureRole::Height)
+        .expect("heights");
     let field = relief::surface::Heightfield::from_rgba_component(&textures[slot], 0, false).expect("heights");
     let grid = relief::surface::displaced_grid(512, &field, 0.06, -0.06);
     let a = draw(gpu, &[(&clip_material, &quad, Mat4::IDENTITY)], &coverage_view);

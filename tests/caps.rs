@@ -89,8 +89,18 @@ fn shadow_samples_and_softness_caps() {
     assert_eq!(MAX_SHADOW_SAMPLES, 64);
     let at_cap = check(&shadow_source(64, MAX_SHADOW_SOFTNESS)).expect("64 shadow samples is the cap");
     assert!(at_cap.key().to_string().contains(".sh64-soft"), "{}", at_cap.key());
-    assert_rejected(check(&shadow_source(65, 4.0)), ErrorKind::OutOfRange, "shadows.samples", "64");
-    assert_rejected(check(&shadow_source(0, 4.0)), ErrorKind::OutOfRange, "shadows.samples", "64");
+    assert_rejected(
+        check(&shadow_source(65, 4.0)),
+        ErrorKind::OutOfRange,
+        "shadows.samples",
+        "64",
+    );
+    assert_rejected(
+        check(&shadow_source(0, 4.0)),
+        ErrorKind::OutOfRange,
+        "shadows.samples",
+        "64",
+    );
     assert_rejected(
         check(&shadow_source(8, MAX_SHADOW_SOFTNESS * 2.0)),
         ErrorKind::OutOfRange,
@@ -102,7 +112,12 @@ fn shadow_samples_and_softness_caps() {
         r#"(mode: Parallax, textures: { "h": Procedural(pattern: Bumps, output: Height) },
             height: (source: Texture(texture: "h")), shadows: (samples: 8))"#,
     ));
-    assert!(errors.iter().any(|e| e.kind == ErrorKind::UnusedInput && e.field == "shadows"), "{errors:#?}");
+    assert!(
+        errors
+            .iter()
+            .any(|e| e.kind == ErrorKind::UnusedInput && e.field == "shadows"),
+        "{errors:#?}"
+    );
 }
 
 fn plan_error(result: Result<relief::Compiled, Error>, cap: &str) {

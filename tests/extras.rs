@@ -47,9 +47,17 @@ fn a_zenith_light_never_shadows_and_a_light_below_the_horizon_always_does() {
     for shadows in [hard(1), hard(16), ShadowKey { samples: 8, soft: true }] {
         for k in 0..64 {
             let uv = Vec2::new(k as f32 * 0.0157 + 0.003, k as f32 * 0.0311 + 0.01);
-            assert_eq!(visibility(shadows, &flat, 0.05, -0.05, uv, Vec3::Z), 1.0, "{shadows:?} {uv}");
+            assert_eq!(
+                visibility(shadows, &flat, 0.05, -0.05, uv, Vec3::Z),
+                1.0,
+                "{shadows:?} {uv}"
+            );
             // At the zenith the ray samples the point itself, which is never above itself.
-            assert_eq!(visibility(shadows, &bricks, 0.05, -0.05, uv, Vec3::Z), 1.0, "{shadows:?} {uv}");
+            assert_eq!(
+                visibility(shadows, &bricks, 0.05, -0.05, uv, Vec3::Z),
+                1.0,
+                "{shadows:?} {uv}"
+            );
             for below in [Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.6, 0.3, -0.2)] {
                 assert_eq!(visibility(shadows, &flat, 0.05, -0.05, uv, below), 0.0, "{shadows:?}");
                 assert!(!flat.light_visible(uv, below, 0.05, -0.05));
@@ -148,7 +156,10 @@ fn the_shadow_mismatch_falls_as_samples_grow() {
     for w in fractions.windows(2) {
         assert!(w[1] <= w[0] + 0.005, "{fractions:?}");
     }
-    assert!(fractions[0] > 0.05, "one sample must miss thin occluders: {fractions:?}");
+    assert!(
+        fractions[0] > 0.05,
+        "one sample must miss thin occluders: {fractions:?}"
+    );
     assert!(fractions[6] < 0.01, "64 samples: {fractions:?}");
     assert!(fractions[6] < fractions[1] / 5.0, "{fractions:?}");
 }
@@ -163,7 +174,11 @@ fn material(name: &str) -> relief::material::CheckedMaterial {
 
 /// The material's height field as the GPU samples it (and its scale and bias).
 fn field_of(compiled: &Compiled, textures: &[relief::surface::texture::Texture]) -> (Heightfield, f32, f32) {
-    let slot = compiled.plan.key.slot_of(TextureRole::Height).expect("a height texture");
+    let slot = compiled
+        .plan
+        .key
+        .slot_of(TextureRole::Height)
+        .expect("a height texture");
     let field = Heightfield::from_rgba_component(&textures[slot], 0, false).expect("heights");
     let value = |name| match compiled.plan.param(name) {
         Some(relief::plan::ParamValue::F32(v)) => v,
@@ -190,7 +205,13 @@ fn blue() -> Compiled {
 
 fn view(view_deg: f32) -> View {
     let camera = Camera::tilted(view_deg, 2.6, Projection::Perspective { fov_y_deg: 45.0 });
-    let mut view = View::new(camera, vec![Light::directional(Vec3::Z, Vec3::ONE)], SIZE, SIZE, TargetFormat::Rgba32Float);
+    let mut view = View::new(
+        camera,
+        vec![Light::directional(Vec3::Z, Vec3::ONE)],
+        SIZE,
+        SIZE,
+        TargetFormat::Rgba32Float,
+    );
     view.clear = [0.0; 4];
     view
 }
@@ -265,7 +286,8 @@ fn depth_offset_meets_a_flat_plane_where_the_true_surface_crosses_it() {
             let (compiled, field, scale, bias) = depth_offset_uv(with_offset);
             // The plane halfway down the field (uv units; 2 world units per uv unit).
             let crossing = bias + 0.5 * scale;
-            let model = Mat4::from_translation(Vec3::new(0.0, 0.0, 2.0 * crossing)) * Mat4::from_scale(Vec3::splat(0.999));
+            let model =
+                Mat4::from_translation(Vec3::new(0.0, 0.0, 2.0 * crossing)) * Mat4::from_scale(Vec3::splat(0.999));
             let frame = draw_pair(gpu, (&plane, &quad, model), (&compiled, &quad, Mat4::IDENTITY), &view);
             let truth = true_heights(&view, &field, scale, bias);
             let (mut wrong, mut total, mut plane_px) = (0, 0, 0);
@@ -321,7 +343,12 @@ fn depth_offset_is_bracketed_by_the_displaced_grid() {
                 let toward_eye = (view.camera.eye - view.camera.target).normalize();
                 let model = Mat4::from_translation(toward_eye * shift);
                 // The grid first: the material's fragment wins where its depth is less.
-                let frame = draw_pair(gpu, (&grid_material, &grid, model), (&compiled, &quad, Mat4::IDENTITY), &view);
+                let frame = draw_pair(
+                    gpu,
+                    (&grid_material, &grid, model),
+                    (&compiled, &quad, Mat4::IDENTITY),
+                    &view,
+                );
                 let (mut grid_px, mut total) = (0, 0);
                 for (pixel, z) in frame.pixels.iter().zip(&truth) {
                     if z.is_none() || pixel[3] < 0.5 {
@@ -348,13 +375,21 @@ fn depth_offset_is_bracketed_by_the_displaced_grid() {
         }
     }
     println!("bracketed within {closed_at:?} of the depth");
-    assert!(closed_at.is_some_and(|f| f <= 0.05), "depth offset is not within 5% of the depth: {closed_at:?}");
+    assert!(
+        closed_at.is_some_and(|f| f <= 0.05),
+        "depth offset is not within 5% of the depth: {closed_at:?}"
+    );
     let tolerance = 2.0 * 0.05 * scale;
     // Without the offset the polygon's depth hides the grid even when it is moved forward.
     let (plain, ..) = depth_offset_uv(false);
     let view = view(40.0);
     let model = Mat4::from_translation(Vec3::new(0.0, 0.0, tolerance));
-    let frame = draw_pair(gpu, (&grid_material, &grid, model), (&plain, &quad, Mat4::IDENTITY), &view);
+    let frame = draw_pair(
+        gpu,
+        (&grid_material, &grid, model),
+        (&plain, &quad, Mat4::IDENTITY),
+        &view,
+    );
     let shown = frame.pixels.iter().filter(|p| is_blue(p)).count();
     let covered = frame.pixels.iter().filter(|p| p[3] > 0.5).count();
     assert!((shown as f32) < 0.5 * covered as f32, "{shown} of {covered}");
@@ -399,7 +434,10 @@ fn silhouette_clipping_follows_the_displaced_mesh() {
             "{view_deg} degrees: coverage IoU with the displaced mesh {with_clip:.4} clipped ({differ_clip} px differ), {without:.4} unclipped ({differ_plain} px)"
         );
         assert!(with_clip > without, "{view_deg}: clipping must follow the mesh better");
-        assert!(differ_clip < differ_plain, "{view_deg}: {differ_clip} vs {differ_plain}");
+        assert!(
+            differ_clip < differ_plain,
+            "{view_deg}: {differ_clip} vs {differ_plain}"
+        );
         // What stays: the mesh's near edge lies below the polygon's (no polygon covers it).
         assert!(with_clip > 0.8, "{view_deg}: {with_clip}");
     }

@@ -418,11 +418,13 @@ fn material() -> impl Strategy<Value = Material> {
             ])),
         ),
         (
-            prop::option::of((count(), any::<bool>(), float()).prop_map(|(samples, soft, softness)| Shadows {
-                samples,
-                soft,
-                softness,
-            })),
+            prop::option::of(
+                (count(), any::<bool>(), float()).prop_map(|(samples, soft, softness)| Shadows {
+                    samples,
+                    soft,
+                    softness,
+                }),
+            ),
             any::<bool>(),
             prop::option::of(Just(Silhouette::Clip)),
         ),

@@ -216,7 +216,10 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(F::ShadowsSoft, key.shadows.is_some_and(|s| s.soft));
     set(F::FoundHeight, key.shadows.is_some() || key.depth_offset);
     set(F::DepthOffset, key.depth_offset);
-    set(F::SilhouetteClip, key.silhouette == Some(crate::material::Silhouette::Clip));
+    set(
+        F::SilhouetteClip,
+        key.silhouette == Some(crate::material::Silhouette::Clip),
+    );
     f
 }
 

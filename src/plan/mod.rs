@@ -345,7 +345,11 @@ fn param_value(m: &Material, name: ParamName) -> ParamValue {
             HeightSource::Texture(_) => unreachable!("height_constant is read only for constant heights"),
         },
         ParamName::OffsetStrength => m.offset_map.as_ref().expect("validated: an offset map").strength,
-        ParamName::ShadowSoftness => m.shadows.expect("the key reads softness only for soft shadows").softness,
+        ParamName::ShadowSoftness => {
+            m.shadows
+                .expect("the key reads softness only for soft shadows")
+                .softness
+        }
     })
 }
 

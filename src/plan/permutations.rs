@@ -217,7 +217,11 @@ pub fn enumerate() -> Enumeration {
                             let description = format!(
                                 "{}/shadows={}/depth_offset={depth_offset}/silhouette={silhouette:?}",
                                 describe(&material, Some(Height::GreyR)),
-                                shadows.map_or("none".into(), |s| format!("{}{}", s.samples, if s.soft { "-soft" } else { "" }))
+                                shadows.map_or("none".into(), |s| format!(
+                                    "{}{}",
+                                    s.samples,
+                                    if s.soft { "-soft" } else { "" }
+                                ))
                             );
                             let text = to_ron(&material).expect("a Material serialises");
                             let checked = parse_material(&text, "permutation.ron", Path::new("."))

@@ -278,9 +278,7 @@ impl<'a> Shader<'a> {
             _ => f.uv,
         };
         // fragment.wgsl SILHOUETTE_CLIP.
-        if plan.key.silhouette == Some(Silhouette::Clip)
-            && (uv.x < 0.0 || uv.y < 0.0 || uv.x > 1.0 || uv.y > 1.0)
-        {
+        if plan.key.silhouette == Some(Silhouette::Clip) && (uv.x < 0.0 || uv.y < 0.0 || uv.x > 1.0 || uv.y > 1.0) {
             return None;
         }
         // fragment.wgsl FOUND_HEIGHT: where light rays start.
