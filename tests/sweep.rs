@@ -94,8 +94,33 @@ fn docs_budget_md_is_what_code_writes_from_docs_accuracy_csv() {
     );
 }
 
+/// `docs/per_fetch.md`: the accuracy-per-fetch tables of the acceleration sweeps, on the
+/// procedural maps (`docs/accel.csv`) and on Bevy's depth map (`docs/accel_bevy.csv`).
+fn per_fetch_docs() -> String {
+    let tables = |csv: &str| relief::measure::budget::per_fetch_markdown(&committed(csv)).unwrap_or_else(|e| panic!("{csv}: {e}"));
+    let procedural = tables("docs/accel.csv");
+    let bevy = tables("docs/accel_bevy.csv");
+    // One page: Bevy's tables follow without their page title and note.
+    let at = bevy.find("\n####").unwrap_or(bevy.len());
+    procedural + &bevy[at..]
+}
+
+#[test]
+fn docs_per_fetch_md_is_what_code_writes_from_the_acceleration_sweeps() {
+    let generated = per_fetch_docs();
+    if std::env::var_os("RELIEF_UPDATE_DOCS").is_some() {
+        std::fs::write("docs/per_fetch.md", &generated).expect("write docs/per_fetch.md");
+    }
+    assert_eq!(
+        committed("docs/per_fetch.md"),
+        generated,
+        "docs/per_fetch.md is stale: run RELIEF_UPDATE_DOCS=1 cargo test --test sweep"
+    );
+}
+
 /// Every table row of `docs/accuracy.md` is a row of the generated tables: the budget tables of
-/// `docs/accuracy.csv`, or the per-row tables of Bevy's depth map from `docs/bevy.csv`.
+/// `docs/accuracy.csv`, the per-row tables of Bevy's depth map from `docs/bevy.csv`, or the
+/// accuracy-per-fetch tables of `docs/per_fetch.md`.
 #[test]
 fn docs_accuracy_md_quotes_the_generated_tables() {
     let mut generated = budget_markdown(&committed("docs/accuracy.csv")).expect("docs/accuracy.csv parses");
@@ -103,6 +128,7 @@ fn docs_accuracy_md_quotes_the_generated_tables() {
         &relief::measure::budget::rows_markdown(&committed("docs/bevy.csv"), "bevy_cube_depth")
             .expect("docs/bevy.csv has Bevy's rows"),
     );
+    generated.push_str(&per_fetch_docs());
     let accuracy = committed("docs/accuracy.md");
     let rows: Vec<&str> = accuracy.lines().filter(|l| l.starts_with('|')).collect();
     assert!(rows.len() > 50, "docs/accuracy.md has its tables");
@@ -180,12 +206,42 @@ fn per_fetch_table_interpolates_relief_at_equal_fetches() {
         row("relief", 16, 5, 0.25, 20.0),
         row("maxmip", 32, 0, 0.05, 200f64.sqrt()),
         row("maxmip", 64, 0, 0.01, 40.0),
+        row("maxmip", 8, 0, 0.2, 5.0),
     ]
     .join("\n");
     let table = relief::measure::budget::per_fetch_markdown(&csv).expect("the CSV parses");
     // sqrt(10 * 20) fetches is halfway in log-log: relief's error there is sqrt(1 * 0.25) = 0.5.
     assert!(table.contains("| maxmip 32 | 0.050 | 0.050 | 14.1 / 14 | 0.500 | 0.10 | 2.00 |"), "{table}");
     assert!(table.contains("| maxmip 64 | 0.010 | 0.010 | 40.0 / 40 | outside relief's range | n/a |"), "{table}");
+    // Fewer fetches than relief's cheapest row: bounded by that row (relief 8+5, 1.0 at 10).
+    assert!(
+        table.contains("| maxmip 8 | 0.200 | 0.200 | 5.0 / 5 | fewer than relief's cheapest (relief 8+5: 1.000 at 10.0) | <= 0.20 |"),
+        "{table}"
+    );
     assert!(table.contains("| m | 75 | 0.1 | maxmip | maxmip 32 | 0.050 | 14.1 |"), "{table}");
     assert!(table.contains("| m | 75 | 0.1 | relief | none measured | | |"), "{table}");
+}
+
+/// The README's "which technique to pick" rows are rows of `docs/per_fetch.md`.
+#[test]
+fn readme_pick_table_quotes_the_per_fetch_tables() {
+    let generated = per_fetch_docs();
+    let readme = committed("README.md");
+    let section = readme
+        .split("### Which technique to pick")
+        .nth(1)
+        .expect("the README says which technique to pick");
+    let rows: Vec<&str> = section
+        .lines()
+        .skip_while(|l| !l.starts_with("| heightmap"))
+        .skip(2) // the header and its rule
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert!(rows.len() >= 4, "the pick table has its rows");
+    for row in rows {
+        assert!(
+            generated.lines().any(|l| l == row),
+            "README.md quotes a row that docs/per_fetch.md does not have:\n{row}"
+        );
+    }
 }

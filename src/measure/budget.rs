@@ -349,28 +349,49 @@ pub fn rows_markdown(csv: &str, heightmap: &str) -> Result<String, String> {
 /// the goals of issue #12 (at most 9 and 12 mean fetches for them on Bevy's depth map).
 pub const PER_FETCH_TARGETS: [(f64, f64); 2] = [(75.0, 0.1), (85.0, 0.25)];
 
-/// Relief's mean error at `fetches` mean fetches, interpolated in log-log between the two relief
-/// rows (of `refine` steps) whose fetches bracket it; `None` outside relief's measured range.
-fn relief_at(here: &[&CsvRow], refine: u32, fetches: f64) -> Option<f64> {
-    let mut relief: Vec<(f64, f64)> = here
+/// Relief's mean error at a row's mean fetches.
+enum ReliefAt {
+    /// Interpolated in log-log between the two relief rows whose fetches bracket it.
+    Equal(f64),
+    /// The row fetches less than relief's cheapest row (label, fetches, mean error): relief at
+    /// equal fetches would have fewer layers, so its error is at least about that row's.
+    Below(String, f64, f64),
+    /// No relief row, or more fetches than relief's most expensive row.
+    Outside,
+}
+
+/// Relief's error at `fetches` mean fetches, from relief's fixed-count rows of `refine` steps.
+fn relief_at(here: &[&CsvRow], refine: u32, fetches: f64) -> ReliefAt {
+    let mut relief: Vec<(f64, f64, String)> = here
         .iter()
         .filter(|r| r.technique == "relief" && r.refine_steps == refine && r.samples_min == r.samples)
-        .map(|r| (r.fetches(), r.uv_mean()))
-        .filter(|(f, e)| *f > 0.0 && *e > 0.0)
+        .map(|r| (r.fetches(), r.uv_mean(), r.label()))
+        .filter(|(f, e, _)| *f > 0.0 && *e > 0.0)
         .collect();
     relief.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let pair = relief.windows(2).find(|w| w[0].0 <= fetches && fetches <= w[1].0)?;
-    let (a, b) = (pair[0], pair[1]);
+    match relief.first() {
+        None => return ReliefAt::Outside,
+        Some((f, e, label)) if fetches < *f => return ReliefAt::Below(label.clone(), *f, *e),
+        Some(_) => {}
+    }
+    let Some(pair) = relief.windows(2).find(|w| w[0].0 <= fetches && fetches <= w[1].0) else {
+        return match relief.last() {
+            Some((f, e, _)) if *f == fetches => ReliefAt::Equal(*e),
+            _ => ReliefAt::Outside,
+        };
+    };
+    let (a, b) = ((pair[0].0, pair[0].1), (pair[1].0, pair[1].1));
     if a.0 == b.0 {
-        return Some(a.1.min(b.1));
+        return ReliefAt::Equal(a.1.min(b.1));
     }
     let t = (fetches.ln() - a.0.ln()) / (b.0.ln() - a.0.ln());
-    Some((a.1.ln() + t * (b.1.ln() - a.1.ln())).exp())
+    ReliefAt::Equal((a.1.ln() + t * (b.1.ln() - a.1.ln())).exp())
 }
 
 /// `per_fetch.md`: accuracy per fetch. For every height map and view, each permutation's mean
 /// error and fetches beside relief's mean error at the same mean fetches (log-log interpolation
-/// between relief's rows at the refinement count nearest 5), and the ratio of the two; then, for
+/// between relief's rows at the refinement count nearest 5), and the ratio of the two (a bound,
+/// `<= r`, for rows that fetch less than relief's cheapest row); then, for
 /// the [`PER_FETCH_TARGETS`], the fewest mean fetches with which each technique reaches the
 /// target mean error.
 pub fn per_fetch_markdown(csv: &str) -> Result<String, String> {
@@ -398,10 +419,14 @@ pub fn per_fetch_markdown(csv: &str) -> Result<String, String> {
                  relief at equal fetches | ratio | time (median baseline) |\n|---|---:|---:|---:|---:|---:|---:|\n"
             );
             for r in marching {
-                let at = refine.and_then(|k| relief_at(&here, k, r.fetches()));
+                let at = refine.map_or(ReliefAt::Outside, |k| relief_at(&here, k, r.fetches()));
                 let (at_text, ratio) = match at {
-                    Some(e) => (format!("{e:.3}"), format!("{:.2}", r.uv_mean() / e)),
-                    None => ("outside relief's range".to_string(), "n/a".to_string()),
+                    ReliefAt::Equal(e) => (format!("{e:.3}"), format!("{:.2}", r.uv_mean() / e)),
+                    ReliefAt::Below(label, f, e) => (
+                        format!("fewer than relief's cheapest ({label}: {e:.3} at {f:.1})"),
+                        format!("<= {:.2}", r.uv_mean() / e),
+                    ),
+                    ReliefAt::Outside => ("outside relief's range".to_string(), "n/a".to_string()),
                 };
                 let _ = writeln!(
                     s,
