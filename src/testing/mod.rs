@@ -210,12 +210,11 @@ pub fn collect(source: &Path, options: &Options) -> Result<Vec<Entry>, String> {
                     permutation: p.label.clone(),
                     content: Content::Render {
                         frame,
-                        // Pictures are sRGB-encoded (debug views raw): bounds in the target's units.
-                        tolerance: if render::figure::picture_format(&p.compiled) == render::TargetFormat::Rgba8Srgb {
-                            render::tolerance::srgb_tolerance(&p.compiled.plan, grazing)
-                        } else {
-                            render::tolerance::tolerance(&p.compiled.plan, grazing)
-                        },
+                        // The linear bounds, on encoded pictures too: GPU against GPU, they are what
+                        // separates a driver from a real change (docs/snapshots.md measures
+                        // lavapipe against llvmpipe GL under them); the looser sRGB bounds are for
+                        // GPU against the CPU reference.
+                        tolerance: render::tolerance::tolerance(&p.compiled.plan, grazing),
                     },
                 });
             }
