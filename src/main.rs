@@ -42,6 +42,9 @@ enum Command {
     /// Render the comparison figure: texture, normal, parallax, steep, occlusion and relief
     /// mapping of one surface at a frontal and a grazing view, labelled.
     Compare(cli::render::CompareArgs),
+    /// Open a window that draws a material like `render` and redraws it when its files are
+    /// saved: drag to orbit, shift-drag the light, wheel to zoom, keys 1-5 for the view angle.
+    View(cli::view::ViewArgs),
     /// Measure every technique's uv error, image error, GPU time and height fetches against the
     /// CPU ground truth; writes sweep.csv, sweep.md, budget.md (the error-budget tables) and
     /// sweep.svg.
@@ -67,6 +70,7 @@ fn main() -> ExitCode {
         Command::Permutations(args) => Ok(cli::scene::permutations(args)),
         Command::Render(args) => cli::render::run_render(args).map(|()| true),
         Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
+        Command::View(args) => cli::view::run(args).map(|()| true),
         Command::Sweep(args) => cli::sweep::run(args).map(|_| true),
         Command::Tune(args) => cli::tune::run(args),
         Command::Snapshot(args) => cli::snapshot::run_snapshot(args),

@@ -12,6 +12,7 @@ pub mod snapshot;
 pub mod sweep;
 pub mod tangents;
 pub mod tune;
+pub mod view;
 
 /// Creates (truncates) an optional output file up front, so that a path that cannot be written
 /// is reported before a long measurement rather than after it.

@@ -61,7 +61,7 @@ pub struct CompareArgs {
     pub output: PathBuf,
 }
 
-fn parse_light(text: &str) -> Result<Light, String> {
+pub fn parse_light(text: &str) -> Result<Light, String> {
     let values: Vec<f32> = text
         .split(',')
         .map(|v| v.trim().parse::<f32>().map_err(|e| format!("{v:?}: {e}")))
@@ -77,7 +77,7 @@ fn parse_light(text: &str) -> Result<Light, String> {
     Ok(Light::directional(direction, color))
 }
 
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
+pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     let (w, h) = text
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("expected WxH, got {text:?}"))?;

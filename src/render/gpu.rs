@@ -56,6 +56,12 @@ impl Gpu {
         Err(RenderError::NoAdapter(tried.join("; ")))
     }
 
+    /// Opens a device on `adapter` with the same features and limits as [`Gpu::new`]: for a
+    /// window (`relief view`), whose adapter must be one that can present to its surface.
+    pub fn from_adapter(adapter: wgpu::Adapter) -> Result<Gpu, RenderError> {
+        open_device(adapter)
+    }
+
     /// Runs `work` with validation, internal and out-of-memory error scopes pushed on this
     /// thread, and turns whatever wgpu reported into [`RenderError::Wgpu`].
     ///
