@@ -340,7 +340,11 @@ impl App {
                 self.status
             ),
         };
-        surface.window.set_title(&title);
+        // Echoed to the terminal on each change, so a script (and the test) sees what the title says.
+        if surface.window.title() != title {
+            eprintln!("title: {title}");
+            surface.window.set_title(&title);
+        }
     }
 
     /// Draws the current material (or re-presents the last good picture while a file is broken).

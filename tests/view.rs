@@ -1,0 +1,278 @@
+//! `relief view` as a person uses it: a window on an X server (Xvfb, started here on a free
+//! display), its screenshot against `relief render` of the same view, and hot reload of a
+//! material rewritten while the viewer runs (a new colour, a broken file, the fix).
+//!
+//! Xvfb is required (Debian's `xvfb`; `.ci/run` installs it): without it these tests fail with
+//! that message, they never pass silently. The window's surface is lavapipe Vulkan over Xlib.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use relief::render::compare::diff_with_threshold;
+use relief::render::{Frame, Tolerance};
+
+/// How long a step may take on a loaded 2-core machine before the test gives up (not a speed
+/// goal: the viewer redraws within a poll, 200 ms, plus one frame).
+const PATIENCE: Duration = Duration::from_secs(120);
+
+fn relief() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_relief"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// An Xvfb server on a display nobody uses, stopped on drop.
+struct Xvfb {
+    server: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start(first: u32) -> Xvfb {
+        for n in first..first + 50 {
+            let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+            if socket.exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+                continue;
+            }
+            let mut server = Command::new("Xvfb")
+                .args([&format!(":{n}"), "-screen", "0", "640x640x24", "-nolisten", "tcp"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap_or_else(|e| {
+                    panic!("cannot start Xvfb ({e}): relief view's tests need an X server; install it with `apt-get install -y xvfb`")
+                });
+            let start = Instant::now();
+            while start.elapsed() < Duration::from_secs(20) {
+                if socket.exists() {
+                    return Xvfb {
+                        server,
+                        display: format!(":{n}"),
+                    };
+                }
+                if server.try_wait().unwrap().is_some() {
+                    break; // another process took this display first
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = server.kill();
+            let _ = server.wait();
+        }
+        panic!("Xvfb could not open any display :{first}..:{}", first + 50)
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.server.kill();
+        let _ = self.server.wait();
+    }
+}
+
+fn load(path: &Path) -> Frame {
+    let image = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8();
+    Frame::from_rgba8_image(&image)
+}
+
+fn render(material: &Path, out: &Path, extra: &[&str]) {
+    let output = relief()
+        .arg("render")
+        .arg(material)
+        .args(extra)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+}
+
+/// The window shows exactly `relief render`'s picture: the same module through the same harness
+/// on the same adapter, copied into the surface unchanged and read back from it.
+fn assert_same_picture(shot: &Path, reference: &Path) {
+    let (a, b) = (load(shot), load(reference));
+    assert_eq!((a.width, a.height), (b.width, b.height), "screenshot size");
+    let diff = diff_with_threshold(&a, &b, 0.0);
+    assert!(
+        Tolerance::EXACT.accepts(&diff),
+        "{} differs from {}: {diff:?}",
+        shot.display(),
+        reference.display()
+    );
+}
+
+#[test]
+fn view_screenshot_is_relief_render_of_the_same_view() {
+    let x = Xvfb::start(90);
+    let dir = scratch("view-screenshot");
+    for (material, angle) in [("materials/compare/relief.ron", "60"), ("materials/normal_map.ron", "30")] {
+        let shot = dir.join("shot.png");
+        let reference = dir.join("render.png");
+        let output = relief()
+            .args(["view", material, "--view-angle", angle, "--frames", "3", "--screenshot"])
+            .arg(&shot)
+            .env("DISPLAY", &x.display)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(output.status.success(), "relief view {material}:\n{stderr}");
+        assert_eq!(stderr.matches("frame ").count(), 3, "three frames drawn:\n{stderr}");
+        assert!(stderr.contains("title: relief view: "), "the title names the key:\n{stderr}");
+        render(Path::new(material), &reference, &["--view-angle", angle]);
+        assert_same_picture(&shot, &reference);
+    }
+}
+
+/// The viewer's stderr, line by line, gathered by a thread.
+struct Viewer {
+    child: Child,
+    log: Arc<Mutex<Vec<String>>>,
+}
+
+impl Viewer {
+    fn lines(&self) -> Vec<String> {
+        self.log.lock().unwrap().clone()
+    }
+
+    /// Waits until a line after the first `after` lines satisfies `done`; returns its index.
+    fn wait_for(&mut self, after: usize, what: &str, done: impl Fn(&str) -> bool) -> usize {
+        let start = Instant::now();
+        loop {
+            let lines = self.lines();
+            if let Some(i) = lines.iter().skip(after).position(|l| done(l)) {
+                return after + i;
+            }
+            if let Some(status) = self.child.try_wait().unwrap() {
+                panic!("the viewer exited ({status}) waiting for {what}:\n{}", lines.join("\n"));
+            }
+            assert!(start.elapsed() < PATIENCE, "no {what} in time:\n{}", lines.join("\n"));
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn material(color: &str) -> String {
+    format!(
+        "// relief view's reload test.\n(\n    mode: Relief,\n    textures: {{\n        \"heights\": Procedural(pattern: Bricks, output: Height),\n    }},\n    base_color: ({color}),\n    height: (source: Texture(texture: \"heights\"), scale: 0.05, bias: -0.05),\n    samples: (min: 8, max: 32),\n    refine_steps: 4,\n)\n"
+    )
+}
+
+/// Saves `text` to `path` so that its modification time surely changes (coarse clocks).
+fn save(path: &Path, text: &str) {
+    let before = std::fs::metadata(path).and_then(|m| m.modified()).ok();
+    loop {
+        std::fs::write(path, text).unwrap();
+        if std::fs::metadata(path).and_then(|m| m.modified()).ok() != before {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn view_reloads_a_saved_material_and_keeps_the_last_picture_when_it_breaks() {
+    let x = Xvfb::start(140);
+    let dir = scratch("view-reload");
+    let (warm, cool) = ("0.8, 0.7, 0.6", "0.2, 0.4, 0.9");
+    // The references, from files of their own with the same text.
+    for (name, color) in [("warm", warm), ("cool", cool)] {
+        let file = dir.join(format!("{name}.ron"));
+        std::fs::write(&file, material(color)).unwrap();
+        render(&file, &dir.join(format!("{name}.png")), &[]);
+    }
+    let watched = dir.join("live.ron");
+    let shot = dir.join("shot.png");
+    std::fs::write(&watched, material(warm)).unwrap();
+    let mut child = relief()
+        .arg("view")
+        .arg(&watched)
+        .arg("--screenshot")
+        .arg(&shot)
+        .env("DISPLAY", &x.display)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let log = Arc::new(Mutex::new(Vec::new()));
+    let stderr = child.stderr.take().unwrap();
+    let sink = log.clone();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            sink.lock().unwrap().push(line);
+        }
+    });
+    let mut viewer = Viewer { child, log };
+
+    let first = viewer.wait_for(0, "a first frame", |l| l == "frame 1: drawn");
+    assert_same_picture(&shot, &dir.join("warm.png"));
+
+    // A new base colour: recompiled and drawn.
+    save(&watched, &material(cool));
+    let reloaded = viewer.wait_for(first, "the reload", |l| l.starts_with("reloaded: "));
+    let drawn = viewer.wait_for(reloaded, "a frame of the new colour", |l| l.ends_with(": drawn"));
+    assert_same_picture(&shot, &dir.join("cool.png"));
+
+    // A broken file: the positioned error in the terminal and the title, the last picture kept.
+    save(&watched, &material(cool).replace("min: 8, max: 32", "min: 64, max: 8"));
+    let error = viewer.wait_for(drawn, "the error", |l| l.starts_with("error (keeping the last good picture)"));
+    let kept = viewer.wait_for(error, "a frame while broken", |l| l.ends_with("last good picture (file broken)"));
+    let lines = viewer.lines();
+    let position = format!("{}:", watched.display());
+    let positioned = |l: &str| {
+        l.split_once(&position).is_some_and(|(_, rest)| {
+            let mut parts = rest.splitn(3, ':');
+            let number = |p: Option<&str>| p.is_some_and(|p| !p.is_empty() && p.chars().take_while(char::is_ascii_digit).count() > 0);
+            number(parts.next()) && number(parts.next())
+        })
+    };
+    assert!(
+        lines[error..].iter().any(|l| positioned(l)),
+        "the error names file:line:column:\n{}",
+        lines[error..].join("\n")
+    );
+    assert!(
+        lines[error..kept + 1]
+            .iter()
+            .any(|l| l.starts_with("title: relief view: ERROR") && positioned(l)),
+        "the title shows the positioned error:\n{}",
+        lines[error..].join("\n")
+    );
+    assert_same_picture(&shot, &dir.join("cool.png"));
+    assert!(viewer.child.try_wait().unwrap().is_none(), "a broken file never stops the viewer");
+
+    // The fix: drawing resumes.
+    save(&watched, &material(warm));
+    let fixed = viewer.wait_for(kept, "the fix", |l| l.starts_with("fixed: "));
+    viewer.wait_for(fixed, "a frame after the fix", |l| l.ends_with(": drawn"));
+    assert_same_picture(&shot, &dir.join("warm.png"));
+    assert!(viewer.child.try_wait().unwrap().is_none(), "the viewer runs until closed");
+}
+
+#[test]
+fn view_without_a_display_points_to_relief_render() {
+    let output = relief()
+        .args(["view", "materials/normal_map.ron"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("DISPLAY") && stderr.contains("relief render"), "{stderr}");
+}
