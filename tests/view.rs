@@ -114,7 +114,10 @@ fn assert_same_picture(shot: &Path, reference: &Path) {
 fn view_screenshot_is_relief_render_of_the_same_view() {
     let x = Xvfb::start(90);
     let dir = scratch("view-screenshot");
-    for (material, angle) in [("materials/compare/relief.ron", "60"), ("materials/normal_map.ron", "30")] {
+    for (material, angle) in [
+        ("materials/compare/relief.ron", "60"),
+        ("materials/normal_map.ron", "30"),
+    ] {
         let shot = dir.join("shot.png");
         let reference = dir.join("render.png");
         let output = relief()
@@ -126,10 +129,29 @@ fn view_screenshot_is_relief_render_of_the_same_view() {
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(output.status.success(), "relief view {material}:\n{stderr}");
         assert_eq!(stderr.matches("frame ").count(), 3, "three frames drawn:\n{stderr}");
-        assert!(stderr.contains("title: relief view: "), "the title names the key:\n{stderr}");
+        assert!(
+            stderr.contains("title: relief view: "),
+            "the title names the key:\n{stderr}"
+        );
         render(Path::new(material), &reference, &["--view-angle", angle]);
         assert_same_picture(&shot, &reference);
     }
+    // A scene: its own camera, lights and every object, as `relief render --scene` draws it.
+    let (shot, reference) = (dir.join("scene-shot.png"), dir.join("scene-render.png"));
+    let output = relief()
+        .args(["view", "--scene", "scenes/wall.ron", "--frames", "2", "--screenshot"])
+        .arg(&shot)
+        .env("DISPLAY", &x.display)
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let output = relief()
+        .args(["render", "--scene", "scenes/wall.ron", "-o"])
+        .arg(&reference)
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert_same_picture(&shot, &reference);
 }
 
 /// The viewer's stderr, line by line, gathered by a thread.
@@ -230,14 +252,20 @@ fn view_reloads_a_saved_material_and_keeps_the_last_picture_when_it_breaks() {
 
     // A broken file: the positioned error in the terminal and the title, the last picture kept.
     save(&watched, &material(cool).replace("min: 8, max: 32", "min: 64, max: 8"));
-    let error = viewer.wait_for(drawn, "the error", |l| l.starts_with("error (keeping the last good picture)"));
-    let kept = viewer.wait_for(error, "a frame while broken", |l| l.ends_with("last good picture (file broken)"));
+    let error = viewer.wait_for(drawn, "the error", |l| {
+        l.starts_with("error (keeping the last good picture)")
+    });
+    let kept = viewer.wait_for(error, "a frame while broken", |l| {
+        l.ends_with("last good picture (file broken)")
+    });
     let lines = viewer.lines();
     let position = format!("{}:", watched.display());
     let positioned = |l: &str| {
         l.split_once(&position).is_some_and(|(_, rest)| {
             let mut parts = rest.splitn(3, ':');
-            let number = |p: Option<&str>| p.is_some_and(|p| !p.is_empty() && p.chars().take_while(char::is_ascii_digit).count() > 0);
+            let number = |p: Option<&str>| {
+                p.is_some_and(|p| !p.is_empty() && p.chars().take_while(char::is_ascii_digit).count() > 0)
+            };
             number(parts.next()) && number(parts.next())
         })
     };
@@ -254,14 +282,20 @@ fn view_reloads_a_saved_material_and_keeps_the_last_picture_when_it_breaks() {
         lines[error..].join("\n")
     );
     assert_same_picture(&shot, &dir.join("cool.png"));
-    assert!(viewer.child.try_wait().unwrap().is_none(), "a broken file never stops the viewer");
+    assert!(
+        viewer.child.try_wait().unwrap().is_none(),
+        "a broken file never stops the viewer"
+    );
 
     // The fix: drawing resumes.
     save(&watched, &material(warm));
     let fixed = viewer.wait_for(kept, "the fix", |l| l.starts_with("fixed: "));
     viewer.wait_for(fixed, "a frame after the fix", |l| l.ends_with(": drawn"));
     assert_same_picture(&shot, &dir.join("warm.png"));
-    assert!(viewer.child.try_wait().unwrap().is_none(), "the viewer runs until closed");
+    assert!(
+        viewer.child.try_wait().unwrap().is_none(),
+        "the viewer runs until closed"
+    );
 }
 
 #[test]
@@ -274,5 +308,8 @@ fn view_without_a_display_points_to_relief_render() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("DISPLAY") && stderr.contains("relief render"), "{stderr}");
+    assert!(
+        stderr.contains("DISPLAY") && stderr.contains("relief render"),
+        "{stderr}"
+    );
 }

@@ -27,7 +27,8 @@ use relief::material::{DebugOutput, LightingSpace, TextureSource, load_material,
 use relief::measure::ground_truth::{fetch_stats, pixel_fetches};
 use relief::render::figure::{self, framing_camera, picture_format};
 use relief::render::material::load_textures;
-use relief::render::{self as harness, Gpu, Light, PreparedDraw, Sampling, TargetFormat, View};
+use relief::render::{self as harness, Gpu, Light, PreparedDraw, Sampling, TargetFormat, View, render_scene};
+use relief::scene::{ScenePlan, load_scene, plan_scene};
 use relief::surface::{Mesh, Texture, load_mesh};
 
 use super::render::{parse_light, parse_size};
@@ -42,7 +43,13 @@ pub const VIEW_KEYS: [f32; 5] = [0.0, 30.0, 60.0, 75.0, 85.0];
 #[derive(Clone, Debug, clap::Args)]
 pub struct ViewArgs {
     /// The material file (`.ron`), watched: saving it (or one of its texture files) redraws.
-    pub material: PathBuf,
+    #[arg(required_unless_present = "scene")]
+    pub material: Option<PathBuf>,
+    /// View a whole scene file instead (`scenes/*.ron`), with its own camera and lights, as
+    /// `relief render --scene` draws it; the scene, its materials and their textures are watched.
+    /// Orbit, zoom, light and the keys apply to single materials only.
+    #[arg(long, value_name = "SCENE.ron", conflicts_with_all = ["material", "mesh", "view_angle", "lights"])]
+    pub scene: Option<PathBuf>,
     /// A built-in mesh (quad, cube, sphere, torus, ...) or a .gltf/.glb file, as for `relief render`.
     #[arg(long, default_value = "quad")]
     pub mesh: String,
@@ -75,12 +82,12 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
         args.lights.clone()
     };
     let mesh = load_mesh(&args.mesh)?;
-    let material = Loaded::load(&args.material, &lights, Options::default()).map_err(|e| e.message)?;
+    let material = Loaded::load(&args.source(), &lights, Options::default()).map_err(|e| e.message)?;
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
         return Err(format!(
             "no window system: DISPLAY is unset (relief view opens an X11 window; under no display, \
              run it in `xvfb-run`), or write a PNG with `relief render {}`",
-            args.material.display()
+            args.source().path().display()
         ));
     }
     let event_loop = EventLoop::new().map_err(|e| format!("cannot open the window system: {e}"))?;
@@ -104,10 +111,37 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
         status: String::new(),
         fatal: None,
     };
-    event_loop.run_app(&mut app).map_err(|e| format!("window event loop: {e}"))?;
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| format!("window event loop: {e}"))?;
     match app.fatal {
         Some(error) => Err(error),
         None => Ok(()),
+    }
+}
+
+/// What is viewed: a material file or a scene file.
+#[derive(Clone, Debug)]
+enum Source {
+    Material(PathBuf),
+    Scene(PathBuf),
+}
+
+impl Source {
+    fn path(&self) -> &Path {
+        match self {
+            Source::Material(path) | Source::Scene(path) => path,
+        }
+    }
+}
+
+impl ViewArgs {
+    fn source(&self) -> Source {
+        match (&self.scene, &self.material) {
+            (Some(scene), _) => Source::Scene(scene.clone()),
+            (None, Some(material)) => Source::Material(material.clone()),
+            (None, None) => unreachable!("clap requires a material unless --scene is given"),
+        }
     }
 }
 
@@ -120,11 +154,45 @@ struct Options {
 
 /// A compiled material, its textures and the files it was read from.
 struct Loaded {
-    compiled: Compiled,
-    textures: Vec<Texture>,
-    /// The fetch-count view (`debug: Samples`), where the material has a uv search.
-    samples: Option<(Compiled, Vec<Texture>)>,
+    drawn: Drawn,
     watched: Vec<(PathBuf, Option<SystemTime>)>,
+}
+
+enum Drawn {
+    Material {
+        compiled: Compiled,
+        textures: Vec<Texture>,
+        /// The fetch-count view (`debug: Samples`), where the material reads heights.
+        samples: Option<(Compiled, Vec<Texture>)>,
+    },
+    Scene {
+        plan: Box<ScenePlan>,
+        base_dir: PathBuf,
+    },
+}
+
+impl Drawn {
+    fn describe(&self) -> String {
+        match self {
+            Drawn::Material { compiled, .. } => compiled.key().to_string(),
+            Drawn::Scene { plan, .. } => format!(
+                "scene {}: {} objects, {} permutations",
+                plan.name,
+                plan.objects.len(),
+                plan.permutations.len()
+            ),
+        }
+    }
+}
+
+fn watch_textures(checked: &relief::material::CheckedMaterial, watched: &mut Vec<(PathBuf, Option<SystemTime>)>) {
+    for source in checked.material.textures.values() {
+        if let TextureSource::File(file) = source {
+            let file = checked.base_dir.join(file);
+            let time = mtime(&file);
+            watched.push((file, time));
+        }
+    }
 }
 
 struct LoadError {
@@ -137,20 +205,18 @@ fn mtime(path: &Path) -> Option<SystemTime> {
 }
 
 impl Loaded {
-    fn load(path: &Path, lights: &[Light], options: Options) -> Result<Loaded, LoadError> {
+    fn load(source: &Source, lights: &[Light], options: Options) -> Result<Loaded, LoadError> {
+        let path = match source {
+            Source::Material(path) => path,
+            Source::Scene(path) => return Loaded::load_scene(path),
+        };
         let mut watched = vec![(path.to_path_buf(), mtime(path))];
         let fail = |message: String, watched: &Vec<(PathBuf, Option<SystemTime>)>| LoadError {
             message,
             watched: watched.clone(),
         };
         let mut checked = load_material(path).map_err(|e| fail(report(&e), &watched))?;
-        for source in checked.material.textures.values() {
-            if let TextureSource::File(file) = source {
-                let file = checked.base_dir.join(file);
-                let time = mtime(&file);
-                watched.push((file, time));
-            }
-        }
+        watch_textures(&checked, &mut watched);
         checked.material.debug = options.debug.or(checked.material.debug);
         if let Some(space) = options.space {
             checked.material.lighting.space = space;
@@ -168,9 +234,43 @@ impl Loaded {
             None
         };
         Ok(Loaded {
-            compiled,
-            textures,
-            samples,
+            drawn: Drawn::Material {
+                compiled,
+                textures,
+                samples,
+            },
+            watched,
+        })
+    }
+
+    fn load_scene(path: &Path) -> Result<Loaded, LoadError> {
+        let mut watched = vec![(path.to_path_buf(), mtime(path))];
+        let scene = match load_scene(path) {
+            Ok(scene) => scene,
+            Err(error) => {
+                // Watch the materials it names too, when the scene file itself parses.
+                return Err(LoadError {
+                    message: report(&error),
+                    watched,
+                });
+            }
+        };
+        let base_dir = scene.base_dir();
+        for (object, checked) in scene.file.objects.iter().zip(&scene.materials) {
+            let file = base_dir.join(&object.material);
+            let time = mtime(&file);
+            watched.push((file, time));
+            watch_textures(checked, &mut watched);
+        }
+        let plan = plan_scene(&scene).map_err(|e| LoadError {
+            message: report(&e),
+            watched: watched.clone(),
+        })?;
+        Ok(Loaded {
+            drawn: Drawn::Scene {
+                plan: Box::new(plan),
+                base_dir,
+            },
             watched,
         })
     }
@@ -241,7 +341,11 @@ impl App {
             .with_title("relief view")
             .with_inner_size(winit::dpi::PhysicalSize::new(width, height))
             .with_resizable(true);
-        let window = Arc::new(event_loop.create_window(attributes).map_err(|e| format!("cannot open a window: {e}"))?);
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| format!("cannot open a window: {e}"))?,
+        );
         let backends = match std::env::var(harness::BACKEND_ENV).unwrap_or_default().trim() {
             "gl" => wgpu::Backends::GL,
             "vulkan" => wgpu::Backends::VULKAN,
@@ -273,7 +377,10 @@ impl App {
         }
         if self.args.screenshot.is_some() {
             if !caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
-                return Err(format!("--screenshot: the surface cannot be read back (usages {:?})", caps.usages));
+                return Err(format!(
+                    "--screenshot: the surface cannot be read back (usages {:?})",
+                    caps.usages
+                ));
             }
             usage |= wgpu::TextureUsages::COPY_SRC;
         }
@@ -306,13 +413,13 @@ impl App {
 
     /// Recompiles after a save or a key; on an error keeps the last good material and picture.
     fn reload(&mut self) {
-        match Loaded::load(&self.args.material, &self.lights, self.options) {
+        match Loaded::load(&self.args.source(), &self.lights, self.options) {
             Ok(loaded) => {
                 self.material = loaded;
                 if self.error.take().is_some() {
-                    eprintln!("fixed: {}", self.args.material.display());
+                    eprintln!("fixed: {}", self.args.source().path().display());
                 }
-                eprintln!("reloaded: {}", self.material.compiled.key());
+                eprintln!("reloaded: {}", self.material.drawn.describe());
             }
             Err(error) => {
                 eprintln!("error (keeping the last good picture):\n{}", error.message);
@@ -332,9 +439,12 @@ impl App {
                 "relief view: ERROR {}",
                 error.message.lines().take(2).collect::<Vec<_>>().join(" ").trim()
             ),
+            None if matches!(self.material.drawn, Drawn::Scene { .. }) => {
+                format!("relief view: {}", self.material.drawn.describe())
+            }
             None => format!(
                 "relief view: {} at {:.0}° az {:.0}° {}",
-                self.material.compiled.key(),
+                self.material.drawn.describe(),
                 self.orbit.tilt,
                 self.orbit.azimuth,
                 self.status
@@ -353,36 +463,67 @@ impl App {
         let (width, height) = (surface.config.width, surface.config.height);
         let gpu = &surface.gpu;
         if self.error.is_none() || surface.picture.is_none() {
-            let compiled = &self.material.compiled;
-            let view = View {
-                clear: harness::CLEAR,
-                sampling: Sampling::DISPLAY,
-                ..View::new(self.orbit.camera(&self.mesh), self.lights.clone(), width, height, picture_format(compiled))
-            };
-            let draw = PreparedDraw::new(compiled, &self.material.textures, &self.mesh, glam::Mat4::IDENTITY, &view, None)
-                .map_err(|e| e.to_string())?;
-            let spec = draw.spec(compiled, &view);
-            let frame = harness::render(gpu, &spec).map_err(|e| e.to_string())?;
-            let mut status = Vec::new();
-            if let Some((samples, textures)) = &self.material.samples
-                && gpu.float32_target
-            {
-                let counts_view = View {
-                    clear: [0.0; 4],
-                    ..View::new(view.camera, view.lights.clone(), width, height, TargetFormat::Rgba32Float)
-                };
-                let counts = PreparedDraw::new(samples, textures, &self.mesh, glam::Mat4::IDENTITY, &counts_view, None)
-                    .and_then(|d| harness::render(gpu, &d.spec(samples, &counts_view)))
-                    .map_err(|e| e.to_string())?;
-                status.push(format!("{:.1} fetches/px", fetch_stats(&pixel_fetches(&counts)).mean));
+            match &self.material.drawn {
+                Drawn::Scene { plan, base_dir } => {
+                    // `relief render --scene`'s format rule: raw quantities for all-debug scenes.
+                    let format = if plan.permutations.iter().all(|(_, c)| c.plan.key.debug.is_some()) {
+                        TargetFormat::Rgba8
+                    } else {
+                        TargetFormat::Rgba8Srgb
+                    };
+                    let frame = render_scene(gpu, plan, base_dir, (width, height), format, None)?;
+                    surface.picture = Some(frame.to_rgba8_image());
+                }
+                Drawn::Material {
+                    compiled,
+                    textures,
+                    samples,
+                } => {
+                    let compiled = &*compiled;
+                    let view = View {
+                        clear: harness::CLEAR,
+                        sampling: Sampling::DISPLAY,
+                        ..View::new(
+                            self.orbit.camera(&self.mesh),
+                            self.lights.clone(),
+                            width,
+                            height,
+                            picture_format(compiled),
+                        )
+                    };
+                    let draw = PreparedDraw::new(compiled, textures, &self.mesh, glam::Mat4::IDENTITY, &view, None)
+                        .map_err(|e| e.to_string())?;
+                    let spec = draw.spec(compiled, &view);
+                    let frame = harness::render(gpu, &spec).map_err(|e| e.to_string())?;
+                    let mut status = Vec::new();
+                    if let Some((samples, textures)) = samples
+                        && gpu.float32_target
+                    {
+                        let counts_view = View {
+                            clear: [0.0; 4],
+                            ..View::new(
+                                view.camera,
+                                view.lights.clone(),
+                                width,
+                                height,
+                                TargetFormat::Rgba32Float,
+                            )
+                        };
+                        let counts =
+                            PreparedDraw::new(samples, textures, &self.mesh, glam::Mat4::IDENTITY, &counts_view, None)
+                                .and_then(|d| harness::render(gpu, &d.spec(samples, &counts_view)))
+                                .map_err(|e| e.to_string())?;
+                        status.push(format!("{:.1} fetches/px", fetch_stats(&pixel_fetches(&counts)).mean));
+                    }
+                    if gpu.timestamps
+                        && let Ok(times) = harness::time_draws(gpu, &spec, 1)
+                    {
+                        status.push(format!("{:.2} ms GPU", harness::median(&times) / 1e6));
+                    }
+                    self.status = status.join(", ");
+                    surface.picture = Some(frame.to_rgba8_image());
+                }
             }
-            if gpu.timestamps
-                && let Ok(times) = harness::time_draws(gpu, &spec, 1)
-            {
-                status.push(format!("{:.2} ms GPU", harness::median(&times) / 1e6));
-            }
-            self.status = status.join(", ");
-            surface.picture = Some(frame.to_rgba8_image());
         }
         let picture = surface.picture.as_ref().expect("drawn above");
         if picture.dimensions() != (width, height) {
@@ -422,7 +563,9 @@ impl App {
             },
             extent,
         );
-        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         let padded = (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = self.args.screenshot.as_ref().map(|_| {
             let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -481,7 +624,11 @@ impl App {
         eprintln!(
             "frame {}: {}",
             self.frames,
-            if self.error.is_some() { "last good picture (file broken)" } else { "drawn" }
+            if self.error.is_some() {
+                "last good picture (file broken)"
+            } else {
+                "drawn"
+            }
         );
         Ok(())
     }
@@ -492,7 +639,13 @@ impl App {
             digit @ ("1" | "2" | "3" | "4" | "5") => {
                 self.orbit.tilt = VIEW_KEYS[digit.parse::<usize>().expect("a digit") - 1];
             }
-            "0" => self.orbit = Orbit { tilt: self.orbit.tilt, azimuth: 0.0, zoom: 1.0 },
+            "0" => {
+                self.orbit = Orbit {
+                    tilt: self.orbit.tilt,
+                    azimuth: 0.0,
+                    zoom: 1.0,
+                }
+            }
             "d" => {
                 self.options.debug = match self.options.debug {
                     None => Some(DebugOutput::Uv),
@@ -568,7 +721,11 @@ impl ApplicationHandler for App {
                 }
             }
             WindowEvent::ModifiersChanged(modifiers) => self.modifiers = modifiers.state(),
-            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
                 if state == ElementState::Released {
                     self.drag = None;
                 } else {
