@@ -154,6 +154,69 @@ fn view_screenshot_is_relief_render_of_the_same_view() {
     assert_same_picture(&shot, &reference);
 }
 
+#[test]
+fn view_debug_outputs_are_the_materials_debug_views() {
+    let x = Xvfb::start(190);
+    let dir = scratch("view-debug");
+    let source = std::fs::read_to_string("materials/compare/relief.ron").unwrap();
+    // `--debug uv` is the material with `debug: Uv`, drawn as `relief render` draws it.
+    let with_uv = dir.join("relief_uv.ron");
+    std::fs::write(
+        &with_uv,
+        source.replacen("    refine_steps: 6,", "    refine_steps: 6,\n    debug: Uv,", 1),
+    )
+    .unwrap();
+    let (shot, reference) = (dir.join("uv-shot.png"), dir.join("uv-render.png"));
+    let view = |debug: &str, shot: &Path| {
+        let output = relief()
+            .args([
+                "view",
+                "materials/compare/relief.ron",
+                "--debug",
+                debug,
+                "--frames",
+                "1",
+                "--screenshot",
+            ])
+            .arg(shot)
+            .env("DISPLAY", &x.display)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert!(output.status.success(), "{stderr}");
+        stderr
+    };
+    view("uv", &shot);
+    render(&with_uv, &reference, &[]);
+    assert_same_picture(&shot, &reference);
+    // `--debug samples`: a heat map of the fetch counts, its scale in the title.
+    let heat = dir.join("samples-shot.png");
+    let stderr = view("samples", &heat);
+    let max = stderr
+        .lines()
+        .filter_map(|l| l.split("heat 0..").nth(1))
+        .filter_map(|rest| rest.split(|c: char| !c.is_ascii_digit()).next()?.parse::<u32>().ok())
+        .last()
+        .unwrap_or_else(|| panic!("the title gives the heat map's scale:\n{stderr}"));
+    assert!(
+        max > 8,
+        "relief mapping with 8 to 48 layers fetches more than 8 heights somewhere: {max}"
+    );
+    let image = image::open(&heat).unwrap().to_rgba8();
+    let clear = relief::render::CLEAR.map(|c| (c * 255.0).round() as u8);
+    let covered: Vec<_> = image.pixels().filter(|p| p.0 != clear).collect();
+    let mut colours: Vec<[u8; 4]> = covered.iter().map(|p| p.0).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    // The raw 8-bit view saturates every count above 0 to one colour; the heat map grades them.
+    assert!(
+        covered.len() > 1000 && colours.len() > 4 && covered.iter().all(|p| p[0] > 0),
+        "the covered pixels are graded by their fetches: {} colours over {} pixels",
+        colours.len(),
+        covered.len()
+    );
+}
+
 /// The viewer's stderr, line by line, gathered by a thread.
 struct Viewer {
     child: Child,

@@ -48,7 +48,7 @@ pub struct ViewArgs {
     /// View a whole scene file instead (`scenes/*.ron`), with its own camera and lights, as
     /// `relief render --scene` draws it; the scene, its materials and their textures are watched.
     /// Orbit, zoom, light and the keys apply to single materials only.
-    #[arg(long, value_name = "SCENE.ron", conflicts_with_all = ["material", "mesh", "view_angle", "lights"])]
+    #[arg(long, value_name = "SCENE.ron", conflicts_with_all = ["material", "mesh", "view_angle", "lights", "debug", "lighting"])]
     pub scene: Option<PathBuf>,
     /// A built-in mesh (quad, cube, sphere, torus, ...) or a .gltf/.glb file, as for `relief render`.
     #[arg(long, default_value = "quad")]
@@ -62,6 +62,13 @@ pub struct ViewArgs {
     /// Window size in pixels.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
+    /// Start with a debug output (key `d` cycles them): the found uv, the shading normal, or
+    /// the height fetches as a heat map (black none, white the frame's most).
+    #[arg(long, value_name = "uv|normal|samples", value_parser = parse_debug)]
+    pub debug: Option<DebugOutput>,
+    /// Start in this lighting space (key `l` cycles): tangent or world.
+    #[arg(long, value_name = "tangent|world", value_parser = parse_space)]
+    pub lighting: Option<LightingSpace>,
     /// Draw this many frames, then exit 0 (with --screenshot: write the last one first).
     #[arg(long, value_name = "N")]
     pub frames: Option<u32>,
@@ -69,6 +76,23 @@ pub struct ViewArgs {
     /// drawn, replacing the file atomically; for scripts and tests.
     #[arg(long, value_name = "OUT.png")]
     pub screenshot: Option<PathBuf>,
+}
+
+fn parse_debug(text: &str) -> Result<DebugOutput, String> {
+    match text {
+        "uv" => Ok(DebugOutput::Uv),
+        "normal" => Ok(DebugOutput::Normal),
+        "samples" => Ok(DebugOutput::Samples),
+        _ => Err(format!("expected uv, normal or samples, got {text:?}")),
+    }
+}
+
+fn parse_space(text: &str) -> Result<LightingSpace, String> {
+    match text {
+        "tangent" => Ok(LightingSpace::Tangent),
+        "world" => Ok(LightingSpace::World),
+        _ => Err(format!("expected tangent or world, got {text:?}")),
+    }
 }
 
 /// Runs `relief view`: returns when the window is closed or `--frames` are drawn.
@@ -82,7 +106,11 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
         args.lights.clone()
     };
     let mesh = load_mesh(&args.mesh)?;
-    let material = Loaded::load(&args.source(), &lights, Options::default()).map_err(|e| e.message)?;
+    let options = Options {
+        debug: args.debug,
+        space: args.lighting,
+    };
+    let material = Loaded::load(&args.source(), &lights, options).map_err(|e| e.message)?;
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
         return Err(format!(
             "no window system: DISPLAY is unset (relief view opens an X11 window; under no display, \
@@ -96,7 +124,7 @@ pub fn run(args: &ViewArgs) -> Result<(), String> {
         mesh,
         lights,
         material,
-        options: Options::default(),
+        options,
         orbit: Orbit {
             tilt: args.view_angle,
             azimuth: 0.0,
@@ -496,6 +524,7 @@ impl App {
                     let spec = draw.spec(compiled, &view);
                     let frame = harness::render(gpu, &spec).map_err(|e| e.to_string())?;
                     let mut status = Vec::new();
+                    let mut heat = None;
                     if let Some((samples, textures)) = samples
                         && gpu.float32_target
                     {
@@ -513,7 +542,12 @@ impl App {
                             PreparedDraw::new(samples, textures, &self.mesh, glam::Mat4::IDENTITY, &counts_view, None)
                                 .and_then(|d| harness::render(gpu, &d.spec(samples, &counts_view)))
                                 .map_err(|e| e.to_string())?;
-                        status.push(format!("{:.1} fetches/px", fetch_stats(&pixel_fetches(&counts)).mean));
+                        let stats = fetch_stats(&pixel_fetches(&counts));
+                        status.push(format!("{:.1} fetches/px", stats.mean));
+                        if self.options.debug == Some(DebugOutput::Samples) {
+                            status.push(format!("heat 0..{:.0}", stats.max));
+                            heat = Some(heat_map(&counts, stats.max));
+                        }
                     }
                     if gpu.timestamps
                         && let Ok(times) = harness::time_draws(gpu, &spec, 1)
@@ -521,7 +555,7 @@ impl App {
                         status.push(format!("{:.2} ms GPU", harness::median(&times) / 1e6));
                     }
                     self.status = status.join(", ");
-                    surface.picture = Some(frame.to_rgba8_image());
+                    surface.picture = Some(heat.unwrap_or_else(|| frame.to_rgba8_image()));
                 }
             }
         }
@@ -671,6 +705,24 @@ impl App {
             surface.window.request_redraw();
         }
     }
+}
+
+/// The `debug: Samples` view's fetch counts as a heat map: black (none) through red and yellow
+/// to white (`max`, the frame's most); uncovered pixels in the harness's clear colour. The raw
+/// view writes counts into an 8-bit target, where every count above 0 saturates.
+fn heat_map(counts: &harness::Frame, max: f32) -> image::RgbaImage {
+    let clear = harness::CLEAR.map(|c| (c * 255.0).round() as u8);
+    let mut image = image::RgbaImage::new(counts.width, counts.height);
+    for (pixel, count) in image.pixels_mut().zip(&counts.pixels) {
+        pixel.0 = if count[3] > 0.5 {
+            let t = (count[0] / max.max(1.0)).clamp(0.0, 1.0) * 3.0;
+            let ramp = [t, t - 1.0, t - 2.0].map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            [ramp[0], ramp[1], ramp[2], 255]
+        } else {
+            clear
+        };
+    }
+    image
 }
 
 impl ApplicationHandler for App {
