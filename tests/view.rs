@@ -155,7 +155,7 @@ fn view_screenshot_is_relief_render_of_the_same_view() {
 }
 
 #[test]
-fn view_debug_outputs_are_the_materials_debug_views() {
+fn view_debug_outputs_and_lighting_space_are_the_materials_own() {
     let x = Xvfb::start(190);
     let dir = scratch("view-debug");
     let source = std::fs::read_to_string("materials/compare/relief.ron").unwrap();
@@ -167,18 +167,11 @@ fn view_debug_outputs_are_the_materials_debug_views() {
     )
     .unwrap();
     let (shot, reference) = (dir.join("uv-shot.png"), dir.join("uv-render.png"));
-    let view = |debug: &str, shot: &Path| {
+    let view = |options: &[&str], shot: &Path| {
         let output = relief()
-            .args([
-                "view",
-                "materials/compare/relief.ron",
-                "--debug",
-                debug,
-                "--frames",
-                "1",
-                "--screenshot",
-            ])
+            .args(["view", "materials/compare/relief.ron", "--frames", "1", "--screenshot"])
             .arg(shot)
+            .args(options)
             .env("DISPLAY", &x.display)
             .output()
             .unwrap();
@@ -186,12 +179,28 @@ fn view_debug_outputs_are_the_materials_debug_views() {
         assert!(output.status.success(), "{stderr}");
         stderr
     };
-    view("uv", &shot);
+    view(&["--debug", "uv"], &shot);
     render(&with_uv, &reference, &[]);
+    assert_same_picture(&shot, &reference);
+    // `--lighting world` is the material with `lighting: (space: World)`.
+    let world = dir.join("relief_world.ron");
+    std::fs::write(
+        &world,
+        source.replacen(
+            "    refine_steps: 6,",
+            "    refine_steps: 6,\n    lighting: (space: World),",
+            1,
+        ),
+    )
+    .unwrap();
+    let (shot, reference) = (dir.join("world-shot.png"), dir.join("world-render.png"));
+    let stderr = view(&["--lighting", "world"], &shot);
+    assert!(stderr.contains(".lw1"), "the key says world space:\n{stderr}");
+    render(&world, &reference, &[]);
     assert_same_picture(&shot, &reference);
     // `--debug samples`: a heat map of the fetch counts, its scale in the title.
     let heat = dir.join("samples-shot.png");
-    let stderr = view("samples", &heat);
+    let stderr = view(&["--debug", "samples"], &heat);
     let max = stderr
         .lines()
         .filter_map(|l| l.split("heat 0..").nth(1))
