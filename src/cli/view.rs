@@ -401,7 +401,13 @@ impl App {
             .ok_or_else(|| format!("the surface offers no 8-bit UNORM format: {:?}", caps.formats))?;
         let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST;
         if !caps.usages.contains(usage) {
-            return Err(format!("the surface cannot be copied into (usages {:?})", caps.usages));
+            return Err(format!(
+                "the {:?} surface cannot be copied into (usages {:?}): relief view copies the harness's \
+                 picture into it, which wgpu's GL surfaces do not allow; use Vulkan (lavapipe: \
+                 `apt-get install -y mesa-vulkan-drivers`, RELIEF_BACKEND unset or vulkan)",
+                adapter.get_info().backend,
+                caps.usages
+            ));
         }
         if self.args.screenshot.is_some() {
             if !caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
