@@ -2,8 +2,8 @@
 //! display), its screenshot against `relief render` of the same view, and hot reload of a
 //! material rewritten while the viewer runs (a new colour, a broken file, the fix).
 //!
-//! Xvfb is required (Debian's `xvfb`; `.ci/run` installs it): without it these tests fail with
-//! that message, they never pass silently. The window's surface is lavapipe Vulkan over Xlib.
+//! Xvfb is required (Debian's `xvfb`; `.ci/run` installs it), and `xdotool` for the test that
+//! presses keys and drags: without them these tests fail with that message, never pass silently. The window's surface is lavapipe Vulkan over Xlib.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -259,6 +259,105 @@ impl Drop for Viewer {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+fn spawn_viewer(args: &[&str], display: &str) -> Viewer {
+    let mut child = relief()
+        .arg("view")
+        .args(args)
+        .env("DISPLAY", display)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let log = Arc::new(Mutex::new(Vec::new()));
+    let stderr = child.stderr.take().unwrap();
+    let sink = log.clone();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            sink.lock().unwrap().push(line);
+        }
+    });
+    Viewer { child, log }
+}
+
+/// Runs `xdotool` (XTEST input, as a person's keyboard and mouse) on `display`.
+fn xdotool(display: &str, args: &[&str]) -> String {
+    let output = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("cannot run xdotool ({e}): the input test needs it; install it with `apt-get install -y xdotool`")
+        });
+    assert!(
+        output.status.success(),
+        "xdotool {args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+#[test]
+fn view_keys_and_drag_move_the_camera() {
+    let x = Xvfb::start(240);
+    let dir = scratch("view-input");
+    let shot = dir.join("shot.png");
+    let shot_arg = shot.to_str().unwrap();
+    let mut viewer = spawn_viewer(&["materials/normal_map.ron", "--screenshot", shot_arg], &x.display);
+    let mut seen = viewer.wait_for(0, "a first frame", |l| l == "frame 1: drawn");
+    // No window manager gives focus under Xvfb: give it, as clicking the window would.
+    let window = xdotool(&x.display, &["search", "--sync", "--name", "relief view"]);
+    let window = window.lines().next().expect("xdotool finds the window").to_string();
+    xdotool(&x.display, &["windowfocus", "--sync", &window]);
+    // The title is set after each frame from the state that frame was drawn with.
+    let mut step = |viewer: &mut Viewer, input: &[&str], title: &str| {
+        xdotool(&x.display, input);
+        let titled = viewer.wait_for(seen, title, |l| l.starts_with("title: ") && l.contains(title));
+        let lines = viewer.lines();
+        assert!(
+            lines[seen + 1..titled].iter().any(|l| l.ends_with(": drawn")),
+            "a frame drawn for {title}: {:?}",
+            &lines[seen..=titled]
+        );
+        seen = titled;
+    };
+    let reference = |angle: &str| {
+        let out = dir.join(format!("render-{angle}.png"));
+        render(Path::new("materials/normal_map.ron"), &out, &["--view-angle", angle]);
+        out
+    };
+    // Key 3: 60 degrees, `relief render --view-angle 60`'s picture.
+    step(&mut viewer, &["mousemove", "100", "100", "key", "3"], "at 60° az 0°");
+    assert_same_picture(&shot, &reference("60"));
+    // A drag orbits (half a degree of azimuth per pixel): the picture leaves the render's.
+    step(
+        &mut viewer,
+        &[
+            "mousedown",
+            "1",
+            "mousemove",
+            "150",
+            "100",
+            "sleep",
+            "0.2",
+            "mousemove",
+            "200",
+            "100",
+            "sleep",
+            "0.2",
+            "mouseup",
+            "1",
+        ],
+        "az 25°",
+    );
+    let turned = load(&shot);
+    let diff = diff_with_threshold(&turned, &load(&reference("60")), 0.0);
+    assert!(diff.max > 0.1, "an orbit changes the picture: {diff:?}");
+    // Key 0 resets the orbit, key 4 steps to 75 degrees.
+    step(&mut viewer, &["key", "0"], "at 60° az 0°");
+    step(&mut viewer, &["key", "4"], "at 75° az 0°");
+    assert_same_picture(&shot, &reference("75"));
 }
 
 fn material(color: &str) -> String {
