@@ -205,7 +205,7 @@ fn view_debug_outputs_and_lighting_space_are_the_materials_own() {
         .lines()
         .filter_map(|l| l.split("heat 0..").nth(1))
         .filter_map(|rest| rest.split(|c: char| !c.is_ascii_digit()).next()?.parse::<u32>().ok())
-        .last()
+        .next_back()
         .unwrap_or_else(|| panic!("the title gives the heat map's scale:\n{stderr}"));
     assert!(
         max > 8,

@@ -186,6 +186,8 @@ struct Loaded {
     watched: Vec<(PathBuf, Option<SystemTime>)>,
 }
 
+/// What one frame draws. One value per viewer: its size does not matter.
+#[allow(clippy::large_enum_variant)]
 enum Drawn {
     Material {
         compiled: Compiled,
@@ -513,7 +515,6 @@ impl App {
                     textures,
                     samples,
                 } => {
-                    let compiled = &*compiled;
                     let view = View {
                         clear: harness::CLEAR,
                         sampling: Sampling::DISPLAY,
