@@ -108,13 +108,19 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     let albedo = material.base_color.rgb;
 #endif
     var color = albedo * material.ambient;
+#if LIGHTING_METALLIC_ROUGHNESS
+    let surface = pbr_surface(uv, albedo);
+#if OCCLUSION_TEXTURE
+    color = color * sample_occlusion(uv);
+#endif
+#endif
 #if LIGHTING_WORLD && ONE_LIGHT
     let l = safe_normalize(frame.light.position.xyz - in.world_position * frame.light.position.w);
 #if SHADOWS
     let lit_fraction = light_visibility(uv, found_z, vec3<f32>(dot(l, t), dot(l, b), dot(l, ng)));
-    color = color + lit_fraction * blinn_phong(n, l, v, dot(ng, l), albedo, frame.light.color.rgb);
+    color = color + lit_fraction * {{BRDF}}(n, l, v, dot(ng, l), {{SURFACE}}, frame.light.color.rgb);
 #else
-    color = color + blinn_phong(n, l, v, dot(ng, l), albedo, frame.light.color.rgb);
+    color = color + {{BRDF}}(n, l, v, dot(ng, l), {{SURFACE}}, frame.light.color.rgb);
 #endif
 #endif
 #if LIGHTING_WORLD && LIGHT_ARRAY
@@ -123,9 +129,9 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
         let l = safe_normalize(light.position.xyz - in.world_position * light.position.w);
 #if SHADOWS
         let lit_fraction = light_visibility(uv, found_z, vec3<f32>(dot(l, t), dot(l, b), dot(l, ng)));
-        color = color + lit_fraction * blinn_phong(n, l, v, dot(ng, l), albedo, light.color.rgb);
+        color = color + lit_fraction * {{BRDF}}(n, l, v, dot(ng, l), {{SURFACE}}, light.color.rgb);
 #else
-        color = color + blinn_phong(n, l, v, dot(ng, l), albedo, light.color.rgb);
+        color = color + {{BRDF}}(n, l, v, dot(ng, l), {{SURFACE}}, light.color.rgb);
 #endif
     }
 #endif
@@ -136,21 +142,24 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
 #if SHADOWS
     let lit_fraction_{{I}} = light_visibility(uv, found_z, l_{{I}});
 #if ONE_LIGHT
-    color = color + lit_fraction_{{I}} * blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.light.color.rgb);
+    color = color + lit_fraction_{{I}} * {{BRDF}}(n, l_{{I}}, v, l_{{I}}.z, {{SURFACE}}, frame.light.color.rgb);
 #else
-    color = color + lit_fraction_{{I}} * blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.lights[{{I}}].color.rgb);
+    color = color + lit_fraction_{{I}} * {{BRDF}}(n, l_{{I}}, v, l_{{I}}.z, {{SURFACE}}, frame.lights[{{I}}].color.rgb);
 #endif
 #else
 #if ONE_LIGHT
-    color = color + blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.light.color.rgb);
+    color = color + {{BRDF}}(n, l_{{I}}, v, l_{{I}}.z, {{SURFACE}}, frame.light.color.rgb);
 #else
-    color = color + blinn_phong(n, l_{{I}}, v, l_{{I}}.z, albedo, frame.lights[{{I}}].color.rgb);
+    color = color + {{BRDF}}(n, l_{{I}}, v, l_{{I}}.z, {{SURFACE}}, frame.lights[{{I}}].color.rgb);
 #endif
 #endif
 #endrepeat
 #if REFLECTIONS
     // Reflections need the world-space normal: the reason world-space lighting exists.
     color = color + material.reflectivity * textureSampleLevel(t_environment, s_environment, reflect(-v, n), 0.0).rgb;
+#endif
+#if LIGHTING_METALLIC_ROUGHNESS
+    color = color + material.emissive.rgb;
 #endif
     return vec4<f32>(color, 1.0);
 #endif

@@ -100,6 +100,9 @@ features! {
     FoundHeight = "FOUND_HEIGHT": "The surface height at the found uv (shadows, depth offset).",
     DepthOffset = "DEPTH_OFFSET": "The fragment writes the found point's depth (`frag_depth`).",
     SilhouetteClip = "SILHOUETTE_CLIP": "Discard where the found uv leaves the [0, 1] tile.",
+    LightingMetallicRoughness = "LIGHTING_METALLIC_ROUGHNESS": "The glTF 2.0 metallic-roughness BRDF instead of Blinn-Phong.",
+    MetallicRoughnessTexture = "METALLIC_ROUGHNESS_TEXTURE": "Metallic (B) and roughness (G) scaled by a texture.",
+    OcclusionTexture = "OCCLUSION_TEXTURE": "An occlusion texture darkens the ambient term.",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -129,7 +132,7 @@ pub fn templates(key: &Key) -> Vec<Template> {
         out.push(DEPTH_OFFSET);
     }
     if key.lit() {
-        out.extend_from_slice(technique::BLINN_PHONG.templates);
+        out.extend_from_slice(technique::lighting_model(key.model).templates);
     }
     out.extend_from_slice(&STAGES);
     out
@@ -154,7 +157,10 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(F::Textures, !key.slots.is_empty());
     set(
         F::UvDerivatives,
-        key.albedo.is_some() || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
+        key.albedo.is_some()
+            || key.metallic_roughness.is_some()
+            || key.occlusion.is_some()
+            || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
     );
     // An unlit view that reads no runtime value has no `MaterialParams` at all (WGSL has no
     // empty structs, and an unused binding would be one more thing to bind).
@@ -225,6 +231,12 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
         F::SilhouetteClip,
         key.silhouette == Some(crate::material::Silhouette::Clip),
     );
+    set(
+        F::LightingMetallicRoughness,
+        lit && key.model == crate::material::LightingModel::MetallicRoughness,
+    );
+    set(F::MetallicRoughnessTexture, key.metallic_roughness.is_some());
+    set(F::OcclusionTexture, key.occlusion.is_some());
     f
 }
 
@@ -302,6 +314,19 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
     vars.insert("HEIGHT_TEXTURE", role_variable(TextureRole::Height));
     vars.insert("NORMAL_TEXTURE", role_variable(TextureRole::Normal));
     vars.insert("OFFSET_TEXTURE", role_variable(TextureRole::Offset));
+    vars.insert(
+        "METALLIC_ROUGHNESS_TEXTURE",
+        role_variable(TextureRole::MetallicRoughness),
+    );
+    vars.insert("OCCLUSION_TEXTURE", role_variable(TextureRole::Occlusion));
+    // The lighting model's function and the surface it takes (fragment.wgsl's light loops).
+    let (brdf, surface) = match key.model {
+        crate::material::LightingModel::BlinnPhong => ("blinn_phong", "albedo"),
+        crate::material::LightingModel::MetallicRoughness => ("metallic_roughness", "surface"),
+    };
+    vars.insert("BRDF", brdf.to_string());
+    vars.insert("SURFACE", surface.to_string());
+    vars.insert("MIN_ROUGHNESS", format!("{:?}", technique::cpu::MIN_ROUGHNESS));
     if let Some(HeightRead::Texture { channel, .. }) = key.height {
         vars.insert("HEIGHT_CHANNEL", channel.swizzle().to_string());
         // textureGather's component: the channel's index (max_mip.wgsl gathers cell corners).

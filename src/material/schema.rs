@@ -388,10 +388,35 @@ pub enum LightingSpace {
     Auto,
 }
 
-/// Blinn-Phong lighting; every value here is a runtime value.
+/// The lighting model (structural: it changes the module).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum LightingModel {
+    /// Blinn 1977: Lambert diffuse and a Blinn-Phong lobe (`specular`, `shininess`).
+    #[default]
+    BlinnPhong,
+    /// The glTF 2.0 metallic-roughness BRDF (specification, Appendix B): GGX, height-correlated
+    /// Smith visibility, Schlick Fresnel, Lambert diffuse (`metallic`, `roughness`).
+    MetallicRoughness,
+}
+
+/// An occlusion texture (glTF `occlusionTexture`): R darkens the ambient term.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OcclusionInput {
+    /// A texture in `textures` (linear data, R read).
+    pub texture: String,
+    /// `1 + strength * (R - 1)` (runtime value; glTF's `strength`, default 1).
+    #[serde(default = "one")]
+    pub strength: f32,
+}
+
+/// Lighting: the model and the space are structural, every other value is a runtime value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Lighting {
+    /// The lighting model (default `BlinnPhong`).
+    #[serde(default)]
+    pub model: LightingModel,
     /// Where lighting is computed (default `Auto`).
     #[serde(default)]
     pub space: LightingSpace,
@@ -407,6 +432,23 @@ pub struct Lighting {
     /// Weight of the environment reflection, where a scene turns reflections on.
     #[serde(default = "default_reflectivity")]
     pub reflectivity: f32,
+    /// Metalness factor in [0, 1] (`MetallicRoughness`; glTF's default 1; runtime value).
+    #[serde(default = "one")]
+    pub metallic: f32,
+    /// Perceptual roughness factor in [0, 1], alpha = roughness^2 (`MetallicRoughness`; glTF's
+    /// default 1; runtime value).
+    #[serde(default = "one")]
+    pub roughness: f32,
+    /// A texture in `textures` whose G scales `roughness` and B `metallic` (glTF's packing,
+    /// linear data; `MetallicRoughness`).
+    #[serde(default)]
+    pub metallic_roughness: Option<String>,
+    /// An occlusion texture (`MetallicRoughness`).
+    #[serde(default)]
+    pub occlusion: Option<OcclusionInput>,
+    /// Emitted linear RGB, added to the shaded colour (`MetallicRoughness`; runtime value).
+    #[serde(default)]
+    pub emissive: [f32; 3],
 }
 
 fn default_ambient() -> f32 {
@@ -430,6 +472,12 @@ impl Default for Lighting {
             specular: default_specular(),
             shininess: default_shininess(),
             reflectivity: default_reflectivity(),
+            model: LightingModel::BlinnPhong,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness: None,
+            occlusion: None,
+            emissive: [0.0; 3],
         }
     }
 }

@@ -516,6 +516,51 @@ pub(super) fn check(
         1.0,
         "a weight in [0, 1]",
     );
+    // The metallic-roughness inputs (glTF 2.0 Appendix B); Blinn-Phong reads none of them.
+    let pbr = lighting.model == LightingModel::MetallicRoughness;
+    c.range(lighting.metallic, "lighting.metallic", 0.0, 1.0, "0 for a dielectric, 1 for a metal");
+    c.range(lighting.roughness, "lighting.roughness", 0.0, 1.0, "perceptual roughness, e.g. 0.5");
+    for (i, component) in lighting.emissive.iter().enumerate() {
+        c.range(
+            *component,
+            &format!("lighting.emissive.{i}"),
+            0.0,
+            64.0,
+            "a linear RGB colour, e.g. (0.0, 0.0, 0.0)",
+        );
+    }
+    if let Some(name) = &lighting.metallic_roughness {
+        if !pbr {
+            c.error(
+                ErrorKind::UnusedInput,
+                "lighting.metallic_roughness",
+                "`lighting.metallic_roughness` has no effect with `model: BlinnPhong`",
+                "add `model: MetallicRoughness` to `lighting`, or remove the texture",
+            );
+        }
+        if let Some(count) = known(&mut c, name, "lighting.metallic_roughness")
+            && count < 3
+        {
+            c.error(
+                ErrorKind::MissingChannel,
+                "lighting.metallic_roughness",
+                format!("texture \"{name}\" has {count} channel(s); roughness is read from G and metallic from B"),
+                "use an RGB image packed as glTF packs it (G roughness, B metallic)",
+            );
+        }
+    }
+    if let Some(occlusion) = &lighting.occlusion {
+        if !pbr {
+            c.error(
+                ErrorKind::UnusedInput,
+                "lighting.occlusion",
+                "`lighting.occlusion` has no effect with `model: BlinnPhong`",
+                "add `model: MetallicRoughness` to `lighting`, or remove the occlusion",
+            );
+        }
+        known(&mut c, &occlusion.texture, "lighting.occlusion.texture");
+        c.range(occlusion.strength, "lighting.occlusion.strength", 0.0, 1.0, "a weight in [0, 1], e.g. 1.0");
+    }
 
     for key in material.color_spaces.keys() {
         if !material.textures.contains_key(key) {
@@ -536,13 +581,15 @@ pub(super) fn check(
     }
     used.extend(material.normal_map.as_ref().map(|m| m.texture.as_str()));
     used.extend(material.offset_map.as_ref().map(|m| m.texture.as_str()));
+    used.extend(material.lighting.metallic_roughness.as_deref());
+    used.extend(material.lighting.occlusion.as_ref().map(|o| o.texture.as_str()));
     for key in material.textures.keys() {
         if !used.contains(&key.as_str()) {
             c.error(
                 ErrorKind::UnusedInput,
                 &format!("textures.\"{key}\""),
                 format!("texture \"{key}\" is declared but no input reads it"),
-                "remove it, or name it in albedo, height, normal_map or offset_map",
+                "remove it, or name it in albedo, height, normal_map, offset_map or lighting",
             );
         }
     }

@@ -18,6 +18,7 @@
 //! [.aSLOT]                        albedo texture slot
 //! .texN[+DERIVED@SLOT...]         texture slots (derived ones named)
 //! .lt|.lwLIGHTS                   lighting space and light count
+//! [.pbr[-mrSLOT][-aoSLOT]]         metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
 //! ```
@@ -27,7 +28,7 @@
 
 use std::fmt;
 
-use crate::material::{Channel, DebugOutput, GreenAxis, NormalFormat, NormalSpace, Silhouette};
+use crate::material::{Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette};
 use crate::technique;
 
 /// How the texture coordinate is found (the technique's search and its loop bounds).
@@ -233,15 +234,21 @@ pub enum TextureRole {
     Normal,
     /// Blinn's offset-vector map.
     Offset,
+    /// glTF's metallic-roughness texture (G roughness, B metallic).
+    MetallicRoughness,
+    /// glTF's occlusion texture (R).
+    Occlusion,
 }
 
 impl TextureRole {
     /// In the order slots are planned (and so the first role names the WGSL variable).
-    pub const ALL: [TextureRole; 4] = [
+    pub const ALL: [TextureRole; 6] = [
         TextureRole::Albedo,
         TextureRole::Height,
         TextureRole::Normal,
         TextureRole::Offset,
+        TextureRole::MetallicRoughness,
+        TextureRole::Occlusion,
     ];
 
     /// The role's name (`t_<name>` is the WGSL variable of the slot it comes first in).
@@ -251,6 +258,8 @@ impl TextureRole {
             TextureRole::Height => "height",
             TextureRole::Normal => "normal",
             TextureRole::Offset => "offset",
+            TextureRole::MetallicRoughness => "metallic_roughness",
+            TextureRole::Occlusion => "occlusion",
         }
     }
 }
@@ -278,11 +287,19 @@ pub enum ParamName {
     OffsetStrength,
     /// How fast a soft shadow darkens with the occluder's height excess.
     ShadowSoftness,
+    /// Metalness factor (metallic-roughness lighting).
+    Metallic,
+    /// Perceptual roughness factor (metallic-roughness lighting).
+    Roughness,
+    /// Emitted linear RGB (`vec4`, w = 0; metallic-roughness lighting).
+    Emissive,
+    /// Strength of the occlusion texture.
+    OcclusionStrength,
 }
 
 impl ParamName {
     /// Every field, in declaration order.
-    pub const ALL: [ParamName; 10] = [
+    pub const ALL: [ParamName; 14] = [
         ParamName::BaseColor,
         ParamName::Ambient,
         ParamName::Specular,
@@ -293,6 +310,10 @@ impl ParamName {
         ParamName::HeightConstant,
         ParamName::OffsetStrength,
         ParamName::ShadowSoftness,
+        ParamName::Metallic,
+        ParamName::Roughness,
+        ParamName::Emissive,
+        ParamName::OcclusionStrength,
     ];
 
     /// The field a WGSL name stands for.
@@ -313,13 +334,17 @@ impl ParamName {
             ParamName::HeightConstant => "height_constant",
             ParamName::OffsetStrength => "offset_strength",
             ParamName::ShadowSoftness => "shadow_softness",
+            ParamName::Metallic => "metallic",
+            ParamName::Roughness => "roughness",
+            ParamName::Emissive => "emissive",
+            ParamName::OcclusionStrength => "occlusion_strength",
         }
     }
 
     /// The WGSL field type.
     pub const fn wgsl_type(self) -> &'static str {
         match self {
-            ParamName::BaseColor => "vec4<f32>",
+            ParamName::BaseColor | ParamName::Emissive => "vec4<f32>",
             _ => "f32",
         }
     }
@@ -352,6 +377,12 @@ pub struct Key {
     pub depth_offset: bool,
     /// Silhouette handling of the uv search.
     pub silhouette: Option<Silhouette>,
+    /// The lighting model (`BlinnPhong` whenever unlit, so the key stays canonical).
+    pub model: LightingModel,
+    /// Texture slot of the metallic-roughness texture (metallic-roughness lighting only).
+    pub metallic_roughness: Option<usize>,
+    /// Texture slot of the occlusion texture (metallic-roughness lighting only).
+    pub occlusion: Option<usize>,
 }
 
 impl Key {
@@ -391,6 +422,8 @@ impl Key {
                 NormalSource::Offset { slot } => Some(slot),
                 _ => None,
             },
+            TextureRole::MetallicRoughness => self.metallic_roughness,
+            TextureRole::Occlusion => self.occlusion,
         }
     }
 
@@ -417,12 +450,16 @@ impl Key {
     pub fn params(&self) -> Vec<ParamName> {
         let mut params = Vec::new();
         if self.lit() {
-            params.extend([
-                ParamName::BaseColor,
-                ParamName::Ambient,
-                ParamName::Specular,
-                ParamName::Shininess,
-            ]);
+            params.extend([ParamName::BaseColor, ParamName::Ambient]);
+            match self.model {
+                LightingModel::BlinnPhong => params.extend([ParamName::Specular, ParamName::Shininess]),
+                LightingModel::MetallicRoughness => {
+                    params.extend([ParamName::Metallic, ParamName::Roughness, ParamName::Emissive]);
+                    if self.occlusion.is_some() {
+                        params.push(ParamName::OcclusionStrength);
+                    }
+                }
+            }
             if self.reflections {
                 params.push(ParamName::Reflectivity);
             }
@@ -504,6 +541,15 @@ impl fmt::Display for Key {
             Space::World => "lw",
         };
         write!(f, ".{space}{}", self.lights)?;
+        if self.model == LightingModel::MetallicRoughness {
+            f.write_str(".pbr")?;
+            if let Some(slot) = self.metallic_roughness {
+                write!(f, "-mr{slot}")?;
+            }
+            if let Some(slot) = self.occlusion {
+                write!(f, "-ao{slot}")?;
+            }
+        }
         if self.reflections {
             f.write_str(".refl")?;
         }

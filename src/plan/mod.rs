@@ -77,7 +77,10 @@ pub fn color_space(key: &Key, slot: usize, m: &Material, image: &str) -> ColorSp
             let data_in_rgb = roles.iter().any(|role| match role {
                 TextureRole::Albedo => false,
                 TextureRole::Height => !matches!(key.height, Some(HeightRead::Texture { channel: Channel::A, .. })),
-                TextureRole::Normal | TextureRole::Offset => true,
+                TextureRole::Normal
+                | TextureRole::Offset
+                | TextureRole::MetallicRoughness
+                | TextureRole::Occlusion => true,
             });
             if roles.contains(&TextureRole::Albedo) && !data_in_rgb {
                 ColorSpace::Srgb
@@ -253,6 +256,18 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
             slot: slot_for(&m.offset_map.as_ref().expect("validated: an offset map").texture),
         },
     };
+    // Metallic-roughness inputs come last in role order, so Blinn-Phong materials keep their
+    // slots; an unlit view reads none of them.
+    let model = if lit { m.lighting.model } else { LightingModel::BlinnPhong };
+    let pbr = model == LightingModel::MetallicRoughness;
+    let metallic_roughness = match (&m.lighting.metallic_roughness, pbr) {
+        (Some(name), true) => Some(slot_for(name)),
+        _ => None,
+    };
+    let occlusion = match (&m.lighting.occlusion, pbr) {
+        (Some(o), true) => Some(slot_for(&o.texture)),
+        _ => None,
+    };
     drop(slot_for);
 
     let world_only_map = matches!(
@@ -327,6 +342,9 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         }),
         depth_offset: m.depth_offset && uv_search != UvSearch::None,
         silhouette: m.silhouette.filter(|_| uv_search != UvSearch::None),
+        model,
+        metallic_roughness,
+        occlusion,
     };
     let textures = sources
         .iter()
@@ -380,6 +398,13 @@ fn param_value(m: &Material, name: ParamName) -> ParamValue {
             HeightSource::Texture(_) => unreachable!("height_constant is read only for constant heights"),
         },
         ParamName::OffsetStrength => m.offset_map.as_ref().expect("validated: an offset map").strength,
+        ParamName::Metallic => m.lighting.metallic,
+        ParamName::Roughness => m.lighting.roughness,
+        ParamName::Emissive => {
+            let e = m.lighting.emissive;
+            return ParamValue::Vec4([e[0], e[1], e[2], 0.0]);
+        }
+        ParamName::OcclusionStrength => m.lighting.occlusion.as_ref().expect("the key reads it only with occlusion").strength,
         ParamName::ShadowSoftness => {
             m.shadows
                 .expect("the key reads softness only for soft shadows")

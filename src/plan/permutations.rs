@@ -10,7 +10,8 @@
 //! normal (elsewhere validation rejects it as unused, and the map axes would not reach the plan).
 //! Runtime values (scales, colours) are fixed: they never change the module. The extras
 //! (shadows, depth offset, silhouette clipping) are crossed with each other, the marching modes,
-//! the lighting spaces, the uv view and 0, 1 or 3 lights, on one normal and height choice.
+//! the lighting spaces, the uv view and 0, 1 or 3 lights, on one normal and height choice; so is
+//! the metallic-roughness lighting model with its texture and occlusion slots.
 //!
 //! Combinations that are rejected by design are skipped, and checked to be rejected with the
 //! expected error, so that a rule that stops rejecting them is noticed:
@@ -234,6 +235,62 @@ pub fn enumerate() -> Enumeration {
                                 accepted.push((format!("{description}/lights={lights}"), checked.clone(), needs));
                             }
                         }
+                    }
+                }
+            }
+        }
+    }
+    // The lighting-model axis: metallic-roughness lighting (factors only, its packed texture,
+    // and occlusion from the same image or from the albedo's, one slot two roles) on one
+    // normal and height choice per mode, in both lighting spaces; the normal view checks that
+    // an unlit module drops the model. Not crossed with the map variants above: the BRDF reads
+    // the shading normal the same way whatever made it.
+    let pbr_textures: [(Option<&str>, Option<&str>); 4] = [
+        (None, None),
+        (Some("orm"), None),
+        (Some("orm"), Some("orm")),
+        (None, Some("albedo")),
+    ];
+    for mode in Mode::ALL {
+        let (shading, map, height) = match mode {
+            Mode::TextureOnly | Mode::OffsetVector => (None, None, None),
+            Mode::HeightField => (None, None, Some(Height::GreyR)),
+            Mode::NormalMap => (None, Some(maps[0].clone()), None),
+            _ => (Some(ShadingNormal::NormalMap), Some(maps[0].clone()), Some(Height::GreyR)),
+        };
+        for lighting in [LightingSpace::Tangent, LightingSpace::World] {
+            for debug in [None, Some(DebugOutput::Normal)] {
+                for (mr, ao) in pbr_textures {
+                    let mut material = build(mode, shading, map.clone(), height, lighting, debug);
+                    material.lighting.model = LightingModel::MetallicRoughness;
+                    material.lighting.metallic = 0.5;
+                    material.lighting.roughness = 0.5;
+                    if mr.is_some() || ao == Some("orm") {
+                        material.textures.insert("orm".into(), procedural(ProceduralOutput::Orm));
+                    }
+                    material.lighting.metallic_roughness = mr.map(str::to_string);
+                    material.lighting.occlusion = ao.map(|texture| OcclusionInput {
+                        texture: texture.to_string(),
+                        strength: 1.0,
+                    });
+                    let description = format!("{}/pbr/mr={mr:?}/ao={ao:?}", describe(&material, height));
+                    let text = to_ron(&material).expect("a Material serialises");
+                    let checked = parse_material(&text, "permutation.ron", Path::new("."))
+                        .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
+                    let scenes: &[(u32, bool)] = match (debug, lighting) {
+                        (Some(_), _) => &scenes[1..2],
+                        (None, LightingSpace::World) => &[(1, false), (3, false), (1, true)],
+                        (None, _) => &[(1, false), (3, false)],
+                    };
+                    for &(lights, reflections) in scenes {
+                        let needs = SceneNeeds { lights, reflections };
+                        crate::plan::plan(&checked, needs)
+                            .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
+                        accepted.push((
+                            format!("{description}/lights={lights}/reflections={reflections}"),
+                            checked.clone(),
+                            needs,
+                        ));
                     }
                 }
             }

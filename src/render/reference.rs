@@ -21,7 +21,7 @@
 
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
-use crate::material::{DebugOutput, GreenAxis, NormalFormat, NormalSpace, Silhouette};
+use crate::material::{DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette};
 use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole};
 use crate::surface::{color, normal_map};
 use crate::surface::texture::Texture;
@@ -160,6 +160,8 @@ pub struct Shader<'a> {
     height: Option<&'a Texture>,
     normal: Option<&'a Texture>,
     offset: Option<&'a Texture>,
+    metallic_roughness: Option<&'a Texture>,
+    occlusion: Option<&'a Texture>,
     /// The environment cube map, where the plan reflects one.
     environment: Option<&'a GpuImage>,
     /// The key's derived slot (acceleration data), if it has one.
@@ -177,6 +179,10 @@ pub struct Shader<'a> {
     offset_strength: f32,
     reflectivity: f32,
     shadow_softness: f32,
+    metallic: f32,
+    roughness: f32,
+    emissive: Vec3,
+    occlusion_strength: f32,
 }
 
 impl<'a> Shader<'a> {
@@ -209,12 +215,18 @@ impl<'a> Shader<'a> {
             Some(ParamValue::Vec4(c)) => Vec3::new(c[0], c[1], c[2]),
             _ => Vec3::ONE,
         };
+        let emissive = match plan.param(crate::plan::ParamName::Emissive) {
+            Some(ParamValue::Vec4(c)) => Vec3::new(c[0], c[1], c[2]),
+            _ => Vec3::ZERO,
+        };
         Shader {
             plan,
             albedo: role(TextureRole::Albedo),
             height: role(TextureRole::Height),
             normal: role(TextureRole::Normal),
             offset: role(TextureRole::Offset),
+            metallic_roughness: role(TextureRole::MetallicRoughness),
+            occlusion: role(TextureRole::Occlusion),
             environment: if plan.key.reflections {
                 Some(
                     view.environment
@@ -243,6 +255,10 @@ impl<'a> Shader<'a> {
             offset_strength: scalar("offset_strength"),
             reflectivity: scalar("reflectivity"),
             shadow_softness: scalar("shadow_softness"),
+            metallic: scalar("metallic"),
+            roughness: scalar("roughness"),
+            emissive,
+            occlusion_strength: scalar("occlusion_strength"),
         }
     }
 
@@ -362,20 +378,50 @@ impl<'a> Shader<'a> {
             None => self.base_color,
         };
         let mut color = albedo * self.ambient;
+        // metallic_roughness.wgsl `pbr_surface` and `sample_occlusion`.
+        let pbr = plan.key.model == LightingModel::MetallicRoughness;
+        let surface = match self.metallic_roughness {
+            Some(texture) => {
+                let rm = texture.sample_bilinear(uv);
+                cpu::PbrSurface {
+                    base: albedo,
+                    metallic: self.metallic * rm.z,
+                    roughness: self.roughness * rm.y,
+                }
+            }
+            None => cpu::PbrSurface {
+                base: albedo,
+                metallic: self.metallic,
+                roughness: self.roughness,
+            },
+        };
+        if let Some(texture) = self.occlusion {
+            color *= 1.0 + self.occlusion_strength * (texture.sample_bilinear(uv).x - 1.0);
+        }
+        let light_term = |l: Vec3, geometric_cos: f32, radiance: Vec3| {
+            if pbr {
+                cpu::metallic_roughness(surface, n, l, v, geometric_cos, radiance)
+            } else {
+                self.blinn_phong(n, l, v, geometric_cos, albedo, radiance)
+            }
+        };
         for light in &self.lights {
             if world {
                 let l = safe_normalize(light.position.xyz() - f.world_position * light.position.w);
                 let lit = visibility(Vec3::new(l.dot(t), l.dot(b), l.dot(ng)));
-                color += lit * self.blinn_phong(n, l, v, ng.dot(l), albedo, light.color);
+                color += lit * light_term(l, ng.dot(l), light.color);
             } else {
                 let to_light = light.position.xyz() - f.world_position * light.position.w;
                 let l = safe_normalize(Vec3::new(to_light.dot(t), to_light.dot(b), to_light.dot(ng)));
-                color += visibility(l) * self.blinn_phong(n, l, v, l.z, albedo, light.color);
+                color += visibility(l) * light_term(l, l.z, light.color);
             }
         }
         // fragment.wgsl REFLECTIONS (world-space lighting only: planning refuses tangent space).
         if let Some(environment) = self.environment {
             color += self.reflectivity * sample_cube(environment, (-v).reflect(n));
+        }
+        if pbr {
+            color += self.emissive;
         }
         Some(color.extend(1.0))
     }

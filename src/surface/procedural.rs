@@ -36,6 +36,9 @@ pub enum ProceduralOutput {
     NormalRg,
     /// RG offset vectors (Blinn's bu, bv), encoded `0.5 * b + 0.5`, B = 0.
     Offset,
+    /// glTF's packed occlusion (R), roughness (G) and metallic (B), linear data: the raised
+    /// half of the pattern (h > 0.5) is a smooth metal, the grooves a rough, occluded dielectric.
+    Orm,
 }
 
 impl ProceduralOutput {
@@ -44,7 +47,10 @@ impl ProceduralOutput {
         match self {
             ProceduralOutput::Albedo => 4,
             ProceduralOutput::Height | ProceduralOutput::Depth => 1,
-            ProceduralOutput::Normal | ProceduralOutput::NormalRg | ProceduralOutput::Offset => 3,
+            ProceduralOutput::Normal
+            | ProceduralOutput::NormalRg
+            | ProceduralOutput::Offset
+            | ProceduralOutput::Orm => 3,
         }
     }
 
@@ -86,6 +92,19 @@ pub fn generate(pattern: Pattern, output: ProceduralOutput, size: u32) -> Textur
             t
         }
         ProceduralOutput::Offset => field.offset_map(DEFAULT_NORMAL_SCALE),
+        ProceduralOutput::Orm => {
+            let texels = field.heights.iter().map(|&h| {
+                let metallic = if h > 0.5 { 1.0 } else { 0.0 };
+                [q8(0.3 + 0.7 * h), q8(0.85 - 0.6 * h), metallic, 1.0]
+            });
+            Texture {
+                width: size,
+                height: size,
+                channels: 3,
+                bits: 8,
+                texels: texels.collect(),
+            }
+        }
         ProceduralOutput::Albedo => {
             let texels = (0..size * size)
                 .map(|k| {

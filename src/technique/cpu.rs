@@ -479,6 +479,57 @@ pub fn blinn_phong(m: BlinnPhong, n: Vec3, l: Vec3, v: Vec3, geometric_cos: f32,
     radiance * self_shadow * (albedo * n_dot_l + Vec3::splat(m.specular * specular))
 }
 
+/// Roughness below this is clamped in the metallic-roughness BRDF: at alpha = 0 the GGX
+/// distribution is a delta (0 / 0 at N.H = 1). 0.045 is Filament's bound for fp32 (its
+/// `MIN_PERCEPTUAL_ROUGHNESS`), and reaches the shader through `{{MIN_ROUGHNESS}}`.
+pub const MIN_ROUGHNESS: f32 = 0.045;
+
+/// The surface at one pixel for the metallic-roughness BRDF (metallic_roughness.wgsl
+/// `PbrSurface`).
+#[derive(Clone, Copy, Debug)]
+pub struct PbrSurface {
+    /// Linear base colour.
+    pub base: Vec3,
+    /// Metalness in [0, 1].
+    pub metallic: f32,
+    /// Perceptual roughness in [0, 1] (alpha = roughness^2).
+    pub roughness: f32,
+}
+
+/// The parts of the metallic-roughness BRDF at one light, before the light's radiance, the
+/// self-shadow term and `pi N.L`: `(diffuse, specular)`, as glTF 2.0 Appendix B writes them.
+pub fn metallic_roughness_brdf(s: PbrSurface, n: Vec3, l: Vec3, v: Vec3) -> (Vec3, Vec3) {
+    let n_dot_l = n.dot(l);
+    let h = safe_normalize(l + v);
+    let n_dot_v = n.dot(v).abs() + 1e-5;
+    let n_dot_h = n.dot(h).max(0.0);
+    let v_dot_h = v.dot(h).max(0.0);
+    let roughness = s.roughness.max(MIN_ROUGHNESS);
+    let alpha = roughness * roughness;
+    let alpha2 = alpha * alpha;
+    let d_denominator = n_dot_h * n_dot_h * (alpha2 - 1.0) + 1.0;
+    let d = alpha2 / (std::f32::consts::PI * d_denominator * d_denominator);
+    let vis_l = n_dot_l + (alpha2 + (1.0 - alpha2) * n_dot_l * n_dot_l).sqrt();
+    let vis_v = n_dot_v + (alpha2 + (1.0 - alpha2) * n_dot_v * n_dot_v).sqrt();
+    let vis = 1.0 / (vis_l * vis_v);
+    let f0 = Vec3::splat(0.04).lerp(s.base, s.metallic);
+    let fresnel = f0 + (Vec3::ONE - f0) * (1.0 - v_dot_h).powf(5.0);
+    let c_diff = s.base.lerp(Vec3::ZERO, s.metallic);
+    let diffuse = (Vec3::ONE - fresnel) * c_diff / std::f32::consts::PI;
+    (diffuse, fresnel * d * vis)
+}
+
+/// metallic_roughness.wgsl `metallic_roughness`.
+pub fn metallic_roughness(s: PbrSurface, n: Vec3, l: Vec3, v: Vec3, geometric_cos: f32, radiance: Vec3) -> Vec3 {
+    let n_dot_l = n.dot(l);
+    if n_dot_l <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let self_shadow = (4.0 * geometric_cos).clamp(0.0, 1.0);
+    let (diffuse, specular) = metallic_roughness_brdf(s, n, l, v);
+    radiance * self_shadow * std::f32::consts::PI * (diffuse + specular) * n_dot_l
+}
+
 /// Runs `search` on a height field the way its shader runs on the field's texture (exact
 /// bilinear sampling, repeat wrap), for measurements and tests: `derived` is the search's
 /// derived texture ([`crate::surface::MaxPyramid::atlas`] or [`crate::surface::ConeMap::texture`];

@@ -264,12 +264,27 @@ pub struct LightingModel {
     pub paper: &'static str,
 }
 
-/// The one lighting model so far.
+/// The default lighting model.
 pub const BLINN_PHONG: LightingModel = LightingModel {
     key: "blinn_phong",
     templates: &[template!("lighting.wgsl")],
     paper: "Blinn 1977, Models of light reflection for computer synthesized pictures",
 };
+
+/// The glTF 2.0 metallic-roughness BRDF; its CPU reference is [`cpu::metallic_roughness`].
+pub const METALLIC_ROUGHNESS: LightingModel = LightingModel {
+    key: "metallic_roughness",
+    templates: &[template!("metallic_roughness.wgsl")],
+    paper: "The Khronos Group, glTF 2.0 Specification, Appendix B: BRDF Implementation",
+};
+
+/// The record of a lighting model.
+pub const fn lighting_model(model: crate::material::LightingModel) -> &'static LightingModel {
+    match model {
+        crate::material::LightingModel::BlinnPhong => &BLINN_PHONG,
+        crate::material::LightingModel::MetallicRoughness => &METALLIC_ROUGHNESS,
+    }
+}
 
 #[cfg(test)]
 mod tests {
