@@ -89,8 +89,10 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
         (Class::SingleStep, false) => (2e-3, 0.04, 0.07),
         // 9.1e-3 / 3.7e-1 / 6.5e-1: at 89 degrees 1/255 of height is 1.4 texels of uv
         (Class::SingleStep, true) => (0.012, 0.4, 0.7),
-        // 1.6e-3 / 7.1e-3 / 4.5e-1 (layer flips)
-        (Class::Marching, false) => (2e-3, 0.01, 0.5),
+        // 1.6e-3 / 7.1e-3 / 4.5e-1 (layer flips); p99 1.2e-2 for pbr_metal_rough at 60 degrees
+        // (a flipped layer at a tile edge swaps metal for dielectric) and 1.04e-2 for
+        // compare/cone_step at 60.
+        (Class::Marching, false) => (2e-3, 0.015, 0.5),
         // 3.0e-3 / 5.1e-2 / 4.6e-1
         (Class::Marching, true) => (4e-3, 0.06, 0.5),
         // Integer counts: a flipped layer changes one by 1 or more (kept from the earlier test;

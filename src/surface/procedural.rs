@@ -37,7 +37,7 @@ pub enum ProceduralOutput {
     /// RG offset vectors (Blinn's bu, bv), encoded `0.5 * b + 0.5`, B = 0.
     Offset,
     /// glTF's packed occlusion (R), roughness (G) and metallic (B), linear data: the raised
-    /// half of the pattern (h > 0.5) is a smooth metal, the grooves a rough, occluded dielectric.
+    /// part of the pattern is a smoother metal, the grooves a rough, occluded dielectric.
     Orm,
 }
 
@@ -94,8 +94,10 @@ pub fn generate(pattern: Pattern, output: ProceduralOutput, size: u32) -> Textur
         ProceduralOutput::Offset => field.offset_map(DEFAULT_NORMAL_SCALE),
         ProceduralOutput::Orm => {
             let texels = field.heights.iter().map(|&h| {
-                let metallic = if h > 0.5 { 1.0 } else { 0.0 };
-                [q8(0.3 + 0.7 * h), q8(0.85 - 0.6 * h), metallic, 1.0]
+                // A ramp, not a step: a step in metalness swaps diffuse for specular colour
+                // within one texel, where a search's sub-texel uv difference shows as a jump.
+                let metallic = ((h - 0.25) * 2.0).clamp(0.0, 1.0);
+                [q8(0.3 + 0.7 * h), q8(0.9 - 0.4 * h), q8(metallic), 1.0]
             });
             Texture {
                 width: size,
