@@ -58,9 +58,9 @@ fn metallic_roughness(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, geometric_cos: f
     let d_denominator = n_dot_h * n_dot_h * (alpha2 - 1.0) + 1.0;
     let d = alpha2 / (PI * d_denominator * d_denominator);
     // V: height-correlated Smith, G / (4 N.L N.V).
-    let vis_l = n_dot_l + sqrt(alpha2 + (1.0 - alpha2) * n_dot_l * n_dot_l);
-    let vis_v = n_dot_v + sqrt(alpha2 + (1.0 - alpha2) * n_dot_v * n_dot_v);
-    let vis = 1.0 / (vis_l * vis_v);
+    let vis_l = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - alpha2) + alpha2);
+    let vis_v = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - alpha2) + alpha2);
+    let vis = 0.5 / (vis_l + vis_v);
     // F: Schlick.
     let f0 = mix(vec3<f32>(0.04), s.base, s.metallic);
     let fresnel = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - v_dot_h, 5.0);

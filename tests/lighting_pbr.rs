@@ -71,10 +71,19 @@ fn directional_albedo(s: PbrSurface, v: Vec3) -> Vec3 {
 
 #[test]
 fn a_white_furnace_loses_energy_but_never_creates_it() {
-    // Single-scattering GGX loses some energy at high roughness (no multiple bounces) but a
-    // white metal or a white dielectric must never return more than it receives.
+    // Single-scattering GGX loses energy at high roughness (no multiple bounces: a white metal
+    // at roughness 0.7 returns 0.69 here, as an independent integration of Appendix B's D and V
+    // gives; 1 - ln 2 = 0.31 at roughness 1 and normal view) but a white metal or a white
+    // dielectric must never return more than it receives. The lower bounds catch a lost factor
+    // (of pi, of 4, a squared alpha).
     let v = Vec3::new(0.5, 0.0, 0.75f32.sqrt());
-    for (metallic, roughness, lowest) in [(1.0, 0.3, 0.95), (1.0, 0.7, 0.8), (0.0, 0.5, 0.9), (0.0, 1.0, 0.85)] {
+    for (metallic, roughness, lowest) in [
+        (1.0, 0.3, 0.95),
+        (1.0, 0.7, 0.65),
+        (1.0, 1.0, 0.25),
+        (0.0, 0.5, 0.9),
+        (0.0, 1.0, 0.85),
+    ] {
         let s = PbrSurface {
             base: Vec3::ONE,
             metallic,

@@ -509,9 +509,10 @@ pub fn metallic_roughness_brdf(s: PbrSurface, n: Vec3, l: Vec3, v: Vec3) -> (Vec
     let alpha2 = alpha * alpha;
     let d_denominator = n_dot_h * n_dot_h * (alpha2 - 1.0) + 1.0;
     let d = alpha2 / (std::f32::consts::PI * d_denominator * d_denominator);
-    let vis_l = n_dot_l + (alpha2 + (1.0 - alpha2) * n_dot_l * n_dot_l).sqrt();
-    let vis_v = n_dot_v + (alpha2 + (1.0 - alpha2) * n_dot_v * n_dot_v).sqrt();
-    let vis = 1.0 / (vis_l * vis_v);
+    // Height-correlated Smith (Heitz 2014), as Appendix B writes it: G / (4 N.L N.V).
+    let vis_l = n_dot_v * (n_dot_l * n_dot_l * (1.0 - alpha2) + alpha2).sqrt();
+    let vis_v = n_dot_l * (n_dot_v * n_dot_v * (1.0 - alpha2) + alpha2).sqrt();
+    let vis = 0.5 / (vis_l + vis_v);
     let f0 = Vec3::splat(0.04).lerp(s.base, s.metallic);
     let fresnel = f0 + (Vec3::ONE - f0) * (1.0 - v_dot_h).powf(5.0);
     let c_diff = s.base.lerp(Vec3::ZERO, s.metallic);
