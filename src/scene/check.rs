@@ -389,6 +389,20 @@ fn check_override_values(c: &mut Checker, o: &Overrides, i: usize) {
             "in uv units, e.g. 0.05",
         );
     }
+    for (field, value) in [("overrides.metallic", o.metallic), ("overrides.roughness", o.roughness)] {
+        if let Some(s) = value
+            && !(s.is_finite() && (0.0..=1.0).contains(&s))
+        {
+            c.entry(
+                ErrorKind::OutOfRange,
+                "objects",
+                i,
+                field,
+                format!("`{}` is {s}, outside [0, 1]", &field["overrides.".len()..]),
+                "a factor in [0, 1], e.g. 0.5",
+            );
+        }
+    }
 }
 
 /// Overrides that the object's material has no value for.
@@ -407,6 +421,35 @@ pub(crate) fn check_overrides(file: &SceneFile, materials: &[CheckedMaterial], s
                 format!("material \"{}\" has no height field to scale", object.material),
                 "remove `height_scale`, or use a heightfield material",
             );
+        }
+        // Each lighting model reads its own values: the others' would silently do nothing.
+        let pbr = material.material.lighting.model == crate::material::LightingModel::MetallicRoughness;
+        let unread = [
+            ("overrides.metallic", object.overrides.metallic.is_some() && !pbr),
+            ("overrides.roughness", object.overrides.roughness.is_some() && !pbr),
+            ("overrides.shininess", object.overrides.shininess.is_some() && pbr),
+            ("overrides.specular", object.overrides.specular.is_some() && pbr),
+        ];
+        for (field, unread) in unread {
+            if unread {
+                c.entry(
+                    ErrorKind::UnusedInput,
+                    "objects",
+                    i,
+                    field,
+                    format!(
+                        "material \"{}\" is lit with {:?}, which does not read `{}`",
+                        object.material,
+                        material.material.lighting.model,
+                        &field["overrides.".len()..]
+                    ),
+                    if pbr {
+                        "use `metallic` and `roughness` with a MetallicRoughness material"
+                    } else {
+                        "use `shininess` and `specular` with a BlinnPhong material"
+                    },
+                );
+            }
         }
     }
     c.errors

@@ -178,6 +178,8 @@ fn apply_overrides(params: &mut [Param], o: &Overrides) {
             (ParamName::Shininess, ParamValue::F32(v)) => *v = o.shininess.unwrap_or(*v),
             (ParamName::Specular, ParamValue::F32(v)) => *v = o.specular.unwrap_or(*v),
             (ParamName::HeightScale, ParamValue::F32(v)) => *v = o.height_scale.unwrap_or(*v),
+            (ParamName::Metallic, ParamValue::F32(v)) => *v = o.metallic.unwrap_or(*v),
+            (ParamName::Roughness, ParamValue::F32(v)) => *v = o.roughness.unwrap_or(*v),
             _ => {}
         }
     }

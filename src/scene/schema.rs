@@ -121,6 +121,12 @@ pub struct Overrides {
     /// Replaces the material's height `scale`.
     #[serde(default)]
     pub height_scale: Option<f32>,
+    /// Replaces the material's `metallic` (metallic-roughness lighting).
+    #[serde(default)]
+    pub metallic: Option<f32>,
+    /// Replaces the material's `roughness` (metallic-roughness lighting).
+    #[serde(default)]
+    pub roughness: Option<f32>,
 }
 
 /// A light of the scene.
