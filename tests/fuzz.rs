@@ -341,6 +341,7 @@ fn texture() -> impl Strategy<Value = TextureSource> {
         ProceduralOutput::Normal,
         ProceduralOutput::NormalRg,
         ProceduralOutput::Offset,
+        ProceduralOutput::Orm,
     ]);
     prop_oneof![
         4 => (pattern, output, prop::option::of(prop::sample::select(vec![0u32, 1, 64, 4096, 4097]))).prop_map(|(pattern, output, size)| TextureSource::Procedural(ProceduralTexture { pattern, output, size })),
@@ -377,20 +378,38 @@ fn material() -> impl Strategy<Value = Material> {
             format,
             green,
         });
+    // The metallic-roughness inputs: the model, its factors, and texture names (known or not).
+    let pbr = (
+        prop::sample::select(vec![LightingModel::BlinnPhong, LightingModel::MetallicRoughness]),
+        float(),
+        float(),
+        prop::option::of(name()),
+        prop::option::of((name(), float())),
+        [float(), float(), float()],
+    );
     let lighting = (
         prop::sample::select(vec![LightingSpace::Tangent, LightingSpace::World, LightingSpace::Auto]),
         float(),
         float(),
         float(),
         float(),
+        pbr,
     )
-        .prop_map(|(space, ambient, specular, shininess, reflectivity)| Lighting {
-            space,
-            ambient,
-            specular,
-            shininess,
-            reflectivity,
-        });
+        .prop_map(
+            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive))| Lighting {
+                space,
+                ambient,
+                specular,
+                shininess,
+                reflectivity,
+                model,
+                metallic,
+                roughness,
+                metallic_roughness: mr,
+                occlusion: ao.map(|(texture, strength)| OcclusionInput { texture, strength }),
+                emissive,
+            },
+        );
     (
         (
             prop::option::of(prop::sample::select(vec!["ok", "", "../up", "a b"]).prop_map(String::from)),
