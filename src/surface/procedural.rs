@@ -36,6 +36,9 @@ pub enum ProceduralOutput {
     NormalRg,
     /// RG offset vectors (Blinn's bu, bv), encoded `0.5 * b + 0.5`, B = 0.
     Offset,
+    /// glTF's packed occlusion (R), roughness (G) and metallic (B), linear data: the raised
+    /// part of the pattern is a smoother metal, the grooves a rough, occluded dielectric.
+    Orm,
 }
 
 impl ProceduralOutput {
@@ -44,7 +47,10 @@ impl ProceduralOutput {
         match self {
             ProceduralOutput::Albedo => 4,
             ProceduralOutput::Height | ProceduralOutput::Depth => 1,
-            ProceduralOutput::Normal | ProceduralOutput::NormalRg | ProceduralOutput::Offset => 3,
+            ProceduralOutput::Normal
+            | ProceduralOutput::NormalRg
+            | ProceduralOutput::Offset
+            | ProceduralOutput::Orm => 3,
         }
     }
 
@@ -86,6 +92,21 @@ pub fn generate(pattern: Pattern, output: ProceduralOutput, size: u32) -> Textur
             t
         }
         ProceduralOutput::Offset => field.offset_map(DEFAULT_NORMAL_SCALE),
+        ProceduralOutput::Orm => {
+            let texels = field.heights.iter().map(|&h| {
+                // A ramp, not a step: a step in metalness swaps diffuse for specular colour
+                // within one texel, where a search's sub-texel uv difference shows as a jump.
+                let metallic = ((h - 0.25) * 2.0).clamp(0.0, 1.0);
+                [q8(0.3 + 0.7 * h), q8(0.9 - 0.4 * h), q8(metallic), 1.0]
+            });
+            Texture {
+                width: size,
+                height: size,
+                channels: 3,
+                bits: 8,
+                texels: texels.collect(),
+            }
+        }
         ProceduralOutput::Albedo => {
             let texels = (0..size * size)
                 .map(|k| {
