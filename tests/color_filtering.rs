@@ -54,7 +54,11 @@ fn a_mid_grey_srgb_texture_under_a_light_gives_the_linear_light_code() {
     write_png(&dir, "grey.png", 8, |_, _| [128; 3]);
     let quad = relief::surface::builtin("quad").expect("quad");
     let compiled = compile(&grey_material(None), &dir);
-    assert_eq!(compiled.plan.textures[0].color_space, ColorSpace::Srgb, "colour files default to sRGB");
+    assert_eq!(
+        compiled.plan.textures[0].color_space,
+        ColorSpace::Srgb,
+        "colour files default to sRGB"
+    );
     let layout = relief::emit::layout_text(&compiled, Default::default()).expect("layout");
     assert!(layout.contains("color_space: Srgb"), "{layout}");
     // A unit light head-on returns code 128 (decode and encode invert each other); at half the
@@ -67,7 +71,11 @@ fn a_mid_grey_srgb_texture_under_a_light_gives_the_linear_light_code() {
         let exact = linear_to_srgb(radiance * srgb_to_linear(128.0 / 255.0)) * 255.0;
         assert_eq!(expected, exact.round() as u8);
         // lavapipe's sRGB conversions land within one code of the exact value (93 for 92.37).
-        assert!(centre_code(&frame).abs_diff(expected) <= 1, "radiance {radiance}: {}", centre_code(&frame));
+        assert!(
+            centre_code(&frame).abs_diff(expected) <= 1,
+            "radiance {radiance}: {}",
+            centre_code(&frame)
+        );
         // The CPU reference decodes and encodes the same way.
         let textures = render::material::load_textures(&compiled).expect("textures");
         let cpu = reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
@@ -168,8 +176,20 @@ const SUPERSAMPLE: u32 = 16;
 fn three_pictures(gpu: &render::Gpu, compiled: &Compiled, view_deg: f32) -> [Frame; 3] {
     let floor = relief::measure::scene::tiled_quad(16);
     let draw = |view: &View| render::render_material(gpu, compiled, &floor, Mat4::IDENTITY, view).expect("render");
-    let level0 = draw(&grazing(view_deg, SIZE, SIZE, TargetFormat::Rgba8Srgb, Sampling::Level0));
-    let filtered = draw(&grazing(view_deg, SIZE, SIZE, TargetFormat::Rgba8Srgb, Sampling::DISPLAY));
+    let level0 = draw(&grazing(
+        view_deg,
+        SIZE,
+        SIZE,
+        TargetFormat::Rgba8Srgb,
+        Sampling::Level0,
+    ));
+    let filtered = draw(&grazing(
+        view_deg,
+        SIZE,
+        SIZE,
+        TargetFormat::Rgba8Srgb,
+        Sampling::DISPLAY,
+    ));
     let fine = draw(&grazing(
         view_deg,
         SIZE * SUPERSAMPLE,
@@ -189,7 +209,9 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
     );
     let dir = tmp_dir("grazing");
     // 256 texels, 4-texel checks, black and white sRGB colour.
-    write_png(&dir, "checker.png", 256, |x, y| [if (x / 4 + y / 4) % 2 == 0 { 255 } else { 0 }; 3]);
+    write_png(&dir, "checker.png", 256, |x, y| {
+        [if (x / 4 + y / 4) % 2 == 0 { 255 } else { 0 }; 3]
+    });
     let checker = compile(
         "(mode: TextureOnly, textures: { \"c\": File(\"checker.png\") }, albedo: \"c\",
           lighting: (specular: 0.0))",
@@ -206,7 +228,13 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
             compiled,
             &relief::measure::scene::tiled_quad(16),
             Mat4::IDENTITY,
-            &grazing(view_deg, SIZE, SIZE, TargetFormat::Rgba8Srgb, Sampling::Mipmapped { max_anisotropy: 1 }),
+            &grazing(
+                view_deg,
+                SIZE,
+                SIZE,
+                TargetFormat::Rgba8Srgb,
+                Sampling::Mipmapped { max_anisotropy: 1 },
+            ),
         )
         .expect("render");
         let (e0, e1) = (rgb_rmse(&level0, &reference), rgb_rmse(&filtered, &reference));
@@ -222,7 +250,10 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
         // Anisotropic taps alone filter level 0 too; the checker shows the mip chain's own
         // share (0.21 of level 0's error with no anisotropy; the bricks gain only with both).
         if name == "checker" {
-            assert!(e_mips < 0.5 * e0, "checker: mipmaps alone {e_mips} against level 0 {e0}");
+            assert!(
+                e_mips < 0.5 * e0,
+                "checker: mipmaps alone {e_mips} against level 0 {e0}"
+            );
         }
         for (caption, frame) in [("level 0", &level0), ("mip+16x", &filtered), ("16x16 ss", &reference)] {
             cells.push((caption.to_string(), frame.to_rgba8_image()));

@@ -15,7 +15,11 @@ fn compare_grid_has_a_cell_per_technique_and_view_each_showing_the_surface() {
     let lights = default_lights();
     let materials = compare_set(&lights).expect("the built-in set compiles");
     let n = COMPARE_SET.len() as u32;
-    assert_eq!(materials.len(), 8, "texture, normal, the four textbook uv searches, cone and max-mip");
+    assert_eq!(
+        materials.len(),
+        8,
+        "texture, normal, the four textbook uv searches, cone and max-mip"
+    );
     let mut drawn = Vec::new();
     let grid = compare_grid(gpu, &materials, &COMPARE_VIEWS, &lights, CELL, |caption, view| {
         drawn.push((caption.to_string(), view))

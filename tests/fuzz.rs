@@ -396,18 +396,20 @@ fn material() -> impl Strategy<Value = Material> {
         pbr,
     )
         .prop_map(
-            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive))| Lighting {
-                space,
-                ambient,
-                specular,
-                shininess,
-                reflectivity,
-                model,
-                metallic,
-                roughness,
-                metallic_roughness: mr,
-                occlusion: ao.map(|(texture, strength)| OcclusionInput { texture, strength }),
-                emissive,
+            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive))| {
+                Lighting {
+                    space,
+                    ambient,
+                    specular,
+                    shininess,
+                    reflectivity,
+                    model,
+                    metallic,
+                    roughness,
+                    metallic_roughness: mr,
+                    occlusion: ao.map(|(texture, strength)| OcclusionInput { texture, strength }),
+                    emissive,
+                }
             },
         );
     (

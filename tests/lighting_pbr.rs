@@ -23,10 +23,16 @@ fn a_dielectric_at_normal_incidence_reflects_f0_of_four_percent() {
         };
         let (diffuse, specular) = metallic_roughness_brdf(s, Vec3::Z, Vec3::Z, Vec3::Z);
         let fresnel = specular / dv_at_normal_incidence(roughness);
-        assert!((fresnel - Vec3::splat(0.04)).abs().max_element() < 1e-4, "F = {fresnel}");
+        assert!(
+            (fresnel - Vec3::splat(0.04)).abs().max_element() < 1e-4,
+            "F = {fresnel}"
+        );
         // Lambert with the light Fresnel reflected taken away: (1 - F) base / pi.
         let expected = (1.0 - 0.04) * s.base / PI;
-        assert!((diffuse - expected).abs().max_element() < 1e-5, "{diffuse} vs {expected}");
+        assert!(
+            (diffuse - expected).abs().max_element() < 1e-5,
+            "{diffuse} vs {expected}"
+        );
     }
 }
 

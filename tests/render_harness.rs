@@ -175,15 +175,26 @@ fn uniform_colour_fills_every_pixel_of_both_formats() {
         let expected = match format {
             TargetFormat::Rgba8 => color.map(|c| (c * 255.0).round() / 255.0),
             // Encoded on store (alpha stays linear); the conversion may land one code off.
-            TargetFormat::Rgba8Srgb => {
-                relief::surface::color::encode_texel(color).map(|c| (c * 255.0).round() / 255.0)
-            }
+            TargetFormat::Rgba8Srgb => relief::surface::color::encode_texel(color).map(|c| (c * 255.0).round() / 255.0),
             TargetFormat::Rgba32Float => color,
         };
-        let slack = if format == TargetFormat::Rgba8Srgb { 1.01 / 255.0 } else { 0.0 };
+        let slack = if format == TargetFormat::Rgba8Srgb {
+            1.01 / 255.0
+        } else {
+            0.0
+        };
         for (i, pixel) in frame.pixels.iter().enumerate() {
-            let off = pixel.iter().zip(expected).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
-            assert!(off <= slack, "{format:?} pixel ({}, {}): {pixel:?}, expected {expected:?}", i % 67, i / 67);
+            let off = pixel
+                .iter()
+                .zip(expected)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f32::max);
+            assert!(
+                off <= slack,
+                "{format:?} pixel ({}, {}): {pixel:?}, expected {expected:?}",
+                i % 67,
+                i / 67
+            );
         }
     }
 }

@@ -551,7 +551,10 @@ fn every_material_matches_the_cpu_reference_through_an_srgb_target() {
                 diff.covered
             );
             if diff.covered < (SIZE * SIZE / 8) as usize || !tol.accepts(&diff) {
-                failures.push(format!("{stem} {view_deg}: {} out of bounds: {diff:?}", tol.exceeded(&diff).join(", ")));
+                failures.push(format!(
+                    "{stem} {view_deg}: {} out of bounds: {diff:?}",
+                    tol.exceeded(&diff).join(", ")
+                ));
             }
         }
     }

@@ -202,7 +202,11 @@ fn the_kit_passes_on_the_example_crate_and_fails_on_a_changed_material() {
     copy_tree(&Path::new(EXAMPLE).join("snapshots"), &dir.join("snapshots"), false);
     // Far fewer layers: a change a person sees (24 -> 32 layers moves p99 by 8e-3 only, inside
     // the marching bound, since colour reads are mipmapped).
-    edit(&dir.join("materials/walls/cobbles.ron"), "min: 8, max: 24", "min: 2, max: 4");
+    edit(
+        &dir.join("materials/walls/cobbles.ron"),
+        "min: 8, max: 24",
+        "min: 2, max: 4",
+    );
     let result = std::panic::catch_unwind(|| {
         relief::testing::assert_snapshots(&dir, "materials", "snapshots", &relief::testing::Options::default())
     });

@@ -97,7 +97,9 @@ fn docs_budget_md_is_what_code_writes_from_docs_accuracy_csv() {
 /// `docs/per_fetch.md`: the accuracy-per-fetch tables of the acceleration sweeps, on the
 /// procedural maps (`docs/accel.csv`) and on Bevy's depth map (`docs/accel_bevy.csv`).
 fn per_fetch_docs() -> String {
-    let tables = |csv: &str| relief::measure::budget::per_fetch_markdown(&committed(csv)).unwrap_or_else(|e| panic!("{csv}: {e}"));
+    let tables = |csv: &str| {
+        relief::measure::budget::per_fetch_markdown(&committed(csv)).unwrap_or_else(|e| panic!("{csv}: {e}"))
+    };
     let procedural = tables("docs/accel.csv");
     let bevy = tables("docs/accel_bevy.csv");
     // One page: Bevy's tables follow without their page title and note.
@@ -198,7 +200,9 @@ fn per_fetch_table_interpolates_relief_at_equal_fetches() {
     // technique,samples,refine,view,map, mean,p95,max,rmse,ratio,fetches,pixels,no_hit,ms,base_ms,
     // p99,bad,fetches_p95,fetches_max,worst,samples_min,azimuths
     let row = |t: &str, n: u32, r: u32, mean: f64, fetches: f64| {
-        format!("{t},{n},{r},75,m,{mean},{mean},{mean},0.1,2,{fetches},100,0,2,1,{mean},0,{fetches},{fetches},{mean},{n},8")
+        format!(
+            "{t},{n},{r},75,m,{mean},{mean},{mean},0.1,2,{fetches},100,0,2,1,{mean},0,{fetches},{fetches},{mean},{n},8"
+        )
     };
     let csv = [
         CSV_HEADER.to_string(),
@@ -211,15 +215,27 @@ fn per_fetch_table_interpolates_relief_at_equal_fetches() {
     .join("\n");
     let table = relief::measure::budget::per_fetch_markdown(&csv).expect("the CSV parses");
     // sqrt(10 * 20) fetches is halfway in log-log: relief's error there is sqrt(1 * 0.25) = 0.5.
-    assert!(table.contains("| maxmip 32 | 0.050 | 0.050 | 14.1 / 14 | 0.500 | 0.10 | 2.00 |"), "{table}");
-    assert!(table.contains("| maxmip 64 | 0.010 | 0.010 | 40.0 / 40 | outside relief's range | n/a |"), "{table}");
+    assert!(
+        table.contains("| maxmip 32 | 0.050 | 0.050 | 14.1 / 14 | 0.500 | 0.10 | 2.00 |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| maxmip 64 | 0.010 | 0.010 | 40.0 / 40 | outside relief's range | n/a |"),
+        "{table}"
+    );
     // Fewer fetches than relief's cheapest row: bounded by that row (relief 8+5, 1.0 at 10).
     assert!(
         table.contains("| maxmip 8 | 0.200 | 0.200 | 5.0 / 5 | fewer than relief's cheapest (relief 8+5: 1.000 at 10.0) | <= 0.20 |"),
         "{table}"
     );
-    assert!(table.contains("| m | 75 | 0.1 | maxmip | maxmip 32 | 0.050 | 14.1 |"), "{table}");
-    assert!(table.contains("| m | 75 | 0.1 | relief | none measured | | |"), "{table}");
+    assert!(
+        table.contains("| m | 75 | 0.1 | maxmip | maxmip 32 | 0.050 | 14.1 |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| m | 75 | 0.1 | relief | none measured | | |"),
+        "{table}"
+    );
 }
 
 /// The README's "which technique to pick" rows are rows of `docs/per_fetch.md`.

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use relief::measure::{Surface, Technique};
 use relief::measure::sweep::{self, SweepConfig};
+use relief::measure::{Surface, Technique};
 use relief::render;
 
 /// One `--views` entry: an angle from the normal in [0, 89] degrees.
@@ -67,7 +67,10 @@ pub fn parse_technique(text: &str) -> Result<Technique, String> {
     let t = text.trim();
     Technique::ALL.into_iter().find(|k| k.name() == t).ok_or_else(|| {
         let names: Vec<&str> = Technique::ALL.iter().map(|k| k.name()).collect();
-        format!("`{t}` is not a technique of the sweep; expected one of {}", names.join(", "))
+        format!(
+            "`{t}` is not a technique of the sweep; expected one of {}",
+            names.join(", ")
+        )
     })
 }
 
@@ -190,7 +193,9 @@ pub fn run(args: &SweepArgs) -> Result<PathBuf, String> {
         "{} rows in {:.1} s -> {}",
         result.rows.len(),
         result.duration.as_secs_f64(),
-        args.output.join("{sweep.csv,sweep.md,budget.md,per_fetch.md,rows.md,sweep.svg,per_fetch.svg}").display()
+        args.output
+            .join("{sweep.csv,sweep.md,budget.md,per_fetch.md,rows.md,sweep.svg,per_fetch.svg}")
+            .display()
     );
     Ok(args.output.clone())
 }

@@ -518,8 +518,20 @@ pub(super) fn check(
     );
     // The metallic-roughness inputs (glTF 2.0 Appendix B); Blinn-Phong reads none of them.
     let pbr = lighting.model == LightingModel::MetallicRoughness;
-    c.range(lighting.metallic, "lighting.metallic", 0.0, 1.0, "0 for a dielectric, 1 for a metal");
-    c.range(lighting.roughness, "lighting.roughness", 0.0, 1.0, "perceptual roughness, e.g. 0.5");
+    c.range(
+        lighting.metallic,
+        "lighting.metallic",
+        0.0,
+        1.0,
+        "0 for a dielectric, 1 for a metal",
+    );
+    c.range(
+        lighting.roughness,
+        "lighting.roughness",
+        0.0,
+        1.0,
+        "perceptual roughness, e.g. 0.5",
+    );
     for (i, component) in lighting.emissive.iter().enumerate() {
         c.range(
             *component,
@@ -559,7 +571,13 @@ pub(super) fn check(
             );
         }
         known(&mut c, &occlusion.texture, "lighting.occlusion.texture");
-        c.range(occlusion.strength, "lighting.occlusion.strength", 0.0, 1.0, "a weight in [0, 1], e.g. 1.0");
+        c.range(
+            occlusion.strength,
+            "lighting.occlusion.strength",
+            0.0,
+            1.0,
+            "a weight in [0, 1], e.g. 1.0",
+        );
     }
 
     for key in material.color_spaces.keys() {

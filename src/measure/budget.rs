@@ -441,7 +441,10 @@ pub fn per_fetch_markdown(csv: &str) -> Result<String, String> {
             }
         }
     }
-    let targets: Vec<(f64, f64)> = PER_FETCH_TARGETS.into_iter().filter(|(v, _)| views.contains(v)).collect();
+    let targets: Vec<(f64, f64)> = PER_FETCH_TARGETS
+        .into_iter()
+        .filter(|(v, _)| views.contains(v))
+        .collect();
     if !targets.is_empty() {
         s.push_str(
             "\n#### Fewest mean fetches for a mean error target\n\n| heightmap | view | target (texels) | technique | \

@@ -150,11 +150,7 @@ impl TechniqueConfig {
 
     /// Refinement steps as the CSV writes it: 0 for techniques that do not refine.
     pub(crate) fn refine_column(&self) -> u32 {
-        if self.technique.refines() {
-            self.refine_steps
-        } else {
-            0
-        }
+        if self.technique.refines() { self.refine_steps } else { 0 }
     }
 
     /// A short unique label, e.g. `relief-s32-r5`, `occlusion-s1-16`, `cone-s16-r5`.

@@ -82,7 +82,10 @@ pub fn only(configs: Vec<TechniqueConfig>, techniques: &[Technique]) -> Vec<Tech
     if techniques.is_empty() {
         return configs;
     }
-    configs.into_iter().filter(|c| techniques.contains(&c.technique)).collect()
+    configs
+        .into_iter()
+        .filter(|c| techniques.contains(&c.technique))
+        .collect()
 }
 
 /// Fixed layer counts as the ranges [`technique_grid`] takes.
@@ -625,8 +628,7 @@ pub(crate) fn write_svg(result: &SweepResult, path: &Path, plot: Plot) -> Result
             let mut points: Vec<(u32, f64, f64)> = here
                 .iter()
                 .filter(|r| {
-                    r.config.technique == *technique
-                        && (!technique.refines() || r.config.refine_steps == refine)
+                    r.config.technique == *technique && (!technique.refines() || r.config.refine_steps == refine)
                 })
                 .map(|r| (r.config.samples, plot.x(r), plot.y(r).max(floor)))
                 .filter(|p| finite(p.1) && finite(p.2))

@@ -76,11 +76,16 @@ pub fn color_space(key: &Key, slot: usize, m: &Material, image: &str) -> ColorSp
             let roles = key.roles(slot);
             let data_in_rgb = roles.iter().any(|role| match role {
                 TextureRole::Albedo => false,
-                TextureRole::Height => !matches!(key.height, Some(HeightRead::Texture { channel: Channel::A, .. })),
-                TextureRole::Normal
-                | TextureRole::Offset
-                | TextureRole::MetallicRoughness
-                | TextureRole::Occlusion => true,
+                TextureRole::Height => !matches!(
+                    key.height,
+                    Some(HeightRead::Texture {
+                        channel: Channel::A,
+                        ..
+                    })
+                ),
+                TextureRole::Normal | TextureRole::Offset | TextureRole::MetallicRoughness | TextureRole::Occlusion => {
+                    true
+                }
             });
             if roles.contains(&TextureRole::Albedo) && !data_in_rgb {
                 ColorSpace::Srgb
@@ -258,7 +263,11 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     };
     // Metallic-roughness inputs come last in role order, so Blinn-Phong materials keep their
     // slots; an unlit view reads none of them.
-    let model = if lit { m.lighting.model } else { LightingModel::BlinnPhong };
+    let model = if lit {
+        m.lighting.model
+    } else {
+        LightingModel::BlinnPhong
+    };
     let pbr = model == LightingModel::MetallicRoughness;
     let metallic_roughness = match (&m.lighting.metallic_roughness, pbr) {
         (Some(name), true) => Some(slot_for(name)),
@@ -404,7 +413,13 @@ fn param_value(m: &Material, name: ParamName) -> ParamValue {
             let e = m.lighting.emissive;
             return ParamValue::Vec4([e[0], e[1], e[2], 0.0]);
         }
-        ParamName::OcclusionStrength => m.lighting.occlusion.as_ref().expect("the key reads it only with occlusion").strength,
+        ParamName::OcclusionStrength => {
+            m.lighting
+                .occlusion
+                .as_ref()
+                .expect("the key reads it only with occlusion")
+                .strength
+        }
         ParamName::ShadowSoftness => {
             m.shadows
                 .expect("the key reads softness only for soft shadows")

@@ -256,7 +256,11 @@ pub fn enumerate() -> Enumeration {
             Mode::TextureOnly | Mode::OffsetVector => (None, None, None),
             Mode::HeightField => (None, None, Some(Height::GreyR)),
             Mode::NormalMap => (None, Some(maps[0].clone()), None),
-            _ => (Some(ShadingNormal::NormalMap), Some(maps[0].clone()), Some(Height::GreyR)),
+            _ => (
+                Some(ShadingNormal::NormalMap),
+                Some(maps[0].clone()),
+                Some(Height::GreyR),
+            ),
         };
         for lighting in [LightingSpace::Tangent, LightingSpace::World] {
             for debug in [None, Some(DebugOutput::Normal)] {
@@ -266,7 +270,9 @@ pub fn enumerate() -> Enumeration {
                     material.lighting.metallic = 0.5;
                     material.lighting.roughness = 0.5;
                     if mr.is_some() || ao == Some("orm") {
-                        material.textures.insert("orm".into(), procedural(ProceduralOutput::Orm));
+                        material
+                            .textures
+                            .insert("orm".into(), procedural(ProceduralOutput::Orm));
                     }
                     material.lighting.metallic_roughness = mr.map(str::to_string);
                     material.lighting.occlusion = ao.map(|texture| OcclusionInput {

@@ -284,7 +284,12 @@ pub(crate) fn gpu_image(texture: &Texture) -> GpuImage {
 /// format when the slot's colour space is sRGB, with its mip chain under
 /// [`Sampling::Mipmapped`] (not for derived slots, read texel by texel, nor for slots read only
 /// for heights, which are read at level 0).
-pub fn slot_image(texture: &Texture, slot: &crate::plan::TextureSlot, key: &crate::plan::Key, sampling: Sampling) -> GpuImage {
+pub fn slot_image(
+    texture: &Texture,
+    slot: &crate::plan::TextureSlot,
+    key: &crate::plan::Key,
+    sampling: Sampling,
+) -> GpuImage {
     use crate::material::{ColorSpace, NormalFormat};
     use crate::plan::{NormalSource, SlotKind, TextureRole};
     use crate::surface::texture::MipFilter;
@@ -293,7 +298,10 @@ pub fn slot_image(texture: &Texture, slot: &crate::plan::TextureSlot, key: &crat
     let decoded;
     let texture = if srgb && texture.bits > 8 {
         let mut linear = texture.clone();
-        linear.texels.iter_mut().for_each(|t| *t = crate::surface::color::decode_texel(*t));
+        linear
+            .texels
+            .iter_mut()
+            .for_each(|t| *t = crate::surface::color::decode_texel(*t));
         decoded = linear;
         &decoded
     } else {

@@ -23,8 +23,8 @@ use glam::{Mat3, Mat4, Vec2, Vec3, Vec4, Vec4Swizzles};
 
 use crate::material::{DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette};
 use crate::plan::{HeightRead, NormalSource, ParamValue, Plan, Space, TextureRole};
-use crate::surface::{color, normal_map};
 use crate::surface::texture::Texture;
+use crate::surface::{color, normal_map};
 use crate::technique::cpu::{self, Field};
 use crate::technique::{self, Stage};
 

@@ -290,7 +290,11 @@ impl Texture {
                 MipFilter::Srgb => decode_texel(t),
                 MipFilter::NormalMap { rg } => {
                     let (x, y) = (2.0 * t[0] - 1.0, 2.0 * t[1] - 1.0);
-                    let z = if rg { (1.0 - x * x - y * y).max(0.0).sqrt() } else { 2.0 * t[2] - 1.0 };
+                    let z = if rg {
+                        (1.0 - x * x - y * y).max(0.0).sqrt()
+                    } else {
+                        2.0 * t[2] - 1.0
+                    };
                     [x, y, z, t[3]]
                 }
             }
