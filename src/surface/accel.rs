@@ -361,11 +361,7 @@ fn cone_of_cell(
         if ox.abs() <= 1 && oy.abs() <= 1 {
             return;
         }
-        let (gx, gy) = ((ox.abs() - 1).max(0) as f32 * tx, (oy.abs() - 1).max(0) as f32 * ty);
-        let limit = *best * rise;
-        let g2 = gx * gx + gy * gy;
-        if g2 < limit * limit {
-            *best = g2.sqrt() / rise;
+        if tighten(ox, oy, rise, (tx, ty), best) {
             bound_by = Some((ox, oy));
         }
     };
@@ -626,11 +622,7 @@ fn relaxed_cone_of_cell(
         if rise <= 0.0 {
             return;
         }
-        let (gx, gy) = ((ox.abs() - 1).max(0) as f32 * tx, (oy.abs() - 1).max(0) as f32 * ty);
-        let limit = *best * rise;
-        let g2 = gx * gx + gy * gy;
-        if g2 < limit * limit {
-            *best = g2.sqrt() / rise;
+        if tighten(ox, oy, rise, (tx, ty), best) {
             bound_by = Some((ox, oy));
         }
     };
@@ -717,6 +709,20 @@ struct ImageNode {
     y: u32,
     kx: i32,
     ky: i32,
+}
+
+/// Lowers `best` to the ratio a cell `(ox, oy)` cells away that rises `rise` above the cone's
+/// cell allows (the gap between the two cells is one cell less per axis); whether it did.
+fn tighten(ox: i32, oy: i32, rise: f32, (tx, ty): (f32, f32), best: &mut f32) -> bool {
+    let (gx, gy) = ((ox.abs() - 1).max(0) as f32 * tx, (oy.abs() - 1).max(0) as f32 * ty);
+    let limit = *best * rise;
+    let g2 = gx * gx + gy * gy;
+    if g2 < limit * limit {
+        *best = g2.sqrt() / rise;
+        true
+    } else {
+        false
+    }
 }
 
 /// A pyramid node waiting in the cone search, ordered by `bound`, the squared smallest ratio it
