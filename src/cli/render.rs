@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 
 use relief::Compiled;
-use relief::material::report;
 use relief::render::figure::{self, compare_grid, framing_camera, render_image};
 use relief::render::{self, Gpu, Light, TargetFormat, render_scene};
 use relief::surface::load_mesh;
@@ -38,6 +37,10 @@ pub struct RenderArgs {
     /// Output PNG (default: the material's or scene's file stem with `.png`, in the current folder).
     #[arg(short = 'o', long = "output", value_name = "OUT.png")]
     pub output: Option<PathBuf>,
+    /// With `--scene`: an error budget in screen pixels (as `relief build --budget-px`), for
+    /// this render's `--size`.
+    #[arg(long, value_name = "PIXELS", requires = "scene", allow_negative_numbers = true)]
+    pub budget_px: Option<f32>,
 }
 
 /// Arguments of `relief compare`.
@@ -195,8 +198,8 @@ pub fn run_compare(args: &CompareArgs) -> Result<(), String> {
 }
 
 fn run_render_scene(path: &Path, args: &RenderArgs) -> Result<(), String> {
-    let scene = relief::scene::load_scene(path).map_err(|e| report(&e))?;
-    let plan = relief::scene::plan_scene(&scene).map_err(|e| report(&e))?;
+    // A budget is for the frame rendered: this render's size.
+    let (scene, plan) = super::scene::load(path, args.budget_px, Some([args.size.0, args.size.1]))?;
     let gpu = gpu()?;
     eprintln!(
         "rendering scene {}: {} objects, {} permutations, {} lights, {}x{}",

@@ -18,24 +18,42 @@ pub struct BuildArgs {
     /// Format of each `KEY.layout.*`.
     #[arg(long, value_enum, default_value_t = LayoutFormat::Ron)]
     pub layout_format: LayoutFormat,
+    /// Error budget in screen pixels (p95 of each object's uv error): chooses each object's
+    /// technique and samples from the scene's cameras; replaces the scene's `quality.budget_px`.
+    #[arg(long, value_name = "PIXELS", allow_negative_numbers = true)]
+    pub budget_px: Option<f32>,
 }
 
 #[derive(Clone, Debug, clap::Args)]
 pub struct PermutationsArgs {
     /// Scene file (`.ron`).
     pub scene: PathBuf,
+    /// Error budget in screen pixels, as for `relief build`.
+    #[arg(long, value_name = "PIXELS", allow_negative_numbers = true)]
+    pub budget_px: Option<f32>,
 }
 
-fn load(path: &std::path::Path) -> Result<(Scene, ScenePlan), String> {
-    let scene = load_scene(path).map_err(|e| report(&e))?;
+/// Loads and plans a scene under an optional budget, printing the budget's warnings.
+pub fn load(
+    path: &std::path::Path,
+    budget_px: Option<f32>,
+    resolution: Option<[u32; 2]>,
+) -> Result<(Scene, ScenePlan), String> {
+    let mut scene = load_scene(path).map_err(|e| report(&e))?;
+    scene
+        .set_budget(budget_px, resolution)
+        .map_err(|e| format!("error: {e}\n"))?;
     let plan = plan_scene(&scene).map_err(|e| report(&e))?;
+    for warning in &plan.quality.warnings {
+        eprintln!("warning: {warning}");
+    }
     Ok((scene, plan))
 }
 
 /// Writes every module the scene needs, its layout and `manifest.ron`. Returns false if the
 /// scene failed (the error is already printed).
 pub fn build(args: &BuildArgs) -> Result<bool, String> {
-    let (scene, plan) = match load(&args.scene) {
+    let (scene, plan) = match load(&args.scene, args.budget_px, None) {
         Ok(loaded) => loaded,
         Err(text) => {
             eprint!("{text}");
@@ -67,7 +85,7 @@ pub fn build(args: &BuildArgs) -> Result<bool, String> {
 
 /// Prints the permutation report. Returns false if the scene failed.
 pub fn permutations(args: &PermutationsArgs) -> bool {
-    match load(&args.scene) {
+    match load(&args.scene, args.budget_px, None) {
         Ok((_, plan)) => {
             print!("{}", permutations_text(&plan));
             true

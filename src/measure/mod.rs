@@ -221,8 +221,7 @@ impl Surface {
     /// and bias. Errors name the file (and, for a material without heights, its `mode` line).
     pub fn from_material(path: &Path) -> Result<Surface, String> {
         let checked = crate::material::load_material(path).map_err(|e| crate::material::report(&e))?;
-        let m = &checked.material;
-        let Some(height) = &m.height else {
+        if checked.material.height.is_none() {
             let text = std::fs::read_to_string(path).unwrap_or_default();
             let at = crate::material::diagnostic::locate(&text, &["mode"]);
             let (line, column) = crate::material::line_column(&text, at.start);
@@ -231,7 +230,14 @@ impl Surface {
                  help: measure a material with `height: (source: Texture(texture: \"...\"), ...)`",
                 path.display()
             ));
-        };
+        }
+        Ok(Surface::from_checked(&checked).expect("the material has a height input"))
+    }
+
+    /// The height input of a checked material (`None` if it has none).
+    pub fn from_checked(checked: &crate::material::CheckedMaterial) -> Option<Surface> {
+        let m = &checked.material;
+        let height = m.height.as_ref()?;
         let source = match &height.source {
             crate::material::HeightSource::Texture(tc) => HeightSource::Texture {
                 name: checked.name.clone(),
@@ -242,7 +248,7 @@ impl Surface {
             },
             crate::material::HeightSource::Constant(value) => HeightSource::Constant(*value),
         };
-        Ok(Surface {
+        Some(Surface {
             source,
             scale: height.scale,
             bias: height.bias,

@@ -259,6 +259,32 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
         }
     }
 
+    for (i, cam) in file.cameras.iter().enumerate() {
+        if !(cam.position.iter().chain(&cam.target).all(|v| v.is_finite()) && cam.position != cam.target) {
+            c.entry(
+                ErrorKind::OutOfRange,
+                "cameras",
+                i,
+                "target",
+                "camera position and target must be finite and apart".into(),
+                "use finite numbers, and look at a point away from the camera",
+            );
+        }
+        if !(cam.fov.is_finite() && (1.0..=179.0).contains(&cam.fov)) {
+            c.entry(
+                ErrorKind::OutOfRange,
+                "cameras",
+                i,
+                "fov",
+                format!("`fov` is {}, outside [1, 179] degrees", cam.fov),
+                "a vertical field of view such as 60",
+            );
+        }
+    }
+    if let Some(quality) = &file.quality {
+        check_quality(&mut c, quality);
+    }
+
     let cam = &file.camera;
     if !cam.position.iter().chain(&cam.target).all(|v| v.is_finite()) {
         c.at(
@@ -406,6 +432,42 @@ fn check_override_values(c: &mut Checker, o: &Overrides, i: usize) {
 }
 
 /// Overrides that the object's material has no value for.
+/// Largest pixel budget: beyond it no technique is needed at all.
+pub const MAX_BUDGET_PX: f32 = 64.0;
+
+fn check_quality(c: &mut Checker, quality: &Quality) {
+    if let Err(message) = quality_budget_ok(quality.budget_px) {
+        c.at(
+            ErrorKind::OutOfRange,
+            "quality.budget_px",
+            message,
+            "an error budget in screen pixels such as `budget_px: 0.5`",
+        );
+    }
+    if quality.resolution.iter().any(|&r| !(1..=8192).contains(&r)) {
+        c.at(
+            ErrorKind::OutOfRange,
+            "quality.resolution",
+            format!(
+                "`resolution` is {:?}, each side must be 1..=8192 pixels",
+                quality.resolution
+            ),
+            "the frame size the budget is for, e.g. `resolution: (1920, 1080)`",
+        );
+    }
+}
+
+/// Whether `budget_px` is a usable pixel budget; the message says what is wrong.
+pub fn quality_budget_ok(budget_px: f32) -> Result<(), String> {
+    if budget_px.is_finite() && budget_px > 0.0 && budget_px <= MAX_BUDGET_PX {
+        Ok(())
+    } else {
+        Err(format!(
+            "the pixel budget {budget_px} is not in (0, {MAX_BUDGET_PX}] screen pixels"
+        ))
+    }
+}
+
 pub(crate) fn check_overrides(file: &SceneFile, materials: &[CheckedMaterial], source: &str) -> Vec<MaterialError> {
     let mut c = Checker {
         source,

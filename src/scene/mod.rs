@@ -8,6 +8,7 @@
 
 mod check;
 mod plan;
+pub mod quality;
 mod schema;
 pub mod size;
 
@@ -138,6 +139,27 @@ pub fn parse_scene(source: &str, path: &Path, base_dir: &Path) -> Result<Scene, 
     })
 }
 
+impl Scene {
+    /// Sets (or replaces) the scene's pixel budget, keeping its `quality.resolution` unless
+    /// `resolution` is given (`relief render --scene` passes its `--size`). The message of an
+    /// unusable budget says what would be right.
+    pub fn set_budget(&mut self, budget_px: Option<f32>, resolution: Option<[u32; 2]>) -> Result<(), String> {
+        if let Some(budget_px) = budget_px {
+            check::quality_budget_ok(budget_px).map_err(|e| format!("--budget-px: {e}, e.g. --budget-px 0.5"))?;
+            let resolution = self
+                .file
+                .quality
+                .as_ref()
+                .map_or(Quality::new(budget_px).resolution, |q| q.resolution);
+            self.file.quality = Some(Quality { budget_px, resolution });
+        }
+        if let (Some(q), Some(resolution)) = (&mut self.file.quality, resolution) {
+            q.resolution = resolution;
+        }
+        Ok(())
+    }
+}
+
 /// The manifest text of a planned scene: what `relief build` writes as `manifest.ron`.
 /// `layout_extension` is the extension of the layout files it names (`ron` or `json`).
 pub fn manifest_text(scene: &Scene, plan: &ScenePlan, layout_extension: &str) -> Result<String, String> {
@@ -154,6 +176,17 @@ pub fn permutations_text(plan: &ScenePlan) -> String {
         plan.objects.len(),
         plan.permutations.len()
     );
+    if plan.quality.objects.iter().any(Option::is_some) {
+        out.push_str("\nquality: the cheapest setting whose predicted p95 uv error stays under the budget\n");
+        for (object, quality) in plan.objects.iter().zip(&plan.quality.objects) {
+            if let Some(q) = quality {
+                out.push_str(&format!("  {}: {}\n", object.name, q.line()));
+            }
+        }
+        for warning in &plan.quality.warnings {
+            out.push_str(&format!("  warning: {warning}\n"));
+        }
+    }
     for (p, (key, _)) in plan.permutations.iter().enumerate() {
         let objects: Vec<&str> = plan
             .objects

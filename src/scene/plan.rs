@@ -73,6 +73,8 @@ pub struct ScenePlan {
     pub needs: SceneNeeds,
     /// The scene-wide debug view, if any.
     pub debug: Option<DebugOutput>,
+    /// What the scene's quality budget chose per object, and its warnings.
+    pub quality: super::quality::SceneQuality,
 }
 
 /// Plans every object of a scene and compiles each distinct permutation once.
@@ -86,8 +88,13 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
     let mut permutations: Vec<(Key, crate::Compiled)> = Vec::new();
     let mut members: Vec<Vec<usize>> = Vec::new();
     let mut objects = Vec::new();
+    let quality = super::quality::scene_quality(scene, needs)?;
     for (i, (object, checked)) in file.objects.iter().zip(&scene.materials).enumerate() {
-        let mut checked = checked.clone();
+        // Under a budget the view chooses the setting; without one the material's stays.
+        let mut checked = match &quality.objects[i] {
+            Some(q) => super::quality::apply(checked, &q.config)?,
+            None => checked.clone(),
+        };
         if effects.debug.is_some() {
             // A scene-wide debug view replaces whatever the material would output.
             checked.material.debug = effects.debug;
@@ -146,6 +153,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         environment: effects.environment.clone(),
         needs,
         debug: effects.debug,
+        quality,
     })
 }
 
@@ -400,6 +408,9 @@ pub struct ManifestObject {
     pub material: String,
     pub key: String,
     pub module: String,
+    /// What the scene's quality budget chose for this object and why.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quality: Option<super::quality::ObjectQuality>,
 }
 
 fn slot_lines(key: &Key) -> Vec<String> {
@@ -467,7 +478,8 @@ impl ScenePlan {
                 .objects
                 .iter()
                 .zip(&scene.file.objects)
-                .map(|(o, source)| {
+                .zip(&self.quality.objects)
+                .map(|((o, source), quality)| {
                     let key = self.permutations[o.permutation].0.to_string();
                     ManifestObject {
                         name: o.name.clone(),
@@ -475,6 +487,7 @@ impl ScenePlan {
                         material: source.material.clone(),
                         module: module(&key),
                         key,
+                        quality: quality.clone(),
                     }
                 })
                 .collect(),

@@ -1,7 +1,9 @@
 //! The scene schema: what a scene `.ron` file may say, as serde types.
 //!
 //! Only the light count, `effects.reflections` and `effects.debug` reach the planner; everything
-//! else (transforms, colours, overrides, the camera) is a runtime value and never a permutation.
+//! else (transforms, colours, overrides, the camera) is a runtime value and never a permutation,
+//! except under a `quality` budget, where the cameras and transforms choose each object's
+//! technique and sample counts.
 
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +18,14 @@ pub struct SceneFile {
     pub name: Option<String>,
     /// Where the scene is seen from.
     pub camera: Camera,
+    /// More viewpoints the scene is seen from (renders use `camera`; a quality budget covers
+    /// every one of them).
+    #[serde(default)]
+    pub cameras: Vec<Camera>,
+    /// How accurate the scene must look: an error budget in screen pixels that picks each
+    /// object's technique and sample counts (see `scene::quality`).
+    #[serde(default)]
+    pub quality: Option<Quality>,
     /// The objects, each with its mesh, material and transform.
     pub objects: Vec<Object>,
     /// The lights, in the order the modules' light arrays take them.
@@ -41,6 +51,31 @@ pub struct Camera {
 
 fn default_fov() -> f32 {
     60.0
+}
+
+/// The scene's quality target: `quality: (budget_px: 0.5)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Quality {
+    /// The p95 of each object's uv error, in screen pixels, must stay under this.
+    pub budget_px: f32,
+    /// The frame size the budget is for, in pixels (default 512 x 512, `relief render`'s).
+    #[serde(default = "default_resolution")]
+    pub resolution: [u32; 2],
+}
+
+fn default_resolution() -> [u32; 2] {
+    [512, 512]
+}
+
+impl Quality {
+    /// A budget at the default resolution.
+    pub fn new(budget_px: f32) -> Quality {
+        Quality {
+            budget_px,
+            resolution: default_resolution(),
+        }
+    }
 }
 
 /// One drawn object.
