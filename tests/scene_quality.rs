@@ -1,0 +1,135 @@
+//! The scene decides the quality (`quality: (budget_px: ..)`): the settings chosen for
+//! `scenes/room.ron` are checked against the truth on the GPU. Every object with a uv search is
+//! rendered alone with its chosen setting and with an exact reference (relief mapping with 256
+//! layers and 8 binary steps); the per-pixel uv error, converted to screen pixels through the
+//! screen-space derivatives of the unshifted uv, must have its p95 under the budget, and the
+//! mean height fetches per covered pixel must drop against the material's own settings.
+
+use std::path::Path;
+
+use relief::material::DebugOutput;
+use relief::measure::{Technique, TechniqueConfig};
+use relief::render::{self, CLEAR, Frame, TargetFormat, render_scene};
+use relief::scene::{self, Quality, Scene, quality};
+
+const SIZE: (u32, u32) = (256, 192);
+const BUDGET_PX: f32 = 0.5;
+
+fn room(budget: Option<f32>) -> Scene {
+    let mut scene = scene::load_scene(Path::new("scenes/room.ron")).expect("room.ron loads");
+    scene.file.quality = budget.map(|budget_px| Quality {
+        budget_px,
+        resolution: [SIZE.0, SIZE.1],
+    });
+    scene
+}
+
+/// Renders object `i` alone under a debug view (exact level-0 sampling, float target).
+fn draw(scene: &Scene, i: usize, debug: DebugOutput) -> Frame {
+    let mut scene = scene.clone();
+    scene.file.effects.debug = Some(debug);
+    let plan = scene::plan_scene(&scene).expect("plans");
+    let gpu = render::shared().expect("an adapter (lavapipe in CI)");
+    render_scene(gpu, &plan, &scene.base_dir(), SIZE, TargetFormat::Rgba32Float, Some(&[i])).expect("renders")
+}
+
+/// Debug views write blue 0; the clear colour's blue is not.
+fn covered(p: [f32; 4]) -> bool {
+    (p[2] - CLEAR[2] as f32).abs() > 1e-3
+}
+
+/// The scene with object `i`'s material switched to `config` (no budget).
+fn with_setting(scene: &Scene, i: usize, config: &TechniqueConfig) -> Scene {
+    let mut scene = scene.clone();
+    scene.file.quality = None;
+    scene.materials[i] = quality::apply(&scene.materials[i], config).expect("the setting validates");
+    scene
+}
+
+/// Per covered pixel: the uv error of `found` against `truth` in screen pixels, through the
+/// inverse of the texel offset per pixel step of the unshifted uv `uv0` (central differences).
+fn pixel_errors(found: &Frame, truth: &Frame, uv0: &Frame, texels: [f32; 2]) -> Vec<f32> {
+    let (w, h) = (uv0.width as i32, uv0.height as i32);
+    let at = |f: &Frame, x: i32, y: i32| (0..w).contains(&x) && (0..h).contains(&y) && covered(f.pixel(x as u32, y as u32));
+    let uv = |x: i32, y: i32| {
+        let p = uv0.pixel(x as u32, y as u32);
+        glam::Vec2::new(p[0] * texels[0], p[1] * texels[1])
+    };
+    let mut errors = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            if !at(uv0, x, y) {
+                continue;
+            }
+            let step = |dx: i32, dy: i32| match (at(uv0, x + dx, y + dy), at(uv0, x - dx, y - dy)) {
+                (true, true) => Some((uv(x + dx, y + dy) - uv(x - dx, y - dy)) * 0.5),
+                (true, false) => Some(uv(x + dx, y + dy) - uv(x, y)),
+                (false, true) => Some(uv(x, y) - uv(x - dx, y - dy)),
+                _ => None,
+            };
+            let (Some(ddx), Some(ddy)) = (step(1, 0), step(0, 1)) else {
+                continue;
+            };
+            let m = glam::Mat2::from_cols(ddx, ddy);
+            if m.determinant().abs() < 1e-9 {
+                continue;
+            }
+            let (f, t) = (found.pixel(x as u32, y as u32), truth.pixel(x as u32, y as u32));
+            let e = glam::Vec2::new((f[0] - t[0]) * texels[0], (f[1] - t[1]) * texels[1]);
+            errors.push((m.inverse() * e).length());
+        }
+    }
+    errors
+}
+
+fn mean_fetches(frame: &Frame) -> (f64, usize) {
+    let counts: Vec<f32> = frame.pixels.iter().filter(|p| covered(**p)).map(|p| p[0]).collect();
+    (counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, counts.len())
+}
+
+#[test]
+fn chosen_settings_meet_the_pixel_budget_against_the_exact_search_and_cost_fewer_fetches() {
+    let budgeted = room(Some(BUDGET_PX));
+    let plan = scene::plan_scene(&budgeted).expect("plans");
+    let author = room(None);
+    let normal_map = relief::material::load_material(Path::new("materials/normal_map.ron")).unwrap();
+    let exact = TechniqueConfig::fixed(Technique::Relief, 256, 8);
+    let (mut chosen_total, mut author_total) = (0.0f64, 0.0f64);
+    let mut checked = 0;
+    for (i, q) in plan.quality.objects.iter().enumerate() {
+        let Some(q) = q else { continue };
+        assert!(q.met, "{}: {}", plan.objects[i].name, q.line());
+        let surface = relief::measure::Surface::from_checked(&budgeted.materials[i]).unwrap();
+        let texels = quality::height_texture_size(&surface).unwrap().map(|t| t as f32);
+        let found = draw(&budgeted, i, DebugOutput::Uv);
+        let truth = draw(&with_setting(&author, i, &exact), i, DebugOutput::Uv);
+        let mut flat = author.clone();
+        flat.materials[i] = normal_map.clone();
+        flat.file.objects[i].overrides.height_scale = None;
+        let uv0 = draw(&flat, i, DebugOutput::Uv);
+        let mut errors = pixel_errors(&found, &truth, &uv0, texels);
+        assert!(errors.len() > 500, "{}: {} pixels measured", plan.objects[i].name, errors.len());
+        errors.sort_by(f32::total_cmp);
+        let p95 = errors[(errors.len() as f32 * 0.95) as usize];
+        let (chosen_fetches, pixels) = mean_fetches(&draw(&budgeted, i, DebugOutput::Samples));
+        let (author_fetches, _) = mean_fetches(&draw(&author, i, DebugOutput::Samples));
+        eprintln!(
+            "{}: {} p95 {p95:.3} px (predicted {:.3}), {chosen_fetches:.2} fetches/px against the material's {} at {author_fetches:.2}",
+            plan.objects[i].name, q.chosen, q.error_px, q.author
+        );
+        assert!(p95 < BUDGET_PX, "{}: p95 {p95} px over the budget {BUDGET_PX}", plan.objects[i].name);
+        assert!(
+            chosen_fetches <= author_fetches * 1.001,
+            "{}: {chosen_fetches} fetches/px against the author's {author_fetches}",
+            plan.objects[i].name
+        );
+        chosen_total += chosen_fetches * pixels as f64;
+        author_total += author_fetches * pixels as f64;
+        checked += 1;
+    }
+    assert_eq!(checked, 3, "the floor and both walls march");
+    assert!(
+        chosen_total < 0.8 * author_total,
+        "fetches over the scene: {chosen_total} chosen against {author_total} authored"
+    );
+}
