@@ -30,7 +30,15 @@ fn draw(scene: &Scene, i: usize, debug: DebugOutput) -> Frame {
     scene.file.effects.debug = Some(debug);
     let plan = scene::plan_scene(&scene).expect("plans");
     let gpu = render::shared().expect("an adapter (lavapipe in CI)");
-    render_scene(gpu, &plan, &scene.base_dir(), SIZE, TargetFormat::Rgba32Float, Some(&[i])).expect("renders")
+    render_scene(
+        gpu,
+        &plan,
+        &scene.base_dir(),
+        SIZE,
+        TargetFormat::Rgba32Float,
+        Some(&[i]),
+    )
+    .expect("renders")
 }
 
 /// Debug views write blue 0; the clear colour's blue is not.
@@ -50,7 +58,8 @@ fn with_setting(scene: &Scene, i: usize, config: &TechniqueConfig) -> Scene {
 /// inverse of the texel offset per pixel step of the unshifted uv `uv0` (central differences).
 fn pixel_errors(found: &Frame, truth: &Frame, uv0: &Frame, texels: [f32; 2]) -> Vec<f32> {
     let (w, h) = (uv0.width as i32, uv0.height as i32);
-    let at = |f: &Frame, x: i32, y: i32| (0..w).contains(&x) && (0..h).contains(&y) && covered(f.pixel(x as u32, y as u32));
+    let at =
+        |f: &Frame, x: i32, y: i32| (0..w).contains(&x) && (0..h).contains(&y) && covered(f.pixel(x as u32, y as u32));
     let uv = |x: i32, y: i32| {
         let p = uv0.pixel(x as u32, y as u32);
         glam::Vec2::new(p[0] * texels[0], p[1] * texels[1])
@@ -84,7 +93,10 @@ fn pixel_errors(found: &Frame, truth: &Frame, uv0: &Frame, texels: [f32; 2]) -> 
 
 fn mean_fetches(frame: &Frame) -> (f64, usize) {
     let counts: Vec<f32> = frame.pixels.iter().filter(|p| covered(**p)).map(|p| p[0]).collect();
-    (counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, counts.len())
+    (
+        counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64,
+        counts.len(),
+    )
 }
 
 #[test]
@@ -108,7 +120,12 @@ fn chosen_settings_meet_the_pixel_budget_against_the_exact_search_and_cost_fewer
         flat.file.objects[i].overrides.height_scale = None;
         let uv0 = draw(&flat, i, DebugOutput::Uv);
         let mut errors = pixel_errors(&found, &truth, &uv0, texels);
-        assert!(errors.len() > 500, "{}: {} pixels measured", plan.objects[i].name, errors.len());
+        assert!(
+            errors.len() > 500,
+            "{}: {} pixels measured",
+            plan.objects[i].name,
+            errors.len()
+        );
         errors.sort_by(f32::total_cmp);
         let p95 = errors[(errors.len() as f32 * 0.95) as usize];
         let (chosen_fetches, pixels) = mean_fetches(&draw(&budgeted, i, DebugOutput::Samples));
@@ -117,7 +134,11 @@ fn chosen_settings_meet_the_pixel_budget_against_the_exact_search_and_cost_fewer
             "{}: {} p95 {p95:.3} px (predicted {:.3}), {chosen_fetches:.2} fetches/px against the material's {} at {author_fetches:.2}",
             plan.objects[i].name, q.chosen, q.error_px, q.author
         );
-        assert!(p95 < BUDGET_PX, "{}: p95 {p95} px over the budget {BUDGET_PX}", plan.objects[i].name);
+        assert!(
+            p95 < BUDGET_PX,
+            "{}: p95 {p95} px over the budget {BUDGET_PX}",
+            plan.objects[i].name
+        );
         assert!(
             chosen_fetches <= author_fetches * 1.001,
             "{}: {chosen_fetches} fetches/px against the author's {author_fetches}",
