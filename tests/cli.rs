@@ -170,6 +170,37 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
     }
 }
 
+/// `--budget-px` on `build`, `permutations` and `render --scene`: not a number is a usage error
+/// (exit 2), a budget that is not positive is bad input (exit 1), both before any GPU work;
+/// `render --budget-px` without `--scene` is a usage error.
+#[test]
+fn budget_px_exits_2_when_not_a_number_and_1_when_not_positive() {
+    let out = scratch("cli-budget-px");
+    let picture = out.join("room.png");
+    let (out, picture) = (out.to_str().unwrap(), picture.to_str().unwrap());
+    let commands: [&[&str]; 3] = [
+        &["build", "scenes/room.ron", "-o", out],
+        &["permutations", "scenes/room.ron"],
+        &["render", "--scene", "scenes/room.ron", "-o", picture],
+    ];
+    for command in commands {
+        for (value, code) in [("many", 2), ("-1", 1), ("0", 1)] {
+            let args = [command, &["--budget-px", value]].concat();
+            let output = relief(&args);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(code), "relief {args:?}:\n{stderr}");
+            assert!(stderr.contains("budget"), "relief {args:?} says why:\n{stderr}");
+        }
+    }
+    let output = relief(&["render", "materials/relief_height_normals.ron", "--budget-px", "0.5"]);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
 /// `relief render` with no arguments renders the built-in relief-mapped bricks with every
 /// default (the README's "defaults for everything").
 #[test]

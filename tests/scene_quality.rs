@@ -154,3 +154,125 @@ fn chosen_settings_meet_the_pixel_budget_against_the_exact_search_and_cost_fewer
         "fetches over the scene: {chosen_total} chosen against {author_total} authored"
     );
 }
+
+/// A relief wall (the material asks for 8..32 layers and 5 steps) seen from `cameras`.
+fn wall_scene(quality: &str, cameras: &str) -> Scene {
+    let text = format!(
+        r#"(
+    camera: (position: (0.0, 0.0, 6.0), target: (0.0, 0.0, 0.0)),
+    cameras: [{cameras}],
+    {quality}
+    objects: [ (name: "wall", mesh: "quad", material: "../materials/relief_height_normals.ron") ],
+)"#
+    );
+    scene::parse_scene(&text, Path::new("scenes/wall_quality.ron"), Path::new("scenes"))
+        .unwrap_or_else(|e| panic!("{}", relief::material::report(&e)))
+}
+
+fn wall_choice(scene: &Scene) -> (quality::ObjectQuality, scene::ScenePlan) {
+    let plan = scene::plan_scene(scene).expect("plans");
+    let q = plan.quality.objects[0].clone().expect("the wall marches and is seen");
+    (q, plan)
+}
+
+#[test]
+fn a_budget_in_the_scene_file_picks_a_cheaper_setting_and_a_grazing_camera_a_dearer_one() {
+    let (head_on, plan) = wall_choice(&wall_scene("quality: (budget_px: 0.5, resolution: (256, 256)),", ""));
+    assert!(head_on.met, "{}", head_on.line());
+    assert_eq!(head_on.author, "relief-s8-32-r5");
+    assert!(head_on.fetches < head_on.author_fetches, "{}", head_on.line());
+    assert!(head_on.view_deg.1 < 15.0, "{}", head_on.line());
+    // The key is the chosen setting's, not the material's.
+    let key = plan.permutations[plan.objects[0].permutation].0.to_string();
+    assert!(key.starts_with(&head_on.chosen), "{key} for {}", head_on.chosen);
+    // A second camera close to the wall and near its plane sees it at grazing angles and
+    // magnified: the same budget needs more.
+    let (grazing, _) = wall_choice(&wall_scene(
+        "quality: (budget_px: 0.5, resolution: (256, 256)),",
+        "(position: (0.0, -0.9, 0.25), target: (0.0, 1.0, 0.0), fov: 60.0)",
+    ));
+    assert!(grazing.view_deg.1 > 75.0, "{}", grazing.line());
+    assert!(
+        grazing.fetches > head_on.fetches,
+        "{} against {}",
+        grazing.line(),
+        head_on.line()
+    );
+    let text = scene::permutations_text(&plan);
+    assert!(
+        text.contains("wall: ") && text.contains("texels/px") && text.contains("the material's relief-s8-32-r5"),
+        "{text}"
+    );
+    let manifest = scene::manifest_text(&wall_scene("quality: (budget_px: 0.5),", ""), &plan, "ron").unwrap();
+    assert!(
+        manifest.contains("author_fetches") && manifest.contains("view_deg"),
+        "{manifest}"
+    );
+}
+
+#[test]
+fn an_unmeetable_budget_warns_naming_the_object_and_the_best_error() {
+    let (q, plan) = wall_choice(&wall_scene(
+        "quality: (budget_px: 0.0001),",
+        "(position: (0.0, -0.9, 0.25), target: (0.0, 1.0, 0.0))",
+    ));
+    assert!(!q.met);
+    assert_eq!(plan.quality.warnings.len(), 1, "{:?}", plan.quality.warnings);
+    let warning = &plan.quality.warnings[0];
+    assert!(warning.contains("\"wall\"") && warning.contains(&q.chosen), "{warning}");
+    assert!(warning.contains(&format!("{:.3} px", q.error_px)), "{warning}");
+    // The best reachable is the smallest predicted error of all the candidates.
+    assert!(q.error_px <= q.author_error_px, "{}", q.line());
+}
+
+#[test]
+fn without_a_budget_the_materials_keep_their_settings() {
+    let scene = room(None);
+    let plan = scene::plan_scene(&scene).unwrap();
+    assert!(plan.quality.objects.iter().all(Option::is_none));
+    let keys: Vec<String> = plan.permutations.iter().map(|(k, _)| k.to_string()).collect();
+    assert!(keys.iter().any(|k| k.starts_with("occlusion-s8-32.")), "{keys:?}");
+    assert!(keys.iter().any(|k| k.starts_with("relief-s8-32-r5.")), "{keys:?}");
+    assert!(!scene::permutations_text(&plan).contains("quality:"));
+}
+
+/// The footprint of a quad seen head-on from far away: every sample at about the analytic
+/// pixels per texel and view angle, and the covered pixels the quad's projected area.
+#[test]
+fn footprint_of_a_distant_quad_matches_the_projection() {
+    let mesh = relief::surface::builtin("quad").unwrap();
+    let xs = mesh.positions.iter().map(|p| p.x);
+    let extent = xs.clone().fold(f32::MIN, f32::max) - xs.fold(f32::MAX, f32::min);
+    let distance = 20.0;
+    let camera = relief::render::Camera {
+        eye: glam::Vec3::new(0.0, 0.0, distance),
+        target: glam::Vec3::ZERO,
+        up: glam::Vec3::Y,
+        projection: relief::render::Projection::Perspective { fov_y_deg: 60.0 },
+    };
+    let samples = quality::footprint(&mesh, glam::Mat4::IDENTITY, &[camera], [512, 512], [256, 256]);
+    let quad_px = 512.0 / (2.0 * distance * 30f32.to_radians().tan()) * extent;
+    let expected = quad_px / 256.0;
+    assert!(samples.len() > 1000, "{} samples", samples.len());
+    for s in &samples {
+        assert!(
+            (s.px_per_texel / expected - 1.0).abs() < 0.03,
+            "{s:?} against {expected}"
+        );
+        // At most the angle to a corner of the quad.
+        let corner = (extent / 2.0 * 2f32.sqrt() / distance).atan().to_degrees();
+        assert!(s.angle_deg <= corner + 0.01, "{s:?} against {corner}");
+    }
+    let pixels: f32 = samples.iter().map(|s| s.pixels).sum();
+    assert!(
+        (pixels / (quad_px * quad_px) - 1.0).abs() < 0.03,
+        "{pixels} against {}",
+        quad_px * quad_px
+    );
+    // Seen from behind, nothing is visible.
+    let behind = relief::render::Camera {
+        eye: glam::Vec3::new(0.0, 0.0, -distance),
+        ..camera
+    };
+    assert!(quality::footprint(&mesh, glam::Mat4::IDENTITY, &[behind], [512, 512], [256, 256]).is_empty());
+}

@@ -39,7 +39,7 @@ pub struct RenderArgs {
     pub output: Option<PathBuf>,
     /// With `--scene`: an error budget in screen pixels (as `relief build --budget-px`), for
     /// this render's `--size`.
-    #[arg(long, value_name = "PIXELS", requires = "scene", allow_negative_numbers = true)]
+    #[arg(long, value_name = "PIXELS", allow_negative_numbers = true)]
     pub budget_px: Option<f32>,
 }
 
@@ -107,6 +107,15 @@ fn gpu() -> Result<&'static Gpu, String> {
 
 /// Runs `relief render`.
 pub fn run_render(args: &RenderArgs) -> Result<(), String> {
+    if args.budget_px.is_some() && args.scene.is_none() {
+        // A usage error (exit 2): a pixel budget is a scene's, chosen from its cameras.
+        clap::Error::raw(
+            clap::error::ErrorKind::MissingRequiredArgument,
+            "--budget-px needs --scene SCENE.ron: the budget is chosen from a scene's cameras
+",
+        )
+        .exit();
+    }
     if let Some(scene) = &args.scene {
         return run_render_scene(scene, args);
     }

@@ -67,8 +67,13 @@ impl Checker<'_> {
 /// Where entry `index` of a list is written: its `index`-th `name:` key (every object and light
 /// has exactly one), then `path` searched from the `(` that opens the entry.
 pub(crate) fn entry_span(source: &str, list: &str, index: usize, path: &[&str]) -> Range<usize> {
+    entry_span_by(source, list, "name", index, path)
+}
+
+/// [`entry_span`] for a list whose entries are found by their `key` field (cameras have no name).
+fn entry_span_by(source: &str, list: &str, key: &str, index: usize, path: &[&str]) -> Range<usize> {
     let mut keys = vec![list];
-    keys.extend(std::iter::repeat_n("name", index + 1));
+    keys.extend(std::iter::repeat_n(key, index + 1));
     let name = locate(source, &keys);
     if path.is_empty() || name.is_empty() {
         return name;
@@ -261,23 +266,23 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
 
     for (i, cam) in file.cameras.iter().enumerate() {
         if !(cam.position.iter().chain(&cam.target).all(|v| v.is_finite()) && cam.position != cam.target) {
-            c.entry(
+            let span = entry_span_by(source, "cameras", "position", i, &["target"]);
+            c.push(
                 ErrorKind::OutOfRange,
-                "cameras",
-                i,
-                "target",
+                format!("cameras[{i}].target"),
+                span,
                 "camera position and target must be finite and apart".into(),
-                "use finite numbers, and look at a point away from the camera",
+                "use finite numbers, and look at a point away from the camera".into(),
             );
         }
         if !(cam.fov.is_finite() && (1.0..=179.0).contains(&cam.fov)) {
-            c.entry(
+            let span = entry_span_by(source, "cameras", "position", i, &["fov"]);
+            c.push(
                 ErrorKind::OutOfRange,
-                "cameras",
-                i,
-                "fov",
+                format!("cameras[{i}].fov"),
+                span,
                 format!("`fov` is {}, outside [1, 179] degrees", cam.fov),
-                "a vertical field of view such as 60",
+                "a vertical field of view such as 60".into(),
             );
         }
     }
