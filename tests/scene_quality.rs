@@ -276,3 +276,25 @@ fn footprint_of_a_distant_quad_matches_the_projection() {
     };
     assert!(quality::footprint(&mesh, glam::Mat4::IDENTITY, &[behind], [512, 512], [256, 256]).is_empty());
 }
+
+/// A generous budget on a material with self-shadowing (which needs a march) never picks a
+/// one-fetch parallax mapping the material could not take: the scene still plans.
+#[test]
+fn the_budget_only_picks_settings_the_material_validates_with() {
+    let text = r#"(
+    camera: (position: (0.0, 0.0, 30.0), target: (0.0, 0.0, 0.0)),
+    quality: (budget_px: 8.0),
+    objects: [ (name: "wall", mesh: "quad", material: "../materials/shadows_hard.ron") ],
+    lights: [ Directional(name: "sun", direction: (-0.5, -0.5, -1.0)) ],
+)"#;
+    let scene = scene::parse_scene(text, Path::new("scenes/shadow_quality.ron"), Path::new("scenes")).unwrap();
+    let plan = scene::plan_scene(&scene).unwrap_or_else(|e| panic!("{}", relief::material::report(&e)));
+    let q = plan.quality.objects[0].as_ref().expect("the wall marches");
+    assert!(q.met && q.config.technique.marches(), "{}", q.line());
+    // Without shadows the same view takes one fetch.
+    let plain = text.replace("shadows_hard", "relief_height_normals");
+    let scene = scene::parse_scene(&plain, Path::new("scenes/plain_quality.ron"), Path::new("scenes")).unwrap();
+    let plan = scene::plan_scene(&scene).unwrap();
+    let q = plan.quality.objects[0].as_ref().unwrap();
+    assert!(!q.config.technique.marches(), "{}", q.line());
+}

@@ -472,6 +472,7 @@ pub fn choose(
     view: &ViewSummary,
     author: TechniqueConfig,
     budget_px: f32,
+    candidates: &[TechniqueConfig],
 ) -> Result<ObjectQuality, String> {
     let evaluate = |config: &TechniqueConfig| -> Result<(f32, f32), String> {
         let measured = view
@@ -482,7 +483,7 @@ pub fn choose(
     };
     let mut best: Option<(TechniqueConfig, f32, f32)> = None;
     let mut closest: Option<(TechniqueConfig, f32, f32)> = None;
-    for config in candidates(surface) {
+    for &config in candidates {
         let (error, fetches) = evaluate(&config)?;
         let cheaper = |b: &(TechniqueConfig, f32, f32)| (fetches, config.samples) < (b.2, b.0.samples);
         if error < budget_px && best.as_ref().is_none_or(cheaper) {
@@ -602,7 +603,19 @@ pub fn scene_quality(scene: &super::Scene, needs: crate::SceneNeeds) -> Result<S
             out.objects.push(None);
             continue;
         };
-        let chosen = choose(&surface, &view, author, quality.budget_px).map_err(&fail)?;
+        // Only techniques the material validates with (self-shadowing needs a march, say).
+        let all = candidates(&surface);
+        let (mut tried, mut valid): (Vec<Technique>, Vec<Technique>) = (Vec::new(), Vec::new());
+        for config in &all {
+            if !tried.contains(&config.technique) {
+                tried.push(config.technique);
+                if apply(checked, config).is_ok() {
+                    valid.push(config.technique);
+                }
+            }
+        }
+        let usable: Vec<TechniqueConfig> = all.into_iter().filter(|c| valid.contains(&c.technique)).collect();
+        let chosen = choose(&surface, &view, author, quality.budget_px, &usable).map_err(&fail)?;
         if !chosen.met {
             out.warnings.push(format!(
                 "object \"{}\": no setting meets the budget of {} px (p95); the best reachable is {} at {:.3} px",
