@@ -38,10 +38,20 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
 #endif
 
     // ---- texture coordinate ----
+#if SILHOUETTE_CURVED
+    // Curved silhouettes (Oliveira and Policarpo 2005): a ray that leaves the curved field
+    // without meeting it passed beside the displaced surface, so the polygon shows nothing.
+    let curved = search_uv_curved(in.uv, view_ts, in.curvature);
+    if !curved.hit {
+        discard;
+    }
+    let uv = curved.uv;
+#else
 #if UV_SEARCH
     let uv = search_uv(in.uv, view_ts);
 #else
     let uv = in.uv;
+#endif
 #endif
 #if SILHOUETTE_CLIP
     // Bounds clipping (three.js PR #33953): a search that leaves the tile saw past the edge of

@@ -80,6 +80,10 @@ struct VertexInput {
 #if TANGENT_FRAME
     @location(3) tangent: vec4<f32>,
 #endif
+#if SILHOUETTE_CURVED
+    // (a, b) of the quadric z = -(a u^2 + b v^2) under the vertex, in uv units (curved.wgsl).
+    @location(4) curvature: vec2<f32>,
+#endif
 }
 
 struct VertexOutput {

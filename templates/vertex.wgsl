@@ -4,6 +4,9 @@ fn vs_main(in: VertexInput) -> VertexOutput {
     let world_position = (object.model * vec4<f32>(in.position, 1.0)).xyz;
     out.clip_position = frame.view_proj * vec4<f32>(world_position, 1.0);
     out.uv = in.uv;
+#if SILHOUETTE_CURVED
+    out.curvature = in.curvature;
+#endif
 #if NEEDS_WORLD_NORMAL
     let world_normal = safe_normalize((object.normal_matrix * vec4<f32>(in.normal, 0.0)).xyz);
 #endif

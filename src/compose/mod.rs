@@ -100,6 +100,7 @@ features! {
     FoundHeight = "FOUND_HEIGHT": "The surface height at the found uv (shadows, depth offset).",
     DepthOffset = "DEPTH_OFFSET": "The fragment writes the found point's depth (`frag_depth`).",
     SilhouetteClip = "SILHOUETTE_CLIP": "Discard where the found uv leaves the [0, 1] tile.",
+    SilhouetteCurved = "SILHOUETTE_CURVED": "The march follows the per-vertex quadric (`curvature` attribute); a ray that leaves it is discarded.",
     LightingMetallicRoughness = "LIGHTING_METALLIC_ROUGHNESS": "The glTF 2.0 metallic-roughness BRDF instead of Blinn-Phong.",
     MetallicRoughnessTexture = "METALLIC_ROUGHNESS_TEXTURE": "Metallic (B) and roughness (G) scaled by a texture.",
     OcclusionTexture = "OCCLUSION_TEXTURE": "An occlusion texture darkens the ambient term.",
@@ -115,6 +116,8 @@ const HEADER: [Template; 3] = [
 const SHADOW: Template = template!("shadow.wgsl");
 /// The depth of the found point (`offset_depth`), in the modules that write depth.
 const DEPTH_OFFSET: Template = template!("depth_offset.wgsl");
+/// The layer march over a curved surface (`search_uv_curved`), in the modules of curved silhouettes.
+const CURVED: Template = template!("curved.wgsl");
 const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
@@ -125,6 +128,9 @@ pub fn templates(key: &Key) -> Vec<Template> {
         out.extend_from_slice(technique::of_mode(mode).templates);
     }
     out.extend_from_slice(technique::of_normal(key.normal).templates);
+    if key.silhouette == Some(crate::material::Silhouette::Curved) {
+        out.push(CURVED);
+    }
     if key.shadows.is_some() {
         out.push(SHADOW);
     }
@@ -230,6 +236,10 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(
         F::SilhouetteClip,
         key.silhouette == Some(crate::material::Silhouette::Clip),
+    );
+    set(
+        F::SilhouetteCurved,
+        key.silhouette == Some(crate::material::Silhouette::Curved),
     );
     set(
         F::LightingMetallicRoughness,
@@ -359,6 +369,7 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         (Feature::WorldNormalVarying, "world_normal", "vec3<f32>"),
         (Feature::WorldTangentVarying, "world_tangent", "vec4<f32>"),
         (Feature::NeedsViewTs, "view_ts", "vec3<f32>"),
+        (Feature::SilhouetteCurved, "curvature", "vec2<f32>"),
     ] {
         if flags.contains(&feature) {
             varyings.push((name.to_string(), ty));

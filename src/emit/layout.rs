@@ -104,7 +104,8 @@ pub struct Layout {
     pub vertex_entry: String,
     /// Name of the fragment entry point.
     pub fragment_entry: String,
-    /// Bytes per vertex of the interleaved buffer (always [`VERTEX_STRIDE`]).
+    /// Bytes per vertex of the interleaved buffer: [`VERTEX_STRIDE`], or
+    /// [`VERTEX_STRIDE_WITH_CURVATURE`] where the module reads the curvature attribute.
     pub vertex_stride: u64,
     /// The vertex inputs the module reads, by location.
     pub vertex_attributes: Vec<VertexAttribute>,
@@ -120,6 +121,8 @@ pub struct Layout {
 
 /// Stride of the interleaved vertex (position, normal, uv, tangent).
 pub const VERTEX_STRIDE: u64 = 48;
+/// Stride with the curvature of curved silhouettes after the tangent (location 4, offset 48).
+pub const VERTEX_STRIDE_WITH_CURVATURE: u64 = 56;
 
 fn vertex_offset(name: &str) -> Option<u64> {
     match name {
@@ -127,6 +130,7 @@ fn vertex_offset(name: &str) -> Option<u64> {
         "normal" => Some(12),
         "uv" => Some(24),
         "tangent" => Some(32),
+        "curvature" => Some(48),
         _ => None,
     }
 }
@@ -174,6 +178,9 @@ pub fn reflect(module: &naga::Module) -> Layout {
         }
     }
     layout.vertex_attributes.sort_by_key(|a| a.location);
+    if layout.vertex_attributes.iter().any(|a| a.name == "curvature") {
+        layout.vertex_stride = VERTEX_STRIDE_WITH_CURVATURE;
+    }
 
     for (_, global) in module.global_variables.iter() {
         let Some(binding) = &global.binding else { continue };

@@ -94,6 +94,12 @@ pub enum Silhouette {
     /// Discard the fragment where the found uv leaves the [0, 1] tile (three.js PR #33953,
     /// "bounds clipping"), so a displaced box shows notches at its edges.
     Clip,
+    /// Oliveira and Policarpo 2005 ("An efficient representation for surface details"): the
+    /// search walks a field laid on a quadric `z = -(a u^2 + b v^2)` fitted per vertex
+    /// (`surface::curvature`), and a ray that leaves the curved depth range misses and is
+    /// discarded, so a displaced sphere's outline is bumpy. Layer-march modes only (Steep,
+    /// Occlusion, Relief).
+    Curved,
 }
 
 fn white() -> [f32; 3] {

@@ -478,6 +478,19 @@ pub(super) fn check(
         c.unused(&depth_offset, "depth_offset", mode, "a parallax mode");
         c.unused(&material.silhouette, "silhouette", mode, "a parallax mode");
     }
+    // Curved silhouettes bend the layer march (the quadric changes the ray's depth and its
+    // range); the cone and max-mip searches step by bounds of a flat field.
+    if material.silhouette == Some(Silhouette::Curved)
+        && mode.shifts_uv()
+        && !matches!(mode, Mode::Steep | Mode::Occlusion | Mode::Relief)
+    {
+        c.error(
+            ErrorKind::Conflict,
+            "silhouette",
+            format!("`silhouette: Curved` needs a layer march; mode {mode:?} has none"),
+            "use mode Steep, Occlusion or Relief, or `silhouette: Clip`",
+        );
+    }
 
     // Runtime values.
     for (i, component) in material.base_color.iter().enumerate() {

@@ -20,7 +20,7 @@
 //! .lt|.lwLIGHTS                   lighting space and light count
 //! [.pbr[-mrSLOT][-aoSLOT]]         metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
-//! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
+//! [.shSAMPLES[-soft]] [.zoff] [.clip|.curved]  self-shadowing, depth offset, silhouettes
 //! ```
 //!
 //! For example `parallax.nmap@1-ts.h1a.a0.tex2.lt1`: parallax mapping, a tangent-space normal
@@ -567,6 +567,7 @@ impl fmt::Display for Key {
         }
         match self.silhouette {
             Some(Silhouette::Clip) => f.write_str(".clip")?,
+            Some(Silhouette::Curved) => f.write_str(".curved")?,
             None => {}
         }
         Ok(())

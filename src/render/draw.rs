@@ -20,6 +20,12 @@ pub const VERTEX_ATTRIBUTES_WITH_TANGENT: [wgpu::VertexAttribute; 4] = wgpu::ver
     0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4
 ];
 
+/// [`VERTEX_ATTRIBUTES_WITH_TANGENT`] plus the curvature of curved silhouettes (a, b) at
+/// location 4, offset 48 (stride [`crate::emit::layout::VERTEX_STRIDE_WITH_CURVATURE`]).
+pub const VERTEX_ATTRIBUTES_WITH_CURVATURE: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2
+];
+
 /// One resource of a bind group. Every binding is visible to the vertex and fragment stages.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Binding {

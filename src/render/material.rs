@@ -10,7 +10,9 @@ use crate::surface::procedural;
 use crate::surface::tangent::ensure_tangents;
 use crate::surface::texture::{Texture, load_png};
 
-use super::draw::{Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE};
+use super::draw::{
+    Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_CURVATURE, VERTEX_ATTRIBUTES_WITH_TANGENT,
+};
 use super::target::{Frame, TargetFormat};
 use super::texture::GpuImage;
 use super::{Gpu, RenderError};
@@ -349,6 +351,38 @@ pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32
     Ok((bytemuck::cast_slice(&floats).to_vec(), mesh.indices.clone()))
 }
 
+/// [`vertex_bytes`] with tangents and, after each tangent, the vertex's curvature `(a, b)`
+/// (location 4; stride [`crate::emit::layout::VERTEX_STRIDE_WITH_CURVATURE`]): `curvatures`
+/// per vertex, or fitted from the mesh ([`crate::surface::curvature::fit_curvature`]).
+pub fn vertex_bytes_with_curvature(
+    mesh: &Mesh,
+    curvatures: Option<&[glam::Vec2]>,
+) -> Result<(Vec<u8>, Vec<u32>), RenderError> {
+    let fitted;
+    let curvatures = match curvatures {
+        Some(c) if c.len() == mesh.positions.len() => c,
+        Some(c) => {
+            return Err(RenderError::InvalidSpec(format!(
+                "{} curvatures for {} vertices",
+                c.len(),
+                mesh.positions.len()
+            )));
+        }
+        None => {
+            fitted = crate::surface::curvature::fit_curvature(mesh);
+            &fitted
+        }
+    };
+    let (bytes, indices) = vertex_bytes(mesh, true)?;
+    let floats: &[f32] = bytemuck::cast_slice(&bytes);
+    let mut out = Vec::with_capacity(mesh.positions.len() * 14);
+    for (vertex, c) in floats.chunks_exact(12).zip(curvatures) {
+        out.extend_from_slice(vertex);
+        out.extend_from_slice(&c.to_array());
+    }
+    Ok((bytemuck::cast_slice(&out).to_vec(), indices))
+}
+
 /// The `Frame` uniform of a module for a view, filled through the reflected field offsets.
 pub(crate) fn frame_bytes(compiled: &Compiled, view: &View) -> Result<Vec<u8>, RenderError> {
     let block = compiled
@@ -414,6 +448,8 @@ pub struct PreparedDraw {
     pub bind_groups: Vec<Vec<Binding>>,
     /// Whether the vertices carry tangents (the module reads them).
     pub with_tangent: bool,
+    /// Whether the vertices carry curvatures after the tangents (curved silhouettes).
+    pub with_curvature: bool,
 }
 
 impl PreparedDraw {
@@ -428,7 +464,12 @@ impl PreparedDraw {
         material_params: Option<Vec<u8>>,
     ) -> Result<PreparedDraw, RenderError> {
         let with_tangent = compiled.layout.vertex_attributes.iter().any(|a| a.location == 3);
-        let (vertices, indices) = vertex_bytes(mesh, with_tangent)?;
+        let with_curvature = compiled.layout.vertex_attributes.iter().any(|a| a.location == 4);
+        let (vertices, indices) = if with_curvature {
+            vertex_bytes_with_curvature(mesh, None)?
+        } else {
+            vertex_bytes(mesh, with_tangent)?
+        };
         let mut frame_group = vec![Binding::Uniform {
             binding: 0,
             bytes: frame_bytes(compiled, view)?,
@@ -480,6 +521,7 @@ impl PreparedDraw {
                 material_group,
             ],
             with_tangent,
+            with_curvature,
         })
     }
 
@@ -489,12 +531,14 @@ impl PreparedDraw {
             module: &compiled.module,
             vertex_entry: &compiled.layout.vertex_entry,
             fragment_entry: &compiled.layout.fragment_entry,
-            vertex_attributes: if self.with_tangent {
+            vertex_attributes: if self.with_curvature {
+                &VERTEX_ATTRIBUTES_WITH_CURVATURE
+            } else if self.with_tangent {
                 &VERTEX_ATTRIBUTES_WITH_TANGENT
             } else {
                 &VERTEX_ATTRIBUTES
             },
-            vertex_stride: VERTEX_STRIDE,
+            vertex_stride: compiled.layout.vertex_stride,
             vertices: &self.vertices,
             indices: &self.indices,
             bind_groups: self.bind_groups.clone(),

@@ -65,6 +65,19 @@ pub fn render_quad(
     view: &View,
     params: Option<&[(&str, f32)]>,
 ) -> ReferenceFrame {
+    render_quad_with_curvature(plan, textures, model, view, params, Vec2::ZERO)
+}
+
+/// [`render_quad`] where every vertex carries the curvature `(a, b)` of curved silhouettes (the
+/// fit of the flat quad is zero; a constant one shades the quad as a patch of a curved surface).
+pub fn render_quad_with_curvature(
+    plan: &Plan,
+    textures: &[Texture],
+    model: Mat4,
+    view: &View,
+    params: Option<&[(&str, f32)]>,
+    curvature: Vec2,
+) -> ReferenceFrame {
     // sRGB slots: what the shader samples is the decoded texel (deep images are decoded
     // before upload, 8-bit ones by the sRGB format: the same values).
     let decoded: Vec<Texture> = plan
@@ -80,7 +93,8 @@ pub fn render_quad(
         })
         .collect();
     let encode = view.format == super::TargetFormat::Rgba8Srgb;
-    let shader = Shader::new(plan, &decoded, model, view, params);
+    let mut shader = Shader::new(plan, &decoded, model, view, params);
+    shader.curvature = curvature;
     let aspect = view.width as f32 / view.height.max(1) as f32;
     let inverse = view.camera.view_proj(aspect).inverse();
     let model_inverse = model.inverse();
@@ -122,7 +136,7 @@ pub fn render_quad(
                             pixels.push(if encode { color::encode_texel(shaded) } else { shaded });
                             covered.push(true);
                         }
-                        // Discarded (silhouette clipping).
+                        // Discarded (silhouette clipping, a curved silhouette's miss).
                         None => {
                             pixels.push(clear);
                             covered.push(false);
@@ -183,6 +197,8 @@ pub struct Shader<'a> {
     roughness: f32,
     emissive: Vec3,
     occlusion_strength: f32,
+    /// The interpolated `curvature` of curved silhouettes (constant over the quad).
+    curvature: Vec2,
 }
 
 impl<'a> Shader<'a> {
@@ -259,6 +275,7 @@ impl<'a> Shader<'a> {
             roughness: scalar("roughness"),
             emissive,
             occlusion_strength: scalar("occlusion_strength"),
+            curvature: Vec2::ZERO,
         }
     }
 
@@ -309,7 +326,12 @@ impl<'a> Shader<'a> {
                         _ => None,
                     },
                 };
-                reference(plan.key.uv_search, f.uv, view_ts, &field)
+                if plan.key.silhouette == Some(Silhouette::Curved) {
+                    // fragment.wgsl SILHOUETTE_CURVED: curved.wgsl, and its discard.
+                    cpu::curved(plan.key.uv_search, f.uv, view_ts, self.curvature, &field)?
+                } else {
+                    reference(plan.key.uv_search, f.uv, view_ts, &field)
+                }
             }
             _ => f.uv,
         };

@@ -82,6 +82,30 @@ pub fn displaced_grid(n: u32, height: &Heightfield, scale: f32, bias: f32) -> Me
     mesh
 }
 
+/// A unit sphere of `nu x nv` cells (the built-in `sphere`'s parametrisation), its texture u
+/// repeated `u_repeat` times around: with 2, a uv unit is pi world units along u at the equator,
+/// as along v everywhere, so the search's isotropic uv offsets match the surface there.
+pub fn sphere(nu: u32, nv: u32, u_repeat: f32) -> Mesh {
+    let mut mesh = parametric(nu.max(3), nv.max(2), false, sphere_point);
+    mesh.uvs.iter_mut().for_each(|uv| uv.x *= u_repeat);
+    mesh
+}
+
+/// World units per height unit of [`displaced_sphere`]: a uv unit along v of the unit sphere.
+pub const SPHERE_HEIGHT_UNIT: f32 = std::f32::consts::PI;
+
+/// [`sphere`] displaced along its normals by `SPHERE_HEIGHT_UNIT * (scale * h(uv) + bias)`,
+/// the displaced geometry that curved silhouettes approximate (normals area-weighted, as in
+/// [`displaced_grid`]).
+pub fn displaced_sphere(nu: u32, nv: u32, u_repeat: f32, height: &Heightfield, scale: f32, bias: f32) -> Mesh {
+    let mut mesh = sphere(nu, nv, u_repeat);
+    for ((p, n), uv) in mesh.positions.iter_mut().zip(&mesh.normals).zip(&mesh.uvs) {
+        *p += *n * (SPHERE_HEIGHT_UNIT * (scale * height.sample(*uv) + bias));
+    }
+    mesh.normals = area_weighted_normals(&mesh.positions, &mesh.indices);
+    mesh
+}
+
 /// Vertex normals as the area-weighted sum of the adjacent face normals (+Z where a vertex has
 /// no non-degenerate face, so the result is always unit).
 pub(crate) fn area_weighted_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {

@@ -7,6 +7,8 @@
 pub mod accel;
 /// The sRGB transfer functions as GPUs apply them.
 pub mod color;
+/// Per-vertex quadric curvature for curved silhouettes (Oliveira and Policarpo 2005).
+pub mod curvature;
 /// Structural checks of glTF documents (bounds, counts, types, node forest) and the allocation cap.
 pub mod gltf_check;
 /// glTF 2.0 loading: primitives, node transforms, base-colour and normal-map textures.

@@ -84,6 +84,70 @@ pub fn relief(search: UvSearch, uv0: Vec2, view_ts: Vec3, field: &Field) -> Vec2
     uv0 + below * dir
 }
 
+/// curved.wgsl `curved_gap`: the ray's height over the curved surface minus the field's.
+fn curved_gap(uv0: Vec2, dir: Vec2, c: f32, z: f32, field: &Field) -> f32 {
+    z + c * z * z - (field.height_at)(uv0 + z * dir)
+}
+
+/// curved.wgsl `search_uv_curved` (Oliveira and Policarpo 2005): the layer march of a Steep,
+/// Occlusion or Relief `search` over the field laid on the quadric `z = -(a u^2 + b v^2)`,
+/// `curvature = (a, b)` in uv units, then that mode's refinement on the curved gap. `None`
+/// where the ray leaves the curved field without meeting it (the fragment discards).
+pub fn curved(search: UvSearch, uv0: Vec2, view_ts: Vec3, curvature: Vec2, field: &Field) -> Option<Vec2> {
+    let (min, max) = search.samples().expect("a marching search has sample counts");
+    let dir = view_offset(view_ts);
+    let c = curvature.x * dir.x * dir.x + curvature.y * dir.y * dir.y;
+    let top = field.scale + field.bias;
+    let bottom = field.bias;
+    let disc = 1.0 + 4.0 * c * bottom;
+    let (end, reaches_bottom) = if disc >= 0.0 {
+        (2.0 * bottom / (1.0 + disc.sqrt()), true)
+    } else if c > 0.0 {
+        ((-1.0 - (1.0 + 4.0 * c * top).max(0.0).sqrt()) / (2.0 * c), false)
+    } else {
+        (top, true)
+    };
+    let layers = layer_count(view_ts, min, max);
+    let dz = (top - end) / layers as f32;
+    let mut z = top;
+    let mut gap = curved_gap(uv0, dir, c, z, field);
+    let (mut z_above, mut gap_above) = (z, gap);
+    for i in 0..max {
+        if i >= layers || gap <= 0.0 {
+            break;
+        }
+        z_above = z;
+        gap_above = gap;
+        z -= dz;
+        gap = curved_gap(uv0, dir, c, z, field);
+    }
+    let hit = gap <= 0.0 || reaches_bottom;
+    let mut found = z;
+    match search {
+        UvSearch::Occlusion { .. } => {
+            let span = gap_above - gap;
+            if span > 0.0 {
+                found = mix(z_above, z, gap_above / span);
+            }
+        }
+        UvSearch::Relief { refine_steps, .. } => {
+            if gap_above > 0.0 {
+                let mut above = z_above;
+                for _ in 0..refine_steps {
+                    let middle = 0.5 * (above + found);
+                    if curved_gap(uv0, dir, c, middle, field) > 0.0 {
+                        above = middle;
+                    } else {
+                        found = middle;
+                    }
+                }
+            }
+        }
+        _ => {}
+    }
+    hit.then_some(uv0 + found * dir)
+}
+
 /// The binary search of relief.wgsl and cone_step.wgsl: `steps` halvings of the bracket
 /// (`above` over the surface, `below` at or under it); the ray height under the surface.
 fn bisect(uv0: Vec2, dir: Vec2, mut above: f32, mut below: f32, steps: u32, field: &Field) -> f32 {
