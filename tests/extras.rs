@@ -7,7 +7,9 @@
 //! - depth offset: the depth the GPU writes, bracketed by the dense displaced grid drawn by the
 //!   same harness a little behind and a little in front, and a flat plane crossing the field
 //!   meeting it where the true intersections cross that height;
-//! - silhouette clipping: coverage against the displaced grid, as intersection over union.
+//! - silhouette clipping: coverage against the displaced grid, as intersection over union;
+//! - curved silhouettes: coverage on a sphere against the displaced dense sphere (IoU), and the
+//!   GPU against the CPU twin on a quad given a constant curvature.
 
 use glam::{Mat4, Vec2, Vec3};
 use relief::material::{DebugOutput, Silhouette, load_material};
@@ -440,5 +442,128 @@ fn silhouette_clipping_follows_the_displaced_mesh() {
         );
         // What stays: the mesh's near edge lies below the polygon's (no polygon covers it).
         assert!(with_clip > 0.8, "{view_deg}: {with_clip}");
+    }
+}
+
+// ---- curved silhouettes ----
+
+/// The unit sphere the curved material is drawn on, its texture u repeated twice (a uv unit is
+/// then pi world units both ways at the equator: `relief::surface::mesh::sphere`).
+const SPHERE_U_REPEAT: f32 = 2.0;
+
+/// Looking down the sphere's pole (turned toward +Z) from 4 units: the outline is 14.5 degrees
+/// from the equator. Perspective, because the shaders take the view vector from the eye's
+/// position (an orthographic view's rays would not be the ones they march).
+fn sphere_view() -> (View, Mat4) {
+    let camera = Camera::tilted(0.0, 4.0, Projection::Perspective { fov_y_deg: 35.0 });
+    let mut view = View::new(
+        camera,
+        vec![Light::directional(Vec3::Z, Vec3::ONE)],
+        SIZE,
+        SIZE,
+        TargetFormat::Rgba32Float,
+    );
+    view.clear = [0.0; 4];
+    (view, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2))
+}
+
+#[test]
+fn curved_silhouettes_follow_the_displaced_sphere() {
+    let gpu = render::shared().expect("an adapter");
+    let (view, model) = sphere_view();
+    let sphere = relief::surface::mesh::sphere(64, 32, SPHERE_U_REPEAT);
+    let mut checked = material("silhouette_curved");
+    checked.material.debug = Some(DebugOutput::Uv);
+    let curved = compile_checked(&checked, SceneNeeds::default(), "silhouette_curved.ron").expect("compiles");
+    assert_eq!(curved.plan.key.silhouette, Some(Silhouette::Curved));
+    checked.material.silhouette = None;
+    let plain = compile_checked(&checked, SceneNeeds::default(), "silhouette_curved.ron").expect("compiles");
+    let textures = render::material::load_textures(&curved).expect("textures");
+    let (field, scale, bias) = field_of(&curved, &textures);
+    // The dense displaced sphere: 8 vertices per texel of the 256-texel map around the equator.
+    let truth_mesh = relief::surface::mesh::displaced_sphere(1024, 512, SPHERE_U_REPEAT, &field, scale, bias);
+    let draw = |compiled: &Compiled, mesh: &relief::surface::Mesh| {
+        let textures = render::material::load_textures(compiled).expect("textures");
+        let d = PreparedDraw::new(compiled, &textures, mesh, model, &view, None).expect("draw");
+        render::render(gpu, &d.spec(compiled, &view)).expect("renders")
+    };
+    let truth = draw(&blue(), &truth_mesh);
+    let curved_frame = draw(&curved, &sphere);
+    let (with_curved, differ_curved) = iou(&curved_frame, &truth);
+    let (without, differ_plain) = iou(&draw(&plain, &sphere), &truth);
+    println!(
+        "sphere outline: coverage IoU with the displaced sphere {with_curved:.4} curved ({differ_curved} px differ), {without:.4} without ({differ_plain} px)"
+    );
+    // Clipping is not meaningful here: the repeated u leaves [0, 1] on half the sphere.
+    assert!(with_curved > without, "curved silhouettes must follow the sphere better");
+    assert!(
+        2 * differ_curved < differ_plain,
+        "curved silhouettes must halve the differing pixels: {differ_curved} vs {differ_plain}"
+    );
+    // The discards are at the outline, not inside it: every pixel within 0.8 of the radius of
+    // the centre is kept.
+    let radius = SIZE as f32 / 2.0 * (1.0f32 / 15.0f32.sqrt()) / 17.5f32.to_radians().tan();
+    for (i, p) in curved_frame.pixels.iter().enumerate() {
+        let (x, y) = ((i as u32 % SIZE) as f32 + 0.5, (i as u32 / SIZE) as f32 + 0.5);
+        let r = ((x - SIZE as f32 / 2.0).powi(2) + (y - SIZE as f32 / 2.0).powi(2)).sqrt();
+        if r < 0.8 * radius {
+            assert!(p[3] > 0.5, "pixel ({x}, {y}) inside the outline was discarded");
+        }
+    }
+}
+
+#[test]
+fn curved_silhouettes_match_the_cpu_reference_on_a_curved_patch() {
+    // The quad given a constant curvature: every pixel-centre ray is analytic on the CPU, and
+    // where grazing rays turn back up both sides discard. Judged with the technique class's
+    // bounds of tests/render_reference.rs (zero curvature: the quad's own fit, the same check).
+    let gpu = render::shared().expect("an adapter");
+    let quad = relief::surface::builtin("quad").expect("quad");
+    for debug in [Some(DebugOutput::Uv), None] {
+        let mut checked = material("silhouette_curved");
+        checked.material.debug = debug;
+        let compiled = compile_checked(&checked, SceneNeeds::default(), "silhouette_curved.ron").expect("compiles");
+        let textures = render::material::load_textures(&compiled).expect("textures");
+        let tol = render::tolerance::tolerance(&compiled.plan, false);
+        for curvature in [Vec2::ZERO, Vec2::new(80.0, 50.0)] {
+            for view_deg in [35.0f32, 55.0] {
+                let mut view = view(view_deg);
+                // tests/render_reference.rs's raking light.
+                view.lights = vec![Light::directional(Vec3::new(0.6, 0.5, 0.6), Vec3::ONE)];
+                let mut d = PreparedDraw::new(&compiled, &textures, &quad, Mat4::IDENTITY, &view, None).expect("draw");
+                d.vertices = render::material::vertex_bytes_with_curvature(&quad, Some(&[curvature; 4]))
+                    .expect("vertices")
+                    .0;
+                let gpu_frame = render::render(gpu, &d.spec(&compiled, &view)).expect("renders");
+                let cpu = render::reference::render_quad_with_curvature(
+                    &compiled.plan,
+                    &textures,
+                    Mat4::IDENTITY,
+                    &view,
+                    None,
+                    curvature,
+                );
+                let flat = render::reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
+                let kept = cpu.covered.iter().filter(|&&c| c).count();
+                let on_quad = flat.covered.iter().filter(|&&c| c).count();
+                let diff = render::diff_covered(&gpu_frame, &cpu.frame, tol.cluster_threshold);
+                println!(
+                    "curvature {curvature}, {view_deg} degrees, {}: {kept} of {on_quad} quad pixels kept; GPU against CPU mean {:.2e} p99 {:.2e} max {:.2e} tile bias {:.2e}, {} coverage mismatches",
+                    if debug.is_some() { "uv view" } else { "lit" },
+                    diff.mean,
+                    diff.p99,
+                    diff.max,
+                    diff.tile_bias,
+                    diff.coverage_mismatch
+                );
+                if curvature == Vec2::ZERO {
+                    assert_eq!(kept, on_quad, "a flat patch discards nothing");
+                } else {
+                    // The patch discards a visible part of the quad, and not all of it.
+                    assert!(kept < on_quad * 95 / 100 && kept > on_quad / 10, "{kept} of {on_quad}");
+                }
+                assert!(tol.accepts(&diff), "{:?}: {diff:?}", tol.exceeded(&diff));
+            }
+        }
     }
 }
