@@ -455,15 +455,8 @@ const SPHERE_U_REPEAT: f32 = 2.0;
 /// from the equator. Perspective, because the shaders take the view vector from the eye's
 /// position (an orthographic view's rays would not be the ones they march).
 fn sphere_view() -> (View, Mat4) {
-    let camera = Camera::tilted(0.0, 4.0, Projection::Perspective { fov_y_deg: 35.0 });
-    let mut view = View::new(
-        camera,
-        vec![Light::directional(Vec3::Z, Vec3::ONE)],
-        SIZE,
-        SIZE,
-        TargetFormat::Rgba32Float,
-    );
-    view.clear = [0.0; 4];
+    let mut view = view(0.0);
+    view.camera = Camera::tilted(0.0, 4.0, Projection::Perspective { fov_y_deg: 35.0 });
     (view, Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2))
 }
 

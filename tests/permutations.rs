@@ -6,6 +6,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 use std::time::Instant;
 
+use relief::material::Silhouette;
 use relief::plan::Key;
 
 /// Key -> (WGSL, who first had it), and WGSL -> key: both directions of "the key is exact".
@@ -76,10 +77,22 @@ fn every_structural_permutation_compiles() {
                     (key.shadows.is_some(), "fn light_visibility("),
                     (key.depth_offset, "@builtin(frag_depth)"),
                     (key.silhouette.is_some(), "discard;"),
+                    // Curved silhouettes: the curvature attribute and varying, nowhere else.
+                    (key.silhouette == Some(Silhouette::Curved), "curvature"),
                 ] {
                     if wanted != compiled.wgsl.contains(needle) {
                         failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));
                     }
+                }
+                // The vertex layout an engine builds: location 4 and the longer stride only there.
+                let curved = key.silhouette == Some(Silhouette::Curved);
+                let location_4 = compiled.layout.vertex_attributes.iter().any(|a| a.location == 4);
+                let long_stride = compiled.layout.vertex_stride != 48;
+                if curved != location_4 || curved != long_stride {
+                    failures.push(format!(
+                        "{description}: key {key} but vertex location 4 {location_4}, stride {}",
+                        compiled.layout.vertex_stride
+                    ));
                 }
             }
             Err(error) => failures.push(format!("{description}: {error}")),

@@ -9,7 +9,7 @@
 //! permutations use one scene; and a normal map is only declared where it is the shading
 //! normal (elsewhere validation rejects it as unused, and the map axes would not reach the plan).
 //! Runtime values (scales, colours) are fixed: they never change the module. The extras
-//! (shadows, depth offset, silhouette clipping) are crossed with each other, the marching modes,
+//! (shadows, depth offset, silhouette clipping and curved silhouettes) are crossed with each other, the marching modes,
 //! the lighting spaces, the uv view and 0, 1 or 3 lights, on one normal and height choice; so is
 //! the metallic-roughness lighting model with its texture and occlusion slots.
 //!
@@ -200,8 +200,14 @@ pub fn enumerate() -> Enumeration {
             for debug in [None, Some(DebugOutput::Uv)] {
                 for shadows in shadow_choices {
                     for depth_offset in [false, true] {
-                        for silhouette in [None, Some(Silhouette::Clip)] {
+                        for silhouette in [None, Some(Silhouette::Clip), Some(Silhouette::Curved)] {
                             if shadows.is_none() && !depth_offset && silhouette.is_none() {
+                                continue;
+                            }
+                            // Curved silhouettes bend the layer march only (validate.rs).
+                            if silhouette == Some(Silhouette::Curved)
+                                && !matches!(mode, Mode::Steep | Mode::Occlusion | Mode::Relief)
+                            {
                                 continue;
                             }
                             let mut material = build(
