@@ -250,7 +250,11 @@ fn main() {
     let no_silhouette = compile(&no_silhouette);
     let sphere = relief::surface::mesh::sphere(64, 32, 2.0);
     let textures = render::material::load_textures(&curved).expect("textures");
-    let slot = curved.plan.key.slot_of(relief::plan::TextureRole::Height).expect("heights");
+    let slot = curved
+        .plan
+        .key
+        .slot_of(relief::plan::TextureRole::Height)
+        .expect("heights");
     let field = relief::surface::Heightfield::from_rgba_component(&textures[slot], 0, false).expect("heights");
     let (scale, bias) = match (
         curved.plan.param(relief::plan::ParamName::HeightScale),

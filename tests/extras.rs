@@ -488,7 +488,10 @@ fn curved_silhouettes_follow_the_displaced_sphere() {
         "sphere outline: coverage IoU with the displaced sphere {with_curved:.4} curved ({differ_curved} px differ), {without:.4} without ({differ_plain} px)"
     );
     // Clipping is not meaningful here: the repeated u leaves [0, 1] on half the sphere.
-    assert!(with_curved > without, "curved silhouettes must follow the sphere better");
+    assert!(
+        with_curved > without,
+        "curved silhouettes must follow the sphere better"
+    );
     assert!(
         2 * differ_curved < differ_plain,
         "curved silhouettes must halve the differing pixels: {differ_curved} vs {differ_plain}"

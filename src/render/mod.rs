@@ -33,7 +33,8 @@ pub use compare::{
     diff, diff_covered, difference_image, rmse,
 };
 pub use draw::{
-    Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_CURVATURE, VERTEX_ATTRIBUTES_WITH_TANGENT, VERTEX_STRIDE, render, render_all,
+    Binding, DrawSpec, VERTEX_ATTRIBUTES, VERTEX_ATTRIBUTES_WITH_CURVATURE, VERTEX_ATTRIBUTES_WITH_TANGENT,
+    VERTEX_STRIDE, render, render_all,
 };
 pub use gpu::{BACKEND_ENV, Gpu, shared};
 pub use label::{draw_text, grid};
