@@ -563,3 +563,23 @@ fn curved_silhouettes_match_the_cpu_reference_on_a_curved_patch() {
         }
     }
 }
+
+#[test]
+fn curvatures_follow_the_vertices_that_tangent_generation_splits() {
+    // Mirrored uvs split vertices when tangents are generated: the curvature of every drawn
+    // vertex must follow, 56 bytes per vertex of the same mesh that the 48-byte layout draws.
+    let mesh = relief::surface::builtin("sphere_mirrored").expect("mesh");
+    let (with_curvature, indices) = render::material::vertex_bytes_with_curvature(&mesh, None).expect("vertices");
+    let (plain, plain_indices) = render::material::vertex_bytes(&mesh, true).expect("vertices");
+    assert!(
+        plain.len() / 48 > mesh.positions.len(),
+        "the mirrored sphere splits vertices"
+    );
+    assert_eq!(with_curvature.len() % 56, 0);
+    assert_eq!(with_curvature.len() / 56, plain.len() / 48);
+    assert_eq!(indices, plain_indices);
+    let floats: &[f32] = bytemuck::cast_slice(&with_curvature);
+    for vertex in floats.chunks_exact(14) {
+        assert!(vertex[12].is_finite() && vertex[13].is_finite());
+    }
+}

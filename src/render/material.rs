@@ -353,11 +353,20 @@ pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32
 
 /// [`vertex_bytes`] with tangents and, after each tangent, the vertex's curvature `(a, b)`
 /// (location 4; stride [`crate::emit::layout::VERTEX_STRIDE_WITH_CURVATURE`]): `curvatures`
-/// per vertex, or fitted from the mesh ([`crate::surface::curvature::fit_curvature`]).
+/// per vertex, or fitted from the mesh ([`crate::surface::curvature::fit_curvature`]). Tangents
+/// are generated first where the mesh has none (which may split vertices at mirrored uvs), so
+/// the fit and the given curvatures are per vertex of the mesh that is drawn.
 pub fn vertex_bytes_with_curvature(
     mesh: &Mesh,
     curvatures: Option<&[glam::Vec2]>,
 ) -> Result<(Vec<u8>, Vec<u32>), RenderError> {
+    let mesh = &if mesh.tangents.is_none() {
+        ensure_tangents(mesh.clone(), None)
+            .map_err(|e| RenderError::InvalidSpec(e.to_string()))?
+            .mesh
+    } else {
+        mesh.clone()
+    };
     let fitted;
     let curvatures = match curvatures {
         Some(c) if c.len() == mesh.positions.len() => c,
