@@ -159,7 +159,11 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     color = color + material.reflectivity * textureSampleLevel(t_environment, s_environment, reflect(-v, n), 0.0).rgb;
 #endif
 #if LIGHTING_METALLIC_ROUGHNESS
+#if EMISSIVE_TEXTURE
+    color = color + sample_emissive(uv);
+#else
     color = color + material.emissive.rgb;
+#endif
 #endif
     return vec4<f32>(color, 1.0);
 #endif

@@ -31,6 +31,14 @@ fn sample_occlusion(uv: vec2<f32>) -> f32 {
 }
 #endif
 
+#if EMISSIVE_TEXTURE
+// glTF's emissive: emissiveFactor * emissiveTexture.rgb (colour: an sRGB slot is decoded by
+// the GPU before filtering, so this is linear light).
+fn sample_emissive(uv: vec2<f32>) -> vec3<f32> {
+    return material.emissive.rgb * textureSampleGrad({{EMISSIVE_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).rgb;
+}
+#endif
+
 fn pbr_surface(uv: vec2<f32>, base: vec3<f32>) -> PbrSurface {
 #if METALLIC_ROUGHNESS_TEXTURE
     let rm = sample_metallic_roughness(uv);

@@ -409,6 +409,7 @@ fn material() -> impl Strategy<Value = Material> {
                     metallic_roughness: mr,
                     occlusion: ao.map(|(texture, strength)| OcclusionInput { texture, strength }),
                     emissive,
+                    emissive_texture: None,
                 }
             },
         );

@@ -103,6 +103,7 @@ features! {
     LightingMetallicRoughness = "LIGHTING_METALLIC_ROUGHNESS": "The glTF 2.0 metallic-roughness BRDF instead of Blinn-Phong.",
     MetallicRoughnessTexture = "METALLIC_ROUGHNESS_TEXTURE": "Metallic (B) and roughness (G) scaled by a texture.",
     OcclusionTexture = "OCCLUSION_TEXTURE": "An occlusion texture darkens the ambient term.",
+    EmissiveTexture = "EMISSIVE_TEXTURE": "An emissive texture (RGB) scales the emissive colour.",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -160,6 +161,7 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
         key.albedo.is_some()
             || key.metallic_roughness.is_some()
             || key.occlusion.is_some()
+            || key.emissive.is_some()
             || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
     );
     // An unlit view that reads no runtime value has no `MaterialParams` at all (WGSL has no
@@ -237,6 +239,7 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     );
     set(F::MetallicRoughnessTexture, key.metallic_roughness.is_some());
     set(F::OcclusionTexture, key.occlusion.is_some());
+    set(F::EmissiveTexture, key.emissive.is_some());
     f
 }
 
@@ -319,6 +322,7 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         role_variable(TextureRole::MetallicRoughness),
     );
     vars.insert("OCCLUSION_TEXTURE", role_variable(TextureRole::Occlusion));
+    vars.insert("EMISSIVE_TEXTURE", role_variable(TextureRole::Emissive));
     // The lighting model's function and the surface it takes (fragment.wgsl's light loops).
     let (brdf, surface) = match key.model {
         crate::material::LightingModel::BlinnPhong => ("blinn_phong", "albedo"),

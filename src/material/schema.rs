@@ -449,6 +449,10 @@ pub struct Lighting {
     /// Emitted linear RGB, added to the shaded colour (`MetallicRoughness`; runtime value).
     #[serde(default)]
     pub emissive: [f32; 3],
+    /// A texture in `textures` whose RGB multiplies `emissive` (glTF's `emissiveTexture`;
+    /// colour, so an sRGB file unless `color_spaces` says otherwise; `MetallicRoughness`).
+    #[serde(default)]
+    pub emissive_texture: Option<String>,
 }
 
 fn default_ambient() -> f32 {
@@ -478,6 +482,7 @@ impl Default for Lighting {
             metallic_roughness: None,
             occlusion: None,
             emissive: [0.0; 3],
+            emissive_texture: None,
         }
     }
 }

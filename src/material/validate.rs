@@ -579,6 +579,17 @@ pub(super) fn check(
             "a weight in [0, 1], e.g. 1.0",
         );
     }
+    if let Some(name) = &lighting.emissive_texture {
+        if !pbr {
+            c.error(
+                ErrorKind::UnusedInput,
+                "lighting.emissive_texture",
+                "`lighting.emissive_texture` has no effect with `model: BlinnPhong`",
+                "add `model: MetallicRoughness` to `lighting`, or remove the texture",
+            );
+        }
+        known(&mut c, name, "lighting.emissive_texture");
+    }
 
     for key in material.color_spaces.keys() {
         if !material.textures.contains_key(key) {
@@ -601,6 +612,7 @@ pub(super) fn check(
     used.extend(material.offset_map.as_ref().map(|m| m.texture.as_str()));
     used.extend(material.lighting.metallic_roughness.as_deref());
     used.extend(material.lighting.occlusion.as_ref().map(|o| o.texture.as_str()));
+    used.extend(material.lighting.emissive_texture.as_deref());
     for key in material.textures.keys() {
         if !used.contains(&key.as_str()) {
             c.error(

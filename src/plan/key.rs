@@ -18,7 +18,7 @@
 //! [.aSLOT]                        albedo texture slot
 //! .texN[+DERIVED@SLOT...]         texture slots (derived ones named)
 //! .lt|.lwLIGHTS                   lighting space and light count
-//! [.pbr[-mrSLOT][-aoSLOT]]         metallic-roughness lighting; its texture slots
+//! [.pbr[-mrSLOT][-aoSLOT][-emSLOT]] metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
 //! ```
@@ -238,17 +238,20 @@ pub enum TextureRole {
     MetallicRoughness,
     /// glTF's occlusion texture (R).
     Occlusion,
+    /// glTF's emissive texture (RGB colour, scales `emissive`).
+    Emissive,
 }
 
 impl TextureRole {
     /// In the order slots are planned (and so the first role names the WGSL variable).
-    pub const ALL: [TextureRole; 6] = [
+    pub const ALL: [TextureRole; 7] = [
         TextureRole::Albedo,
         TextureRole::Height,
         TextureRole::Normal,
         TextureRole::Offset,
         TextureRole::MetallicRoughness,
         TextureRole::Occlusion,
+        TextureRole::Emissive,
     ];
 
     /// The role's name (`t_<name>` is the WGSL variable of the slot it comes first in).
@@ -260,6 +263,7 @@ impl TextureRole {
             TextureRole::Offset => "offset",
             TextureRole::MetallicRoughness => "metallic_roughness",
             TextureRole::Occlusion => "occlusion",
+            TextureRole::Emissive => "emissive",
         }
     }
 }
@@ -383,6 +387,8 @@ pub struct Key {
     pub metallic_roughness: Option<usize>,
     /// Texture slot of the occlusion texture (metallic-roughness lighting only).
     pub occlusion: Option<usize>,
+    /// Texture slot of the emissive texture (metallic-roughness lighting only).
+    pub emissive: Option<usize>,
 }
 
 impl Key {
@@ -424,6 +430,7 @@ impl Key {
             },
             TextureRole::MetallicRoughness => self.metallic_roughness,
             TextureRole::Occlusion => self.occlusion,
+            TextureRole::Emissive => self.emissive,
         }
     }
 
@@ -548,6 +555,9 @@ impl fmt::Display for Key {
             }
             if let Some(slot) = self.occlusion {
                 write!(f, "-ao{slot}")?;
+            }
+            if let Some(slot) = self.emissive {
+                write!(f, "-em{slot}")?;
             }
         }
         if self.reflections {

@@ -75,7 +75,7 @@ pub fn color_space(key: &Key, slot: usize, m: &Material, image: &str) -> ColorSp
         _ => {
             let roles = key.roles(slot);
             let data_in_rgb = roles.iter().any(|role| match role {
-                TextureRole::Albedo => false,
+                TextureRole::Albedo | TextureRole::Emissive => false,
                 TextureRole::Height => !matches!(
                     key.height,
                     Some(HeightRead::Texture {
@@ -87,7 +87,8 @@ pub fn color_space(key: &Key, slot: usize, m: &Material, image: &str) -> ColorSp
                     true
                 }
             });
-            if roles.contains(&TextureRole::Albedo) && !data_in_rgb {
+            let colour = roles.contains(&TextureRole::Albedo) || roles.contains(&TextureRole::Emissive);
+            if colour && !data_in_rgb {
                 ColorSpace::Srgb
             } else {
                 ColorSpace::Linear
@@ -277,6 +278,10 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         (Some(o), true) => Some(slot_for(&o.texture)),
         _ => None,
     };
+    let emissive = match (&m.lighting.emissive_texture, pbr) {
+        (Some(name), true) => Some(slot_for(name)),
+        _ => None,
+    };
     drop(slot_for);
 
     let world_only_map = matches!(
@@ -354,6 +359,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         model,
         metallic_roughness,
         occlusion,
+        emissive,
     };
     let textures = sources
         .iter()

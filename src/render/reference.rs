@@ -162,6 +162,7 @@ pub struct Shader<'a> {
     offset: Option<&'a Texture>,
     metallic_roughness: Option<&'a Texture>,
     occlusion: Option<&'a Texture>,
+    emissive_texture: Option<&'a Texture>,
     /// The environment cube map, where the plan reflects one.
     environment: Option<&'a GpuImage>,
     /// The key's derived slot (acceleration data), if it has one.
@@ -227,6 +228,7 @@ impl<'a> Shader<'a> {
             offset: role(TextureRole::Offset),
             metallic_roughness: role(TextureRole::MetallicRoughness),
             occlusion: role(TextureRole::Occlusion),
+            emissive_texture: role(TextureRole::Emissive),
             environment: if plan.key.reflections {
                 Some(
                     view.environment
@@ -420,8 +422,12 @@ impl<'a> Shader<'a> {
         if let Some(environment) = self.environment {
             color += self.reflectivity * sample_cube(environment, (-v).reflect(n));
         }
+        // fragment.wgsl: emissive last, scaled by metallic_roughness.wgsl `sample_emissive`.
         if pbr {
-            color += self.emissive;
+            color += match self.emissive_texture {
+                Some(texture) => self.emissive * texture.sample_bilinear(uv).xyz(),
+                None => self.emissive,
+            };
         }
         Some(color.extend(1.0))
     }

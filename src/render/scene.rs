@@ -8,7 +8,7 @@ use glam::Vec3;
 
 use super::{Camera, Frame, Gpu, GpuImage, Light, PreparedDraw, Projection, TargetFormat, View};
 use crate::scene::{Environment, ScenePlan};
-use crate::surface::{builtin, load_mesh};
+use crate::surface::{builtin, load_mesh_part};
 
 /// Background of scene renders and of `relief render`.
 pub const CLEAR: [f64; 4] = [0.05, 0.05, 0.06, 1.0];
@@ -99,7 +99,7 @@ pub fn render_scene(
         } else {
             base_dir.join(&object.mesh).display().to_string()
         };
-        let mesh = load_mesh(&mesh_name).map_err(|e| format!("object {}: {e}", object.name))?;
+        let mesh = load_mesh_part(&mesh_name, object.primitive.as_ref()).map_err(|e| format!("object {}: {e}", object.name))?;
         let compiled = &plan.permutations[object.permutation].1;
         let mut textures = super::material::load_slot_textures(&object.textures, &object.material_dir)
             .map_err(|e| format!("object {}: {e}", object.name))?;

@@ -152,6 +152,16 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
                 "give every object a distinct name",
             );
         }
+        if object.primitive.is_some() && !mesh_is_file(&object.mesh) {
+            c.entry(
+                ErrorKind::UnusedInput,
+                "objects",
+                i,
+                "primitive",
+                format!("`primitive` selects a glTF primitive, but mesh \"{}\" is not a glTF file", object.mesh),
+                "remove `primitive`, or name a .gltf/.glb mesh",
+            );
+        }
         if mesh_is_file(&object.mesh) {
             if !base_dir.join(&object.mesh).is_file() {
                 c.entry(

@@ -19,6 +19,8 @@ pub struct ObjectInstance {
     pub name: String,
     /// Built-in mesh name or `.gltf` / `.glb` path (relative to the scene file).
     pub mesh: String,
+    /// The glTF primitive drawn, if the object names one (else every primitive of `mesh`).
+    pub primitive: Option<GltfPart>,
     /// Model matrix: translation * rotation * scale.
     pub transform: Mat4,
     /// Index into [`ScenePlan::permutations`].
@@ -124,6 +126,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         objects.push(ObjectInstance {
             name: object.name.clone(),
             mesh: object.mesh.clone(),
+            primitive: object.primitive,
             transform: model_matrix(&object.transform),
             permutation: index,
             params_bytes,

@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::material::DebugOutput;
+pub use crate::surface::GltfPart;
 
 /// A whole scene file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -51,6 +52,10 @@ pub struct Object {
     pub name: String,
     /// A built-in mesh name (see [`super::BUILTIN_MESHES`]) or a `.gltf` / `.glb` path.
     pub mesh: String,
+    /// Only this primitive of a glTF `mesh`, placed by its node's world transform (before
+    /// `transform`): `primitive: (node: Some(1), mesh: 0, primitive: 0)`; default every primitive.
+    #[serde(default)]
+    pub primitive: Option<GltfPart>,
     /// Material `.ron`, relative to the scene file.
     pub material: String,
     /// Where it is, how it is turned and scaled.

@@ -4,17 +4,22 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::gltf_check::{self, Problem};
 use super::mesh::{Mesh, area_weighted_normals};
-use super::texture::{Texture, TextureError, load_png, load_png_bytes};
+use super::texture::{Texture, TextureError, load_image_bytes};
 
 /// One triangle primitive of a glTF file.
 #[derive(Clone, Debug)]
 pub struct GltfPrimitive {
     /// "node/mesh/primitive index", from the file's names where it has them.
     pub name: String,
+    /// Which primitive of the file this is (the node that placed it, the mesh, the index).
+    pub part: GltfPart,
+    /// The glTF material index (`None`: the default material).
+    pub material: Option<usize>,
     /// In the mesh's own coordinates (no node transform applied).
     pub mesh: Mesh,
     /// The node's world transform (parents included), for rendering.
@@ -23,6 +28,28 @@ pub struct GltfPrimitive {
     pub base_color: Option<Texture>,
     /// The normal texture, where the material has one.
     pub normal_map: Option<Texture>,
+}
+
+/// One primitive of a glTF file: `(node: 1, mesh: 0, primitive: 0)` in a scene's object.
+/// `node` is the node whose world transform places it (`None`: the mesh untransformed, for
+/// files with no scene, or every node that instances the mesh when selecting).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfPart {
+    /// The node index.
+    #[serde(default)]
+    pub node: Option<usize>,
+    /// The mesh index.
+    pub mesh: usize,
+    /// The primitive's index in the mesh.
+    pub primitive: usize,
+}
+
+impl GltfPart {
+    /// Whether `self`, used as a selector, picks the primitive `other`.
+    pub fn selects(&self, other: &GltfPart) -> bool {
+        self.mesh == other.mesh && self.primitive == other.primitive && (self.node.is_none() || self.node == other.node)
+    }
 }
 
 /// Why a glTF file could not be loaded.
@@ -135,7 +162,7 @@ pub fn load_gltf(path: &Path) -> Result<Vec<GltfPrimitive>, GltfError> {
     let scenes: Vec<_> = document.scenes().collect();
     if scenes.is_empty() {
         for mesh in document.meshes() {
-            loader.mesh(&mesh, &format!("mesh{}", mesh.index()), Mat4::IDENTITY)?;
+            loader.mesh(&mesh, &format!("mesh{}", mesh.index()), None, Mat4::IDENTITY)?;
         }
     } else {
         let scene = document.default_scene().unwrap_or_else(|| scenes[0].clone());
@@ -174,7 +201,7 @@ impl Loader<'_> {
                     .name()
                     .map(str::to_owned)
                     .unwrap_or_else(|| format!("node{}", node.index()));
-                self.mesh(&mesh, &name, transform)?;
+                self.mesh(&mesh, &name, Some(node.index()), transform)?;
             }
             let children: Vec<_> = node.children().collect();
             stack.extend(children.into_iter().rev().map(|c| (c, transform)));
@@ -182,11 +209,12 @@ impl Loader<'_> {
         Ok(())
     }
 
-    fn mesh(&mut self, mesh: &gltf::Mesh, prefix: &str, transform: Mat4) -> Result<(), GltfError> {
+    fn mesh(&mut self, mesh: &gltf::Mesh, prefix: &str, node: Option<usize>, transform: Mat4) -> Result<(), GltfError> {
         let mesh_name = mesh
             .name()
             .map(str::to_owned)
             .unwrap_or_else(|| format!("mesh{}", mesh.index()));
+        let mesh_index = mesh.index();
         for primitive in mesh.primitives() {
             let name = format!("{prefix}/{mesh_name}/{}", primitive.index());
             let err = |message: String| GltfError::Primitive {
@@ -303,6 +331,12 @@ impl Loader<'_> {
             };
             self.out.push(GltfPrimitive {
                 name,
+                part: GltfPart {
+                    node,
+                    mesh: mesh_index,
+                    primitive: primitive.index(),
+                },
+                material: material.index(),
                 mesh,
                 transform,
                 base_color,
@@ -312,7 +346,7 @@ impl Loader<'_> {
         Ok(())
     }
 
-    /// Loads an image once per file (PNG only), from a relative URI or a buffer view.
+    /// Loads an image once per file (PNG or JPEG), from a relative URI or a buffer view.
     fn image(&mut self, image: gltf::Image) -> Result<Texture, GltfError> {
         let index = image.index();
         if let Some(t) = self.images.get(&index) {
@@ -329,7 +363,10 @@ impl Loader<'_> {
                     });
                 }
                 let file = self.base.join(percent_decode(uri));
-                load_png(&file).map_err(|source| GltfError::Image {
+                std::fs::read(&file)
+                    .map_err(|e| TextureError::Io { path: file.clone(), message: e.to_string() })
+                    .and_then(|bytes| load_image_bytes(&bytes, &file))
+                    .map_err(|source| GltfError::Image {
                     path: path.into(),
                     image: index,
                     source,
@@ -345,7 +382,7 @@ impl Loader<'_> {
                     }
                 })?;
                 let name = PathBuf::from(format!("{}#image{index}", path.display()));
-                load_png_bytes(bytes, &name).map_err(|source| GltfError::Image {
+                load_image_bytes(bytes, &name).map_err(|source| GltfError::Image {
                     path: path.into(),
                     image: index,
                     source,

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::mesh::{BUILTIN_NAMES, Mesh, builtin};
 use super::tangent::{TangentMethod, TangentOutput, ensure_tangents};
-use super::{GltfPrimitive, load_gltf};
+use super::{GltfPart, GltfPrimitive, load_gltf};
 
 /// Exact header of the tangent CSV; one line per output vertex follows, in the mesh's own
 /// coordinates.
@@ -39,8 +39,17 @@ fn unknown_mesh(name: &str, list: &str) -> String {
 /// A built-in mesh, or every primitive of a glTF file merged into one mesh in world space
 /// (node transforms applied; tangents kept where supplied, MikkTSpace where missing).
 pub fn load_mesh(name: &str) -> Result<Mesh, String> {
+    load_mesh_part(name, None)
+}
+
+/// [`load_mesh`], keeping only the glTF primitives `part` selects (all with `None`). A part of
+/// a built-in mesh, or one that selects nothing, is an error naming it.
+pub fn load_mesh_part(name: &str, part: Option<&GltfPart>) -> Result<Mesh, String> {
     if let Some(mesh) = builtin(name) {
-        return Ok(mesh);
+        return match part {
+            None => Ok(mesh),
+            Some(_) => Err(format!("'{name}' is a built-in mesh: it has no glTF primitives to select")),
+        };
     }
     if !is_gltf(name) {
         return Err(unknown_mesh(name, ""));
@@ -49,7 +58,20 @@ pub fn load_mesh(name: &str) -> Result<Mesh, String> {
         tangents: Some(Vec::new()),
         ..Mesh::default()
     };
-    for primitive in load_gltf(Path::new(name)).map_err(|e| e.to_string())? {
+    let primitives = load_gltf(Path::new(name)).map_err(|e| e.to_string())?;
+    let selected: Vec<GltfPrimitive> = primitives
+        .into_iter()
+        .filter(|p| part.is_none_or(|part| part.selects(&p.part)))
+        .collect();
+    if let (Some(part), true) = (part, selected.is_empty()) {
+        return Err(format!(
+            "{name} has no primitive {} of mesh {}{}",
+            part.primitive,
+            part.mesh,
+            part.node.map(|n| format!(" placed by node {n}")).unwrap_or_default()
+        ));
+    }
+    for primitive in selected {
         let GltfPrimitive {
             name: primitive_name,
             mesh,
@@ -78,7 +100,14 @@ pub fn load_mesh(name: &str) -> Result<Mesh, String> {
                 .iter()
                 .map(|t| m.transform_vector3(t.truncate()).normalize_or_zero().extend(t.w * flip)),
         );
-        merged.indices.extend(mesh.indices.iter().map(|i| i + base));
+        if flip < 0.0 {
+            // A mirroring transform also turns counter-clockwise (front) faces clockwise.
+            merged
+                .indices
+                .extend(mesh.indices.chunks_exact(3).flat_map(|t| [t[0] + base, t[2] + base, t[1] + base]));
+        } else {
+            merged.indices.extend(mesh.indices.iter().map(|i| i + base));
+        }
     }
     if merged.indices.is_empty() {
         return Err(format!("{name} has no triangles"));

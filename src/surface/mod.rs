@@ -27,9 +27,9 @@ pub mod tangent;
 pub mod texture;
 
 pub use accel::{Accel, ConeMap, MaxPyramid};
-pub use gltf_load::{GltfError, GltfPrimitive, load_gltf};
+pub use gltf_load::{GltfError, GltfPart, GltfPrimitive, load_gltf};
 pub use heightfield::{Heightfield, HeightfieldError, MIN_VIEW_COS};
-pub use load::{TANGENTS_CSV_HEADER, TangentsSummary, load_mesh, tangents_csv};
+pub use load::{TANGENTS_CSV_HEADER, TangentsSummary, load_mesh, load_mesh_part, tangents_csv};
 pub use mesh::{BUILTIN_NAMES, Mesh, builtin, displaced_grid, grid};
 pub use procedural::{DEFAULT_NORMAL_SCALE, Pattern, ProceduralOutput};
 pub use tangent::{TangentError, TangentMethod, TangentOutput, ensure_tangents, generate_tangents};

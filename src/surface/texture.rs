@@ -205,6 +205,45 @@ pub fn load_png_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureError
     })
 }
 
+/// Decodes a PNG or a baseline/progressive JPEG (8-bit grey or RGB; what glTF allows for
+/// images), told apart by their signatures; anything else is [`TextureError::Unsupported`]
+/// naming the format it looks like. `name` is only used in error messages.
+pub fn load_image_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureError> {
+    if !bytes.starts_with(b"\xff\xd8\xff") {
+        return load_png_bytes(bytes, name);
+    }
+    let path = || name.to_path_buf();
+    let corrupt = |e: image::ImageError| TextureError::Corrupt {
+        path: path(),
+        message: format!("JPEG: {e}"),
+    };
+    let decoder = image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(corrupt)?;
+    let (width, height) = decoder.dimensions();
+    if width == 0 || height == 0 {
+        return Err(TextureError::ZeroSize { path: path(), width, height });
+    }
+    if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
+        return Err(TextureError::TooLarge { path: path(), width, height });
+    }
+    let (channels, texels): (u8, Vec<[f32; 4]>) = match DynamicImage::from_decoder(decoder).map_err(corrupt)? {
+        DynamicImage::ImageLuma8(b) => (1, b.pixels().map(|p| grey(u8n(p[0]), 1.0)).collect()),
+        DynamicImage::ImageRgb8(b) => (3, b.pixels().map(|p| [u8n(p[0]), u8n(p[1]), u8n(p[2]), 1.0]).collect()),
+        other => {
+            return Err(TextureError::Unsupported {
+                path: path(),
+                what: format!("JPEG {:?}", other.color()),
+            });
+        }
+    };
+    Ok(Texture {
+        width,
+        height,
+        channels,
+        bits: 8,
+        texels,
+    })
+}
+
 fn u8n(k: u8) -> f32 {
     k as f32 / 255.0
 }
