@@ -36,6 +36,9 @@ enum Command {
     Build(cli::scene::BuildArgs),
     /// Print a scene's permutation keys and, per feature, which object, light or effect needs it.
     Permutations(cli::scene::PermutationsArgs),
+    /// Import a glTF model: one RON material per glTF material, its textures, and scene.ron
+    /// placing its primitives by their nodes (`relief render --scene DIR/scene.ron`).
+    Import(cli::import::ImportArgs),
     /// Render one material headless to a PNG (defaults: the relief-mapped bricks of `compare`,
     /// the quad, 30 degrees, one light, 512x512), or a whole scene with --scene.
     Render(cli::render::RenderArgs),
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
         Command::PermutationCost(args) => cli::permutation_cost::run(args).map(|()| true),
         Command::Build(args) => cli::scene::build(args),
         Command::Permutations(args) => Ok(cli::scene::permutations(args)),
+        Command::Import(args) => cli::import::run(args).map(|()| true),
         Command::Render(args) => cli::render::run_render(args).map(|()| true),
         Command::Compare(args) => cli::render::run_compare(args).map(|()| true),
         Command::View(args) => cli::view::run(args).map(|()| true),

@@ -4,6 +4,7 @@
 
 pub mod bake;
 pub mod compile;
+pub mod import;
 pub mod lighting;
 pub mod permutation_cost;
 pub mod render;

@@ -53,7 +53,7 @@ pub struct Object {
     /// A built-in mesh name (see [`super::BUILTIN_MESHES`]) or a `.gltf` / `.glb` path.
     pub mesh: String,
     /// Only this primitive of a glTF `mesh`, placed by its node's world transform (before
-    /// `transform`): `primitive: (node: Some(1), mesh: 0, primitive: 0)`; default every primitive.
+    /// `transform`): `primitive: (node: 1, mesh: 0, primitive: 0)`; default every primitive.
     #[serde(default)]
     pub primitive: Option<GltfPart>,
     /// Material `.ron`, relative to the scene file.
