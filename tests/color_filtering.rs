@@ -269,3 +269,44 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
         assert_eq!(on_disk.width(), figure.width());
     }
 }
+
+/// glTF's emissive texture is colour: an sRGB file unless declared linear, decoded before it
+/// scales `emissive`, on the GPU as in the CPU reference. Unlit but for emission (no light, no
+/// ambient, black base), a float target shows the emitted linear light itself.
+#[test]
+fn an_emissive_texture_is_srgb_colour_by_default() {
+    let gpu = render::shared().expect("an adapter (lavapipe in CI)");
+    let dir = tmp_dir("emissive");
+    write_png(&dir, "glow.png", 8, |_, _| [128; 3]);
+    write_png(&dir, "black.png", 8, |_, _| [0; 3]);
+    let material = |spaces: &str| {
+        format!(
+            "(mode: TextureOnly, textures: {{ \"black\": File(\"black.png\"), \"glow\": File(\"glow.png\") }},
+              {spaces} albedo: \"black\", lighting: (model: MetallicRoughness, ambient: 0.0,
+              emissive: (1.0, 0.5, 0.25), emissive_texture: \"glow\"))"
+        )
+    };
+    let quad = relief::surface::builtin("quad").expect("quad");
+    let view = head_on(vec![], 16, TargetFormat::Rgba32Float);
+    let grey = 128.0 / 255.0;
+    for (spaces, texel) in [
+        ("", srgb_to_linear(grey)),
+        ("color_spaces: { \"glow\": Linear },", grey),
+    ] {
+        let compiled = compile(&material(spaces), &dir);
+        let slot = compiled.plan.key.emissive.expect("an emissive slot");
+        let space = compiled.plan.textures[slot].color_space;
+        assert_eq!(space == ColorSpace::Srgb, spaces.is_empty(), "{spaces}: {space:?}");
+        assert!(compiled.plan.key.to_string().ends_with(".pbr-em1"), "{}", compiled.plan.key);
+        let frame = render::render_material(gpu, &compiled, &quad, Mat4::IDENTITY, &view).expect("render");
+        let textures = render::material::load_textures(&compiled).expect("textures");
+        let cpu = reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
+        let (gpu_px, cpu_px) = (frame.pixel(8, 8), cpu.frame.pixel(8, 8));
+        for (c, factor) in [1.0, 0.5, 0.25].into_iter().enumerate() {
+            let expected = factor * texel;
+            // lavapipe's sRGB decode is within half a code of the exact transfer function.
+            assert!((gpu_px[c] - expected).abs() < 2e-3, "{spaces} GPU channel {c}: {gpu_px:?} vs {expected}");
+            assert!((cpu_px[c] - expected).abs() < 1e-5, "{spaces} CPU channel {c}: {cpu_px:?} vs {expected}");
+        }
+    }
+}

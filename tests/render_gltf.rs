@@ -13,20 +13,13 @@ use std::path::Path;
 use glam::Vec3;
 use relief::material::LightingSpace;
 use relief::plan::TextureRole;
-use relief::render::{self, Camera, Frame, Light, PreparedDraw, Projection, TargetFormat, View};
+use relief::render::{self, Camera, Light, PreparedDraw, Projection, TargetFormat, View};
 use relief::surface::{ensure_tangents, load_gltf};
 use relief::{SceneNeeds, compile_str};
 
-const PITCH: f32 = 0.32;
-const ROWS: [f32; 5] = [-0.8, -0.4, 0.0, 0.4, 0.8];
-/// Quadrants of a disc this big around each cell centre are compared: inside the hemisphere
-/// (radius ~0.09), clear of the labels printed in the cell corners.
-const DISC: f32 = 0.085;
-const WIDTH: u32 = 480;
-const HEIGHT: u32 = 400;
-/// Orthographic view volume height (world units) and centre: the whole model, cells as blocks.
-const VIEW_HEIGHT: f32 = 2.5;
-const CENTRE: Vec3 = Vec3::new(0.0, -0.1, 0.0);
+mod gltf_cells;
+
+use gltf_cells::{CENTRE, HEIGHT, PITCH, ROWS, VIEW_HEIGHT, WIDTH, hemisphere_centre, quadrants};
 
 /// The model's base colour and normal map bound in place of the placeholders; the normal
 /// map is glTF's (tangent space, green up), which is ARCHITECTURE.md's convention as is.
@@ -40,57 +33,6 @@ const MATERIAL: &str = r#"(
     normal_map: (texture: "normals"),
     lighting: (specular: 0.0),
 )"#;
-
-/// Mean intensity (r + g + b) / 3 in the four quadrants of the disc around (x, y).
-fn quadrants(frame: &Frame, x: f32, y: f32) -> [f32; 4] {
-    let scale = HEIGHT as f32 / VIEW_HEIGHT;
-    let (mut sum, mut count) = ([0.0f32; 4], [0u32; 4]);
-    let r = (DISC * scale).ceil() as i32;
-    let cx = (x - CENTRE.x) * scale + WIDTH as f32 / 2.0;
-    let cy = (CENTRE.y - y) * scale + HEIGHT as f32 / 2.0;
-    for py in (cy as i32 - r)..=(cy as i32 + r) {
-        for px in (cx as i32 - r)..=(cx as i32 + r) {
-            let (dx, dy) = (px as f32 + 0.5 - cx, py as f32 + 0.5 - cy);
-            if dx * dx + dy * dy > (DISC * scale).powi(2) || dx.abs() < 1.0 || dy.abs() < 1.0 {
-                continue;
-            }
-            let q = usize::from(dx > 0.0) + 2 * usize::from(dy > 0.0);
-            let p = frame.pixel(px as u32, py as u32);
-            sum[q] += (p[0] + p[1] + p[2]) / 3.0;
-            count[q] += 1;
-        }
-    }
-    std::array::from_fn(|q| sum[q] / count[q].max(1) as f32)
-}
-
-/// The hemisphere's centre in a cell near (x, y): the centroid of the pixels whose world
-/// normal (debug output) tilts more than ~12 degrees, a ring symmetric about the pole. The
-/// cells' hemispheres do not all sit exactly on the nominal grid, and a disc off-centre reads a
-/// tilt that is not there (measured: discs on the nominal grid differ by up to 0.12 on the
-/// mirror test's fourth cells, centred ones by at most 0.03).
-fn hemisphere_centre(normals: &Frame, x: f32, y: f32) -> (f32, f32) {
-    let scale = HEIGHT as f32 / VIEW_HEIGHT;
-    let r = (0.13 * scale) as i32;
-    let cx = ((x - CENTRE.x) * scale + WIDTH as f32 / 2.0) as i32;
-    let cy = ((CENTRE.y - y) * scale + HEIGHT as f32 / 2.0) as i32;
-    let (mut sx, mut sy, mut n) = (0.0f32, 0.0f32, 0u32);
-    for py in cy - r..=cy + r {
-        for px in cx - r..=cx + r {
-            let p = normals.pixel(px as u32, py as u32);
-            if p[0].hypot(p[1]) > 0.2 {
-                sx += px as f32 + 0.5;
-                sy += py as f32 + 0.5;
-                n += 1;
-            }
-        }
-    }
-    assert!(n > 50, "no hemisphere near ({x}, {y})");
-    let (px, py) = (sx / n as f32, sy / n as f32);
-    (
-        (px - WIDTH as f32 / 2.0) / scale + CENTRE.x,
-        CENTRE.y - (py - HEIGHT as f32 / 2.0) / scale,
-    )
-}
 
 /// Max over rows and normal-mapped cells of the largest quadrant difference to the real cell.
 fn check_model(dir: &str, file: &str, groups: &[(f32, usize)]) -> f32 {

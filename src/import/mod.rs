@@ -96,7 +96,29 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
                 .into(),
         ));
     }
-    // Structure, meshes and nodes first: a broken file is refused before anything is written.
+    let writer_base = model.parent().unwrap_or(Path::new(".")).to_path_buf();
+    // Every image a material reads is PNG or JPEG, named by material and role if not (the mesh
+    // loader below reads some of them too, and would name the image only); then structure,
+    // meshes and nodes. A bad file is refused before anything is written.
+    {
+        let probe = Writer {
+            root: &root,
+            model,
+            base: writer_base.clone(),
+            bin,
+            out: out.to_path_buf(),
+            written: Vec::new(),
+            names: BTreeSet::new(),
+            images: BTreeMap::new(),
+        };
+        for (index, material) in materials.iter().enumerate() {
+            let what = match material.get("name").and_then(Value::as_str) {
+                Some(n) => format!("material {index} \"{n}\""),
+                None => format!("material {index}"),
+            };
+            probe.check_images(material, &what).map_err(&fail)?;
+        }
+    }
     let primitives = load_gltf(model).map_err(|e| ImportError(e.to_string()))?;
     if primitives.is_empty() {
         return Err(fail("has no triangle primitive to place".into()));
@@ -114,7 +136,7 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
     let mut writer = Writer {
         root: &root,
         model,
-        base: model.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        base: writer_base,
         bin,
         out: out.to_path_buf(),
         written: Vec::new(),
@@ -393,6 +415,32 @@ impl Writer<'_> {
         }
         text.push_str("    ),\n)\n");
         Ok(text)
+    }
+
+    /// Decodes every image `material` reads, for the errors only.
+    fn check_images(&self, material: &Value, what: &str) -> Result<(), String> {
+        let pbr = material.get("pbrMetallicRoughness");
+        let infos = [
+            ("baseColorTexture", pbr.and_then(|p| p.get("baseColorTexture"))),
+            ("metallicRoughnessTexture", pbr.and_then(|p| p.get("metallicRoughnessTexture"))),
+            ("normalTexture", material.get("normalTexture")),
+            ("occlusionTexture", material.get("occlusionTexture")),
+            ("emissiveTexture", material.get("emissiveTexture")),
+        ];
+        for (role, info) in infos {
+            let Some(index) = info.and_then(|i| i.get("index")).and_then(Value::as_u64) else {
+                continue;
+            };
+            let at = format!("{what} {role} (texture {index})");
+            if let Some(image) = array(self.root, "textures")
+                .get(index as usize)
+                .and_then(|t| t.get("source"))
+                .and_then(Value::as_u64)
+            {
+                self.image(image as usize, &at)?;
+            }
+        }
+        Ok(())
     }
 
     /// A textureInfo: its texture's image written (once per image and normal scale).
