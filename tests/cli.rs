@@ -128,6 +128,10 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
         ("permutation-cost", &["--frames", "many"]),
         ("build", &[]),
         ("permutations", &[]),
+        (
+            "import",
+            &["tests/assets/gltf/NormalTangentTest/glTF/NormalTangentTest.gltf"],
+        ),
         ("render", &["--size", "0x0"]),
         ("compare", &["--views", "steep"]),
         ("view", &["--frames", "many"]),
@@ -147,6 +151,7 @@ fn every_subcommand_exits_2_on_usage_errors_and_1_on_bad_input() {
         ("permutation-cost", &["--materials", "materials/does_not_exist"]),
         ("build", &["scenes/does_not_exist.ron", "-o", out]),
         ("permutations", &["tests/bad_scenes/unknown_mesh.ron"]),
+        ("import", &["tests/assets/gltf/does_not_exist.gltf", "-o", out]),
         ("render", &["materials/does_not_exist.ron"]),
         ("compare", &["materials/does_not_exist.ron"]),
         ("view", &["materials/does_not_exist.ron"]),

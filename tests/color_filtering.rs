@@ -297,7 +297,11 @@ fn an_emissive_texture_is_srgb_colour_by_default() {
         let slot = compiled.plan.key.emissive.expect("an emissive slot");
         let space = compiled.plan.textures[slot].color_space;
         assert_eq!(space == ColorSpace::Srgb, spaces.is_empty(), "{spaces}: {space:?}");
-        assert!(compiled.plan.key.to_string().ends_with(".pbr-em1"), "{}", compiled.plan.key);
+        assert!(
+            compiled.plan.key.to_string().ends_with(".pbr-em1"),
+            "{}",
+            compiled.plan.key
+        );
         let frame = render::render_material(gpu, &compiled, &quad, Mat4::IDENTITY, &view).expect("render");
         let textures = render::material::load_textures(&compiled).expect("textures");
         let cpu = reference::render_quad(&compiled.plan, &textures, Mat4::IDENTITY, &view, None);
@@ -305,8 +309,14 @@ fn an_emissive_texture_is_srgb_colour_by_default() {
         for (c, factor) in [1.0, 0.5, 0.25].into_iter().enumerate() {
             let expected = factor * texel;
             // lavapipe's sRGB decode is within half a code of the exact transfer function.
-            assert!((gpu_px[c] - expected).abs() < 2e-3, "{spaces} GPU channel {c}: {gpu_px:?} vs {expected}");
-            assert!((cpu_px[c] - expected).abs() < 1e-5, "{spaces} CPU channel {c}: {cpu_px:?} vs {expected}");
+            assert!(
+                (gpu_px[c] - expected).abs() < 2e-3,
+                "{spaces} GPU channel {c}: {gpu_px:?} vs {expected}"
+            );
+            assert!(
+                (cpu_px[c] - expected).abs() < 1e-5,
+                "{spaces} CPU channel {c}: {cpu_px:?} vs {expected}"
+            );
         }
     }
 }

@@ -48,8 +48,15 @@ fn far_camera() -> Camera {
 fn render(scene: &Scene) -> Frame {
     let gpu = render::shared().unwrap_or_else(|e| panic!("{e}"));
     let plan = plan_scene(scene).unwrap_or_else(|e| panic!("{e}"));
-    render_scene(gpu, &plan, &scene.base_dir(), (WIDTH, HEIGHT), TargetFormat::Rgba32Float, None)
-        .unwrap_or_else(|e| panic!("{e}"))
+    render_scene(
+        gpu,
+        &plan,
+        &scene.base_dir(),
+        (WIDTH, HEIGHT),
+        TargetFormat::Rgba32Float,
+        None,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn sun(toward: Vec3) -> Light {
@@ -104,10 +111,17 @@ fn check_imported(model: &str, groups: &[(f32, usize)]) -> f32 {
                 for &(x0, cells) in groups {
                     let at = |c: usize| centres[r][first + c];
                     let real = quadrants(&frame, at(0).0, at(0).1);
-                    assert!(real.iter().any(|&q| q > 0.05), "{model}: the real cell at ({x0}, {row}) is dark: {real:?}");
+                    assert!(
+                        real.iter().any(|&q| q > 0.05),
+                        "{model}: the real cell at ({x0}, {row}) is dark: {real:?}"
+                    );
                     for cell in 1..cells {
                         let mapped = quadrants(&frame, at(cell).0, at(cell).1);
-                        let d = real.iter().zip(&mapped).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+                        let d = real
+                            .iter()
+                            .zip(&mapped)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0f32, f32::max);
                         worst = worst.max(d);
                         line.push_str(&format!(" {x0:+.2}+{cell}: {d:.3}"));
                     }
@@ -128,13 +142,19 @@ const TOLERANCE: f32 = 0.05;
 #[test]
 fn imported_normal_tangent_test_shades_like_geometry() {
     let worst = check_imported("NormalTangentTest", &[(-0.96, 2), (-0.16, 2), (0.64, 2)]);
-    assert!(worst <= TOLERANCE, "NormalTangentTest imported: a cell differs by {worst}");
+    assert!(
+        worst <= TOLERANCE,
+        "NormalTangentTest imported: a cell differs by {worst}"
+    );
 }
 
 #[test]
 fn imported_normal_tangent_mirror_test_shades_like_geometry() {
     let worst = check_imported("NormalTangentMirrorTest", &[(-1.275, 4), (0.3, 4)]);
-    assert!(worst <= TOLERANCE, "NormalTangentMirrorTest imported: a cell differs by {worst}");
+    assert!(
+        worst <= TOLERANCE,
+        "NormalTangentMirrorTest imported: a cell differs by {worst}"
+    );
 }
 
 /// A copy of NormalTangentMirrorTest (its .bin and images beside it) whose JSON `edit` changes.
@@ -176,7 +196,10 @@ fn node_transforms_place_the_primitives() {
     });
     let moved = import(&transformed, &scratch("trs"));
     let mut moved = load_scene(&moved.scene).unwrap();
-    let plain = import(&asset_dir("NormalTangentMirrorTest").join("NormalTangentMirrorTest.gltf"), &scratch("plain"));
+    let plain = import(
+        &asset_dir("NormalTangentMirrorTest").join("NormalTangentMirrorTest.gltf"),
+        &scratch("plain"),
+    );
     let mut plain = load_scene(&plain.scene).unwrap();
     let world = Mat4::from_scale_rotation_translation(Vec3::splat(0.6), rotation, Vec3::new(0.3, -0.2, 0.1))
         * Mat4::from_translation(Vec3::new(0.1, 0.05, 0.0));
@@ -203,7 +226,10 @@ fn node_transforms_place_the_primitives() {
     assert!(differing * 100 <= total, "{differing} of {total} pixels differ");
 
     let mirrored = edited_copy("mirror", |j| {
-        j["nodes"].as_array_mut().unwrap().push(json!({"children": [0], "scale": [-1.0, 1.0, 1.0]}));
+        j["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"children": [0], "scale": [-1.0, 1.0, 1.0]}));
         j["scenes"][0]["nodes"] = json!([1]);
     });
     let mirrored = import(&mirrored, &scratch("mirror"));
@@ -211,7 +237,10 @@ fn node_transforms_place_the_primitives() {
     mirrored.file.camera = far_camera();
     plain.file.objects[0].transform = Transform::default();
     let (m, p) = (covered(&render(&mirrored)), covered(&render(&plain)));
-    assert!(m.abs_diff(p) * 50 <= p, "a mirrored node covers {m} pixels, the model {p}");
+    assert!(
+        m.abs_diff(p) * 50 <= p,
+        "a mirrored node covers {m} pixels, the model {p}"
+    );
 }
 
 /// A JPEG base colour is decoded and written as PNG beside the material, close to the source.
@@ -263,7 +292,10 @@ fn import_error(name: &str, extra: &[(&str, &[u8])], edit: impl FnOnce(&mut Valu
 fn bad_input_is_an_error_naming_the_object() {
     let err = import_error("no-materials", &[], |j| {
         j.as_object_mut().unwrap().remove("materials");
-        j["meshes"][0]["primitives"][0].as_object_mut().unwrap().remove("material");
+        j["meshes"][0]["primitives"][0]
+            .as_object_mut()
+            .unwrap()
+            .remove("material");
     });
     assert!(err.contains("has no materials"), "{err}");
     let err = import_error("required", &[], |j| {
@@ -284,14 +316,21 @@ fn bad_input_is_an_error_naming_the_object() {
         j["extensionsRequired"] = json!(["KHR_texture_transform"]);
         j["materials"][0]["normalTexture"]["extensions"] = json!({"KHR_texture_transform": {"scale": [2.0, 2.0]}});
     });
-    assert!(err.contains("normalTexture (texture 1): KHR_texture_transform"), "{err}");
+    assert!(
+        err.contains("normalTexture (texture 1): KHR_texture_transform"),
+        "{err}"
+    );
     assert!(err.contains("marks the extension required"), "{err}");
 }
 
 #[test]
 fn optional_extensions_and_what_relief_cannot_express_are_warnings() {
     let model = edited_copy("warnings", |j| {
-        j["extensionsUsed"] = json!(["KHR_texture_transform", "KHR_materials_clearcoat", "KHR_materials_emissive_strength"]);
+        j["extensionsUsed"] = json!([
+            "KHR_texture_transform",
+            "KHR_materials_clearcoat",
+            "KHR_materials_emissive_strength"
+        ]);
         let m = &mut j["materials"][0];
         m["normalTexture"]["extensions"] = json!({"KHR_texture_transform": {"offset": [0.5, 0.0]}});
         m["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] =
@@ -303,16 +342,26 @@ fn optional_extensions_and_what_relief_cannot_express_are_warnings() {
     let out = scratch("warnings");
     let report = import(&model, &out);
     let warnings = report.warnings.join("\n");
-    assert!(warnings.contains("optional extension KHR_materials_clearcoat is not supported"), "{warnings}");
-    assert!(warnings.contains("normalTexture (texture 1): KHR_texture_transform (offset [0.5, 0.0]"), "{warnings}");
+    assert!(
+        warnings.contains("optional extension KHR_materials_clearcoat is not supported"),
+        "{warnings}"
+    );
+    assert!(
+        warnings.contains("normalTexture (texture 1): KHR_texture_transform (offset [0.5, 0.0]"),
+        "{warnings}"
+    );
     // An identity transform is what relief draws anyway: no warning.
-    assert!(!warnings.contains("baseColorTexture (texture 2): KHR_texture_transform"), "{warnings}");
+    assert!(
+        !warnings.contains("baseColorTexture (texture 2): KHR_texture_transform"),
+        "{warnings}"
+    );
     assert!(warnings.contains("normal scale 0.5 is baked"), "{warnings}");
     let material = std::fs::read_to_string(out.join("Material.ron")).unwrap();
     assert!(material.contains("emissive: (0.5, 1.0, 2.0)"), "{material}");
     // The baked map: xy halved before renormalising.
     let baked = relief::surface::load_png(&out.join("textures/NormalTangentTest_Normal_scale0_5.png")).unwrap();
-    let original = relief::surface::load_png(&asset_dir("NormalTangentMirrorTest").join("NormalTangentTest_Normal.png")).unwrap();
+    let original =
+        relief::surface::load_png(&asset_dir("NormalTangentMirrorTest").join("NormalTangentTest_Normal.png")).unwrap();
     let decode = |t: [f32; 4]| Vec3::new(2.0 * t[0] - 1.0, 2.0 * t[1] - 1.0, 2.0 * t[2] - 1.0);
     let (i, tilted) = original
         .texels
@@ -322,7 +371,11 @@ fn optional_extensions_and_what_relief_cannot_express_are_warnings() {
         .max_by(|a, b| a.1.z.total_cmp(&b.1.z).reverse())
         .unwrap();
     let expected = (tilted * Vec3::new(0.5, 0.5, 1.0)).normalize();
-    assert!((decode(baked.texels[i]) - expected).length() < 0.02, "{:?} vs {expected}", decode(baked.texels[i]));
+    assert!(
+        (decode(baked.texels[i]) - expected).length() < 0.02,
+        "{:?} vs {expected}",
+        decode(baked.texels[i])
+    );
 }
 
 /// `--height` turns the materials into relief mapping over the given height map.
@@ -330,7 +383,9 @@ fn optional_extensions_and_what_relief_cannot_express_are_warnings() {
 fn height_option_adds_relief_mapping() {
     let out = scratch("height");
     let options = ImportOptions {
-        height: Some(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/textures/bevy_parallax_example/cube_depth.png")),
+        height: Some(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/assets/textures/bevy_parallax_example/cube_depth.png"),
+        ),
     };
     let model = asset_dir("NormalTangentTest").join("NormalTangentTest.gltf");
     let report = import_gltf(&model, &out, &options).unwrap_or_else(|e| panic!("{e}"));

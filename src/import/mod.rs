@@ -170,7 +170,13 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
     if primitives.iter().any(|p| p.material.is_none()) {
         let stem = unique(&mut stems, "default");
         let text = writer
-            .material(&Value::Object(Default::default()), "the default material", height.as_deref(), false, &mut warnings)
+            .material(
+                &Value::Object(Default::default()),
+                "the default material",
+                height.as_deref(),
+                false,
+                &mut warnings,
+            )
             .map_err(|m| fail(format!("the default material: {m}")))?;
         default_file = Some(writer.write_material(&format!("{stem}.ron"), "the default material", &text)?);
     }
@@ -180,10 +186,18 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
     std::fs::write(&scene, &scene_text).map_err(|e| ImportError(format!("cannot write {}: {e}", scene.display())))?;
     writer.written.push(scene.clone());
     // Loaded back through the scene's own checks: the import hands out what `render --scene` reads.
-    let loaded = crate::scene::load_scene(&scene)
-        .map_err(|e| ImportError(format!("internal error: the imported scene is refused:\n{}", crate::material::report(&e))))?;
-    crate::scene::plan_scene(&loaded)
-        .map_err(|e| ImportError(format!("the imported scene cannot be planned:\n{}", crate::material::report(&e))))?;
+    let loaded = crate::scene::load_scene(&scene).map_err(|e| {
+        ImportError(format!(
+            "internal error: the imported scene is refused:\n{}",
+            crate::material::report(&e)
+        ))
+    })?;
+    crate::scene::plan_scene(&loaded).map_err(|e| {
+        ImportError(format!(
+            "the imported scene cannot be planned:\n{}",
+            crate::material::report(&e)
+        ))
+    })?;
     Ok(ImportReport {
         written: writer.written,
         warnings,
@@ -242,7 +256,13 @@ fn floats<const N: usize>(v: &Value, key: &str, default: [f32; N]) -> [f32; N] {
 fn sanitize(name: &str) -> String {
     let s: String = name
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     if s.is_empty() { "unnamed".into() } else { s }
 }
@@ -298,12 +318,19 @@ impl Writer<'_> {
         let empty = Value::Object(Default::default());
         let pbr = material.get("pbrMetallicRoughness").unwrap_or(&empty);
         let mut textures: BTreeMap<String, String> = BTreeMap::new();
-        let mut texture = |this: &mut Self, role: &str, info: Option<&Value>, normal_scale: f32, warnings: &mut Vec<String>| {
-            let Some(info) = info else { return Ok(None) };
-            let r = this.texture_info(info, &format!("{what} {role}"), normal_scale, transform_required, warnings)?;
-            textures.insert(r.name.clone(), r.file.clone());
-            Ok::<_, String>(Some(r.name))
-        };
+        let mut texture =
+            |this: &mut Self, role: &str, info: Option<&Value>, normal_scale: f32, warnings: &mut Vec<String>| {
+                let Some(info) = info else { return Ok(None) };
+                let r = this.texture_info(
+                    info,
+                    &format!("{what} {role}"),
+                    normal_scale,
+                    transform_required,
+                    warnings,
+                )?;
+                textures.insert(r.name.clone(), r.file.clone());
+                Ok::<_, String>(Some(r.name))
+            };
         let base_color = floats(pbr, "baseColorFactor", [1.0; 4]);
         let albedo = texture(self, "baseColorTexture", pbr.get("baseColorTexture"), 1.0, warnings)?;
         let normal_info = material.get("normalTexture");
@@ -325,7 +352,12 @@ impl Writer<'_> {
             .unwrap_or(1.0) as f32;
         let emissive = floats(material, "emissiveFactor", [0.0; 3]).map(|c| c * strength);
 
-        if base_color[3] < 1.0 || material.get("alphaMode").and_then(Value::as_str).is_some_and(|m| m != "OPAQUE") {
+        if base_color[3] < 1.0
+            || material
+                .get("alphaMode")
+                .and_then(Value::as_str)
+                .is_some_and(|m| m != "OPAQUE")
+        {
             warnings.push(format!(
                 "{what}: alpha (alphaMode {}, base colour alpha {}) is not supported: drawn opaque",
                 material.get("alphaMode").and_then(Value::as_str).unwrap_or("OPAQUE"),
@@ -336,13 +368,19 @@ impl Writer<'_> {
             warnings.push(format!("{what}: doubleSided is not supported: back faces are culled"));
         }
         if let Some(extensions) = material.get("extensions").and_then(Value::as_object) {
-            for name in extensions.keys().filter(|n| n.as_str() != "KHR_materials_emissive_strength") {
+            for name in extensions
+                .keys()
+                .filter(|n| n.as_str() != "KHR_materials_emissive_strength")
+            {
                 warnings.push(format!("{what}: extension {name} is not supported: ignored"));
             }
         }
 
         // The mode: relief mapping over the given height, else a normal map, else colour only.
-        let mut text = format!("// Imported by `relief import` from {what} of {}.\n(\n", self.model.display());
+        let mut text = format!(
+            "// Imported by `relief import` from {what} of {}.\n(\n",
+            self.model.display()
+        );
         let mode = match (height, &normal) {
             (Some(_), _) => "Relief",
             (None, Some(_)) => "NormalMap",
@@ -394,14 +432,27 @@ impl Writer<'_> {
             text.push_str("    samples: (min: 8, max: 32),\n    refine_steps: 5,\n");
         }
         text.push_str("    lighting: (\n        model: MetallicRoughness,\n");
-        let _ = writeln!(text, "        metallic: {},", f(number(pbr, "metallicFactor", 1.0) as f32));
-        let _ = writeln!(text, "        roughness: {},", f(number(pbr, "roughnessFactor", 1.0) as f32));
+        let _ = writeln!(
+            text,
+            "        metallic: {},",
+            f(number(pbr, "metallicFactor", 1.0) as f32)
+        );
+        let _ = writeln!(
+            text,
+            "        roughness: {},",
+            f(number(pbr, "roughnessFactor", 1.0) as f32)
+        );
         if let Some(t) = &metallic_roughness {
             let _ = writeln!(text, "        metallic_roughness: {},", quoted(t));
         }
         if let Some(t) = &occlusion {
             let strength = occlusion_info.map_or(1.0, |o| number(o, "strength", 1.0) as f32);
-            let _ = writeln!(text, "        occlusion: (texture: {}, strength: {}),", quoted(t), f(strength));
+            let _ = writeln!(
+                text,
+                "        occlusion: (texture: {}, strength: {}),",
+                quoted(t),
+                f(strength)
+            );
         }
         let _ = writeln!(
             text,
@@ -422,7 +473,10 @@ impl Writer<'_> {
         let pbr = material.get("pbrMetallicRoughness");
         let infos = [
             ("baseColorTexture", pbr.and_then(|p| p.get("baseColorTexture"))),
-            ("metallicRoughnessTexture", pbr.and_then(|p| p.get("metallicRoughnessTexture"))),
+            (
+                "metallicRoughnessTexture",
+                pbr.and_then(|p| p.get("metallicRoughnessTexture")),
+            ),
             ("normalTexture", material.get("normalTexture")),
             ("occlusionTexture", material.get("occlusionTexture")),
             ("emissiveTexture", material.get("emissiveTexture")),
@@ -491,7 +545,9 @@ impl Writer<'_> {
         {
             const REPEAT: f64 = 10497.0;
             if number(sampler, "wrapS", REPEAT) != REPEAT || number(sampler, "wrapT", REPEAT) != REPEAT {
-                warnings.push(format!("{at}: its sampler's wrap mode is not supported: relief repeats"));
+                warnings.push(format!(
+                    "{at}: its sampler's wrap mode is not supported: relief repeats"
+                ));
             }
         }
         let image = texture.get("source").and_then(Value::as_u64).ok_or_else(|| {
@@ -592,7 +648,10 @@ impl Writer<'_> {
                 let path = self.base.join(crate::surface::gltf_load::percent_decode(uri));
                 std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?
             }
-            None => self.bin.ok_or("the buffer has no uri and the file no BIN chunk")?.to_vec(),
+            None => self
+                .bin
+                .ok_or("the buffer has no uri and the file no BIN chunk")?
+                .to_vec(),
         };
         let offset = number(view, "byteOffset", 0.0) as usize;
         let length = number(view, "byteLength", 0.0) as usize;
@@ -683,7 +742,9 @@ fn scene_text(
     default: Option<&str>,
 ) -> Result<String, ImportError> {
     let mesh = relative_to(model, out);
-    let mesh = mesh.to_str().ok_or_else(|| ImportError(format!("{} is not UTF-8", model.display())))?;
+    let mesh = mesh
+        .to_str()
+        .ok_or_else(|| ImportError(format!("{} is not UTF-8", model.display())))?;
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for p in primitives {
         for &v in &p.mesh.positions {
@@ -740,8 +801,14 @@ mod tests {
 
     #[test]
     fn relative_paths_climb_to_the_common_folder() {
-        assert_eq!(relative_to(Path::new("/a/b/m.gltf"), Path::new("/a/c/d")), PathBuf::from("../../b/m.gltf"));
-        assert_eq!(relative_to(Path::new("/a/m.gltf"), Path::new("/a")), PathBuf::from("m.gltf"));
+        assert_eq!(
+            relative_to(Path::new("/a/b/m.gltf"), Path::new("/a/c/d")),
+            PathBuf::from("../../b/m.gltf")
+        );
+        assert_eq!(
+            relative_to(Path::new("/a/m.gltf"), Path::new("/a")),
+            PathBuf::from("m.gltf")
+        );
     }
 
     #[test]

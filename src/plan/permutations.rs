@@ -245,11 +245,14 @@ pub fn enumerate() -> Enumeration {
     // normal and height choice per mode, in both lighting spaces; the normal view checks that
     // an unlit module drops the model. Not crossed with the map variants above: the BRDF reads
     // the shading normal the same way whatever made it.
-    let pbr_textures: [(Option<&str>, Option<&str>); 4] = [
-        (None, None),
-        (Some("orm"), None),
-        (Some("orm"), Some("orm")),
-        (None, Some("albedo")),
+    // The third entry is the emissive texture (colour: it may share the albedo's slot).
+    let pbr_textures: [(Option<&str>, Option<&str>, Option<&str>); 6] = [
+        (None, None, None),
+        (Some("orm"), None, None),
+        (Some("orm"), Some("orm"), None),
+        (None, Some("albedo"), None),
+        (None, None, Some("albedo")),
+        (Some("orm"), Some("orm"), Some("albedo")),
     ];
     for mode in Mode::ALL {
         let (shading, map, height) = match mode {
@@ -264,7 +267,7 @@ pub fn enumerate() -> Enumeration {
         };
         for lighting in [LightingSpace::Tangent, LightingSpace::World] {
             for debug in [None, Some(DebugOutput::Normal)] {
-                for (mr, ao) in pbr_textures {
+                for (mr, ao, em) in pbr_textures {
                     let mut material = build(mode, shading, map.clone(), height, lighting, debug);
                     material.lighting.model = LightingModel::MetallicRoughness;
                     material.lighting.metallic = 0.5;
@@ -279,7 +282,8 @@ pub fn enumerate() -> Enumeration {
                         texture: texture.to_string(),
                         strength: 1.0,
                     });
-                    let description = format!("{}/pbr/mr={mr:?}/ao={ao:?}", describe(&material, height));
+                    material.lighting.emissive_texture = em.map(str::to_string);
+                    let description = format!("{}/pbr/mr={mr:?}/ao={ao:?}/em={em:?}", describe(&material, height));
                     let text = to_ron(&material).expect("a Material serialises");
                     let checked = parse_material(&text, "permutation.ron", Path::new("."))
                         .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));

@@ -99,7 +99,8 @@ pub fn render_scene(
         } else {
             base_dir.join(&object.mesh).display().to_string()
         };
-        let mesh = load_mesh_part(&mesh_name, object.primitive.as_ref()).map_err(|e| format!("object {}: {e}", object.name))?;
+        let mesh = load_mesh_part(&mesh_name, object.primitive.as_ref())
+            .map_err(|e| format!("object {}: {e}", object.name))?;
         let compiled = &plan.permutations[object.permutation].1;
         let mut textures = super::material::load_slot_textures(&object.textures, &object.material_dir)
             .map_err(|e| format!("object {}: {e}", object.name))?;

@@ -158,7 +158,10 @@ pub(crate) fn check(file: &SceneFile, source: &str, base_dir: &Path) -> Vec<Mate
                 "objects",
                 i,
                 "primitive",
-                format!("`primitive` selects a glTF primitive, but mesh \"{}\" is not a glTF file", object.mesh),
+                format!(
+                    "`primitive` selects a glTF primitive, but mesh \"{}\" is not a glTF file",
+                    object.mesh
+                ),
                 "remove `primitive`, or name a .gltf/.glb mesh",
             );
         }

@@ -364,13 +364,16 @@ impl Loader<'_> {
                 }
                 let file = self.base.join(percent_decode(uri));
                 std::fs::read(&file)
-                    .map_err(|e| TextureError::Io { path: file.clone(), message: e.to_string() })
+                    .map_err(|e| TextureError::Io {
+                        path: file.clone(),
+                        message: e.to_string(),
+                    })
                     .and_then(|bytes| load_image_bytes(&bytes, &file))
                     .map_err(|source| GltfError::Image {
-                    path: path.into(),
-                    image: index,
-                    source,
-                })?
+                        path: path.into(),
+                        image: index,
+                        source,
+                    })?
             }
             gltf::image::Source::View { view, .. } => {
                 let data = &self.buffers[view.buffer().index()];

@@ -48,7 +48,9 @@ pub fn load_mesh_part(name: &str, part: Option<&GltfPart>) -> Result<Mesh, Strin
     if let Some(mesh) = builtin(name) {
         return match part {
             None => Ok(mesh),
-            Some(_) => Err(format!("'{name}' is a built-in mesh: it has no glTF primitives to select")),
+            Some(_) => Err(format!(
+                "'{name}' is a built-in mesh: it has no glTF primitives to select"
+            )),
         };
     }
     if !is_gltf(name) {
@@ -102,9 +104,11 @@ pub fn load_mesh_part(name: &str, part: Option<&GltfPart>) -> Result<Mesh, Strin
         );
         if flip < 0.0 {
             // A mirroring transform also turns counter-clockwise (front) faces clockwise.
-            merged
-                .indices
-                .extend(mesh.indices.chunks_exact(3).flat_map(|t| [t[0] + base, t[2] + base, t[1] + base]));
+            merged.indices.extend(
+                mesh.indices
+                    .chunks_exact(3)
+                    .flat_map(|t| [t[0] + base, t[2] + base, t[1] + base]),
+            );
         } else {
             merged.indices.extend(mesh.indices.iter().map(|i| i + base));
         }

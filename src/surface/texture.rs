@@ -220,10 +220,18 @@ pub fn load_image_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureErr
     let decoder = image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(corrupt)?;
     let (width, height) = decoder.dimensions();
     if width == 0 || height == 0 {
-        return Err(TextureError::ZeroSize { path: path(), width, height });
+        return Err(TextureError::ZeroSize {
+            path: path(),
+            width,
+            height,
+        });
     }
     if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
-        return Err(TextureError::TooLarge { path: path(), width, height });
+        return Err(TextureError::TooLarge {
+            path: path(),
+            width,
+            height,
+        });
     }
     let (channels, texels): (u8, Vec<[f32; 4]>) = match DynamicImage::from_decoder(decoder).map_err(corrupt)? {
         DynamicImage::ImageLuma8(b) => (1, b.pixels().map(|p| grey(u8n(p[0]), 1.0)).collect()),

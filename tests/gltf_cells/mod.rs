@@ -73,4 +73,3 @@ pub fn hemisphere_centre(normals: &Frame, x: f32, y: f32) -> (f32, f32) {
         CENTRE.y - (py - HEIGHT as f32 / 2.0) / scale,
     )
 }
-
