@@ -271,7 +271,7 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
 }
 
 /// glTF's emissive texture is colour: an sRGB file unless declared linear, decoded before it
-/// scales `emissive`, on the GPU as in the CPU reference. Unlit but for emission (no light, no
+/// scales `emissive`, on the GPU as in the CPU reference. Unlit but for emission (a black light, no
 /// ambient, black base), a float target shows the emitted linear light itself.
 #[test]
 fn an_emissive_texture_is_srgb_colour_by_default() {
@@ -287,7 +287,12 @@ fn an_emissive_texture_is_srgb_colour_by_default() {
         )
     };
     let quad = relief::surface::builtin("quad").expect("quad");
-    let view = head_on(vec![], 16, TargetFormat::Rgba32Float);
+    // Modules are compiled for one light: a black one.
+    let view = head_on(
+        vec![Light::directional(Vec3::Z, Vec3::ZERO)],
+        16,
+        TargetFormat::Rgba32Float,
+    );
     let grey = 128.0 / 255.0;
     for (spaces, texel) in [
         ("", srgb_to_linear(grey)),

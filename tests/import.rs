@@ -15,7 +15,7 @@ use serde_json::{Value, json};
 
 mod gltf_cells;
 
-use gltf_cells::{CENTRE, HEIGHT, PITCH, ROWS, VIEW_HEIGHT, WIDTH, hemisphere_centre, quadrants};
+use gltf_cells::{CENTRE, HEIGHT, ROWS, VIEW_HEIGHT, WIDTH, cell_centres, row_worst};
 
 fn asset_dir(model: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/assets/gltf/{model}/glTF"))
@@ -81,16 +81,7 @@ fn check_imported(model: &str, groups: &[(f32, usize)]) -> f32 {
     debug.file.effects.debug = Some(DebugOutput::Normal);
     debug.materials[0].material.lighting.space = LightingSpace::World;
     let normals = render(&debug);
-    let centres: Vec<Vec<(f32, f32)>> = ROWS
-        .iter()
-        .map(|&row| {
-            groups
-                .iter()
-                .flat_map(|&(x0, cells)| (0..cells).map(move |c| (x0 + c as f32 * PITCH, row)))
-                .map(|(x, y)| hemisphere_centre(&normals, x, y))
-                .collect()
-        })
-        .collect();
+    let centres = cell_centres(&normals, groups);
     let mut worst = 0.0f32;
     for space in [LightingSpace::Tangent, LightingSpace::World] {
         for toward in [Vec3::new(0.6, 0.5, 0.6), Vec3::new(-0.5, -0.6, 0.6)] {
@@ -107,26 +98,7 @@ fn check_imported(model: &str, groups: &[(f32, usize)]) -> f32 {
             let frame = render(&lit);
             for (r, &row) in ROWS.iter().enumerate() {
                 let mut line = format!("{model} imported, {space:?} light {toward} row y={row:+.1}:");
-                let mut first = 0;
-                for &(x0, cells) in groups {
-                    let at = |c: usize| centres[r][first + c];
-                    let real = quadrants(&frame, at(0).0, at(0).1);
-                    assert!(
-                        real.iter().any(|&q| q > 0.05),
-                        "{model}: the real cell at ({x0}, {row}) is dark: {real:?}"
-                    );
-                    for cell in 1..cells {
-                        let mapped = quadrants(&frame, at(cell).0, at(cell).1);
-                        let d = real
-                            .iter()
-                            .zip(&mapped)
-                            .map(|(a, b)| (a - b).abs())
-                            .fold(0.0f32, f32::max);
-                        worst = worst.max(d);
-                        line.push_str(&format!(" {x0:+.2}+{cell}: {d:.3}"));
-                    }
-                    first += cells;
-                }
+                worst = worst.max(row_worst(&frame, &centres, r, groups, 0.05, &mut line));
                 eprintln!("{line}");
             }
         }

@@ -19,7 +19,7 @@ use relief::{SceneNeeds, compile_str};
 
 mod gltf_cells;
 
-use gltf_cells::{CENTRE, HEIGHT, PITCH, ROWS, VIEW_HEIGHT, WIDTH, hemisphere_centre, quadrants};
+use gltf_cells::{CENTRE, HEIGHT, ROWS, VIEW_HEIGHT, WIDTH, cell_centres, row_worst};
 
 /// The model's base colour and normal map bound in place of the placeholders; the normal
 /// map is glTF's (tangent space, green up), which is ARCHITECTURE.md's convention as is.
@@ -85,16 +85,7 @@ fn check_model(dir: &str, file: &str, groups: &[(f32, usize)]) -> f32 {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let normals = render::render(gpu, &draw.spec(&compiled, &view)).unwrap_or_else(|e| panic!("{e}"));
-    let centres: Vec<Vec<(f32, f32)>> = ROWS
-        .iter()
-        .map(|&row| {
-            groups
-                .iter()
-                .flat_map(|&(x0, cells)| (0..cells).map(move |c| (x0 + c as f32 * PITCH, row)))
-                .map(|(x, y)| hemisphere_centre(&normals, x, y))
-                .collect()
-        })
-        .collect();
+    let centres = cell_centres(&normals, groups);
     let mut worst = 0.0f32;
     for space in [LightingSpace::Tangent, LightingSpace::World] {
         let text = MATERIAL.replace("specular: 0.0", &format!("specular: 0.0, space: {space:?}"));
@@ -118,30 +109,10 @@ fn check_model(dir: &str, file: &str, groups: &[(f32, usize)]) -> f32 {
                     "{file} ({}) {space:?} light {toward} row y={row:+.1}:",
                     if supplied { "supplied tangents" } else { "MikkTSpace" }
                 );
-                let mut row_worst = 0.0f32;
-                let mut first = 0;
-                for &(x0, cells) in groups {
-                    let at = |c: usize| centres[r][first + c];
-                    let real = quadrants(&frame, at(0).0, at(0).1);
-                    assert!(
-                        real.iter().any(|&q| q > 0.2),
-                        "{file}: the real cell at ({x0}, {row}) is dark: {real:?}"
-                    );
-                    for cell in 1..cells {
-                        let mapped = quadrants(&frame, at(cell).0, at(cell).1);
-                        let d = real
-                            .iter()
-                            .zip(&mapped)
-                            .map(|(a, b)| (a - b).abs())
-                            .fold(0.0f32, f32::max);
-                        row_worst = row_worst.max(d);
-                        line.push_str(&format!(" {x0:+.2}+{cell}: {d:.3}"));
-                    }
-                    first += cells;
-                }
-                line.push_str(&format!("; max {row_worst:.3}"));
+                let row_max = row_worst(&frame, &centres, r, groups, 0.2, &mut line);
+                line.push_str(&format!("; max {row_max:.3}"));
                 eprintln!("{line}");
-                worst = worst.max(row_worst);
+                worst = worst.max(row_max);
             }
         }
     }

@@ -400,6 +400,9 @@ pub struct ManifestPermutation {
 pub struct ManifestObject {
     pub name: String,
     pub mesh: String,
+    /// The glTF primitive of `mesh` drawn, where the object selects one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub primitive: Option<GltfPart>,
     pub material: String,
     pub key: String,
     pub module: String,
@@ -475,6 +478,7 @@ impl ScenePlan {
                     ManifestObject {
                         name: o.name.clone(),
                         mesh: o.mesh.clone(),
+                        primitive: o.primitive,
                         material: source.material.clone(),
                         module: module(&key),
                         key,

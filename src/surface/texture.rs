@@ -139,21 +139,7 @@ pub fn load_png_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureError
         message: e.to_string(),
     })?;
     let (width, height) = decoder.dimensions();
-    if width == 0 || height == 0 {
-        return Err(TextureError::ZeroSize {
-            path: path(),
-            width,
-            height,
-        });
-    }
-    if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
-        // Checked from the header, before any pixel is decoded.
-        return Err(TextureError::TooLarge {
-            path: path(),
-            width,
-            height,
-        });
-    }
+    check_size(width, height, name)?;
     let image = DynamicImage::from_decoder(decoder).map_err(|e| TextureError::Corrupt {
         path: path(),
         message: e.to_string(),
@@ -219,20 +205,7 @@ pub fn load_image_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureErr
     };
     let decoder = image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(corrupt)?;
     let (width, height) = decoder.dimensions();
-    if width == 0 || height == 0 {
-        return Err(TextureError::ZeroSize {
-            path: path(),
-            width,
-            height,
-        });
-    }
-    if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
-        return Err(TextureError::TooLarge {
-            path: path(),
-            width,
-            height,
-        });
-    }
+    check_size(width, height, name)?;
     let (channels, texels): (u8, Vec<[f32; 4]>) = match DynamicImage::from_decoder(decoder).map_err(corrupt)? {
         DynamicImage::ImageLuma8(b) => (1, b.pixels().map(|p| grey(u8n(p[0]), 1.0)).collect()),
         DynamicImage::ImageRgb8(b) => (3, b.pixels().map(|p| [u8n(p[0]), u8n(p[1]), u8n(p[2]), 1.0]).collect()),
@@ -250,6 +223,19 @@ pub fn load_image_bytes(bytes: &[u8], name: &Path) -> Result<Texture, TextureErr
         bits: 8,
         texels,
     })
+}
+
+/// Refuses an empty image or one over `MAX_TEXTURE_SIZE`, from the header, before any pixel
+/// is decoded.
+fn check_size(width: u32, height: u32, name: &Path) -> Result<(), TextureError> {
+    let path = name.to_path_buf();
+    if width == 0 || height == 0 {
+        return Err(TextureError::ZeroSize { path, width, height });
+    }
+    if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
+        return Err(TextureError::TooLarge { path, width, height });
+    }
+    Ok(())
 }
 
 fn u8n(k: u8) -> f32 {

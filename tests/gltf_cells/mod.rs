@@ -73,3 +73,53 @@ pub fn hemisphere_centre(normals: &Frame, x: f32, y: f32) -> (f32, f32) {
         CENTRE.y - (py - HEIGHT as f32 / 2.0) / scale,
     )
 }
+
+/// Each cell's hemisphere centre, per row, from a render of world-space normals: `groups` are
+/// (x of the geometry cell, cells in the group).
+pub fn cell_centres(normals: &Frame, groups: &[(f32, usize)]) -> Vec<Vec<(f32, f32)>> {
+    ROWS.iter()
+        .map(|&row| {
+            groups
+                .iter()
+                .flat_map(|&(x0, cells)| (0..cells).map(move |c| (x0 + c as f32 * PITCH, row)))
+                .map(|(x, y)| hemisphere_centre(normals, x, y))
+                .collect()
+        })
+        .collect()
+}
+
+/// Row `r` of a lit render: the largest quadrant difference of each normal-mapped cell to its
+/// group's geometry cell, appended to `line` as ` X+CELL: D`; returns the row's maximum. A
+/// geometry cell with no quadrant brighter than `lit` fails (the light missed it).
+pub fn row_worst(
+    frame: &Frame,
+    centres: &[Vec<(f32, f32)>],
+    r: usize,
+    groups: &[(f32, usize)],
+    lit: f32,
+    line: &mut String,
+) -> f32 {
+    let mut worst = 0.0f32;
+    let mut first = 0;
+    for &(x0, cells) in groups {
+        let at = |c: usize| centres[r][first + c];
+        let real = quadrants(frame, at(0).0, at(0).1);
+        assert!(
+            real.iter().any(|&q| q > lit),
+            "the real cell at ({x0}, {}) is dark: {real:?}",
+            ROWS[r]
+        );
+        for cell in 1..cells {
+            let mapped = quadrants(frame, at(cell).0, at(cell).1);
+            let d = real
+                .iter()
+                .zip(&mapped)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            worst = worst.max(d);
+            line.push_str(&format!(" {x0:+.2}+{cell}: {d:.3}"));
+        }
+        first += cells;
+    }
+    worst
+}
