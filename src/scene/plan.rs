@@ -19,6 +19,8 @@ pub struct ObjectInstance {
     pub name: String,
     /// Built-in mesh name or `.gltf` / `.glb` path (relative to the scene file).
     pub mesh: String,
+    /// The glTF primitive drawn, if the object names one (else every primitive of `mesh`).
+    pub primitive: Option<GltfPart>,
     /// Model matrix: translation * rotation * scale.
     pub transform: Mat4,
     /// Index into [`ScenePlan::permutations`].
@@ -131,6 +133,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
         objects.push(ObjectInstance {
             name: object.name.clone(),
             mesh: object.mesh.clone(),
+            primitive: object.primitive,
             transform: model_matrix(&object.transform),
             permutation: index,
             params_bytes,
@@ -405,6 +408,9 @@ pub struct ManifestPermutation {
 pub struct ManifestObject {
     pub name: String,
     pub mesh: String,
+    /// The glTF primitive of `mesh` drawn, where the object selects one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub primitive: Option<GltfPart>,
     pub material: String,
     pub key: String,
     pub module: String,
@@ -484,6 +490,7 @@ impl ScenePlan {
                     ManifestObject {
                         name: o.name.clone(),
                         mesh: o.mesh.clone(),
+                        primitive: o.primitive,
                         material: source.material.clone(),
                         module: module(&key),
                         key,
