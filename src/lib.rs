@@ -27,6 +27,7 @@
 
 pub mod compose;
 pub mod emit;
+pub mod graph;
 pub mod material;
 pub mod measure;
 pub mod plan;

@@ -105,7 +105,11 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
 #if ALBEDO_TEXTURE
     let albedo = material.base_color.rgb * sample_albedo(uv);
 #else
+#if ALBEDO_GRAPH
+    let albedo = material.base_color.rgb * graph_albedo(uv);
+#else
     let albedo = material.base_color.rgb;
+#endif
 #endif
     var color = albedo * material.ambient;
 #if LIGHTING_METALLIC_ROUGHNESS

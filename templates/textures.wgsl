@@ -8,7 +8,7 @@ fn sample_albedo(uv: vec2<f32>) -> vec3<f32> {
 }
 #endif
 
-#if HEIGHT_TEXTURE
+#if HEIGHT_TEXTURE || HEIGHT_GRAPH
 fn height_texture_size() -> vec2<f32> {
     return vec2<f32>(textureDimensions({{HEIGHT_TEXTURE}}));
 }
@@ -18,7 +18,7 @@ fn height_texture_size() -> vec2<f32> {
 // The displaced surface: z(uv) = scale * h(uv) + bias, in uv units above the polygon.
 fn height_at(uv: vec2<f32>) -> f32 {
 #if COUNT_FETCHES
-    height_fetches = height_fetches + 1u;
+    height_fetches = height_fetches + {{HEIGHT_FETCHES}}u;
 #endif
 #if HEIGHT_TEXTURE
     // Level 0, always: the searches and the ground truth assume the full-resolution surface,
@@ -32,7 +32,12 @@ fn height_at(uv: vec2<f32>) -> f32 {
     let h = sample;
 #endif
 #else
+#if HEIGHT_GRAPH
+    // The material graph's combined height (graph.wgsl), before scale and bias.
+    let h = graph_height(uv);
+#else
     let h = material.height_constant;
+#endif
 #endif
     return material.height_scale * h + material.height_bias;
 }

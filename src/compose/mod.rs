@@ -103,6 +103,17 @@ features! {
     LightingMetallicRoughness = "LIGHTING_METALLIC_ROUGHNESS": "The glTF 2.0 metallic-roughness BRDF instead of Blinn-Phong.",
     MetallicRoughnessTexture = "METALLIC_ROUGHNESS_TEXTURE": "Metallic (B) and roughness (G) scaled by a texture.",
     OcclusionTexture = "OCCLUSION_TEXTURE": "An occlusion texture darkens the ambient term.",
+    AlbedoGraph = "ALBEDO_GRAPH": "The albedo is the material graph's `graph_albedo`.",
+    HeightGraph = "HEIGHT_GRAPH": "Heights are the material graph's `graph_height`.",
+    NormalGraph = "NORMAL_GRAPH": "The shading normal is the material graph's `graph_normal`.",
+    GraphUv = "GRAPH_UV": "A graph node reads through a uv transform.",
+    GraphDecodeRgb = "GRAPH_DECODE_RGB": "A graph node decodes a three-channel normal map.",
+    GraphDecodeRg = "GRAPH_DECODE_RG": "A graph node decodes a two-channel normal map.",
+    GraphRemap = "GRAPH_REMAP": "A graph Remap node.",
+    GraphHeightBlend = "GRAPH_HEIGHT_BLEND": "A graph HeightBlend node.",
+    GraphRnm = "GRAPH_RNM": "Reoriented normal mapping of two graph normals.",
+    GraphUdn = "GRAPH_UDN": "UDN blending of two graph normals.",
+    GraphWhiteout = "GRAPH_WHITEOUT": "Whiteout blending of two graph normals.",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -111,6 +122,8 @@ const HEADER: [Template; 3] = [
     template!("common.wgsl"),
     template!("textures.wgsl"),
 ];
+/// The material graph's operations and functions, in the modules whose key has a graph.
+const GRAPH: Template = template!("graph.wgsl");
 /// Self-shadowing (`light_visibility`), in the modules that ask for it.
 const SHADOW: Template = template!("shadow.wgsl");
 /// The depth of the found point (`offset_depth`), in the modules that write depth.
@@ -121,10 +134,16 @@ const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgs
 /// normal source's, the lighting model's (when lit), then the two stages.
 pub fn templates(key: &Key) -> Vec<Template> {
     let mut out = HEADER.to_vec();
+    if key.graph.is_some() {
+        out.push(GRAPH);
+    }
     if let Some(mode) = technique::search_mode(key.uv_search) {
         out.extend_from_slice(technique::of_mode(mode).templates);
     }
-    out.extend_from_slice(technique::of_normal(key.normal).templates);
+    // A graph normal's code is the graph's (`graph_normal`), not the normal-map record's.
+    if key.normal != NormalSource::Graph {
+        out.extend_from_slice(technique::of_normal(key.normal).templates);
+    }
     if key.shadows.is_some() {
         out.push(SHADOW);
     }
@@ -155,9 +174,11 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     let debug_normal = key.debug == Some(DebugOutput::Normal);
 
     set(F::Textures, !key.slots.is_empty());
+    let graph = key.graph.as_ref();
     set(
         F::UvDerivatives,
         key.albedo.is_some()
+            || graph.is_some_and(|g| g.albedo.is_some() || g.normal.is_some())
             || key.metallic_roughness.is_some()
             || key.occlusion.is_some()
             || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
@@ -189,7 +210,9 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
         uv_search && key.uv_search != UvSearch::ParallaxLimited,
     );
 
-    if let Stage::Normal { feature: Some(feature) } = technique::of_normal(key.normal).stage {
+    if let Stage::Normal { feature: Some(feature) } = technique::of_normal(key.normal).stage
+        && key.normal != NormalSource::Graph
+    {
         set(feature, true);
     }
     if let NormalSource::Map {
@@ -237,6 +260,34 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     );
     set(F::MetallicRoughnessTexture, key.metallic_roughness.is_some());
     set(F::OcclusionTexture, key.occlusion.is_some());
+    if let Some(g) = graph {
+        use crate::graph::{Expr, NormalBlend};
+        use crate::material::NormalFormat as Nf;
+        set(F::AlbedoGraph, g.albedo.is_some());
+        set(F::HeightGraph, g.height.is_some());
+        set(F::NormalGraph, g.normal.is_some());
+        set(F::GraphUv, g.any(|e| matches!(e, Expr::Uv { .. })));
+        set(
+            F::GraphDecodeRgb,
+            g.any(|e| matches!(e, Expr::DecodeNormal { format: Nf::Rgb, .. })),
+        );
+        set(
+            F::GraphDecodeRg,
+            g.any(|e| matches!(e, Expr::DecodeNormal { format: Nf::Rg, .. })),
+        );
+        set(F::GraphRemap, g.any(|e| matches!(e, Expr::Remap { .. })));
+        set(F::GraphHeightBlend, g.any(|e| matches!(e, Expr::HeightBlend { .. })));
+        for (feature, method) in [
+            (F::GraphRnm, NormalBlend::Rnm),
+            (F::GraphUdn, NormalBlend::Udn),
+            (F::GraphWhiteout, NormalBlend::Whiteout),
+        ] {
+            set(
+                feature,
+                g.any(|e| matches!(e, Expr::BlendNormals { method: m, .. } if *m == method)),
+            );
+        }
+    }
     f
 }
 
@@ -333,9 +384,23 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         let component = "rgba".find(channel.swizzle()).unwrap_or(0);
         vars.insert("HEIGHT_GATHER_COMPONENT", component.to_string());
     }
+    // The graph functions' bodies (graph::lower) and what a graph height costs in fetches.
+    if let Some(g) = &key.graph {
+        use crate::graph::{Output, lower};
+        let variable = |slot: usize| key.slot_variable(slot);
+        vars.insert("GRAPH_ALBEDO", lower::body(g, Output::Albedo, &variable));
+        vars.insert("GRAPH_HEIGHT", lower::body(g, Output::Height, &variable));
+        vars.insert("GRAPH_NORMAL", lower::body(g, Output::Normal, &variable));
+    }
+    let height_fetches = match (&key.graph, key.height) {
+        (Some(g), Some(HeightRead::Graph)) => g.fetches(crate::graph::Output::Height),
+        _ => 1,
+    };
+    vars.insert("HEIGHT_FETCHES", height_fetches.to_string());
     vars.insert(
         "TANGENT_NORMAL_EXPR",
         match key.normal {
+            NormalSource::Graph => "graph_normal(uv)",
             NormalSource::Height => "normal_from_height(uv)",
             NormalSource::Offset { .. } => "normal_from_offsets(uv)",
             _ => "decode_normal_map(uv)",

@@ -58,7 +58,7 @@ pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<S
             .iter()
             .map(|t| TextureFile {
                 binding: t.binding,
-                variable: t.variable(),
+                variable: plan.key.slot_variable((t.binding - 2) as usize),
                 texture: t.texture.clone(),
                 roles: t.roles.iter().map(|r| r.name()).collect(),
                 color_space: t.color_space,

@@ -25,3 +25,7 @@ pub use crate::surface::texture::MAX_TEXTURE_SIZE;
 pub const MAX_HEIGHT_SCALE: f32 = 1.0;
 /// Largest Blinn-Phong exponent.
 pub const MAX_SHININESS: f32 = 4096.0;
+/// Most nodes of a material graph (each constant-bearing node is one or two `vec4` uniforms).
+pub const MAX_GRAPH_NODES: usize = 32;
+/// Most nodes on one input chain of a material graph (the graph functions stay short).
+pub const MAX_GRAPH_DEPTH: usize = 12;

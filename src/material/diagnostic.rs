@@ -28,6 +28,12 @@ pub enum ErrorKind {
     TextureFile,
     /// The input is larger than a cap allows.
     TooLarge,
+    /// A graph input names no node of the graph.
+    UnknownNode,
+    /// A graph node depends on itself.
+    Cycle,
+    /// A graph value of the wrong type (a colour where a scalar is needed...).
+    Type,
 }
 
 /// One problem in a material, pointing at the text that caused it.

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 pub use caps::*;
 pub(crate) use diagnostic::locate;
+pub(crate) use validate::has_channel;
 pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, report};
 pub use schema::*;
 
@@ -25,6 +26,8 @@ pub struct CheckedMaterial {
     pub base_dir: PathBuf,
     /// Channel count of each declared texture, as read from the image or the procedural table.
     pub texture_channels: std::collections::BTreeMap<String, u8>,
+    /// What is legal but probably a mistake (a graph node no slot reads), pointing at the text.
+    pub warnings: Vec<MaterialError>,
 }
 
 /// Parses and checks one material text. `file` names it in errors; texture files are looked up

@@ -27,7 +27,11 @@ pub struct Material {
     /// (`plan::TextureSlot::color_space` has the rule).
     #[serde(default)]
     pub color_spaces: BTreeMap<String, ColorSpace>,
-    /// Base colour: a texture's RGB (times `base_color`) or `base_color` alone.
+    /// Named nodes of the material graph (`crate::graph`): a slot below that takes a texture
+    /// name may name one of these instead.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub graph: BTreeMap<String, crate::graph::Node>,
+    /// Base colour: a texture's RGB (times `base_color`), a graph node, or `base_color` alone.
     #[serde(default)]
     pub albedo: Option<String>,
     /// Linear RGB multiplier of the albedo (runtime value).

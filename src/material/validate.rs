@@ -182,6 +182,9 @@ pub(super) fn check(
             },
         }
     }
+    // `albedo`, `height.source.texture` and `normal_map.texture` may name a graph node, which
+    // `crate::graph::check` checks (a name both a texture and a node is an error there).
+    let is_node = |name: &str| material.graph.contains_key(name) && !material.textures.contains_key(name);
     let known = |c: &mut Checker, name: &str, field: &str| {
         if material.textures.contains_key(name) {
             channels.get(name).copied()
@@ -193,7 +196,9 @@ pub(super) fn check(
     let mode = material.mode;
     // Inputs each mode needs, and inputs it would ignore.
     if let Some(albedo) = &material.albedo {
-        known(&mut c, albedo, "albedo");
+        if !is_node(albedo) {
+            known(&mut c, albedo, "albedo");
+        }
     } else if mode == Mode::TextureOnly {
         c.error(
             ErrorKind::MissingInput,
@@ -214,7 +219,8 @@ pub(super) fn check(
         Some(height) => {
             match &height.source {
                 HeightSource::Texture(tc) => {
-                    if let Some(count) = known(&mut c, &tc.texture, "height.source.texture")
+                    if !is_node(&tc.texture)
+                        && let Some(count) = known(&mut c, &tc.texture, "height.source.texture")
                         && !has_channel(count, tc.channel)
                     {
                         c.error(
@@ -280,7 +286,8 @@ pub(super) fn check(
     if let Some(map) = &material.normal_map {
         if !normal_map_usable {
             c.unused(&material.normal_map, "normal_map", mode, "NormalMap or a parallax mode");
-        } else if let Some(count) = known(&mut c, &map.texture, "normal_map.texture")
+        } else if !is_node(&map.texture)
+            && let Some(count) = known(&mut c, &map.texture, "normal_map.texture")
             && count < 3
         {
             c.error(
@@ -591,8 +598,11 @@ pub(super) fn check(
         }
     }
 
+    let (graph_errors, warnings) = crate::graph::check(&material, source, &channels);
+    c.errors.extend(graph_errors);
+
     // Declared textures that nothing reads would be dead bindings: say so.
-    let mut used: Vec<&str> = Vec::new();
+    let mut used: Vec<&str> = crate::graph::node_textures(&material).collect();
     used.extend(material.albedo.as_deref());
     if let Some(HeightSource::Texture(tc)) = material.height.as_ref().map(|h| &h.source) {
         used.push(&tc.texture);
@@ -618,6 +628,7 @@ pub(super) fn check(
             material,
             base_dir: base_dir.to_path_buf(),
             texture_channels: channels,
+            warnings,
         })
     } else {
         c.errors.sort_by_key(|e| e.span.start);

@@ -161,6 +161,12 @@ impl Uber {
 /// The uber shader's `MaterialParams` switches (u32 fields) for a plan: the constants at the
 /// top of `templates/uber.wgsl`.
 fn switches(plan: &Plan) -> Result<Vec<(&'static str, u32)>, String> {
+    if plan.key.graph.is_some() {
+        return Err(format!(
+            "the uber shader has no material graph ({}); cost it with its own module only",
+            plan.key
+        ));
+    }
     if plan.key.shadows.is_some() || plan.key.depth_offset || plan.key.silhouette.is_some() {
         return Err(format!(
             "the uber shader has no shadows, depth offset or clipping ({}); `cargo run --example extras` costs them",
@@ -185,6 +191,7 @@ fn switches(plan: &Plan) -> Result<Vec<(&'static str, u32)>, String> {
         NormalSource::Geometric => (0, 0, 0, 0),
         NormalSource::Offset { .. } => (1, 0, 0, 0),
         NormalSource::Height => (2, 0, 0, 0),
+        NormalSource::Graph => unreachable!("refused above: the uber shader has no graph"),
         NormalSource::Map {
             space, format, green, ..
         } => (

@@ -21,7 +21,10 @@
 //! [.pbr[-mrSLOT][-aoSLOT]]         metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
+//! [.g[EXPR,...][-aN][-hN][-nN]]   the material graph's structure (`crate::graph::GraphKey`)
 //! ```
+//!
+//! With a graph, the normal part is `.ngraph` and the height part `.hgraph`.
 //!
 //! For example `parallax.nmap@1-ts.h1a.a0.tex2.lt1`: parallax mapping, a tangent-space normal
 //! map in slot 1, heights from the alpha of slot 1, albedo in slot 0, one light in tangent space.
@@ -145,6 +148,8 @@ pub enum NormalSource {
         /// Which way its green points.
         green: GreenAxis,
     },
+    /// The material graph's normal (`Key::graph`'s `normal`, tangent space).
+    Graph,
 }
 
 impl NormalSource {
@@ -154,6 +159,7 @@ impl NormalSource {
             self,
             NormalSource::Offset { .. }
                 | NormalSource::Height
+                | NormalSource::Graph
                 | NormalSource::Map {
                     space: NormalSpace::Tangent,
                     ..
@@ -176,6 +182,8 @@ pub enum HeightRead {
     },
     /// `MaterialParams::height_constant`.
     Constant,
+    /// The material graph's height (`Key::graph`'s `height`).
+    Graph,
 }
 
 /// The space lighting is evaluated in, once `Auto` is decided.
@@ -295,7 +303,18 @@ pub enum ParamName {
     Emissive,
     /// Strength of the occlusion texture.
     OcclusionStrength,
+    /// Uniform `gN` of the material graph (`vec4`: a constant, a parameter, a uv-transform row).
+    Graph(u8),
 }
+
+/// The field names of the graph's uniforms (`ParamName::Graph`), as many as the node cap
+/// allows (a uv transform takes two).
+const GRAPH_FIELDS: [&str; 2 * crate::material::MAX_GRAPH_NODES] = [
+    "g0", "g1", "g2", "g3", "g4", "g5", "g6", "g7", "g8", "g9", "g10", "g11", "g12", "g13", "g14", "g15", "g16",
+    "g17", "g18", "g19", "g20", "g21", "g22", "g23", "g24", "g25", "g26", "g27", "g28", "g29", "g30", "g31", "g32",
+    "g33", "g34", "g35", "g36", "g37", "g38", "g39", "g40", "g41", "g42", "g43", "g44", "g45", "g46", "g47", "g48",
+    "g49", "g50", "g51", "g52", "g53", "g54", "g55", "g56", "g57", "g58", "g59", "g60", "g61", "g62", "g63",
+];
 
 impl ParamName {
     /// Every field, in declaration order.
@@ -318,6 +337,9 @@ impl ParamName {
 
     /// The field a WGSL name stands for.
     pub fn from_name(name: &str) -> Option<ParamName> {
+        if let Some(i) = GRAPH_FIELDS.iter().position(|f| *f == name) {
+            return Some(ParamName::Graph(i as u8));
+        }
         ParamName::ALL.into_iter().find(|p| p.name() == name)
     }
 
@@ -338,13 +360,14 @@ impl ParamName {
             ParamName::Roughness => "roughness",
             ParamName::Emissive => "emissive",
             ParamName::OcclusionStrength => "occlusion_strength",
+            ParamName::Graph(i) => GRAPH_FIELDS[i as usize],
         }
     }
 
     /// The WGSL field type.
     pub const fn wgsl_type(self) -> &'static str {
         match self {
-            ParamName::BaseColor | ParamName::Emissive => "vec4<f32>",
+            ParamName::BaseColor | ParamName::Emissive | ParamName::Graph(_) => "vec4<f32>",
             _ => "f32",
         }
     }
@@ -383,6 +406,9 @@ pub struct Key {
     pub metallic_roughness: Option<usize>,
     /// Texture slot of the occlusion texture (metallic-roughness lighting only).
     pub occlusion: Option<usize>,
+    /// The material graph's structure, where a slot reads one (its albedo, with `albedo`
+    /// `None`; `HeightRead::Graph`; `NormalSource::Graph`).
+    pub graph: Option<crate::graph::GraphKey>,
 }
 
 impl Key {
@@ -402,8 +428,22 @@ impl Key {
     pub fn roles(&self, slot: usize) -> Vec<TextureRole> {
         TextureRole::ALL
             .into_iter()
-            .filter(|&role| self.slot_of(role) == Some(slot))
+            .filter(|&role| self.slot_of(role) == Some(slot) || self.graph_reads(role, slot))
             .collect()
+    }
+
+    /// Whether the material graph reads slot `slot` for `role`.
+    fn graph_reads(&self, role: TextureRole, slot: usize) -> bool {
+        use crate::graph::Output;
+        let output = match role {
+            TextureRole::Albedo => Output::Albedo,
+            TextureRole::Height => Output::Height,
+            TextureRole::Normal => Output::Normal,
+            _ => return false,
+        };
+        self.graph
+            .as_ref()
+            .is_some_and(|g| g.fetched_slots(output).contains(&slot))
     }
 
     /// The slot read for `role`, if any.
@@ -412,6 +452,12 @@ impl Key {
             TextureRole::Albedo => self.albedo,
             TextureRole::Height => match self.height {
                 Some(HeightRead::Texture { slot, .. }) => Some(slot),
+                // The first slot a graph height reads: its texel size is the one
+                // `normal_from_height` steps by.
+                Some(HeightRead::Graph) => self
+                    .graph
+                    .as_ref()
+                    .and_then(|g| g.fetched_slots(crate::graph::Output::Height).into_iter().min()),
                 _ => None,
             },
             TextureRole::Normal => match self.normal {
@@ -433,6 +479,10 @@ impl Key {
             return format!("t_{}", kind.name());
         }
         match self.roles(slot).first() {
+            // A graph may read several images for one role: the later ones are numbered.
+            Some(role) if (0..slot).any(|s| self.roles(s).first() == Some(role)) => {
+                format!("t_{}{slot}", role.name())
+            }
             Some(role) => format!("t_{}", role.name()),
             None => format!("t_slot{slot}"),
         }
@@ -476,6 +526,9 @@ impl Key {
         if self.shadows.is_some_and(|s| s.soft) {
             params.push(ParamName::ShadowSoftness);
         }
+        if let Some(graph) = &self.graph {
+            params.extend((0..graph.uniforms).map(|i| ParamName::Graph(i as u8)));
+        }
         params
     }
 
@@ -500,6 +553,7 @@ impl fmt::Display for Key {
             NormalSource::Geometric => f.write_str(".ngeo")?,
             NormalSource::Offset { slot } => write!(f, ".noff@{slot}")?,
             NormalSource::Height => f.write_str(".nhgt")?,
+            NormalSource::Graph => f.write_str(".ngraph")?,
             NormalSource::Map {
                 slot,
                 space,
@@ -525,6 +579,7 @@ impl fmt::Display for Key {
                 write!(f, ".h{slot}{}{}", channel.swizzle(), if depth { "-depth" } else { "" })?
             }
             Some(HeightRead::Constant) => f.write_str(".hconst")?,
+            Some(HeightRead::Graph) => f.write_str(".hgraph")?,
             None => {}
         }
         if let Some(slot) = self.albedo {
@@ -568,6 +623,9 @@ impl fmt::Display for Key {
         match self.silhouette {
             Some(Silhouette::Clip) => f.write_str(".clip")?,
             None => {}
+        }
+        if let Some(graph) = &self.graph {
+            write!(f, ".{graph}")?;
         }
         Ok(())
     }

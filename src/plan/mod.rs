@@ -220,6 +220,35 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     };
     let needs_height = uv_search != UvSearch::None || normal == Normal::Height;
 
+    // The material graph: the nodes the slots this permutation reads name (crate::graph).
+    let nodes = crate::graph::SlotUse::of(m);
+    let outputs = crate::graph::Outputs {
+        albedo: nodes.albedo.filter(|_| lit),
+        height: nodes.height.filter(|_| needs_height),
+        normal: nodes.normal.filter(|_| normal == Normal::Map),
+    };
+    let mut graph = (outputs != Default::default()).then(|| crate::graph::build(&m.graph, outputs));
+    // The material's name of a graph image (validated: a declared texture).
+    let texture_name = |name: &str| -> &'m str {
+        m.textures
+            .get_key_value(name)
+            .map(|(k, _)| k.as_str())
+            .expect("validated: graph nodes read declared textures")
+    };
+    // The images each graph slot fetches, in fetch order (image indices before slots exist).
+    let graph_images = |output| -> Vec<&'m str> {
+        graph.as_ref().map_or(Vec::new(), |g| {
+            g.key
+                .fetched_slots(output)
+                .into_iter()
+                .map(|image| texture_name(&g.images[image]))
+                .collect()
+        })
+    };
+    let albedo_images = graph_images(crate::graph::Output::Albedo);
+    let height_images = graph_images(crate::graph::Output::Height);
+    let normal_images = graph_images(crate::graph::Output::Normal);
+
     // Texture slots: one binding per distinct image, assigned in role order (albedo, height,
     // normal, offset), so the key's slot numbers say which image each role reads.
     let mut images: Vec<&str> = Vec::new();
@@ -230,11 +259,15 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         images.push(name);
         images.len() - 1
     };
+    albedo_images.iter().for_each(|name| _ = slot_for(name));
     let albedo = match (&m.albedo, lit) {
+        (Some(_), true) if outputs.albedo.is_some() => None,
         (Some(name), true) => Some(slot_for(name)),
         _ => None,
     };
+    height_images.iter().for_each(|name| _ = slot_for(name));
     let height = match (&m.height, needs_height) {
+        (Some(_), true) if outputs.height.is_some() => Some(HeightRead::Graph),
         (Some(h), true) => Some(match &h.source {
             HeightSource::Texture(tc) => HeightRead::Texture {
                 slot: slot_for(&tc.texture),
@@ -248,6 +281,10 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     let normal = match normal {
         Normal::Geometric => NormalSource::Geometric,
         Normal::Height => NormalSource::Height,
+        Normal::Map if outputs.normal.is_some() => {
+            normal_images.iter().for_each(|name| _ = slot_for(name));
+            NormalSource::Graph
+        }
         Normal::Map => {
             let map = m.normal_map.as_ref().expect("validated: a normal map");
             NormalSource::Map {
@@ -277,6 +314,9 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         (Some(o), true) => Some(slot_for(&o.texture)),
         _ => None,
     };
+    if let Some(g) = &mut graph {
+        g.key.slots = g.images.iter().map(|name| slot_for(texture_name(name))).collect();
+    }
     drop(slot_for);
 
     let world_only_map = matches!(
@@ -354,6 +394,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         model,
         metallic_roughness,
         occlusion,
+        graph: graph.as_ref().map(|g| g.key.clone()),
     };
     let textures = sources
         .iter()
@@ -373,7 +414,12 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         .into_iter()
         .map(|name| Param {
             name,
-            value: param_value(m, name),
+            value: match name {
+                ParamName::Graph(i) => {
+                    ParamValue::Vec4(graph.as_ref().expect("the key has a graph").values[i as usize])
+                }
+                _ => param_value(m, name),
+            },
         })
         .collect();
     Ok(Plan {
@@ -420,6 +466,7 @@ fn param_value(m: &Material, name: ParamName) -> ParamValue {
                 .expect("the key reads it only with occlusion")
                 .strength
         }
+        ParamName::Graph(_) => unreachable!("graph uniforms come from the lowered graph"),
         ParamName::ShadowSoftness => {
             m.shadows
                 .expect("the key reads softness only for soft shadows")

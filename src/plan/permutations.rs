@@ -377,6 +377,7 @@ fn build(
         mode,
         textures,
         color_spaces: Default::default(),
+        graph: Default::default(),
         albedo: Some("albedo".into()),
         base_color: [1.0, 1.0, 1.0],
         height,

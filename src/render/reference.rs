@@ -183,6 +183,10 @@ pub struct Shader<'a> {
     roughness: f32,
     emissive: Vec3,
     occlusion_strength: f32,
+    /// Every slot's texture (the material graph reads slots by index).
+    textures: &'a [Texture],
+    /// The values of the graph's uniforms `g0, g1, ...`.
+    graph_uniforms: Vec<[f32; 4]>,
 }
 
 impl<'a> Shader<'a> {
@@ -259,7 +263,23 @@ impl<'a> Shader<'a> {
             roughness: scalar("roughness"),
             emissive,
             occlusion_strength: scalar("occlusion_strength"),
+            textures,
+            graph_uniforms: plan
+                .params
+                .iter()
+                .filter_map(|p| match (p.name, p.value) {
+                    (crate::plan::ParamName::Graph(_), ParamValue::Vec4(v)) => Some(v),
+                    _ => None,
+                })
+                .collect(),
         }
+    }
+
+    /// The material graph's `output` at `uv` (graph.wgsl, through `graph::eval`).
+    fn graph(&self, output: crate::graph::Output, uv: Vec2) -> Vec4 {
+        let g = self.plan.key.graph.as_ref().expect("the key reads a graph");
+        let sample = |slot: usize, uv: Vec2| self.textures[slot].sample_bilinear(uv);
+        crate::graph::eval(g, output, uv, &self.graph_uniforms, &sample)
     }
 
     /// `fs_main` (fragment.wgsl) at one fragment; `None` where it discards.
@@ -284,8 +304,13 @@ impl<'a> Shader<'a> {
             let view_ts = safe_normalize(Vec3::new(to_eye.dot(t), to_eye.dot(b), to_eye.dot(ng)));
             (t, b, view_ts, view_ts)
         };
+        // textures.wgsl counts HEIGHT_FETCHES per height_at: a graph height's fetches.
+        let per_height = match (&plan.key.graph, plan.key.height) {
+            (Some(g), Some(HeightRead::Graph)) => g.fetches(crate::graph::Output::Height),
+            _ => 1,
+        };
         let height_at = |uv: Vec2| -> f32 {
-            fetches.set(fetches.get() + 1);
+            fetches.set(fetches.get() + per_height);
             self.height_at(uv)
         };
         let texel = |x: i32, y: i32| self.height_texel(x, y);
@@ -336,6 +361,7 @@ impl<'a> Shader<'a> {
             NormalSource::Height => self.normal_from_height(uv),
             NormalSource::Offset { .. } => self.normal_from_offsets(uv),
             NormalSource::Map { .. } => self.decode_normal_map(uv),
+            NormalSource::Graph => self.graph(crate::graph::Output::Normal, uv).xyz(),
             NormalSource::Geometric => Vec3::Z,
         };
         let n = if world {
@@ -373,8 +399,10 @@ impl<'a> Shader<'a> {
             }
             None => {}
         }
+        let graph_albedo = plan.key.graph.as_ref().is_some_and(|g| g.albedo.is_some());
         let albedo = match self.albedo.filter(|_| plan.key.albedo.is_some()) {
             Some(texture) => self.base_color * texture.sample_bilinear(uv).xyz(),
+            None if graph_albedo => self.base_color * self.graph(crate::graph::Output::Albedo, uv).xyz(),
             None => self.base_color,
         };
         let mut color = albedo * self.ambient;
@@ -433,6 +461,7 @@ impl<'a> Shader<'a> {
                 let sample = self.height.expect("the plan has a height texture").sample_bilinear(uv)[channel.index()];
                 if depth { 1.0 - sample } else { sample }
             }
+            Some(HeightRead::Graph) => self.graph(crate::graph::Output::Height, uv).x,
             _ => self.height_constant,
         };
         self.height_scale * h + self.height_bias

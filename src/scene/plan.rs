@@ -257,6 +257,7 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             by_objects("height field"),
         ),
         Some(HeightRead::Constant) => add("height constant (uniform)".into(), by_objects("constant height")),
+        Some(HeightRead::Graph) => add("height graph".into(), by_objects("height graph")),
         None => {}
     }
     match plan.normal {
@@ -267,9 +268,13 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             by_objects("shading normal from height"),
         ),
         NormalSource::Map { space, .. } => add(format!("normal map ({space:?} space)"), by_objects("normal map")),
+        NormalSource::Graph => add("normal graph (tangent space)".into(), by_objects("normal graph")),
     }
     if plan.albedo.is_some() {
         add("albedo texture".into(), by_objects("albedo"));
+    }
+    if plan.graph.as_ref().is_some_and(|g| g.albedo.is_some()) {
+        add("albedo graph".into(), by_objects("albedo graph"));
     }
     if plan.tangent_frame() {
         let why = if matches!(

@@ -234,7 +234,8 @@ pub fn of_normal(normal: NormalSource) -> &'static Technique {
         NormalSource::Geometric => Mode::TextureOnly,
         NormalSource::Offset { .. } => Mode::OffsetVector,
         NormalSource::Height => Mode::HeightField,
-        NormalSource::Map { .. } => Mode::NormalMap,
+        // A graph normal is a (blended) normal map; compose takes its code from the graph.
+        NormalSource::Map { .. } | NormalSource::Graph => Mode::NormalMap,
     })
 }
 
