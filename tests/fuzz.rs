@@ -24,6 +24,7 @@ const CASE_LIMIT: Duration = Duration::from_secs(5);
 const TEXT_CASES: u32 = 12_000;
 const SCHEMA_CASES: u32 = 6_000;
 const PERTURBED_CASES: u32 = 4_000;
+const GRAPH_CASES: u32 = 3_000;
 
 /// What one input did: `ok` or the first error kind. The case runs on a thread of its own and
 /// fails if it has not finished within `CASE_LIMIT`, so a hang fails the test instead of
@@ -519,6 +520,131 @@ fn perturbed_permutations() {
     print_tally("perturbed permutations", start);
 }
 
+/// The inputs of a graph node, to rewire.
+fn inputs_mut(node: &mut relief::graph::Node) -> Vec<&mut String> {
+    use relief::graph::Node as N;
+    match node {
+        N::Uv { .. } | N::Scalar(_) | N::Color(_) | N::Param { .. } => vec![],
+        N::Texture { uv, .. } | N::NormalMap { uv, .. } => uv.iter_mut().collect(),
+        N::Add { a, b } | N::Multiply { a, b } | N::Max { a, b } => vec![a, b],
+        N::Mix { a, b, mask } | N::HeightBlend { a, b, mask, .. } => vec![a, b, mask],
+        N::Clamp { input, .. } | N::OneMinus { input } | N::Remap { input, .. } => vec![input],
+        N::BlendNormals { base, detail, .. } => vec![base, detail],
+    }
+}
+
+/// A node of kind `kind` whose inputs are `names` (wrapping) and numbers `x`.
+fn random_node(kind: u32, names: &[String], textures: &[String], x: f32, k: u32) -> relief::graph::Node {
+    use relief::graph::Node as N;
+    let n = |i: u32| names[(k.wrapping_add(i) as usize) % names.len()].clone();
+    let t = textures[k as usize % textures.len()].clone();
+    let channel = [None, Some(Channel::R), Some(Channel::G), Some(Channel::A)][k as usize % 4];
+    match kind % 13 {
+        0 => N::Add { a: n(0), b: n(1) },
+        1 => N::Multiply { a: n(0), b: n(1) },
+        2 => N::Max { a: n(0), b: n(1) },
+        3 => N::Mix { a: n(0), b: n(1), mask: n(2) },
+        4 => N::Clamp { input: n(0), min: x, max: 1.0 },
+        5 => N::OneMinus { input: n(0) },
+        6 => N::Remap { input: n(0), from: [0.0, x], to: [x, 1.0] },
+        7 => N::HeightBlend { a: n(0), b: n(1), mask: n(2), depth: x },
+        8 => N::BlendNormals { base: n(0), detail: n(1), method: relief::graph::NormalBlend::Rnm },
+        9 => N::Texture { texture: t, channel, uv: (k % 2 == 0).then(|| n(3)) },
+        10 => N::NormalMap { texture: t, uv: None, format: NormalFormat::Rg, green: GreenAxis::Down },
+        11 => N::Scalar(x),
+        _ => N::Uv { scale: [x, 2.0], offset: [0.0, x], rotation: x },
+    }
+}
+
+/// The `materials/graph/` examples with their graphs mutated: inputs rewired (cycles, wrong
+/// types, unknown names), nodes replaced by random kinds, long chains (past the depth cap),
+/// fans (past the node cap), nodes removed, slots pointed at random nodes.
+fn graph_mutations() {
+    let start = Instant::now();
+    let dir = Path::new("materials/graph");
+    let materials: Vec<Material> = relief::material::ron_files(dir)
+        .unwrap()
+        .iter()
+        .map(|p| relief::material::load_material(p).expect("the graph examples are valid").material)
+        .collect();
+    assert!(!materials.is_empty());
+    let n = materials.len();
+    let op = (0..7u32, any::<u32>(), any::<u32>(), float());
+    runner(GRAPH_CASES)
+        .run(&(0..n, proptest::collection::vec(op, 1..4)), |(i, ops)| {
+            let mut m = materials[i].clone();
+            for (op, a, b, x) in ops {
+                let names: Vec<String> = m.graph.keys().cloned().collect();
+                if names.is_empty() {
+                    break;
+                }
+                let pick = |k: u32| names[k as usize % names.len()].clone();
+                let textures: Vec<String> = m.textures.keys().cloned().collect();
+                match op {
+                    0 => {
+                        let target = pick(a);
+                        let node = m.graph.get_mut(&target).unwrap();
+                        let mut ins = inputs_mut(node);
+                        let count = ins.len();
+                        if count > 0 {
+                            *ins[b as usize % count] = pick(b / 7);
+                        }
+                    }
+                    1 => {
+                        let node = random_node(b, &names, &textures, x, a);
+                        m.graph.insert(pick(a), node);
+                    }
+                    2 => {
+                        // A chain of up to 40 nodes on top of a node, read by the albedo.
+                        let mut last = pick(a);
+                        for j in 0..(b % 40) {
+                            let name = format!("chain{j}");
+                            m.graph.insert(name.clone(), relief::graph::Node::OneMinus { input: last });
+                            last = name;
+                        }
+                        m.albedo = Some(last);
+                    }
+                    3 => {
+                        // A fan of up to 40 constants (the node cap is 32).
+                        for j in 0..(b % 40) {
+                            m.graph.insert(format!("fan{j}"), relief::graph::Node::Scalar(j as f32));
+                        }
+                    }
+                    4 => {
+                        m.graph.remove(&pick(a));
+                    }
+                    5 => {
+                        let node = pick(b);
+                        match a % 3 {
+                            0 => m.albedo = Some(node),
+                            1 => {
+                                if let Some(h) = &mut m.height {
+                                    h.source = HeightSource::Texture(TextureChannel {
+                                        texture: node,
+                                        channel: Channel::R,
+                                    });
+                                }
+                            }
+                            _ => {
+                                if let Some(map) = &mut m.normal_map {
+                                    map.texture = node;
+                                }
+                            }
+                        }
+                    }
+                    _ => {
+                        let name = format!("extra{a}");
+                        m.graph.insert(name, random_node(b, &names, &textures, x, a));
+                    }
+                }
+            }
+            let text = to_ron(&m).map_err(|e| TestCaseError::fail(format!("cannot serialise {m:?}: {e}")))?;
+            record(&text)
+        })
+        .unwrap();
+    print_tally("graph mutations", start);
+}
+
 /// Both fuzzers, then the tally: at least 10,000 cases, and outcomes past the parser (so that
 /// the generators reach validation and compilation).
 #[test]
@@ -526,6 +652,7 @@ fn fuzz_texts_and_schema() {
     mutated_example_texts();
     random_schema_values();
     perturbed_permutations();
+    graph_mutations();
     let t = TALLY.lock().unwrap_or_else(|e| e.into_inner());
     let kinds: BTreeSet<&String> = t.kinds.keys().collect();
     println!(
@@ -542,6 +669,11 @@ fn fuzz_texts_and_schema() {
         "UnknownTexture",
         "MissingInput",
         "UnusedInput",
+        // The graph mutations reach each of the graph's rules.
+        "Cycle",
+        "Type",
+        "UnknownNode",
+        "TooLarge",
     ] {
         assert!(t.kinds.contains_key(needed), "no case ended in {needed}: {:?}", t.kinds);
     }

@@ -77,7 +77,7 @@ pub enum Node {
     },
     /// A constant scalar (a runtime value).
     Scalar(f32),
-    /// A constant linear RGB colour (a runtime value).
+    /// A constant linear RGB colour (a runtime value), written `Color(r, g, b)`.
     Color([f32; 3]),
     /// A named runtime parameter (its field is listed under this name in the layout file).
     Param {
@@ -171,7 +171,7 @@ pub enum Node {
 pub enum ParamDefault {
     /// A scalar parameter.
     Scalar(f32),
-    /// A linear RGB parameter.
+    /// A linear RGB parameter, written `Color(r, g, b)`.
     Color([f32; 3]),
 }
 
