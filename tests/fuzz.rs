@@ -461,6 +461,7 @@ fn material() -> impl Strategy<Value = Material> {
                 mode,
                 textures,
                 color_spaces: Default::default(),
+                graph: Default::default(),
                 albedo,
                 base_color,
                 height,
@@ -543,16 +544,50 @@ fn random_node(kind: u32, names: &[String], textures: &[String], x: f32, k: u32)
         0 => N::Add { a: n(0), b: n(1) },
         1 => N::Multiply { a: n(0), b: n(1) },
         2 => N::Max { a: n(0), b: n(1) },
-        3 => N::Mix { a: n(0), b: n(1), mask: n(2) },
-        4 => N::Clamp { input: n(0), min: x, max: 1.0 },
+        3 => N::Mix {
+            a: n(0),
+            b: n(1),
+            mask: n(2),
+        },
+        4 => N::Clamp {
+            input: n(0),
+            min: x,
+            max: 1.0,
+        },
         5 => N::OneMinus { input: n(0) },
-        6 => N::Remap { input: n(0), from: [0.0, x], to: [x, 1.0] },
-        7 => N::HeightBlend { a: n(0), b: n(1), mask: n(2), depth: x },
-        8 => N::BlendNormals { base: n(0), detail: n(1), method: relief::graph::NormalBlend::Rnm },
-        9 => N::Texture { texture: t, channel, uv: (k % 2 == 0).then(|| n(3)) },
-        10 => N::NormalMap { texture: t, uv: None, format: NormalFormat::Rg, green: GreenAxis::Down },
+        6 => N::Remap {
+            input: n(0),
+            from: [0.0, x],
+            to: [x, 1.0],
+        },
+        7 => N::HeightBlend {
+            a: n(0),
+            b: n(1),
+            mask: n(2),
+            depth: x,
+        },
+        8 => N::BlendNormals {
+            base: n(0),
+            detail: n(1),
+            method: relief::graph::NormalBlend::Rnm,
+        },
+        9 => N::Texture {
+            texture: t,
+            channel,
+            uv: (k % 2 == 0).then(|| n(3)),
+        },
+        10 => N::NormalMap {
+            texture: t,
+            uv: None,
+            format: NormalFormat::Rg,
+            green: GreenAxis::Down,
+        },
         11 => N::Scalar(x),
-        _ => N::Uv { scale: [x, 2.0], offset: [0.0, x], rotation: x },
+        _ => N::Uv {
+            scale: [x, 2.0],
+            offset: [0.0, x],
+            rotation: x,
+        },
     }
 }
 
@@ -565,7 +600,11 @@ fn graph_mutations() {
     let materials: Vec<Material> = relief::material::ron_files(dir)
         .unwrap()
         .iter()
-        .map(|p| relief::material::load_material(p).expect("the graph examples are valid").material)
+        .map(|p| {
+            relief::material::load_material(p)
+                .expect("the graph examples are valid")
+                .material
+        })
         .collect();
     assert!(!materials.is_empty());
     let n = materials.len();
@@ -599,7 +638,8 @@ fn graph_mutations() {
                         let mut last = pick(a);
                         for j in 0..(b % 40) {
                             let name = format!("chain{j}");
-                            m.graph.insert(name.clone(), relief::graph::Node::OneMinus { input: last });
+                            m.graph
+                                .insert(name.clone(), relief::graph::Node::OneMinus { input: last });
                             last = name;
                         }
                         m.albedo = Some(last);

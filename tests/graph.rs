@@ -58,14 +58,26 @@ fn changing_a_constant_never_makes_a_new_permutation() {
     );
     assert_ne!(a.material_params_bytes(), b.material_params_bytes());
     // The tint is a uniform vec4 holding the constant.
-    assert!(a.plan.params.iter().any(|p| p.value == ParamValue::Vec4([0.9, 0.5, 0.5, 0.0])));
-    assert!(a.key().to_string().contains(".g["), "the key shows its graph: {}", a.key());
+    assert!(
+        a.plan
+            .params
+            .iter()
+            .any(|p| p.value == ParamValue::Vec4([0.9, 0.5, 0.5, 0.0]))
+    );
+    assert!(
+        a.key().to_string().contains(".g["),
+        "the key shows its graph: {}",
+        a.key()
+    );
 }
 
 #[test]
 fn changing_the_structure_makes_a_new_permutation() {
     let mix = tinted(2.0, 0.9, 0.5);
-    let add = mix.replace("Mix(a: \"color\", b: \"tinted\", mask: \"w\")", "Add(a: \"color\", b: \"w\")");
+    let add = mix.replace(
+        "Mix(a: \"color\", b: \"tinted\", mask: \"w\")",
+        "Add(a: \"color\", b: \"w\")",
+    );
     let (a, b) = (compile(&mix), compile(&add));
     assert_ne!(a.key(), b.key());
     assert_ne!(a.wgsl, b.wgsl);
@@ -73,10 +85,12 @@ fn changing_the_structure_makes_a_new_permutation() {
 
 #[test]
 fn a_texture_name_is_the_one_node_graph() {
-    let plain = compile(
-        r#"(mode: TextureOnly, textures: { "t": Procedural(pattern: Bricks, output: Albedo) }, albedo: "t")"#,
+    let plain =
+        compile(r#"(mode: TextureOnly, textures: { "t": Procedural(pattern: Bricks, output: Albedo) }, albedo: "t")"#);
+    assert!(
+        plain.key().graph.is_none(),
+        "no graph, so the key and module are as before"
     );
-    assert!(plain.key().graph.is_none(), "no graph, so the key and module are as before");
     assert_eq!(plain.key().albedo, Some(0));
 }
 
@@ -100,7 +114,10 @@ fn reads_of_one_texture_through_one_uv_share_a_fetch_and_a_binding() {
     );
     let g = c.key().graph.as_ref().expect("a graph");
     let fetches = g.exprs.iter().filter(|e| matches!(e, Expr::Fetch { .. })).count();
-    assert_eq!(fetches, 2, "rgb and alpha through `tile` share one fetch; `other` is its own");
+    assert_eq!(
+        fetches, 2,
+        "rgb and alpha through `tile` share one fetch; `other` is its own"
+    );
     assert_eq!(c.plan.textures.len(), 1, "one image, one binding");
     assert_eq!(c.wgsl.matches("textureSampleGrad").count(), 2);
 }
@@ -123,7 +140,11 @@ fn unused_nodes_are_warnings_not_errors() {
     assert!(w.message.contains("\"spare\""));
     assert_eq!(&source[w.span.clone()], "\"spare\"", "the warning points at the node");
     let c = compile(source);
-    assert_eq!(c.key().graph.as_ref().unwrap().uniforms, 0, "an unused constant is no uniform");
+    assert_eq!(
+        c.key().graph.as_ref().unwrap().uniforms,
+        0,
+        "an unused constant is no uniform"
+    );
 }
 
 /// A chain of `n` OneMinus nodes over a texture read (depth `n + 1`).
@@ -142,7 +163,10 @@ fn chain(n: usize) -> String {
 fn wide(count: usize) -> String {
     let mut nodes = String::from("\"n0\": Texture(texture: \"t\", channel: R),\n");
     for i in 1..count {
-        nodes += &format!("\"n{i}\": Max(a: \"n0\", b: \"n{}\"),\n", if i == 1 { 0 } else { i - 1 });
+        nodes += &format!(
+            "\"n{i}\": Max(a: \"n0\", b: \"n{}\"),\n",
+            if i == 1 { 0 } else { i - 1 }
+        );
     }
     format!(
         r#"(mode: Parallax, textures: {{ "t": Procedural(pattern: Bricks, output: Height) }},
@@ -235,14 +259,23 @@ fn normal_blends_match_their_formulas() {
     // compose to a bigger tilt in the same plane (about twice the angle).
     let base = Vec3::new(0.0, (0.3f32).sin(), (0.3f32).cos());
     let n = graph::eval::blend_normals(NormalBlend::Rnm, base, base);
-    assert!((n - Vec3::new(0.0, (0.6f32).sin(), (0.6f32).cos())).length() < 1e-5, "{n}");
+    assert!(
+        (n - Vec3::new(0.0, (0.6f32).sin(), (0.6f32).cos())).length() < 1e-5,
+        "{n}"
+    );
 }
 
 #[test]
 fn height_blend_is_each_layer_where_its_mask_wins() {
     let close = |a: f32, b: f32| (a - b).abs() < 1e-6;
-    assert!(close(graph::eval::height_blend(0.3, 0.8, 0.0, 0.2), 0.3), "mask 0: layer a");
-    assert!(close(graph::eval::height_blend(0.3, 0.8, 1.0, 0.2), 0.8), "mask 1: layer b");
+    assert!(
+        close(graph::eval::height_blend(0.3, 0.8, 0.0, 0.2), 0.3),
+        "mask 0: layer a"
+    );
+    assert!(
+        close(graph::eval::height_blend(0.3, 0.8, 1.0, 0.2), 0.8),
+        "mask 1: layer b"
+    );
     // At mask 0.5 the higher layer (b) wins outright once it is `depth` above a.
     assert!(close(graph::eval::height_blend(0.3, 0.8, 0.5, 0.2), 0.8));
     let near = graph::eval::height_blend(0.5, 0.55, 0.5, 0.2);
@@ -251,10 +284,18 @@ fn height_blend_is_each_layer_where_its_mask_wins() {
 
 #[test]
 fn a_graph_height_counts_each_of_its_fetches_and_its_params_are_fields() {
-    let c = compile(&std::fs::read_to_string("materials/graph/height_max.ron").unwrap());
+    // The example in its samples view (debug output counts height fetches).
+    let source = std::fs::read_to_string("materials/graph/height_max.ron").unwrap();
+    let c = compile(&source.replace(
+        "shading_normal: FromHeight,",
+        "shading_normal: FromHeight, debug: Samples,",
+    ));
     let g = c.key().graph.as_ref().unwrap();
     assert_eq!(g.fetches(Output::Height), 2);
-    assert!(c.composed.contains("height_fetches + 2u"), "the samples view counts both layers");
+    assert!(
+        c.composed.contains("height_fetches + 2u"),
+        "the samples view counts both layers"
+    );
     for i in 0..g.uniforms {
         let name = ParamName::Graph(i as u8);
         assert_eq!(ParamName::from_name(name.name()), Some(name));

@@ -122,7 +122,19 @@ pub fn check(args: &CheckArgs) -> usize {
     };
     for path in &paths {
         match relief::compile_file(path, args.needs.needs()) {
-            Ok(compiled) => eprintln!("ok {} ({})", path.display(), compiled.key()),
+            Ok(compiled) => {
+                eprintln!("ok {} ({})", path.display(), compiled.key());
+                // What is legal but probably a mistake (a graph node no slot reads).
+                if let (Ok(source), Ok(checked)) =
+                    (std::fs::read_to_string(path), relief::material::load_material(path))
+                {
+                    let file = path.display().to_string();
+                    eprint!(
+                        "{}",
+                        relief::material::render_warnings(&file, &source, &checked.warnings)
+                    );
+                }
+            }
             Err(error) => {
                 failed += 1;
                 eprint!("{}", report(&error));

@@ -32,6 +32,9 @@ struct LayoutFile<'a> {
     lights: u32,
     textures: Vec<TextureFile>,
     params: Vec<(&'a str, Vec<f32>)>,
+    /// The material graph's uniforms by node name (`("g0", "tile.row0")`), where it has any.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    graph_params: Vec<(String, &'a str)>,
     layout: &'a Layout,
 }
 
@@ -76,6 +79,12 @@ pub fn layout_text(compiled: &crate::Compiled, format: LayoutFormat) -> Result<S
                     },
                 )
             })
+            .collect(),
+        graph_params: plan
+            .graph_names
+            .iter()
+            .enumerate()
+            .map(|(i, name)| (crate::plan::ParamName::Graph(i as u8).name().to_string(), name.as_str()))
             .collect(),
         layout: &compiled.layout,
     };

@@ -4,7 +4,9 @@
 use std::collections::BTreeMap;
 
 use super::{Node, ParamDefault, Ty};
-use crate::material::{MAX_GRAPH_DEPTH, MAX_GRAPH_NODES, Channel, ErrorKind, HeightSource, Material, MaterialError, locate};
+use crate::material::{
+    Channel, ErrorKind, HeightSource, MAX_GRAPH_DEPTH, MAX_GRAPH_NODES, Material, MaterialError, locate,
+};
 
 /// How a material's slots use graph nodes: the node each slot names, if it names one.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -57,9 +59,7 @@ fn inputs(node: &Node) -> Vec<(&'static str, &str, &'static [Ty])> {
     const UV: &[Ty] = &[Ty::Uv];
     match node {
         Node::Uv { .. } | Node::Scalar(_) | Node::Color(_) | Node::Param { .. } => vec![],
-        Node::Texture { uv, .. } | Node::NormalMap { uv, .. } => {
-            uv.iter().map(|uv| ("uv", uv.as_str(), UV)).collect()
-        }
+        Node::Texture { uv, .. } | Node::NormalMap { uv, .. } => uv.iter().map(|uv| ("uv", uv.as_str(), UV)).collect(),
         Node::Add { a, b } | Node::Multiply { a, b } | Node::Max { a, b } => vec![("a", a, VALUE), ("b", b, VALUE)],
         Node::Mix { a, b, mask } => vec![("a", a, VALUE), ("b", b, VALUE), ("mask", mask, SCALAR)],
         Node::Clamp { input, .. } | Node::OneMinus { input } | Node::Remap { input, .. } => {
@@ -101,11 +101,7 @@ fn is_identifier(name: &str) -> bool {
 /// Checks `m.graph` and the slots that name its nodes (`source` is the file's text, for
 /// spans; `channels` the declared textures' channel counts). Returns the errors and the
 /// warnings (nodes that no slot reads).
-pub fn check(
-    m: &Material,
-    source: &str,
-    channels: &BTreeMap<String, u8>,
-) -> (Vec<MaterialError>, Vec<MaterialError>) {
+pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Vec<MaterialError>, Vec<MaterialError>) {
     let mut c = Checker {
         source,
         errors: Vec::new(),
@@ -118,7 +114,10 @@ pub fn check(
         c.error(
             ErrorKind::TooLarge,
             &["graph"],
-            format!("the graph has {} nodes, more than the cap of {MAX_GRAPH_NODES}", graph.len()),
+            format!(
+                "the graph has {} nodes, more than the cap of {MAX_GRAPH_NODES}",
+                graph.len()
+            ),
             "share nodes (a node may feed several others) or bake part of the graph into a texture".into(),
         );
         return (c.errors, Vec::new());
@@ -185,7 +184,9 @@ pub fn check(
                     c.error(
                         ErrorKind::MissingChannel,
                         &["graph", &qn, "texture"],
-                        format!("node \"{name}\" reads {wanted} of texture \"{texture}\", which has {count} channel(s)"),
+                        format!(
+                            "node \"{name}\" reads {wanted} of texture \"{texture}\", which has {count} channel(s)"
+                        ),
                         "choose a channel the image has (a grey image has R; grey + alpha R and A)".into(),
                     );
                 }
@@ -329,11 +330,20 @@ pub fn check(
                 rotation,
             } => range(
                 "scale",
-                scale.iter().chain(offset).chain([rotation]).all(|v| v.is_finite() && v.abs() <= 1.0e4),
+                scale
+                    .iter()
+                    .chain(offset)
+                    .chain([rotation])
+                    .all(|v| v.is_finite() && v.abs() <= 1.0e4),
                 format!("node \"{name}\" has a non-finite or huge transform"),
                 "use finite values up to 1e4",
             ),
-            Node::Scalar(v) => range("", v.is_finite(), format!("node \"{name}\" is {v}"), "use a finite number"),
+            Node::Scalar(v) => range(
+                "",
+                v.is_finite(),
+                format!("node \"{name}\" is {v}"),
+                "use a finite number",
+            ),
             Node::Color(v)
             | Node::Param {
                 value: ParamDefault::Color(v),
@@ -366,7 +376,11 @@ pub fn check(
             c.error(
                 ErrorKind::Type,
                 &field.split('.').collect::<Vec<_>>(),
-                format!("`{field}` names node \"{node}\", {}; {} expected", ty.describe(), names.join(" or ")),
+                format!(
+                    "`{field}` names node \"{node}\", {}; {} expected",
+                    ty.describe(),
+                    names.join(" or ")
+                ),
                 help.into(),
             );
         }
@@ -451,7 +465,10 @@ pub fn check(
 
     // Warnings: nodes that no slot reads.
     let mut used: Vec<&str> = Vec::new();
-    let mut stack: Vec<&str> = [slots.albedo, slots.height, slots.normal].into_iter().flatten().collect();
+    let mut stack: Vec<&str> = [slots.albedo, slots.height, slots.normal]
+        .into_iter()
+        .flatten()
+        .collect();
     while let Some(n) = stack.pop() {
         if !used.contains(&n) {
             used.push(n);

@@ -39,7 +39,13 @@ pub fn height_blend(a: f32, b: f32, mask: f32, depth: f32) -> f32 {
 /// `output` of `g` at `uv`: `uniforms` are the values of `g0, g1, ...`, `sample(slot, uv)`
 /// the bilinear read of a texture slot. The albedo and the normal come back in `xyz`, the
 /// height in every lane.
-pub fn eval(g: &GraphKey, output: Output, at: Vec2, uniforms: &[[f32; 4]], sample: &dyn Fn(usize, Vec2) -> Vec4) -> Vec4 {
+pub fn eval(
+    g: &GraphKey,
+    output: Output,
+    at: Vec2,
+    uniforms: &[[f32; 4]],
+    sample: &dyn Fn(usize, Vec2) -> Vec4,
+) -> Vec4 {
     let Some(root) = g.root(output) else {
         return Vec4::ZERO;
     };
@@ -74,7 +80,11 @@ pub fn eval(g: &GraphKey, output: Output, at: Vec2, uniforms: &[[f32; 4]], sampl
             }
             Expr::Constant { ty, uniform } => {
                 let c = u(uniform);
-                if ty == super::Ty::Color { c.xyz().extend(0.0) } else { Vec4::splat(c.x) }
+                if ty == super::Ty::Color {
+                    c.xyz().extend(0.0)
+                } else {
+                    Vec4::splat(c.x)
+                }
             }
             Expr::Add(a, b) => v(a) + v(b),
             Expr::Multiply(a, b) => v(a) * v(b),

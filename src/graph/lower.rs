@@ -81,13 +81,9 @@ pub fn body(g: &GraphKey, output: Output, variable: &dyn Fn(usize) -> String) ->
             Expr::OneMinus(input) => format!("1.0 - {}", e(input)),
             Expr::Remap { input, uniform } if ty == Ty::Color => format!("graph_remap({}, {})", e(input), u(uniform)),
             Expr::Remap { input, uniform } => format!("graph_remap(vec3<f32>({}), {}).x", e(input), u(uniform)),
-            Expr::HeightBlend { a, b, mask, uniform } => format!(
-                "graph_height_blend({}, {}, {}, {}.x)",
-                e(a),
-                e(b),
-                e(mask),
-                u(uniform)
-            ),
+            Expr::HeightBlend { a, b, mask, uniform } => {
+                format!("graph_height_blend({}, {}, {}, {}.x)", e(a), e(b), e(mask), u(uniform))
+            }
             Expr::BlendNormals { base, detail, method } => format!(
                 "graph_{}({}, {})",
                 match method {

@@ -29,8 +29,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::material::{Channel, GreenAxis, NormalFormat};
 
-pub use check::{SlotUse, check};
 pub(crate) use check::textures as node_textures;
+pub use check::{SlotUse, check};
 pub use eval::eval;
 
 /// One node of a material graph, as the RON file writes it. Inputs name other nodes.

@@ -92,6 +92,27 @@ impl Diagnostics {
     }
 }
 
+/// The warnings of a material that checked (`CheckedMaterial::warnings`), rendered as
+/// `render` renders errors, with `warning` in place of `error`.
+pub fn render_warnings(file: &str, source: &str, warnings: &[MaterialError]) -> String {
+    let files = SimpleFile::new(file, source);
+    let mut out = String::new();
+    for w in warnings {
+        let (line, column) = line_column(source, w.span.start);
+        let mut diagnostic = Diagnostic::warning()
+            .with_message(format!("{file}:{line}:{column}: {}", w.message))
+            .with_labels(vec![Label::primary((), clamp_span(&w.span, source))]);
+        if let Some(help) = &w.help {
+            diagnostic = diagnostic.with_notes(vec![format!("help: {help}")]);
+        }
+        match term::emit_into_string(&term::Config::default(), &files, &diagnostic) {
+            Ok(text) => out.push_str(&text),
+            Err(_) => out.push_str(&format!("warning: {file}:{line}:{column}: {}\n", w.message)),
+        }
+    }
+    out
+}
+
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.render())

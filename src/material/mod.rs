@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 
 pub use caps::*;
 pub(crate) use diagnostic::locate;
-pub(crate) use validate::has_channel;
-pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, report};
+pub use diagnostic::{Diagnostics, ErrorKind, MaterialError, line_column, render_warnings, report};
 pub use schema::*;
+pub(crate) use validate::has_channel;
 
 /// A material that parsed and passed every check, with what the later stages need to know
 /// about its textures.

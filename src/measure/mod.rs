@@ -232,6 +232,19 @@ impl Surface {
                 path.display()
             ));
         };
+        if let crate::material::HeightSource::Texture(tc) = &height.source
+            && !m.textures.contains_key(&tc.texture)
+        {
+            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let at = crate::material::diagnostic::locate(&text, &["height", "source", "texture"]);
+            let (line, column) = crate::material::line_column(&text, at.start);
+            return Err(format!(
+                "{}:{line}:{column}: this material's height is the graph node \"{}\"; the ground truth measures one height texture\n  \
+                 help: measure a material whose height names a texture (a graph height is checked GPU against CPU by the render tests)",
+                path.display(),
+                tc.texture
+            ));
+        }
         let source = match &height.source {
             crate::material::HeightSource::Texture(tc) => HeightSource::Texture {
                 name: checked.name.clone(),

@@ -137,6 +137,9 @@ pub struct Plan {
     pub textures: Vec<TextureSlot>,
     /// The values of `key.params()`, same order.
     pub params: Vec<Param>,
+    /// What each material-graph uniform `gN` holds: the node (a `Param` node's name; `.row0` /
+    /// `.row1` of a uv transform), so an engine can set it by name. Names never reach the key.
+    pub graph_names: Vec<String>,
 }
 
 /// A planning error: the scene asks for something the material cannot do.
@@ -427,6 +430,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         key,
         textures,
         params,
+        graph_names: graph.map_or(Vec::new(), |g| g.names),
     })
 }
 

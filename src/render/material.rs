@@ -515,7 +515,10 @@ impl PreparedDraw {
 /// level-0 heights and get trilinear colour and normal reads; a sampler of their own for the
 /// heights would give them both.
 pub fn max_anisotropy(key: &crate::plan::Key, sampling: Sampling) -> u16 {
-    if matches!(key.height, Some(crate::plan::HeightRead::Texture { .. })) {
+    if matches!(
+        key.height,
+        Some(crate::plan::HeightRead::Texture { .. } | crate::plan::HeightRead::Graph)
+    ) {
         1
     } else {
         sampling.max_anisotropy()

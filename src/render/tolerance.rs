@@ -109,6 +109,21 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
     } else {
         strict.tile_bias
     };
+    // A material-graph output combines several filtered fetches, each off by the 8-bit
+    // filtering error above, so the bounds scale with the most fetches one output makes
+    // (measured on materials/graph: UDN and whiteout of two maps, mean 1.5e-3 against
+    // normal_map's 4.6e-4; the max of two height layers marched and differentiated, p99 1.8e-2,
+    // max 0.59 at 60 degrees). The tile bias stays strict: it is what catches a shifted patch.
+    let fetches = plan.key.graph.as_ref().map_or(1, |g| {
+        use crate::graph::Output;
+        [Output::Albedo, Output::Height, Output::Normal]
+            .into_iter()
+            .map(|o| g.fetches(o))
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    }) as f32;
+    let (mean, p99, max) = (mean * fetches, (p99 * fetches).min(1.0), (max * fetches).min(1.0));
     CoveredTolerance {
         mean,
         p99,
