@@ -574,7 +574,7 @@ fn random_node(kind: u32, names: &[String], textures: &[String], x: f32, k: u32)
         9 => N::Texture {
             texture: t,
             channel,
-            uv: (k % 2 == 0).then(|| n(3)),
+            uv: k.is_multiple_of(2).then(|| n(3)),
         },
         10 => N::NormalMap {
             texture: t,
