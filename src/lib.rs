@@ -28,6 +28,7 @@
 pub mod compose;
 pub mod emit;
 pub mod import;
+pub mod graph;
 pub mod material;
 pub mod measure;
 pub mod plan;

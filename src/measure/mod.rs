@@ -231,13 +231,33 @@ impl Surface {
                 path.display()
             ));
         }
-        Ok(Surface::from_checked(&checked).expect("the material has a height input"))
+        if let Some(height) = &checked.material.height
+            && let crate::material::HeightSource::Texture(tc) = &height.source
+            && !checked.material.textures.contains_key(&tc.texture)
+        {
+            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let at = crate::material::diagnostic::locate(&text, &["height", "source", "texture"]);
+            let (line, column) = crate::material::line_column(&text, at.start);
+            return Err(format!(
+                "{}:{line}:{column}: this material's height is the graph node \"{}\"; the ground truth measures one height texture\n  \
+                 help: measure a material whose height names a texture (a graph height is checked GPU against CPU by the render tests)",
+                path.display(),
+                tc.texture
+            ));
+        }
+        Ok(Surface::from_checked(&checked).expect("the material has a height texture"))
     }
 
-    /// The height input of a checked material (`None` if it has none).
+    /// The height input of a checked material (`None` if it has none, or if its height is a
+    /// material-graph node: the ground truth measures one height texture).
     pub fn from_checked(checked: &crate::material::CheckedMaterial) -> Option<Surface> {
         let m = &checked.material;
         let height = m.height.as_ref()?;
+        if let crate::material::HeightSource::Texture(tc) = &height.source
+            && !m.textures.contains_key(&tc.texture)
+        {
+            return None;
+        }
         let source = match &height.source {
             crate::material::HeightSource::Texture(tc) => HeightSource::Texture {
                 name: checked.name.clone(),

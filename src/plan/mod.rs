@@ -138,6 +138,9 @@ pub struct Plan {
     pub textures: Vec<TextureSlot>,
     /// The values of `key.params()`, same order.
     pub params: Vec<Param>,
+    /// What each material-graph uniform `gN` holds: the node (a `Param` node's name; `.row0` /
+    /// `.row1` of a uv transform), so an engine can set it by name. Names never reach the key.
+    pub graph_names: Vec<String>,
 }
 
 /// A planning error: the scene asks for something the material cannot do.
@@ -221,6 +224,35 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     };
     let needs_height = uv_search != UvSearch::None || normal == Normal::Height;
 
+    // The material graph: the nodes the slots this permutation reads name (crate::graph).
+    let nodes = crate::graph::SlotUse::of(m);
+    let outputs = crate::graph::Outputs {
+        albedo: nodes.albedo.filter(|_| lit),
+        height: nodes.height.filter(|_| needs_height),
+        normal: nodes.normal.filter(|_| normal == Normal::Map),
+    };
+    let mut graph = (outputs != Default::default()).then(|| crate::graph::build(&m.graph, outputs));
+    // The material's name of a graph image (validated: a declared texture).
+    let texture_name = |name: &str| -> &'m str {
+        m.textures
+            .get_key_value(name)
+            .map(|(k, _)| k.as_str())
+            .expect("validated: graph nodes read declared textures")
+    };
+    // The images each graph slot fetches, in fetch order (image indices before slots exist).
+    let graph_images = |output| -> Vec<&'m str> {
+        graph.as_ref().map_or(Vec::new(), |g| {
+            g.key
+                .fetched_slots(output)
+                .into_iter()
+                .map(|image| texture_name(&g.images[image]))
+                .collect()
+        })
+    };
+    let albedo_images = graph_images(crate::graph::Output::Albedo);
+    let height_images = graph_images(crate::graph::Output::Height);
+    let normal_images = graph_images(crate::graph::Output::Normal);
+
     // Texture slots: one binding per distinct image, assigned in role order (albedo, height,
     // normal, offset), so the key's slot numbers say which image each role reads.
     let mut images: Vec<&str> = Vec::new();
@@ -231,11 +263,15 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         images.push(name);
         images.len() - 1
     };
+    albedo_images.iter().for_each(|name| _ = slot_for(name));
     let albedo = match (&m.albedo, lit) {
+        (Some(_), true) if outputs.albedo.is_some() => None,
         (Some(name), true) => Some(slot_for(name)),
         _ => None,
     };
+    height_images.iter().for_each(|name| _ = slot_for(name));
     let height = match (&m.height, needs_height) {
+        (Some(_), true) if outputs.height.is_some() => Some(HeightRead::Graph),
         (Some(h), true) => Some(match &h.source {
             HeightSource::Texture(tc) => HeightRead::Texture {
                 slot: slot_for(&tc.texture),
@@ -249,6 +285,10 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     let normal = match normal {
         Normal::Geometric => NormalSource::Geometric,
         Normal::Height => NormalSource::Height,
+        Normal::Map if outputs.normal.is_some() => {
+            normal_images.iter().for_each(|name| _ = slot_for(name));
+            NormalSource::Graph
+        }
         Normal::Map => {
             let map = m.normal_map.as_ref().expect("validated: a normal map");
             NormalSource::Map {
@@ -282,6 +322,9 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         (Some(name), true) => Some(slot_for(name)),
         _ => None,
     };
+    if let Some(g) = &mut graph {
+        g.key.slots = g.images.iter().map(|name| slot_for(texture_name(name))).collect();
+    }
     drop(slot_for);
 
     let world_only_map = matches!(
@@ -360,6 +403,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         metallic_roughness,
         occlusion,
         emissive,
+        graph: graph.as_ref().map(|g| g.key.clone()),
     };
     let textures = sources
         .iter()
@@ -379,7 +423,12 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         .into_iter()
         .map(|name| Param {
             name,
-            value: param_value(m, name),
+            value: match name {
+                ParamName::Graph(i) => {
+                    ParamValue::Vec4(graph.as_ref().expect("the key has a graph").values[i as usize])
+                }
+                _ => param_value(m, name),
+            },
         })
         .collect();
     Ok(Plan {
@@ -387,6 +436,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         key,
         textures,
         params,
+        graph_names: graph.map_or(Vec::new(), |g| g.names),
     })
 }
 
@@ -426,6 +476,7 @@ fn param_value(m: &Material, name: ParamName) -> ParamValue {
                 .expect("the key reads it only with occlusion")
                 .strength
         }
+        ParamName::Graph(_) => unreachable!("graph uniforms come from the lowered graph"),
         ParamName::ShadowSoftness => {
             m.shadows
                 .expect("the key reads softness only for soft shadows")
