@@ -161,6 +161,10 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
 #if LIGHTING_METALLIC_ROUGHNESS
     color = color + material.emissive.rgb;
 #endif
+#if TONE_MAP
+    // In linear light, before the target's sRGB encode (tone_map.wgsl).
+    color = {{TONE_MAP}}(color);
+#endif
     return vec4<f32>(color, 1.0);
 #endif
 }

@@ -394,9 +394,10 @@ fn material() -> impl Strategy<Value = Material> {
         float(),
         float(),
         pbr,
+        prop::option::of(prop::sample::select(vec![ToneMap::PbrNeutral, ToneMap::Aces])),
     )
         .prop_map(
-            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive))| {
+            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive), tone_map)| {
                 Lighting {
                     space,
                     ambient,
@@ -409,6 +410,7 @@ fn material() -> impl Strategy<Value = Material> {
                     metallic_roughness: mr,
                     occlusion: ao.map(|(texture, strength)| OcclusionInput { texture, strength }),
                     emissive,
+                    tone_map,
                 }
             },
         );

@@ -76,6 +76,13 @@ fn every_structural_permutation_compiles() {
                     (key.shadows.is_some(), "fn light_visibility("),
                     (key.depth_offset, "@builtin(frag_depth)"),
                     (key.silhouette.is_some(), "discard;"),
+                    // A module without a tone map has none of its code.
+                    (key.tone_map.is_some(), "fn tone_map_"),
+                    (
+                        key.tone_map == Some(relief::material::ToneMap::PbrNeutral),
+                        "fn tone_map_pbr_neutral(",
+                    ),
+                    (key.tone_map == Some(relief::material::ToneMap::Aces), "fn tone_map_aces("),
                 ] {
                     if wanted != compiled.wgsl.contains(needle) {
                         failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));
@@ -131,6 +138,9 @@ fn every_structural_permutation_compiles() {
         ".zoff",
         ".clip",
         "dbg-uv.zoff",
+        ".tm-neutral",
+        ".tm-aces",
+        ".pbr.tm-aces",
     ] {
         assert!(
             keys.iter().any(|k| k.contains(needle)),

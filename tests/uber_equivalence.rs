@@ -51,6 +51,10 @@ fn uber_renders_each_material_like_its_minimal_module() {
             // The uber shader has none of the extras (shadows, depth offset, clipping).
             continue;
         }
+        if key.tone_map.is_some() {
+            // Nor a tone map.
+            continue;
+        }
         if key.model != relief::material::LightingModel::BlinnPhong {
             // Nor the metallic-roughness lighting model: it lights with Blinn-Phong only.
             continue;

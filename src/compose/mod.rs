@@ -103,6 +103,9 @@ features! {
     LightingMetallicRoughness = "LIGHTING_METALLIC_ROUGHNESS": "The glTF 2.0 metallic-roughness BRDF instead of Blinn-Phong.",
     MetallicRoughnessTexture = "METALLIC_ROUGHNESS_TEXTURE": "Metallic (B) and roughness (G) scaled by a texture.",
     OcclusionTexture = "OCCLUSION_TEXTURE": "An occlusion texture darkens the ambient term.",
+    ToneMap = "TONE_MAP": "The lit colour is tone mapped before it is written (tone_map.wgsl).",
+    ToneMapPbrNeutral = "TONE_MAP_PBR_NEUTRAL": "The tone map is Khronos PBR Neutral.",
+    ToneMapAces = "TONE_MAP_ACES": "The tone map is Narkowicz's ACES fit.",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -115,6 +118,8 @@ const HEADER: [Template; 3] = [
 const SHADOW: Template = template!("shadow.wgsl");
 /// The depth of the found point (`offset_depth`), in the modules that write depth.
 const DEPTH_OFFSET: Template = template!("depth_offset.wgsl");
+/// The tone map (`tone_map`), in the modules whose material asks for one.
+const TONE_MAP: Template = template!("tone_map.wgsl");
 const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
@@ -133,6 +138,9 @@ pub fn templates(key: &Key) -> Vec<Template> {
     }
     if key.lit() {
         out.extend_from_slice(technique::lighting_model(key.model).templates);
+    }
+    if key.tone_map.is_some() {
+        out.push(TONE_MAP);
     }
     out.extend_from_slice(&STAGES);
     out
@@ -237,6 +245,12 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     );
     set(F::MetallicRoughnessTexture, key.metallic_roughness.is_some());
     set(F::OcclusionTexture, key.occlusion.is_some());
+    set(F::ToneMap, key.tone_map.is_some());
+    set(
+        F::ToneMapPbrNeutral,
+        key.tone_map == Some(crate::material::ToneMap::PbrNeutral),
+    );
+    set(F::ToneMapAces, key.tone_map == Some(crate::material::ToneMap::Aces));
     f
 }
 
@@ -326,6 +340,13 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
     };
     vars.insert("BRDF", brdf.to_string());
     vars.insert("SURFACE", surface.to_string());
+    if let Some(map) = key.tone_map {
+        let function = match map {
+            crate::material::ToneMap::PbrNeutral => "tone_map_pbr_neutral",
+            crate::material::ToneMap::Aces => "tone_map_aces",
+        };
+        vars.insert("TONE_MAP", function.to_string());
+    }
     vars.insert("MIN_ROUGHNESS", format!("{:?}", technique::cpu::MIN_ROUGHNESS));
     if let Some(HeightRead::Texture { channel, .. }) = key.height {
         vars.insert("HEIGHT_CHANNEL", channel.swizzle().to_string());

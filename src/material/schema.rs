@@ -388,6 +388,20 @@ pub enum LightingSpace {
     Auto,
 }
 
+/// A tone map: how lit colour brighter than 1 is brought into [0, 1] before the display encode,
+/// in linear light (structural: `templates/tone_map.wgsl`, only in modules that ask).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum ToneMap {
+    /// The Khronos PBR Neutral tone mapper (Khronos Group 2024,
+    /// <https://github.com/KhronosGroup/ToneMapping/blob/main/PBR_Neutral/README.md>): colours
+    /// whose peak is below 0.76 keep their hue and ratios (less a small black offset), brighter
+    /// ones are compressed toward 1 and desaturated toward white.
+    PbrNeutral,
+    /// Narkowicz's fit of the ACES RRT + sRGB ODT filmic curve ("ACES Filmic Tone Mapping
+    /// Curve", 2016), per channel, pre-exposed as published (1 maps to about 0.8).
+    Aces,
+}
+
 /// The lighting model (structural: it changes the module).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum LightingModel {
@@ -449,6 +463,9 @@ pub struct Lighting {
     /// Emitted linear RGB, added to the shaded colour (`MetallicRoughness`; runtime value).
     #[serde(default)]
     pub emissive: [f32; 3],
+    /// Tone map of the lit colour before it is written (default none: values above 1 clip).
+    #[serde(default)]
+    pub tone_map: Option<ToneMap>,
 }
 
 fn default_ambient() -> f32 {
@@ -478,6 +495,7 @@ impl Default for Lighting {
             metallic_roughness: None,
             occlusion: None,
             emissive: [0.0; 3],
+            tone_map: None,
         }
     }
 }

@@ -167,6 +167,12 @@ fn switches(plan: &Plan) -> Result<Vec<(&'static str, u32)>, String> {
             plan.key
         ));
     }
+    if plan.key.tone_map.is_some() {
+        return Err(format!(
+            "the uber shader has no tone map ({}); cost the material without `tone_map`",
+            plan.key
+        ));
+    }
     let (uv_search, min, max, refine) = match plan.key.uv_search {
         UvSearch::ConeStep { .. } | UvSearch::MaxMip { .. } => {
             return Err(format!(

@@ -21,6 +21,7 @@
 //! [.pbr[-mrSLOT][-aoSLOT]]         metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
+//! [.tm-neutral | .tm-aces]         tone map of the lit colour (Khronos PBR Neutral, ACES fit)
 //! ```
 //!
 //! For example `parallax.nmap@1-ts.h1a.a0.tex2.lt1`: parallax mapping, a tangent-space normal
@@ -28,7 +29,9 @@
 
 use std::fmt;
 
-use crate::material::{Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette};
+use crate::material::{
+    Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette, ToneMap,
+};
 use crate::technique;
 
 /// How the texture coordinate is found (the technique's search and its loop bounds).
@@ -383,6 +386,8 @@ pub struct Key {
     pub metallic_roughness: Option<usize>,
     /// Texture slot of the occlusion texture (metallic-roughness lighting only).
     pub occlusion: Option<usize>,
+    /// The tone map applied to the lit colour before it is written (lit only).
+    pub tone_map: Option<ToneMap>,
 }
 
 impl Key {
@@ -567,6 +572,11 @@ impl fmt::Display for Key {
         }
         match self.silhouette {
             Some(Silhouette::Clip) => f.write_str(".clip")?,
+            None => {}
+        }
+        match self.tone_map {
+            Some(ToneMap::PbrNeutral) => f.write_str(".tm-neutral")?,
+            Some(ToneMap::Aces) => f.write_str(".tm-aces")?,
             None => {}
         }
         Ok(())

@@ -354,6 +354,8 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         model,
         metallic_roughness,
         occlusion,
+        // A debug view writes raw quantities: nothing to tone map.
+        tone_map: m.lighting.tone_map.filter(|_| lit),
     };
     let textures = sources
         .iter()

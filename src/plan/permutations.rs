@@ -302,6 +302,44 @@ pub fn enumerate() -> Enumeration {
             }
         }
     }
+    // The tone-map axis: each tone map under both lighting models, on a mode without a search,
+    // a normal map and a marching mode; the normal view checks that an unlit module drops it.
+    // Not crossed with the rest: the tone map reads only the final colour.
+    for mode in [Mode::TextureOnly, Mode::NormalMap, Mode::Relief] {
+        let (shading, map, height) = match mode {
+            Mode::TextureOnly => (None, None, None),
+            Mode::NormalMap => (None, Some(maps[0].clone()), None),
+            _ => (
+                Some(ShadingNormal::NormalMap),
+                Some(maps[0].clone()),
+                Some(Height::GreyR),
+            ),
+        };
+        for model in [LightingModel::BlinnPhong, LightingModel::MetallicRoughness] {
+            for debug in [None, Some(DebugOutput::Normal)] {
+                for tone_map in [ToneMap::PbrNeutral, ToneMap::Aces] {
+                    let mut material = build(mode, shading, map.clone(), height, LightingSpace::Auto, debug);
+                    material.lighting.model = model;
+                    material.lighting.tone_map = Some(tone_map);
+                    let description = format!("{}/{model:?}/tone_map={tone_map:?}", describe(&material, height));
+                    let text = to_ron(&material).expect("a Material serialises");
+                    let checked = parse_material(&text, "permutation.ron", Path::new("."))
+                        .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
+                    let scenes: &[(u32, bool)] = if debug.is_some() { &scenes[1..2] } else { &[(1, false), (3, true)] };
+                    for &(lights, reflections) in scenes {
+                        let needs = SceneNeeds { lights, reflections };
+                        crate::plan::plan(&checked, needs)
+                            .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
+                        accepted.push((
+                            format!("{description}/lights={lights}/reflections={reflections}"),
+                            checked.clone(),
+                            needs,
+                        ));
+                    }
+                }
+            }
+        }
+    }
     Enumeration { accepted, rejected }
 }
 

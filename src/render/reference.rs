@@ -423,6 +423,10 @@ impl<'a> Shader<'a> {
         if pbr {
             color += self.emissive;
         }
+        // fragment.wgsl TONE_MAP: in linear light, before the target's encode.
+        if let Some(map) = plan.key.tone_map {
+            color = cpu::tone_map(map, color);
+        }
         Some(color.extend(1.0))
     }
 

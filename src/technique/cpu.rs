@@ -531,6 +531,33 @@ pub fn metallic_roughness(s: PbrSurface, n: Vec3, l: Vec3, v: Vec3, geometric_co
     radiance * self_shadow * std::f32::consts::PI * (diffuse + specular) * n_dot_l
 }
 
+/// tone_map.wgsl `tone_map`: the lit colour (non-negative linear Rec. 709) into [0, 1].
+pub fn tone_map(map: crate::material::ToneMap, c: Vec3) -> Vec3 {
+    match map {
+        crate::material::ToneMap::PbrNeutral => {
+            // Khronos PBR Neutral, as its specification writes it (PBR_Neutral/README.md).
+            let f90 = 0.04;
+            let ks = 0.8 - f90;
+            let kd = 0.15;
+            let x = c.min_element();
+            let f = if x <= 2.0 * f90 { x - x * x / (4.0 * f90) } else { f90 };
+            let shifted = c - Vec3::splat(f);
+            let p = shifted.max_element();
+            if p <= ks {
+                return shifted;
+            }
+            let pn = 1.0 - (1.0 - ks) * (1.0 - ks) / (p + 1.0 - 2.0 * ks);
+            let g = 1.0 / (kd * (p - pn) + 1.0);
+            shifted * (pn / p) * g + Vec3::splat(pn) * (1.0 - g)
+        }
+        crate::material::ToneMap::Aces => {
+            // Narkowicz 2016, per channel.
+            let (a, b, d, e, f) = (2.51, 0.03, 2.43, 0.59, 0.14);
+            ((c * (a * c + b)) / (c * (d * c + e) + f)).clamp(Vec3::ZERO, Vec3::ONE)
+        }
+    }
+}
+
 /// Runs `search` on a height field the way its shader runs on the field's texture (exact
 /// bilinear sampling, repeat wrap), for measurements and tests: `derived` is the search's
 /// derived texture ([`crate::surface::MaxPyramid::atlas`] or [`crate::surface::ConeMap::texture`];
