@@ -146,6 +146,11 @@ fn assert_minimal(key: &str, c: &Compiled) {
         plan.key.lights == 1,
         "{key}: single light"
     );
+    assert_eq!(
+        c.wgsl.contains("fn tone_map_"),
+        plan.key.tone_map.is_some(),
+        "{key}: tone-map code"
+    );
     // Every surviving material field is a planned parameter: nothing unplanned is bound.
     for field in material_fields(c) {
         assert!(
@@ -333,6 +338,27 @@ fn debug_effect_renders_every_object_unlit() {
     // Debug sample counts on a material without heights compile (no fetch counter to read).
     let plan = plan_text(&wall(1, "", "effects: (debug: Samples),"));
     assert!(!texture_names(&plan.permutations[0].1).contains(&"t_height"));
+}
+
+#[test]
+fn tone_map_effect_replaces_every_lit_objects_own() {
+    // The wall's material has no tone map; the scene's applies to it.
+    let plan = plan_text(&wall(1, "", "effects: (tone_map: Some(Aces)),"));
+    let key = plan.permutations[0].0.to_string();
+    assert!(key.ends_with(".tm-aces"), "{key}");
+    assert!(plan.permutations[0].1.wgsl.contains("fn tone_map_aces("));
+    let report = scene::permutations_text(&plan);
+    assert!(report.contains("tone map: Aces") && report.contains("effects.tone_map"), "{report}");
+    // A material's own tone map gives way to the scene's.
+    let (_, plan) = plan_file(Path::new("scenes/pbr_tone_mapped.ron"));
+    assert!(
+        plan.permutations.iter().all(|(k, _)| k.to_string().ends_with(".tm-neutral")),
+        "{:?}",
+        plan.permutations.iter().map(|(k, _)| k.to_string()).collect::<Vec<_>>()
+    );
+    // A debug view has nothing to tone map.
+    let plan = plan_text(&wall(1, "", "effects: (debug: Normal, tone_map: Some(PbrNeutral)),"));
+    assert!(plan.permutations[0].1.plan.key.tone_map.is_none());
 }
 
 fn objects_scene(objects: usize, lights: usize) -> String {

@@ -92,6 +92,10 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             // A scene-wide debug view replaces whatever the material would output.
             checked.material.debug = effects.debug;
         }
+        if effects.tone_map.is_some() {
+            // So does a scene-wide tone map replace the material's.
+            checked.material.lighting.tone_map = effects.tone_map;
+        }
         let mut plan = crate::plan::plan(&checked, needs).map_err(|e| {
             scene.object_error(
                 i,
@@ -346,6 +350,14 @@ fn features(plan: &Plan, members: &[usize], scene: &Scene) -> Vec<FeatureUse> {
             "reflections (environment cube map)".into(),
             vec!["effects.reflections".into()],
         );
+    }
+    if let Some(map) = plan.tone_map {
+        let why = if scene.file.effects.tone_map.is_some() {
+            vec!["effects.tone_map".to_string()]
+        } else {
+            by_objects("material lighting.tone_map")
+        };
+        add(format!("tone map: {map:?}"), why);
     }
     if let Some(debug) = plan.debug {
         let why = if scene.file.effects.debug.is_some() {

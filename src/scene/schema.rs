@@ -197,6 +197,10 @@ pub struct Effects {
     /// Render every object with this debug view instead of shading.
     #[serde(default)]
     pub debug: Option<DebugOutput>,
+    /// Tone map every lit object with this operator, whatever its material's
+    /// `lighting.tone_map` says (one picture, one tone map).
+    #[serde(default)]
+    pub tone_map: Option<crate::material::ToneMap>,
 }
 
 /// What reflections reflect.
