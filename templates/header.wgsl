@@ -65,6 +65,10 @@ struct MaterialParams {
 @group(2) @binding(1) var s_material: sampler;
 {{TEXTURE_BINDINGS}}
 #endif
+#if HEIGHT_SAMPLER
+// Heights: level 0, no anisotropy, while s_material filters the shading reads (textures.wgsl).
+@group(2) @binding({{HEIGHT_SAMPLER_BINDING}}) var s_height: sampler;
+#endif
 #if UV_DERIVATIVES
 var<private> uv_ddx: vec2<f32>;
 var<private> uv_ddy: vec2<f32>;

@@ -20,7 +20,7 @@ fn cell_corners(cell: vec2<i32>, size: vec2<f32>) -> vec4<f32> {
 #if COUNT_FETCHES
     height_fetches = height_fetches + 1u;
 #endif
-    let g = textureGather({{HEIGHT_GATHER_COMPONENT}}, {{HEIGHT_TEXTURE}}, s_material, (vec2<f32>(cell) + 1.0) / size);
+    let g = textureGather({{HEIGHT_GATHER_COMPONENT}}, {{HEIGHT_TEXTURE}}, {{HEIGHT_SAMPLER}}, (vec2<f32>(cell) + 1.0) / size);
 #if HEIGHT_DEPTH
     return 1.0 - g.wzxy;
 #else

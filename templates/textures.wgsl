@@ -23,8 +23,10 @@ fn height_at(uv: vec2<f32>) -> f32 {
 #if HEIGHT_TEXTURE
     // Level 0, always: the searches and the ground truth assume the full-resolution surface,
     // and a coarser level under a march would move its intersections (mipmapped draws give
-    // the colour and normal reads their levels, not the heights).
-    let sample = textureSampleLevel({{HEIGHT_TEXTURE}}, s_material, uv, 0.0).{{HEIGHT_CHANNEL}};
+    // the colour and normal reads their levels, not the heights). Where shading reads share
+    // the module the heights have a sampler of their own (s_height, no anisotropy: lavapipe
+    // takes anisotropic taps even at an explicit level).
+    let sample = textureSampleLevel({{HEIGHT_TEXTURE}}, {{HEIGHT_SAMPLER}}, uv, 0.0).{{HEIGHT_CHANNEL}};
 #if HEIGHT_DEPTH
     // A depth map stores white = low.
     let h = 1.0 - sample;

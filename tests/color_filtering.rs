@@ -269,3 +269,84 @@ fn mipmaps_and_anisotropy_approach_the_supersampled_picture_at_grazing_views() {
         assert_eq!(on_disk.width(), figure.width());
     }
 }
+
+/// A relief-mapped brick field under a uniform albedo image: mip levels and anisotropic taps of
+/// a uniform image change nothing, so the picture moves between exact and display sampling only
+/// if the height reads do.
+fn relief_under_uniform_albedo(dir: &Path) -> Compiled {
+    write_png(dir, "flat.png", 16, |_, _| [180, 160, 140]);
+    compile(
+        "(mode: Relief, textures: { \"flat\": File(\"flat.png\"),
+            \"heights\": Procedural(pattern: Bricks, output: Height) },
+          albedo: \"flat\", height: (source: Texture(texture: \"heights\"), scale: 0.05, bias: -0.05),
+          shading_normal: FromHeight, samples: (min: 8, max: 32), refine_steps: 5)",
+        dir,
+    )
+}
+
+#[test]
+fn height_reads_stay_exact_while_shading_reads_filter_anisotropically() {
+    let gpu = render::shared().expect("an adapter (lavapipe in CI)");
+    let dir = tmp_dir("height-sampler");
+    let compiled = relief_under_uniform_albedo(&dir);
+    // The albedo read makes the module filter anisotropically; the heights have their own sampler.
+    assert!(compiled.wgsl.contains("var s_height: sampler;"), "{}", compiled.key());
+    assert_eq!(render::material::max_anisotropy(compiled.key(), Sampling::DISPLAY), 16);
+    let floor = relief::measure::scene::tiled_quad(16);
+    let draw = |sampling| {
+        let view = grazing(60.0, 96, 96, TargetFormat::Rgba8Srgb, sampling);
+        render::render_material(gpu, &compiled, &floor, Mat4::IDENTITY, &view).expect("render")
+    };
+    let (exact, display) = (draw(Sampling::Level0), draw(Sampling::DISPLAY));
+    let diff = render::diff_covered(&exact, &display, 1.0);
+    eprintln!(
+        "adapter {} (anisotropic: {}): relief under a uniform albedo, Level0 against DISPLAY at 60 degrees: {diff:?}",
+        gpu.adapter_info.name, gpu.anisotropic
+    );
+    // Heights read through a 16x anisotropic sampler moved this picture by up to 28/255 on
+    // lavapipe (measured with s_height replaced by s_material); exact heights leave the sRGB
+    // target's rounding.
+    assert!(diff.covered > 1000, "{diff:?}");
+    assert!(diff.max <= 2.0 / 255.0, "height reads are not exact under DISPLAY: {diff:?}");
+}
+
+#[test]
+fn a_search_keeps_anisotropic_shading_reads() {
+    let gpu = render::shared().expect("an adapter (lavapipe in CI)");
+    let bricks = relief::compile_file(Path::new("materials/compare/relief.ron"), SceneNeeds::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let floor = relief::measure::scene::tiled_quad(16);
+    const SIZE: u32 = 96;
+    const SUPERSAMPLE: u32 = 8;
+    let draw = |size: u32, format, sampling| {
+        let view = grazing(80.0, size, size, format, sampling);
+        render::render_material(gpu, &bricks, &floor, Mat4::IDENTITY, &view).expect("render")
+    };
+    let reference = downsample_encoded(
+        &draw(SIZE * SUPERSAMPLE, TargetFormat::Rgba32Float, Sampling::Level0),
+        SUPERSAMPLE,
+    );
+    let e = |sampling| rgb_rmse(&draw(SIZE, TargetFormat::Rgba8Srgb, sampling), &reference);
+    let (level0, trilinear, display) = (
+        e(Sampling::Level0),
+        e(Sampling::Mipmapped { max_anisotropy: 1 }),
+        e(Sampling::DISPLAY),
+    );
+    eprintln!(
+        "adapter {} (anisotropic: {}): relief bricks at 80 degrees, RMSE against {SUPERSAMPLE}x{SUPERSAMPLE} \
+         supersampling: level 0 {level0:.4}, mipmaps without anisotropy (what a search got while heights \
+         shared the sampler) {trilinear:.4}, mipmaps + 16x with exact heights {display:.4}",
+        gpu.adapter_info.name, gpu.anisotropic
+    );
+    // Measured on lavapipe: level 0 0.0354, trilinear 0.0827, 16x 0.0576. Level 0 is closest
+    // here: the derivatives are those of the unshifted uv, and at 80 degrees the relief's
+    // found uvs (brick faces standing up toward the eye) cover less texture per pixel than the
+    // polygon does, so any level above 0 over-blurs; anisotropy shrinks that blur.
+    assert!(level0 > 0.0 && trilinear > 0.0);
+    if gpu.anisotropic {
+        assert!(
+            display < trilinear,
+            "16x shading reads {display} are not below trilinear {trilinear}"
+        );
+    }
+}

@@ -83,6 +83,19 @@ fn every_structural_permutation_compiles() {
                         "fn tone_map_pbr_neutral(",
                     ),
                     (key.tone_map == Some(relief::material::ToneMap::Aces), "fn tone_map_aces("),
+                    // Heights get a sampler of their own (no anisotropy) exactly where shading
+                    // reads share the module; elsewhere there is one sampler.
+                    (
+                        matches!(key.height, Some(relief::plan::HeightRead::Texture { .. }))
+                            && (key.albedo.is_some()
+                                || key.metallic_roughness.is_some()
+                                || key.occlusion.is_some()
+                                || matches!(
+                                    key.normal,
+                                    relief::plan::NormalSource::Map { .. } | relief::plan::NormalSource::Offset { .. }
+                                )),
+                        "var s_height: sampler;",
+                    ),
                 ] {
                     if wanted != compiled.wgsl.contains(needle) {
                         failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));

@@ -57,6 +57,7 @@ features! {
     NeedsHeight = "NEEDS_HEIGHT": "`height_at` exists.",
     HeightTexture = "HEIGHT_TEXTURE": "Heights come from a texture channel.",
     HeightDepth = "HEIGHT_DEPTH": "The height texture is a depth map (1 - h).",
+    HeightSampler = "HEIGHT_SAMPLER": "Heights are read through `s_height`, a sampler of their own (no anisotropy), because shading reads share the module.",
     CountFetches = "COUNT_FETCHES": "Height fetches are counted for the samples view.",
     UvSearch = "UV_SEARCH": "The uv is searched along the view ray.",
     UvParallax = "UV_PARALLAX": "Parallax mapping.",
@@ -163,19 +164,20 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     let debug_normal = key.debug == Some(DebugOutput::Normal);
 
     set(F::Textures, !key.slots.is_empty());
-    set(
-        F::UvDerivatives,
-        key.albedo.is_some()
-            || key.metallic_roughness.is_some()
-            || key.occlusion.is_some()
-            || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
-    );
+    set(F::UvDerivatives, uv_derivatives(key));
     // An unlit view that reads no runtime value has no `MaterialParams` at all (WGSL has no
     // empty structs, and an unused binding would be one more thing to bind).
     set(F::HasParams, !key.params().is_empty());
     set(F::AlbedoTexture, key.albedo.is_some());
     set(F::NeedsHeight, key.height.is_some());
     set(F::HeightTexture, matches!(key.height, Some(HeightRead::Texture { .. })));
+    // Height reads get a sampler of their own exactly where shading reads (textureSampleGrad,
+    // anisotropic in pictures) share the module: anisotropy takes several taps even at an
+    // explicit level 0, which would move the searches' intersections.
+    set(
+        F::HeightSampler,
+        matches!(key.height, Some(HeightRead::Texture { .. })) && uv_derivatives(key),
+    );
     set(
         F::HeightDepth,
         matches!(key.height, Some(HeightRead::Texture { depth: true, .. })),
@@ -252,6 +254,15 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     );
     set(F::ToneMapAces, key.tone_map == Some(crate::material::ToneMap::Aces));
     f
+}
+
+/// Whether a key samples shading textures through `textureSampleGrad` (colour, normal, offset,
+/// metallic-roughness and occlusion reads).
+fn uv_derivatives(key: &Key) -> bool {
+    key.albedo.is_some()
+        || key.metallic_roughness.is_some()
+        || key.occlusion.is_some()
+        || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. })
 }
 
 /// The WGSL source of a key's module. The key is the only input: equal keys, equal text.
@@ -348,6 +359,13 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         vars.insert("TONE_MAP", function.to_string());
     }
     vars.insert("MIN_ROUGHNESS", format!("{:?}", technique::cpu::MIN_ROUGHNESS));
+    // The height reads' sampler, and its binding after the texture slots.
+    let height_sampler = flags.contains(&Feature::HeightSampler);
+    vars.insert(
+        "HEIGHT_SAMPLER",
+        if height_sampler { "s_height" } else { "s_material" }.to_string(),
+    );
+    vars.insert("HEIGHT_SAMPLER_BINDING", (2 + key.slots.len()).to_string());
     if let Some(HeightRead::Texture { channel, .. }) = key.height {
         vars.insert("HEIGHT_CHANNEL", channel.swizzle().to_string());
         // textureGather's component: the channel's index (max_mip.wgsl gathers cell corners).

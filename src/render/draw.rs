@@ -45,15 +45,23 @@ pub enum Binding {
         /// The `@binding` index.
         binding: u32,
     },
+    /// The same filtering sampler with no anisotropy, whatever the draw's `max_anisotropy`: the
+    /// height reads' `s_height` (textures.wgsl `height_at`), exact at level 0 while the
+    /// shading reads of the same draw filter anisotropically.
+    ExactSampler {
+        /// The `@binding` index.
+        binding: u32,
+    },
 }
 
 impl Binding {
     /// The binding index inside its group.
     pub fn index(&self) -> u32 {
         match *self {
-            Binding::Uniform { binding, .. } | Binding::Texture { binding, .. } | Binding::Sampler { binding } => {
-                binding
-            }
+            Binding::Uniform { binding, .. }
+            | Binding::Texture { binding, .. }
+            | Binding::Sampler { binding }
+            | Binding::ExactSampler { binding } => binding,
         }
     }
 }
@@ -259,26 +267,27 @@ fn prepare_pass(gpu: &Gpu, spec: &DrawSpec) -> Result<PreparedPass, RenderError>
         source: wgpu::ShaderSource::Naga(Cow::Owned(spec.module.clone())),
     });
 
-    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("relief linear repeat sampler"),
-        address_mode_u: wgpu::AddressMode::Repeat,
-        address_mode_v: wgpu::AddressMode::Repeat,
-        address_mode_w: wgpu::AddressMode::Repeat,
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        mipmap_filter: wgpu::MipmapFilterMode::Linear,
-        anisotropy_clamp: if gpu.anisotropic {
-            spec.max_anisotropy.clamp(1, 16)
-        } else {
-            1
-        },
-        ..Default::default()
-    });
+    let linear_sampler = |anisotropy: u16| {
+        device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief linear repeat sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: if gpu.anisotropic { anisotropy.clamp(1, 16) } else { 1 },
+            ..Default::default()
+        })
+    };
+    let sampler = linear_sampler(spec.max_anisotropy);
+    let exact = linear_sampler(1);
+    let samplers = (&sampler, &exact);
 
     let mut layouts = Vec::new();
     let mut bind_groups = Vec::new();
     for (group, bindings) in spec.bind_groups.iter().enumerate() {
-        let (layout, bind_group) = build_group(gpu, group, bindings, &sampler)?;
+        let (layout, bind_group) = build_group(gpu, group, bindings, samplers)?;
         layouts.push(layout);
         bind_groups.push(bind_group);
     }
@@ -378,7 +387,7 @@ fn build_group(
     gpu: &Gpu,
     group: usize,
     bindings: &[Binding],
-    sampler: &wgpu::Sampler,
+    (sampler, exact): (&wgpu::Sampler, &wgpu::Sampler),
 ) -> Result<(wgpu::BindGroupLayout, wgpu::BindGroup), RenderError> {
     let device = &gpu.device;
     let visibility = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
@@ -413,7 +422,9 @@ fn build_group(
                     multisampled: false,
                 }
             }
-            Binding::Sampler { .. } => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            Binding::Sampler { .. } | Binding::ExactSampler { .. } => {
+                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)
+            }
         };
         layout_entries.push(wgpu::BindGroupLayoutEntry {
             binding: binding.index(),
@@ -438,6 +449,7 @@ fn build_group(
                     wgpu::BindingResource::TextureView(views.next().expect("one view per texture"))
                 }
                 Binding::Sampler { .. } => wgpu::BindingResource::Sampler(sampler),
+                Binding::ExactSampler { .. } => wgpu::BindingResource::Sampler(exact),
             },
         })
         .collect();

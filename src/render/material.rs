@@ -134,9 +134,9 @@ pub enum Sampling {
     /// Full mip chains ([`Texture::mip_chain`]: box filter in linear light for sRGB colour,
     /// linear for data, renormalised for normal maps), read trilinearly through the
     /// derivatives the templates pass to `textureSampleGrad`, and anisotropically up to
-    /// `max_anisotropy` taps where the adapter can, except in draws that read heights from a
-    /// texture ([`max_anisotropy`]). Height reads stay on level 0 (textures.wgsl
-    /// `height_at`), so the searches see the surface the truth assumes.
+    /// `max_anisotropy` taps where the adapter can ([`max_anisotropy`]). Height reads stay on
+    /// level 0 with no anisotropy (textures.wgsl `height_at`, through their own sampler where
+    /// shading reads share the module), so the searches see the surface the truth assumes.
     Mipmapped {
         /// 1 to 16.
         max_anisotropy: u16,
@@ -454,6 +454,17 @@ impl PreparedDraw {
         if !compiled.plan.textures.is_empty() {
             material_group.push(Binding::Sampler { binding: 1 });
         }
+        // The heights' own sampler, where the module declares one (compose: `HEIGHT_SAMPLER`).
+        if let Some(height_sampler) = compiled
+            .layout
+            .samplers
+            .iter()
+            .find(|s| s.variable == "s_height" && s.group == 2)
+        {
+            material_group.push(Binding::ExactSampler {
+                binding: height_sampler.binding,
+            });
+        }
         if textures.len() != compiled.plan.textures.len() {
             return Err(RenderError::InvalidSpec(format!(
                 "{} textures given for {} slots",
@@ -508,14 +519,17 @@ impl PreparedDraw {
     }
 }
 
-/// The sampler anisotropy of a draw of `key`: the view's, but 1 when heights are read from a
-/// texture. Heights go through the same sampler (`textureSampleLevel(.., 0.0)`), and lavapipe
-/// applies a sampler's anisotropy even at an explicit level: the uv view of
-/// `materials/debug_uv_occlusion.ron` moved by up to 19/255 at 60 degrees. Searches keep exact
-/// level-0 heights and get trilinear colour and normal reads; a sampler of their own for the
-/// heights would give them both.
+/// The anisotropy of the material sampler `s_material` in a draw of `key`: the view's, but 1
+/// when heights are read through it, which is when the module reads heights from a texture and
+/// has no shading read to give them `s_height`, a sampler of their own with no anisotropy
+/// (compose `HEIGHT_SAMPLER`). lavapipe applies a sampler's anisotropy even at an explicit
+/// level: through an anisotropic sampler the uv view of `materials/debug_uv_occlusion.ron`
+/// moved by up to 19/255 at 60 degrees. So searches keep exact level-0 heights, and their
+/// colour and normal reads filter anisotropically.
 pub fn max_anisotropy(key: &crate::plan::Key, sampling: Sampling) -> u16 {
-    if matches!(key.height, Some(crate::plan::HeightRead::Texture { .. })) {
+    let heights_through_material_sampler = matches!(key.height, Some(crate::plan::HeightRead::Texture { .. }))
+        && !crate::compose::flags(key).contains(&crate::compose::Feature::HeightSampler);
+    if heights_through_material_sampler {
         1
     } else {
         sampling.max_anisotropy()
