@@ -303,9 +303,9 @@ fn height_reads_stay_exact_while_shading_reads_filter_anisotropically() {
         "adapter {} (anisotropic: {}): relief under a uniform albedo, Level0 against DISPLAY at 60 degrees: {diff:?}",
         gpu.adapter_info.name, gpu.anisotropic
     );
-    // Heights read through a 16x anisotropic sampler moved this picture by up to 28/255 on
-    // lavapipe (measured with s_height replaced by s_material); exact heights leave the sRGB
-    // target's rounding.
+    // Heights read through the 16x anisotropic sampler moved this picture by up to 157/255
+    // (mean 6.7/255) on lavapipe, measured with s_height replaced by s_material: a march
+    // flips layers where its heights change. Exact heights give the same picture.
     assert!(diff.covered > 1000, "{diff:?}");
     assert!(diff.max <= 2.0 / 255.0, "height reads are not exact under DISPLAY: {diff:?}");
 }
