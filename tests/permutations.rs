@@ -84,9 +84,10 @@ fn every_structural_permutation_compiles() {
                     ),
                     (key.tone_map == Some(relief::material::ToneMap::Aces), "fn tone_map_aces("),
                     // Heights get a sampler of their own (no anisotropy) exactly where shading
-                    // reads share the module; elsewhere there is one sampler.
+                    // reads of other images share the module; elsewhere there is one sampler
+                    // (GLSL combines each image with one sampler).
                     (
-                        matches!(key.height, Some(relief::plan::HeightRead::Texture { .. }))
+                        matches!(key.height, Some(relief::plan::HeightRead::Texture { slot, .. }) if key.roles(slot).len() == 1)
                             && (key.albedo.is_some()
                                 || key.metallic_roughness.is_some()
                                 || key.occlusion.is_some()

@@ -57,7 +57,7 @@ features! {
     NeedsHeight = "NEEDS_HEIGHT": "`height_at` exists.",
     HeightTexture = "HEIGHT_TEXTURE": "Heights come from a texture channel.",
     HeightDepth = "HEIGHT_DEPTH": "The height texture is a depth map (1 - h).",
-    HeightSampler = "HEIGHT_SAMPLER": "Heights are read through `s_height`, a sampler of their own (no anisotropy), because shading reads share the module.",
+    HeightSampler = "HEIGHT_SAMPLER": "Heights are read through `s_height`, a sampler of their own (no anisotropy), because shading reads of other images share the module.",
     CountFetches = "COUNT_FETCHES": "Height fetches are counted for the samples view.",
     UvSearch = "UV_SEARCH": "The uv is searched along the view ray.",
     UvParallax = "UV_PARALLAX": "Parallax mapping.",
@@ -171,13 +171,16 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(F::AlbedoTexture, key.albedo.is_some());
     set(F::NeedsHeight, key.height.is_some());
     set(F::HeightTexture, matches!(key.height, Some(HeightRead::Texture { .. })));
-    // Height reads get a sampler of their own exactly where shading reads (textureSampleGrad,
+    // Height reads get a sampler of their own where shading reads (textureSampleGrad,
     // anisotropic in pictures) share the module: anisotropy takes several taps even at an
-    // explicit level 0, which would move the searches' intersections.
-    set(
-        F::HeightSampler,
-        matches!(key.height, Some(HeightRead::Texture { .. })) && uv_derivatives(key),
-    );
+    // explicit level 0, which would move the searches' intersections. Not where the height
+    // image is itself read for shading (heights in the albedo's alpha): GLSL combines each
+    // image with one sampler, so that image keeps `s_material`, drawn with anisotropy 1.
+    let own_height_image = match key.height {
+        Some(HeightRead::Texture { slot, .. }) => key.roles(slot).len() == 1,
+        _ => false,
+    };
+    set(F::HeightSampler, own_height_image && uv_derivatives(key));
     set(
         F::HeightDepth,
         matches!(key.height, Some(HeightRead::Texture { depth: true, .. })),

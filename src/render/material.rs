@@ -521,8 +521,8 @@ impl PreparedDraw {
 
 /// The anisotropy of the material sampler `s_material` in a draw of `key`: the view's, but 1
 /// when heights are read through it, which is when the module reads heights from a texture and
-/// has no shading read to give them `s_height`, a sampler of their own with no anisotropy
-/// (compose `HEIGHT_SAMPLER`). lavapipe applies a sampler's anisotropy even at an explicit
+/// does not give them `s_height`, a sampler of their own with no anisotropy (compose
+/// `HEIGHT_SAMPLER`: where shading reads of other images share the module). lavapipe applies a sampler's anisotropy even at an explicit
 /// level: through an anisotropic sampler the uv view of `materials/debug_uv_occlusion.ron`
 /// moved by up to 19/255 at 60 degrees. So searches keep exact level-0 heights, and their
 /// colour and normal reads filter anisotropically.
