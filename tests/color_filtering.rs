@@ -307,7 +307,10 @@ fn height_reads_stay_exact_while_shading_reads_filter_anisotropically() {
     // (mean 6.7/255) on lavapipe, measured with s_height replaced by s_material: a march
     // flips layers where its heights change. Exact heights give the same picture.
     assert!(diff.covered > 1000, "{diff:?}");
-    assert!(diff.max <= 2.0 / 255.0, "height reads are not exact under DISPLAY: {diff:?}");
+    assert!(
+        diff.max <= 2.0 / 255.0,
+        "height reads are not exact under DISPLAY: {diff:?}"
+    );
 }
 
 #[test]

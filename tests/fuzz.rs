@@ -397,7 +397,15 @@ fn material() -> impl Strategy<Value = Material> {
         prop::option::of(prop::sample::select(vec![ToneMap::PbrNeutral, ToneMap::Aces])),
     )
         .prop_map(
-            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive), tone_map)| {
+            |(
+                space,
+                ambient,
+                specular,
+                shininess,
+                reflectivity,
+                (model, metallic, roughness, mr, ao, emissive),
+                tone_map,
+            )| {
                 Lighting {
                     space,
                     ambient,

@@ -82,7 +82,10 @@ fn every_structural_permutation_compiles() {
                         key.tone_map == Some(relief::material::ToneMap::PbrNeutral),
                         "fn tone_map_pbr_neutral(",
                     ),
-                    (key.tone_map == Some(relief::material::ToneMap::Aces), "fn tone_map_aces("),
+                    (
+                        key.tone_map == Some(relief::material::ToneMap::Aces),
+                        "fn tone_map_aces(",
+                    ),
                     // Heights get a sampler of their own (no anisotropy) exactly where shading
                     // reads of other images share the module; elsewhere there is one sampler
                     // (GLSL combines each image with one sampler).

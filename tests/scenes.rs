@@ -348,11 +348,16 @@ fn tone_map_effect_replaces_every_lit_objects_own() {
     assert!(key.ends_with(".tm-aces"), "{key}");
     assert!(plan.permutations[0].1.wgsl.contains("fn tone_map_aces("));
     let report = scene::permutations_text(&plan);
-    assert!(report.contains("tone map: Aces") && report.contains("effects.tone_map"), "{report}");
+    assert!(
+        report.contains("tone map: Aces") && report.contains("effects.tone_map"),
+        "{report}"
+    );
     // A material's own tone map gives way to the scene's.
     let (_, plan) = plan_file(Path::new("scenes/pbr_tone_mapped.ron"));
     assert!(
-        plan.permutations.iter().all(|(k, _)| k.to_string().ends_with(".tm-neutral")),
+        plan.permutations
+            .iter()
+            .all(|(k, _)| k.to_string().ends_with(".tm-neutral")),
         "{:?}",
         plan.permutations.iter().map(|(k, _)| k.to_string()).collect::<Vec<_>>()
     );

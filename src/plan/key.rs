@@ -29,9 +29,7 @@
 
 use std::fmt;
 
-use crate::material::{
-    Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette, ToneMap,
-};
+use crate::material::{Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette, ToneMap};
 use crate::technique;
 
 /// How the texture coordinate is found (the technique's search and its loop bounds).

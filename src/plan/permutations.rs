@@ -325,7 +325,11 @@ pub fn enumerate() -> Enumeration {
                     let text = to_ron(&material).expect("a Material serialises");
                     let checked = parse_material(&text, "permutation.ron", Path::new("."))
                         .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
-                    let scenes: &[(u32, bool)] = if debug.is_some() { &scenes[1..2] } else { &[(1, false), (3, true)] };
+                    let scenes: &[(u32, bool)] = if debug.is_some() {
+                        &scenes[1..2]
+                    } else {
+                        &[(1, false), (3, true)]
+                    };
                     for &(lights, reflections) in scenes {
                         let needs = SceneNeeds { lights, reflections };
                         crate::plan::plan(&checked, needs)
