@@ -252,16 +252,7 @@ pub fn enumerate() -> Enumeration {
         (None, Some("albedo")),
     ];
     for mode in Mode::ALL {
-        let (shading, map, height) = match mode {
-            Mode::TextureOnly | Mode::OffsetVector => (None, None, None),
-            Mode::HeightField => (None, None, Some(Height::GreyR)),
-            Mode::NormalMap => (None, Some(maps[0].clone()), None),
-            _ => (
-                Some(ShadingNormal::NormalMap),
-                Some(maps[0].clone()),
-                Some(Height::GreyR),
-            ),
-        };
+        let (shading, map, height) = one_input_choice(mode, &maps[0]);
         for lighting in [LightingSpace::Tangent, LightingSpace::World] {
             for debug in [None, Some(DebugOutput::Normal)] {
                 for (mr, ao) in pbr_textures {
@@ -288,16 +279,7 @@ pub fn enumerate() -> Enumeration {
                         (None, LightingSpace::World) => &[(1, false), (3, false), (1, true)],
                         (None, _) => &[(1, false), (3, false)],
                     };
-                    for &(lights, reflections) in scenes {
-                        let needs = SceneNeeds { lights, reflections };
-                        crate::plan::plan(&checked, needs)
-                            .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
-                        accepted.push((
-                            format!("{description}/lights={lights}/reflections={reflections}"),
-                            checked.clone(),
-                            needs,
-                        ));
-                    }
+                    plan_under(&mut accepted, &description, &checked, scenes);
                 }
             }
         }
@@ -306,15 +288,7 @@ pub fn enumerate() -> Enumeration {
     // a normal map and a marching mode; the normal view checks that an unlit module drops it.
     // Not crossed with the rest: the tone map reads only the final colour.
     for mode in [Mode::TextureOnly, Mode::NormalMap, Mode::Relief] {
-        let (shading, map, height) = match mode {
-            Mode::TextureOnly => (None, None, None),
-            Mode::NormalMap => (None, Some(maps[0].clone()), None),
-            _ => (
-                Some(ShadingNormal::NormalMap),
-                Some(maps[0].clone()),
-                Some(Height::GreyR),
-            ),
-        };
+        let (shading, map, height) = one_input_choice(mode, &maps[0]);
         for model in [LightingModel::BlinnPhong, LightingModel::MetallicRoughness] {
             for debug in [None, Some(DebugOutput::Normal)] {
                 for tone_map in [ToneMap::PbrNeutral, ToneMap::Aces] {
@@ -330,21 +304,46 @@ pub fn enumerate() -> Enumeration {
                     } else {
                         &[(1, false), (3, true)]
                     };
-                    for &(lights, reflections) in scenes {
-                        let needs = SceneNeeds { lights, reflections };
-                        crate::plan::plan(&checked, needs)
-                            .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
-                        accepted.push((
-                            format!("{description}/lights={lights}/reflections={reflections}"),
-                            checked.clone(),
-                            needs,
-                        ));
-                    }
+                    plan_under(&mut accepted, &description, &checked, scenes);
                 }
             }
         }
     }
     Enumeration { accepted, rejected }
+}
+
+/// Plans `checked` under each of `scenes` (lights, reflections), which must all succeed, and
+/// records each as accepted.
+fn plan_under(
+    accepted: &mut Vec<(String, CheckedMaterial, SceneNeeds)>,
+    description: &str,
+    checked: &CheckedMaterial,
+    scenes: &[(u32, bool)],
+) {
+    for &(lights, reflections) in scenes {
+        let needs = SceneNeeds { lights, reflections };
+        crate::plan::plan(checked, needs).unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
+        accepted.push((
+            format!("{description}/lights={lights}/reflections={reflections}"),
+            checked.clone(),
+            needs,
+        ));
+    }
+}
+
+/// One normal and height choice per mode (for the axes not crossed with the input axes): the
+/// normal map `map` wherever a mode can shade with one, heights from a grey texture wherever it
+/// reads them.
+fn one_input_choice(
+    mode: Mode,
+    map: &NormalMapInput,
+) -> (Option<ShadingNormal>, Option<NormalMapInput>, Option<Height>) {
+    match mode {
+        Mode::TextureOnly | Mode::OffsetVector => (None, None, None),
+        Mode::HeightField => (None, None, Some(Height::GreyR)),
+        Mode::NormalMap => (None, Some(map.clone()), None),
+        _ => (Some(ShadingNormal::NormalMap), Some(map.clone()), Some(Height::GreyR)),
+    }
 }
 
 fn procedural(output: ProceduralOutput) -> TextureSource {
