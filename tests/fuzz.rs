@@ -395,9 +395,18 @@ fn material() -> impl Strategy<Value = Material> {
         float(),
         float(),
         pbr,
+        prop::option::of(prop::sample::select(vec![ToneMap::PbrNeutral, ToneMap::Aces])),
     )
         .prop_map(
-            |(space, ambient, specular, shininess, reflectivity, (model, metallic, roughness, mr, ao, emissive))| {
+            |(
+                space,
+                ambient,
+                specular,
+                shininess,
+                reflectivity,
+                (model, metallic, roughness, mr, ao, emissive),
+                tone_map,
+            )| {
                 Lighting {
                     space,
                     ambient,
@@ -411,6 +420,7 @@ fn material() -> impl Strategy<Value = Material> {
                     occlusion: ao.map(|(texture, strength)| OcclusionInput { texture, strength }),
                     emissive,
                     emissive_texture: None,
+                    tone_map,
                 }
             },
         );

@@ -79,6 +79,31 @@ fn every_structural_permutation_compiles() {
                     (key.silhouette.is_some(), "discard;"),
                     // Curved silhouettes: the curvature attribute and varying, nowhere else.
                     (key.silhouette == Some(Silhouette::Curved), "curvature"),
+                    // A module without a tone map has none of its code.
+                    (key.tone_map.is_some(), "fn tone_map_"),
+                    (
+                        key.tone_map == Some(relief::material::ToneMap::PbrNeutral),
+                        "fn tone_map_pbr_neutral(",
+                    ),
+                    (
+                        key.tone_map == Some(relief::material::ToneMap::Aces),
+                        "fn tone_map_aces(",
+                    ),
+                    // Heights get a sampler of their own (no anisotropy) exactly where shading
+                    // reads of other images share the module; elsewhere there is one sampler
+                    // (GLSL combines each image with one sampler).
+                    (
+                        matches!(key.height, Some(relief::plan::HeightRead::Texture { slot, .. }) if key.roles(slot).len() == 1)
+                            && (key.albedo.is_some()
+                                || key.metallic_roughness.is_some()
+                                || key.occlusion.is_some()
+                                || key.emissive.is_some()
+                                || matches!(
+                                    key.normal,
+                                    relief::plan::NormalSource::Map { .. } | relief::plan::NormalSource::Offset { .. }
+                                )),
+                        "var s_height: sampler;",
+                    ),
                 ] {
                     if wanted != compiled.wgsl.contains(needle) {
                         failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));
@@ -144,6 +169,9 @@ fn every_structural_permutation_compiles() {
         ".zoff",
         ".clip",
         "dbg-uv.zoff",
+        ".tm-neutral",
+        ".tm-aces",
+        ".pbr.tm-aces",
     ] {
         assert!(
             keys.iter().any(|k| k.contains(needle)),

@@ -57,6 +57,7 @@ features! {
     NeedsHeight = "NEEDS_HEIGHT": "`height_at` exists.",
     HeightTexture = "HEIGHT_TEXTURE": "Heights come from a texture channel.",
     HeightDepth = "HEIGHT_DEPTH": "The height texture is a depth map (1 - h).",
+    HeightSampler = "HEIGHT_SAMPLER": "Heights are read through `s_height`, a sampler of their own (no anisotropy), because shading reads of other images share the module.",
     CountFetches = "COUNT_FETCHES": "Height fetches are counted for the samples view.",
     UvSearch = "UV_SEARCH": "The uv is searched along the view ray.",
     UvParallax = "UV_PARALLAX": "Parallax mapping.",
@@ -116,6 +117,9 @@ features! {
     GraphRnm = "GRAPH_RNM": "Reoriented normal mapping of two graph normals.",
     GraphUdn = "GRAPH_UDN": "UDN blending of two graph normals.",
     GraphWhiteout = "GRAPH_WHITEOUT": "Whiteout blending of two graph normals.",
+    ToneMap = "TONE_MAP": "The lit colour is tone mapped before it is written (tone_map.wgsl).",
+    ToneMapPbrNeutral = "TONE_MAP_PBR_NEUTRAL": "The tone map is Khronos PBR Neutral.",
+    ToneMapAces = "TONE_MAP_ACES": "The tone map is Narkowicz's ACES fit.",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -132,6 +136,8 @@ const SHADOW: Template = template!("shadow.wgsl");
 const DEPTH_OFFSET: Template = template!("depth_offset.wgsl");
 /// The layer march over a curved surface (`search_uv_curved`), in the modules of curved silhouettes.
 const CURVED: Template = template!("curved.wgsl");
+/// The tone map (`tone_map`), in the modules whose material asks for one.
+const TONE_MAP: Template = template!("tone_map.wgsl");
 const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
@@ -160,6 +166,9 @@ pub fn templates(key: &Key) -> Vec<Template> {
     if key.lit() {
         out.extend_from_slice(technique::lighting_model(key.model).templates);
     }
+    if key.tone_map.is_some() {
+        out.push(TONE_MAP);
+    }
     out.extend_from_slice(&STAGES);
     out
 }
@@ -181,22 +190,23 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     let debug_normal = key.debug == Some(DebugOutput::Normal);
 
     set(F::Textures, !key.slots.is_empty());
-    let graph = key.graph.as_ref();
-    set(
-        F::UvDerivatives,
-        key.albedo.is_some()
-            || graph.is_some_and(|g| g.albedo.is_some() || g.normal.is_some())
-            || key.metallic_roughness.is_some()
-            || key.occlusion.is_some()
-            || key.emissive.is_some()
-            || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. }),
-    );
+    set(F::UvDerivatives, uv_derivatives(key));
     // An unlit view that reads no runtime value has no `MaterialParams` at all (WGSL has no
     // empty structs, and an unused binding would be one more thing to bind).
     set(F::HasParams, !key.params().is_empty());
     set(F::AlbedoTexture, key.albedo.is_some());
     set(F::NeedsHeight, key.height.is_some());
     set(F::HeightTexture, matches!(key.height, Some(HeightRead::Texture { .. })));
+    // Height reads get a sampler of their own where shading reads (textureSampleGrad,
+    // anisotropic in pictures) share the module: anisotropy takes several taps even at an
+    // explicit level 0, which would move the searches' intersections. Not where the height
+    // image is itself read for shading (heights in the albedo's alpha): GLSL combines each
+    // image with one sampler, so that image keeps `s_material`, drawn with anisotropy 1.
+    let own_height_image = match key.height {
+        Some(HeightRead::Texture { slot, .. }) => key.roles(slot).len() == 1,
+        _ => false,
+    };
+    set(F::HeightSampler, own_height_image && uv_derivatives(key));
     set(
         F::HeightDepth,
         matches!(key.height, Some(HeightRead::Texture { depth: true, .. })),
@@ -301,7 +311,24 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
             );
         }
     }
+    set(F::ToneMap, key.tone_map.is_some());
+    set(
+        F::ToneMapPbrNeutral,
+        key.tone_map == Some(crate::material::ToneMap::PbrNeutral),
+    );
+    set(F::ToneMapAces, key.tone_map == Some(crate::material::ToneMap::Aces));
     f
+}
+
+/// Whether a key samples shading textures through `textureSampleGrad` (colour, normal, offset,
+/// metallic-roughness and occlusion reads).
+fn uv_derivatives(key: &Key) -> bool {
+    key.albedo.is_some()
+        || key.graph.as_ref().is_some_and(|g| g.albedo.is_some() || g.normal.is_some())
+        || key.metallic_roughness.is_some()
+        || key.occlusion.is_some()
+        || key.emissive.is_some()
+        || matches!(key.normal, NormalSource::Map { .. } | NormalSource::Offset { .. })
 }
 
 /// The WGSL source of a key's module. The key is the only input: equal keys, equal text.
@@ -391,7 +418,21 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
     };
     vars.insert("BRDF", brdf.to_string());
     vars.insert("SURFACE", surface.to_string());
+    if let Some(map) = key.tone_map {
+        let function = match map {
+            crate::material::ToneMap::PbrNeutral => "tone_map_pbr_neutral",
+            crate::material::ToneMap::Aces => "tone_map_aces",
+        };
+        vars.insert("TONE_MAP", function.to_string());
+    }
     vars.insert("MIN_ROUGHNESS", format!("{:?}", technique::cpu::MIN_ROUGHNESS));
+    // The height reads' sampler, and its binding after the texture slots.
+    let height_sampler = flags.contains(&Feature::HeightSampler);
+    vars.insert(
+        "HEIGHT_SAMPLER",
+        if height_sampler { "s_height" } else { "s_material" }.to_string(),
+    );
+    vars.insert("HEIGHT_SAMPLER_BINDING", (2 + key.slots.len()).to_string());
     if let Some(HeightRead::Texture { channel, .. }) = key.height {
         vars.insert("HEIGHT_CHANNEL", channel.swizzle().to_string());
         // textureGather's component: the channel's index (max_mip.wgsl gathers cell corners).

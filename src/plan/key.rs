@@ -22,6 +22,7 @@
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip|.curved]  self-shadowing, depth offset, silhouettes
 //! [.g[EXPR,...][-aN][-hN][-nN]]   the material graph's structure (`crate::graph::GraphKey`)
+//! [.tm-neutral | .tm-aces]         tone map of the lit colour (Khronos PBR Neutral, ACES fit)
 //! ```
 //!
 //! With a graph, the normal part is `.ngraph` and the height part `.hgraph`.
@@ -31,7 +32,7 @@
 
 use std::fmt;
 
-use crate::material::{Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette};
+use crate::material::{Channel, DebugOutput, GreenAxis, LightingModel, NormalFormat, NormalSpace, Silhouette, ToneMap};
 use crate::technique;
 
 /// How the texture coordinate is found (the technique's search and its loop bounds).
@@ -415,6 +416,8 @@ pub struct Key {
     /// The material graph's structure, where a slot reads one (its albedo, with `albedo`
     /// `None`; `HeightRead::Graph`; `NormalSource::Graph`).
     pub graph: Option<crate::graph::GraphKey>,
+    /// The tone map applied to the lit colour before it is written (lit only).
+    pub tone_map: Option<ToneMap>,
 }
 
 impl Key {
@@ -637,6 +640,11 @@ impl fmt::Display for Key {
         }
         if let Some(graph) = &self.graph {
             write!(f, ".{graph}")?;
+        }
+        match self.tone_map {
+            Some(ToneMap::PbrNeutral) => f.write_str(".tm-neutral")?,
+            Some(ToneMap::Aces) => f.write_str(".tm-aces")?,
+            None => {}
         }
         Ok(())
     }

@@ -404,6 +404,8 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         occlusion,
         emissive,
         graph: graph.as_ref().map(|g| g.key.clone()),
+        // A debug view writes raw quantities: nothing to tone map.
+        tone_map: m.lighting.tone_map.filter(|_| lit),
     };
     let textures = sources
         .iter()

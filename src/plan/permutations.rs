@@ -261,16 +261,7 @@ pub fn enumerate() -> Enumeration {
         (Some("orm"), Some("orm"), Some("albedo")),
     ];
     for mode in Mode::ALL {
-        let (shading, map, height) = match mode {
-            Mode::TextureOnly | Mode::OffsetVector => (None, None, None),
-            Mode::HeightField => (None, None, Some(Height::GreyR)),
-            Mode::NormalMap => (None, Some(maps[0].clone()), None),
-            _ => (
-                Some(ShadingNormal::NormalMap),
-                Some(maps[0].clone()),
-                Some(Height::GreyR),
-            ),
-        };
+        let (shading, map, height) = one_input_choice(mode, &maps[0]);
         for lighting in [LightingSpace::Tangent, LightingSpace::World] {
             for debug in [None, Some(DebugOutput::Normal)] {
                 for (mr, ao, em) in pbr_textures {
@@ -298,21 +289,71 @@ pub fn enumerate() -> Enumeration {
                         (None, LightingSpace::World) => &[(1, false), (3, false), (1, true)],
                         (None, _) => &[(1, false), (3, false)],
                     };
-                    for &(lights, reflections) in scenes {
-                        let needs = SceneNeeds { lights, reflections };
-                        crate::plan::plan(&checked, needs)
-                            .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
-                        accepted.push((
-                            format!("{description}/lights={lights}/reflections={reflections}"),
-                            checked.clone(),
-                            needs,
-                        ));
-                    }
+                    plan_under(&mut accepted, &description, &checked, scenes);
+                }
+            }
+        }
+    }
+    // The tone-map axis: each tone map under both lighting models, on a mode without a search,
+    // a normal map and a marching mode; the normal view checks that an unlit module drops it.
+    // Not crossed with the rest: the tone map reads only the final colour.
+    for mode in [Mode::TextureOnly, Mode::NormalMap, Mode::Relief] {
+        let (shading, map, height) = one_input_choice(mode, &maps[0]);
+        for model in [LightingModel::BlinnPhong, LightingModel::MetallicRoughness] {
+            for debug in [None, Some(DebugOutput::Normal)] {
+                for tone_map in [ToneMap::PbrNeutral, ToneMap::Aces] {
+                    let mut material = build(mode, shading, map.clone(), height, LightingSpace::Auto, debug);
+                    material.lighting.model = model;
+                    material.lighting.tone_map = Some(tone_map);
+                    let description = format!("{}/{model:?}/tone_map={tone_map:?}", describe(&material, height));
+                    let text = to_ron(&material).expect("a Material serialises");
+                    let checked = parse_material(&text, "permutation.ron", Path::new("."))
+                        .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
+                    let scenes: &[(u32, bool)] = if debug.is_some() {
+                        &scenes[1..2]
+                    } else {
+                        &[(1, false), (3, true)]
+                    };
+                    plan_under(&mut accepted, &description, &checked, scenes);
                 }
             }
         }
     }
     Enumeration { accepted, rejected }
+}
+
+/// Plans `checked` under each of `scenes` (lights, reflections), which must all succeed, and
+/// records each as accepted.
+fn plan_under(
+    accepted: &mut Vec<(String, CheckedMaterial, SceneNeeds)>,
+    description: &str,
+    checked: &CheckedMaterial,
+    scenes: &[(u32, bool)],
+) {
+    for &(lights, reflections) in scenes {
+        let needs = SceneNeeds { lights, reflections };
+        crate::plan::plan(checked, needs).unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
+        accepted.push((
+            format!("{description}/lights={lights}/reflections={reflections}"),
+            checked.clone(),
+            needs,
+        ));
+    }
+}
+
+/// One normal and height choice per mode (for the axes not crossed with the input axes): the
+/// normal map `map` wherever a mode can shade with one, heights from a grey texture wherever it
+/// reads them.
+fn one_input_choice(
+    mode: Mode,
+    map: &NormalMapInput,
+) -> (Option<ShadingNormal>, Option<NormalMapInput>, Option<Height>) {
+    match mode {
+        Mode::TextureOnly | Mode::OffsetVector => (None, None, None),
+        Mode::HeightField => (None, None, Some(Height::GreyR)),
+        Mode::NormalMap => (None, Some(map.clone()), None),
+        _ => (Some(ShadingNormal::NormalMap), Some(map.clone()), Some(Height::GreyR)),
+    }
 }
 
 fn procedural(output: ProceduralOutput) -> TextureSource {
