@@ -283,7 +283,7 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     set(F::MetallicRoughnessTexture, key.metallic_roughness.is_some());
     set(F::OcclusionTexture, key.occlusion.is_some());
     set(F::EmissiveTexture, key.emissive.is_some());
-    if let Some(g) = graph {
+    if let Some(g) = key.graph.as_ref() {
         use crate::graph::{Expr, NormalBlend};
         use crate::material::NormalFormat as Nf;
         set(F::AlbedoGraph, g.albedo.is_some());
