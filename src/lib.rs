@@ -160,3 +160,27 @@ pub fn compile_file(path: &Path, needs: SceneNeeds) -> Result<Compiled, Error> {
     let checked = material::load_material(path)?;
     compile_checked(&checked, needs, &path.display().to_string())
 }
+
+/// A surface-function library (`relief compile --emit library`): a validated module with no
+/// entry points and no global bindings, whose functions (`relief_uv`, `relief_normal_ts`,
+/// `relief_depth`, `relief_shadow`, `view_to_tangent` and the helpers they call) take the
+/// textures, the sampler and the runtime values they read as leading parameters.
+#[derive(Clone, Debug)]
+pub struct Library {
+    /// The WGSL composed from templates, before the globals became parameters.
+    pub composed: String,
+    /// The validated, compacted module.
+    pub module: naga::Module,
+    /// naga's WGSL writer output: what an engine imports (WESL, naga_oil) as it is.
+    pub wgsl: String,
+}
+
+/// The surface-function library of a permutation key, composed from the same templates as its
+/// module (`compose::compose_library`, `emit::build_library`).
+pub fn compile_library(key: &plan::Key) -> Result<Library, Error> {
+    let name = key.to_string();
+    let composed = compose::compose_library(key).map_err(|e| Error::Internal(e.to_string()))?;
+    let (module, info) = emit::build_library(&composed, &name).map_err(|e| Error::Internal(e.to_string()))?;
+    let wgsl = emit::write_wgsl(&module, &info, &name).map_err(|e| Error::Internal(e.to_string()))?;
+    Ok(Library { composed, module, wgsl })
+}

@@ -224,3 +224,38 @@ fn tune_and_sweep_refuse_materials_without_a_height_map() {
 {stderr}"
     );
 }
+
+/// `relief compile --emit library` writes `NAME.library.wgsl`, a module that validates and has
+/// no entry point; `--emit` with another value or with `--target` is a usage error (exit 2),
+/// a bad material exits 1.
+#[test]
+fn compile_emit_library_writes_a_library() {
+    let out = scratch("cli-library");
+    let output = relief(&[
+        "compile",
+        "--emit",
+        "library",
+        "materials/occlusion_normal_map.ron",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let wgsl = std::fs::read_to_string(out.join("occlusion_normal_map.library.wgsl")).unwrap();
+    let module = naga::front::wgsl::parse_str(&wgsl).unwrap();
+    relief::emit::validate(&module).unwrap();
+    assert!(module.entry_points.is_empty() && module.global_variables.is_empty());
+    assert!(wgsl.contains("fn relief_uv("), "{wgsl}");
+    assert!(!out.join("occlusion_normal_map.wgsl").exists());
+    let out = out.to_str().unwrap();
+    for args in [
+        &["compile", "--emit", "shader", "materials/steep.ron", "-o", out][..],
+        &["compile", "--emit", "library", "--target", "spirv", "materials/steep.ron", "-o", out],
+    ] {
+        let output = relief(args);
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        assert!(!output.stderr.is_empty());
+    }
+    let output = relief(&["compile", "--emit", "library", "tests/bad/min_above_max.ron", "-o", out]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("min_above_max.ron:"));
+}

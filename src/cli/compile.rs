@@ -42,6 +42,11 @@ pub struct CompileArgs {
     /// msl (NAME.metal, MSL 2.0). All are written from the same validated module.
     #[arg(long = "target", value_enum, default_values_t = [relief::emit::Target::Wgsl])]
     pub targets: Vec<relief::emit::Target>,
+    /// What to write: the shader modules of `--target` with their layouts, or the surface-function
+    /// library (`NAME.library.wgsl`: `relief_uv`, `relief_normal_ts`... for an engine's own
+    /// shader; it binds nothing, so it has no layout and only WGSL).
+    #[arg(long, value_enum, default_value_t = Emit::Module)]
+    pub emit: Emit,
     #[command(flatten)]
     pub needs: NeedsArgs,
 }
@@ -55,10 +60,29 @@ pub struct CheckArgs {
     pub needs: NeedsArgs,
 }
 
-/// Writes each `--target`'s files and `NAME.layout.{ron,json}` for each material. Returns how
-/// many failed.
+/// What `relief compile` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Emit {
+    /// The modules (`--target`) and `NAME.layout.*`.
+    Module,
+    /// `NAME.library.wgsl`, the surface-function library (README, "Using relief from an engine").
+    Library,
+}
+
+/// Writes each `--target`'s files and `NAME.layout.{ron,json}` for each material (or, with
+/// `--emit library`, its library). Returns how many failed.
 pub fn compile(args: &CompileArgs) -> Result<usize, String> {
+    if args.emit == Emit::Library && args.targets != [relief::emit::Target::Wgsl] {
+        clap::Error::raw(
+            clap::error::ErrorKind::ArgumentConflict,
+            "--emit library writes WGSL only: leave out --target\n",
+        )
+        .exit();
+    }
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
+    if args.emit == Emit::Library {
+        return compile_libraries(args);
+    }
     let mut failed = 0;
     for path in &expand(&args.materials)? {
         match relief::compile_file(path, args.needs.needs()) {
@@ -100,6 +124,27 @@ pub fn compile(args: &CompileArgs) -> Result<usize, String> {
                     written.join(", "),
                     compiled.key()
                 );
+            }
+            Err(error) => {
+                failed += 1;
+                eprint!("{}", report(&error));
+            }
+        }
+    }
+    Ok(failed)
+}
+
+/// Writes `NAME.library.wgsl` for each material. Returns how many failed.
+fn compile_libraries(args: &CompileArgs) -> Result<usize, String> {
+    let mut failed = 0;
+    for path in &expand(&args.materials)? {
+        let library = relief::compile_file(path, args.needs.needs())
+            .and_then(|compiled| Ok((relief::compile_library(compiled.key())?, compiled)));
+        match library {
+            Ok((library, compiled)) => {
+                let file_path = args.output.join(format!("{}.library.wgsl", compiled.plan.name));
+                write(&file_path, library.wgsl.as_bytes())?;
+                eprintln!("compiled {} -> {} ({})", path.display(), file_path.display(), compiled.key());
             }
             Err(error) => {
                 failed += 1;

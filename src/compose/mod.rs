@@ -242,10 +242,45 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
 
 /// The WGSL source of a key's module. The key is the only input: equal keys, equal text.
 pub fn compose(key: &Key) -> Result<String, PreprocessError> {
+    compose_templates(key, &templates(key))
+}
+
+/// The exported functions of a surface-function library.
+const LIBRARY: Template = template!("library.wgsl");
+
+/// The snippets of a key's surface-function library, in order: the header, the uv search's and
+/// the normal source's records, self-shadowing where the key has it, and `library.wgsl` in the
+/// place of the lighting model and the two stages.
+pub fn library_templates(key: &Key) -> Vec<Template> {
+    let mut out = HEADER.to_vec();
+    if let Some(mode) = technique::search_mode(key.uv_search) {
+        out.extend_from_slice(technique::of_mode(mode).templates);
+    }
+    out.extend_from_slice(technique::of_normal(key.normal).templates);
+    if key.shadows.is_some() {
+        out.push(SHADOW);
+    }
+    out.push(LIBRARY);
+    out
+}
+
+/// The WGSL source of a key's surface-function library, before `emit::build_library` turns
+/// the globals its functions read into their parameters. A library has no output, so it is
+/// composed without the key's debug view: the surface is the same.
+pub fn compose_library(key: &Key) -> Result<String, PreprocessError> {
+    let surface = Key {
+        debug: None,
+        ..key.clone()
+    };
+    compose_templates(&surface, &library_templates(&surface))
+}
+
+/// `templates` preprocessed under the flags and substitutions of `key`, concatenated.
+fn compose_templates(key: &Key, templates: &[Template]) -> Result<String, PreprocessError> {
     let flags = flags(key);
     let vars = variables(key, &flags);
     let mut out = String::new();
-    for template in templates(key) {
+    for template in templates {
         out.push_str(&preprocess(template.file, template.text, &flags, &vars)?);
         out.push('\n');
     }

@@ -5,11 +5,13 @@
 //! or a snapshot.
 
 mod layout;
+mod library;
 mod layout_file;
 pub mod targets;
 
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 
+pub use library::build_library;
 pub use layout::{Field, Layout, SamplerBinding, TextureBinding, UniformBlock, VertexAttribute, reflect};
 pub use layout_file::{LayoutFormat, layout_text};
 pub use targets::{Target, write_target};
