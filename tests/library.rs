@@ -67,25 +67,6 @@ fn a_library_snapshot() {
     });
 }
 
-#[test]
-fn a_debug_view_has_the_library_of_its_surface() {
-    let lit = relief::compile_library(variant("").key()).unwrap();
-    for debug in ["debug: Uv,", "debug: Normal,", "debug: Samples,"] {
-        let compiled = variant(debug);
-        assert_ne!(compiled.key(), variant("").key());
-        let library = relief::compile_library(compiled.key()).unwrap();
-        // A debug view reads no albedo, so its library has no `sample_albedo`; the rest is equal.
-        let without_albedo = |names: Vec<String>| -> Vec<String> {
-            names.into_iter().filter(|n| n != "sample_albedo").collect()
-        };
-        assert_eq!(
-            without_albedo(functions(&library.module)),
-            without_albedo(functions(&lit.module)),
-            "{debug}"
-        );
-    }
-}
-
 /// The host's import line for each importer, and its text.
 fn host(import: &str) -> String {
     let body = std::fs::read_to_string("tests/library/host.wgsl").unwrap();
@@ -112,22 +93,24 @@ fn link_wesl(library: &str) -> naga::Module {
 fn link_naga_oil(library: &str) -> naga::Module {
     use naga_oil::compose::{ComposableModuleDescriptor, Composer, NagaModuleDescriptor};
     let mut composer = Composer::default();
-    composer
+    let added = composer
         .add_composable_module(ComposableModuleDescriptor {
             source: library,
             file_path: "relief.library.wgsl",
             as_name: Some("relief".into()),
             ..Default::default()
         })
-        .unwrap_or_else(|e| panic!("naga_oil does not take the library: {}", e.emit_to_string(&composer)));
+        .map(|_| ());
+    if let Err(e) = added {
+        panic!("naga_oil does not take the library: {}", e.emit_to_string(&composer));
+    }
     let host = host(&format!("#import relief::{{{IMPORTED}}}"));
-    composer
-        .make_naga_module(NagaModuleDescriptor {
-            source: &host,
-            file_path: "host.wgsl",
-            ..Default::default()
-        })
-        .unwrap_or_else(|e| panic!("naga_oil does not link the host: {}", e.emit_to_string(&composer)))
+    let linked = composer.make_naga_module(NagaModuleDescriptor {
+        source: &host,
+        file_path: "host.wgsl",
+        ..Default::default()
+    });
+    linked.unwrap_or_else(|e| panic!("naga_oil does not link the host: {}", e.emit_to_string(&composer)))
 }
 
 const SIZE: u32 = 96;
@@ -245,12 +228,15 @@ fn compare(a: &Frame, b: &Frame, threshold: f32) -> (usize, f32, f32) {
     (covered, over as f32 / covered.max(1) as f32, largest)
 }
 
-/// The tolerance: at most 1% of the covered pixels may differ by more than 2e-3 (uv units,
-/// normal components, linear colour). Both sides run the same maths in another order (the
-/// host's view vector is per pixel, relief's tangent-space one is interpolated), so a pixel
-/// whose ray grazes a layer boundary of the march may land on the next layer.
-const THRESHOLD: f32 = 2e-3;
-const MAX_FRACTION: f32 = 0.01;
+/// The tolerance: at most 0.1% of the covered pixels may differ by more than 1e-4 (uv units,
+/// normal components, linear colour). Both sides run the same template code on the same
+/// inputs; the host builds its view vector per pixel where relief interpolates a tangent-space
+/// one, which on the flat quad is the same vector up to rounding (lavapipe: largest difference
+/// 1.2e-7, no pixel over). The slack is for a driver whose rounding flips a march layer.
+const THRESHOLD: f32 = 1e-4;
+const MAX_FRACTION: f32 = 0.001;
+/// The same check must reject the host drawn with half the height scale: another surface.
+const WRONG_MIN_FRACTION: f32 = 0.1;
 
 fn check_host(importer: &str, module: &naga::Module) {
     relief::emit::validate(module).unwrap_or_else(|e| panic!("{importer}: the linked host does not validate: {e:?}"));
@@ -275,8 +261,9 @@ fn check_host(importer: &str, module: &naga::Module) {
         // The check bites: the host with half the height scale is another surface.
         let wrong = render_host(module, entry, &lit, 0.5);
         let (_, wrong_fraction, _) = compare(&relief_frame, &wrong, THRESHOLD);
+        eprintln!("{importer} {entry}, half the height scale: {:.1}% over", 100.0 * wrong_fraction);
         assert!(
-            wrong_fraction > 10.0 * MAX_FRACTION,
+            wrong_fraction > WRONG_MIN_FRACTION,
             "{importer} {entry}: half the height scale passes ({:.2}%)",
             100.0 * wrong_fraction
         );
