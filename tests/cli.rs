@@ -249,7 +249,16 @@ fn compile_emit_library_writes_a_library() {
     let out = out.to_str().unwrap();
     for args in [
         &["compile", "--emit", "shader", "materials/steep.ron", "-o", out][..],
-        &["compile", "--emit", "library", "--target", "spirv", "materials/steep.ron", "-o", out],
+        &[
+            "compile",
+            "--emit",
+            "library",
+            "--target",
+            "spirv",
+            "materials/steep.ron",
+            "-o",
+            out,
+        ],
     ] {
         let output = relief(args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");

@@ -28,9 +28,17 @@ fn every_permutation_has_a_library_that_binds_nothing() {
         relief::emit::validate(&reparsed).unwrap_or_else(|e| panic!("{key}: {e:?}"));
         let names = functions(&library.module);
         let has = |f: &str| names.iter().any(|n| n == f);
-        assert_eq!(has("relief_uv"), key.uv_search != relief::plan::UvSearch::None, "{key}: {names:?}");
+        assert_eq!(
+            has("relief_uv"),
+            key.uv_search != relief::plan::UvSearch::None,
+            "{key}: {names:?}"
+        );
         assert_eq!(has("relief_depth"), key.height.is_some(), "{key}: {names:?}");
-        assert_eq!(has("relief_normal_ts"), key.normal.in_tangent_space(), "{key}: {names:?}");
+        assert_eq!(
+            has("relief_normal_ts"),
+            key.normal.in_tangent_space(),
+            "{key}: {names:?}"
+        );
         assert_eq!(has("relief_shadow"), key.shadows.is_some(), "{key}: {names:?}");
         // No function reads a binding: every texture and sampler a function uses is a parameter.
         for (_, function) in library.module.functions.iter() {
@@ -242,7 +250,11 @@ fn check_host(importer: &str, module: &naga::Module) {
     relief::emit::validate(module).unwrap_or_else(|e| panic!("{importer}: the linked host does not validate: {e:?}"));
     // The host's textures and values are the lit material's (a debug view binds no albedo).
     let lit = variant("");
-    for (entry, fields) in [("fs_uv", "debug: Uv,"), ("fs_normal", "debug: Normal,"), ("fs_lambert", "")] {
+    for (entry, fields) in [
+        ("fs_uv", "debug: Uv,"),
+        ("fs_normal", "debug: Normal,"),
+        ("fs_lambert", ""),
+    ] {
         let compiled = variant(fields);
         assert_eq!(compiled.key().lighting, relief::plan::Space::Tangent);
         let relief_frame = render_relief(&compiled);
@@ -252,7 +264,10 @@ fn check_host(importer: &str, module: &naga::Module) {
             "{importer} {entry}: {covered} pixels, {:.3}% over {THRESHOLD}, largest {largest:.2e}",
             100.0 * fraction
         );
-        assert!(covered > (SIZE * SIZE / 4) as usize, "{importer} {entry}: {covered} pixels covered");
+        assert!(
+            covered > (SIZE * SIZE / 4) as usize,
+            "{importer} {entry}: {covered} pixels covered"
+        );
         assert!(
             fraction <= MAX_FRACTION,
             "{importer} {entry}: {:.2}% of pixels differ by more than {THRESHOLD}",
@@ -261,7 +276,10 @@ fn check_host(importer: &str, module: &naga::Module) {
         // The check bites: the host with half the height scale is another surface.
         let wrong = render_host(module, entry, &lit, 0.5);
         let (_, wrong_fraction, _) = compare(&relief_frame, &wrong, THRESHOLD);
-        eprintln!("{importer} {entry}, half the height scale: {:.1}% over", 100.0 * wrong_fraction);
+        eprintln!(
+            "{importer} {entry}, half the height scale: {:.1}% over",
+            100.0 * wrong_fraction
+        );
         assert!(
             wrong_fraction > WRONG_MIN_FRACTION,
             "{importer} {entry}: half the height scale passes ({:.2}%)",

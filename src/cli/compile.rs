@@ -144,7 +144,12 @@ fn compile_libraries(args: &CompileArgs) -> Result<usize, String> {
             Ok((library, compiled)) => {
                 let file_path = args.output.join(format!("{}.library.wgsl", compiled.plan.name));
                 write(&file_path, library.wgsl.as_bytes())?;
-                eprintln!("compiled {} -> {} ({})", path.display(), file_path.display(), compiled.key());
+                eprintln!(
+                    "compiled {} -> {} ({})",
+                    path.display(),
+                    file_path.display(),
+                    compiled.key()
+                );
             }
             Err(error) => {
                 failed += 1;

@@ -74,12 +74,12 @@ fn lift_globals(module: &mut naga::Module) -> Result<(), String> {
                 }
                 Expression::Load { pointer } => match function.expressions[pointer] {
                     Expression::GlobalVariable(g) if globals[global_index(g)].1.space == AddressSpace::Private => {
-                        Some(Capture::Private { global: global_index(g) })
+                        Some(Capture::Private {
+                            global: global_index(g),
+                        })
                     }
                     Expression::AccessIndex { base, index } => match function.expressions[base] {
-                        Expression::GlobalVariable(g)
-                            if globals[global_index(g)].1.space == AddressSpace::Uniform =>
-                        {
+                        Expression::GlobalVariable(g) if globals[global_index(g)].1.space == AddressSpace::Uniform => {
                             Some(Capture::Field {
                                 global: global_index(g),
                                 index,
@@ -118,13 +118,20 @@ fn lift_globals(module: &mut naga::Module) -> Result<(), String> {
             function.expressions[h] = Expression::FunctionArgument(position(capture));
         }
         let arguments: Vec<Handle<Expression>> = (0..lifted)
-            .map(|i| function.expressions.append(Expression::FunctionArgument(i), Span::UNDEFINED))
+            .map(|i| {
+                function
+                    .expressions
+                    .append(Expression::FunctionArgument(i), Span::UNDEFINED)
+            })
             .collect();
         parameters.append(&mut function.arguments);
         function.arguments = parameters;
         let callee_captures = |callee: Handle<Function>| -> Vec<Handle<Expression>> {
             let index = handles.iter().position(|&h| h == callee).unwrap_or(0);
-            captures_of[index].iter().map(|&c| arguments[position(c) as usize]).collect()
+            captures_of[index]
+                .iter()
+                .map(|&c| arguments[position(c) as usize])
+                .collect()
         };
         rewrite_block(&mut function.body, &function.expressions, &callee_captures);
         captures_of.push(captures);
@@ -152,7 +159,11 @@ fn parameter(
             (member.name.clone(), member.ty)
         }
     };
-    Ok(FunctionArgument { name, ty, binding: None })
+    Ok(FunctionArgument {
+        name,
+        ty,
+        binding: None,
+    })
 }
 
 /// The functions a block calls, nested blocks included.
@@ -213,7 +224,9 @@ fn rewrite_block(
                 }
                 continue;
             }
-            Statement::Call { function, arguments, .. } => {
+            Statement::Call {
+                function, arguments, ..
+            } => {
                 let mut lifted = callee_captures(*function);
                 lifted.append(arguments);
                 *arguments = lifted;

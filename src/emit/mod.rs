@@ -5,15 +5,15 @@
 //! or a snapshot.
 
 mod layout;
-mod library;
 mod layout_file;
+mod library;
 pub mod targets;
 
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 
-pub use library::build_library;
 pub use layout::{Field, Layout, SamplerBinding, TextureBinding, UniformBlock, VertexAttribute, reflect};
 pub use layout_file::{LayoutFormat, layout_text};
+pub use library::build_library;
 pub use targets::{Target, write_target};
 
 /// A module that failed to parse or validate. Generated code that fails is a bug in relief, so
