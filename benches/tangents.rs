@@ -1,12 +1,16 @@
-//! Tangent generation cost on displaced grids of 100k, 1M and 4M triangles: the single-pass
-//! Lengyel generator against the original implementation (`tests/reference/lengyel_v1.rs`, the
-//! baseline, measured in the same run), and MikkTSpace (bevy_mikktspace).
+//! Tangent generation cost on displaced grids of 100k, 1M and 4M triangles, all generators in one
+//! run so their ratios are comparable: Lengyel (parallel and on one thread) against the original
+//! implementation (`tests/reference/lengyel_v1.rs`), and relief's MikkTSpace port (parallel and
+//! on one thread) against `bevy_mikktspace` through relief's previous wrapper
+//! (`tests/reference/mikktspace_bevy.rs`).
 //!
-//! `RELIEF_BENCH_SIZES=100k,1M` picks sizes (default all three); MikkTSpace at 4M is skipped
-//! unless `RELIEF_BENCH_MIKK_4M=1` (about 7 s per iteration here).
+//! `RELIEF_BENCH_SIZES=100k,1M` picks sizes (default all three); `bevy_mikktspace` at 4M is
+//! skipped unless `RELIEF_BENCH_MIKK_4M=1` (about 7 s per iteration here).
 
 #[path = "../tests/reference/lengyel_v1.rs"]
 mod reference;
+#[path = "../tests/reference/mikktspace_bevy.rs"]
+mod reference_mikk;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use relief::surface::{TangentMethod, displaced_grid, generate_tangents, procedural};
@@ -16,6 +20,8 @@ fn bench(c: &mut Criterion) {
     // n x n cells = 2 n^2 triangles; 224 -> 100,352, 707 -> 999,698, 1414 -> 3,998,792.
     let field = procedural::heightfield(procedural::Pattern::Bumps, 256);
     let sizes = std::env::var("RELIEF_BENCH_SIZES").unwrap_or_else(|_| "100k,1M,4M".into());
+    // The single-threaded figures: the same code in a one-thread pool takes its serial path.
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     for (label, n) in [("100k", 224u32), ("1M", 707), ("4M", 1414)] {
         if !sizes.split(',').any(|s| s == label) {
             continue;
@@ -26,11 +32,18 @@ fn bench(c: &mut Criterion) {
         group.bench_function("lengyel", |b| {
             b.iter(|| generate_tangents(&mesh, TangentMethod::Lengyel).unwrap())
         });
+        group.bench_function("lengyel_1t", |b| {
+            b.iter(|| one.install(|| generate_tangents(&mesh, TangentMethod::Lengyel).unwrap()))
+        });
         group.bench_function("lengyel_v1", |b| b.iter(|| reference::lengyel(&mesh)));
+        group.bench_function("mikktspace", |b| {
+            b.iter(|| generate_tangents(&mesh, TangentMethod::MikkTSpace).unwrap())
+        });
+        group.bench_function("mikktspace_1t", |b| {
+            b.iter(|| one.install(|| generate_tangents(&mesh, TangentMethod::MikkTSpace).unwrap()))
+        });
         if label != "4M" || std::env::var_os("RELIEF_BENCH_MIKK_4M").is_some() {
-            group.bench_function("mikktspace", |b| {
-                b.iter(|| generate_tangents(&mesh, TangentMethod::MikkTSpace).unwrap())
-            });
+            group.bench_function("mikktspace_bevy", |b| b.iter(|| reference_mikk::mikktspace(&mesh)));
         }
         group.finish();
     }

@@ -1,21 +1,34 @@
-//! The single-pass Lengyel generator against the original implementation (kept verbatim in
-//! `tests/reference/lengyel_v1.rs`): same indices, splits and degenerate count, tangents within
-//! 1e-6, on every built-in, displaced grids, the Khronos models and random hard-case meshes.
+//! The pipelined Lengyel generator against the two implementations before it, kept verbatim in
+//! `tests/reference/lengyel_v1.rs` (the original) and `tests/reference/lengyel_v2.rs` (the
+//! single-pass one): same indices, splits and degenerate count, tangents within 1e-6, on every
+//! built-in, displaced grids (one large enough for the parallel pipeline), the Khronos models
+//! and random hard-case meshes.
 
 #[path = "reference/lengyel_v1.rs"]
 mod reference;
+#[path = "reference/lengyel_v2.rs"]
+mod reference_v2;
+#[path = "reference/hard_mesh.rs"]
+mod hard_mesh;
+
+use hard_mesh::{Rng, hard_mesh};
 
 use std::path::PathBuf;
 
-use glam::{Vec2, Vec3};
 use relief::surface::{
-    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, builtin, displaced_grid, generate_tangents, load_gltf, procedural,
+    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, TangentOutput, builtin, displaced_grid, generate_tangents, load_gltf, procedural,
 };
 
-/// Asserts the fast and reference Lengyel outputs agree; returns the largest tangent difference.
+/// Asserts the fast and both reference Lengyel outputs agree; returns the largest tangent
+/// difference.
 fn compare(name: &str, mesh: &Mesh) -> f32 {
     let fast = generate_tangents(mesh, TangentMethod::Lengyel).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let slow = reference::lengyel(mesh);
+    let v1 = compare_with(name, &fast, reference::lengyel(mesh));
+    let v2 = compare_with(&format!("{name} (v2)"), &fast, reference_v2::lengyel(mesh));
+    v1.max(v2)
+}
+
+fn compare_with(name: &str, fast: &TangentOutput, slow: TangentOutput) -> f32 {
     assert_eq!(fast.split_vertices, slow.split_vertices, "{name}: split vertices");
     assert_eq!(
         fast.degenerate_triangles, slow.degenerate_triangles,
@@ -25,7 +38,7 @@ fn compare(name: &str, mesh: &Mesh) -> f32 {
     assert_eq!(fast.mesh.positions, slow.mesh.positions, "{name}: positions");
     assert_eq!(fast.mesh.normals, slow.mesh.normals, "{name}: normals");
     assert_eq!(fast.mesh.uvs, slow.mesh.uvs, "{name}: uvs");
-    let (a, b) = (fast.mesh.tangents.unwrap(), slow.mesh.tangents.unwrap());
+    let (a, b) = (fast.mesh.tangents.as_ref().unwrap(), slow.mesh.tangents.unwrap());
     assert_eq!(a.len(), b.len(), "{name}");
     let mut worst = 0.0f32;
     for (v, (a, b)) in a.iter().zip(&b).enumerate() {
@@ -57,6 +70,22 @@ fn displaced_grids_match_the_reference() {
     }
 }
 
+/// 2 x 200^2 = 80,000 triangles: past `PARALLEL_MIN_TRIANGLES`, so the pipelined path runs
+/// (where the machine has two threads), with mirrored uvs on one half so it splits vertices.
+#[test]
+fn large_grid_takes_the_parallel_path_and_matches_the_reference() {
+    let field = procedural::heightfield(Pattern::Cobbles, 64);
+    let mut mesh = displaced_grid(200, &field, 0.1, 0.0);
+    for uv in mesh.uvs.iter_mut() {
+        if uv.x > 0.5 {
+            uv.x = 1.0 - uv.x;
+        }
+    }
+    let out = generate_tangents(&mesh, TangentMethod::Lengyel).unwrap();
+    assert!(out.split_vertices > 100, "splits {}", out.split_vertices);
+    compare("mirrored 200 x 200 grid", &mesh);
+}
+
 #[test]
 fn khronos_models_match_the_reference() {
     for model in ["NormalTangentTest", "NormalTangentMirrorTest"] {
@@ -65,60 +94,6 @@ fn khronos_models_match_the_reference() {
         for p in load_gltf(&path).unwrap() {
             compare(&p.name, &p.mesh);
         }
-    }
-}
-
-/// A small deterministic generator (xorshift), so the hard cases are the same every run.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn unit(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn pick(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
-
-/// Few vertices shared by many triangles, with the hard cases mixed in: repeated and collinear
-/// positions, identical and collinear uvs, mirrored uvs, normals in the face plane or opposite
-/// to it, unused vertices, and scales from 1e-6 to 1e6.
-fn hard_mesh(rng: &mut Rng) -> Mesh {
-    let n = 3 + rng.pick(12);
-    let scale = [1e-6f32, 1.0, 1e6][rng.pick(3)];
-    let mut positions: Vec<Vec3> = (0..n)
-        .map(|_| Vec3::new(rng.unit(), rng.unit(), rng.unit() * 0.3) * scale)
-        .collect();
-    let mut uvs: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.unit(), rng.unit())).collect();
-    let mut normals: Vec<Vec3> = (0..n)
-        .map(|_| Vec3::new(rng.unit() - 0.5, rng.unit() - 0.5, 1.0).normalize())
-        .collect();
-    for v in 0..n {
-        match rng.pick(8) {
-            0 => positions[v] = positions[rng.pick(n)],
-            1 => uvs[v] = uvs[rng.pick(n)],
-            2 => uvs[v].x = 1.0 - uvs[v].x,
-            3 => normals[v] = Vec3::X,
-            4 => normals[v] = -normals[v],
-            5 => positions[v] = (positions[0] + positions[1 % n]) * 0.5,
-            _ => {}
-        }
-    }
-    let triangles = 1 + rng.pick(3 * n);
-    let indices = (0..3 * triangles)
-        .map(|_| rng.pick(n.saturating_sub(1).max(1)) as u32)
-        .collect();
-    Mesh {
-        positions,
-        normals,
-        uvs,
-        tangents: None,
-        indices,
     }
 }
 

@@ -43,10 +43,14 @@
 //! normal within 1e-5, with `w = +1` or `-1`.
 
 use glam::{DVec3, Vec4};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::mesh::Mesh;
+
+#[path = "tangent_mikk.rs"]
+mod mikk;
 
 /// Below this sine of a corner angle (positions or uvs) a triangle is degenerate.
 pub(crate) const DEGENERATE_SINE: f64 = 1e-6;
@@ -181,12 +185,32 @@ fn validate(mesh: &Mesh) -> Result<(), TangentError> {
             count: mesh.indices.len(),
         });
     }
-    if let Some((k, &index)) = mesh.indices.iter().enumerate().find(|(_, i)| **i as usize >= n) {
+    // A branch-free pass first (the common, valid case); the error is then located serially.
+    let max_index = mesh.indices.iter().fold(0u32, |m, &i| m.max(i));
+    if !mesh.indices.is_empty() && max_index as usize >= n {
+        let (k, &index) = mesh
+            .indices
+            .iter()
+            .enumerate()
+            .find(|(_, i)| **i as usize >= n)
+            .expect("an index past the end");
         return Err(TangentError::IndexOutOfRange {
             triangle: k / 3,
             index,
             vertex_count: n,
         });
+    }
+    let ok = |v: usize| {
+        let normal = mesh.normals[v];
+        mesh.positions[v].is_finite() && normal.is_finite() && mesh.uvs[v].is_finite() && normal != glam::Vec3::ZERO
+    };
+    let all_ok = if n >= 64 * 1024 && rayon::current_num_threads() > 1 {
+        (0..n).into_par_iter().with_min_len(16 * 1024).all(ok)
+    } else {
+        (0..n).all(ok)
+    };
+    if all_ok {
+        return Ok(());
     }
     for vertex in 0..n {
         let checks = [
@@ -235,31 +259,114 @@ struct Sum {
     used: bool,
 }
 
-/// One triangle's contribution: unit T and B, `T x B`, the uv determinant and the corner angles
-/// (the weights), or `None` when degenerate. The same arithmetic as [`triangle_frame`] (whose
-/// degeneracy tests it repeats verbatim), plus the angles from three normalised edges instead of
-/// six: `normalize(-e) = -normalize(e)` and a negated dot product are exact, so the first two
-/// angles are bit for bit those of the per-corner formula `acos(clamp(e1 . e2))`.
+/// `a <= b` for `a = sqrt(a2)` and `b = sqrt(b2)`, both non-negative and finite, decided from
+/// the squares without the square roots, and with them only where the squares are too close for
+/// rounding to be ruled out (then the comparison is made exactly as the unsquared formula does,
+/// so the decision is bit for bit the one `sqrt(a2) <= sqrt(b2)` would make).
 #[inline(always)]
-fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, DVec3, DVec3, f64, [f64; 3])> {
+fn sqrt_le(a2: f64, b2: f64, a: impl FnOnce() -> f64, b: impl FnOnce() -> f64) -> bool {
+    let margin = 1e-9 * b2;
+    if a2 < b2 - margin {
+        true
+    } else if a2 > b2 + margin {
+        false
+    } else {
+        a() <= b()
+    }
+}
+
+/// `acos` in f64 to within an ulp or so of libm's: fdlibm's `e_acos.c` (Sun Microsystems, 1993),
+/// its rational approximation of `asin` around 0 and the half-angle identities beyond 0.5. About
+/// half the cost of glibc's `acos` here, and far inside the 1e-6 the Lengyel weights tolerate.
+#[inline(always)]
+fn acos(x: f64) -> f64 {
+    const PI: f64 = std::f64::consts::PI;
+    const PIO2_HI: f64 = 1.570_796_326_794_896_558e0;
+    const PIO2_LO: f64 = 6.123_233_995_736_766_036e-17;
+    #[inline(always)]
+    fn r(z: f64) -> f64 {
+        let p = z
+            * (1.666_666_666_666_666_574e-1
+                + z * (-3.255_658_186_224_009_154e-1
+                    + z * (2.012_125_321_348_629_259e-1
+                        + z * (-4.005_553_450_067_941_140e-2
+                            + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
+        let q = 1.0
+            + z * (-2.403_394_911_734_414_219e0
+                + z * (2.020_945_760_233_505_695e0 + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
+        p / q
+    }
+    if x.abs() < 0.5 {
+        PIO2_HI - (x - (PIO2_LO - x * r(x * x)))
+    } else if x < 0.0 {
+        if x <= -1.0 {
+            return PI;
+        }
+        let z = (1.0 + x) * 0.5;
+        let s = z.sqrt();
+        let w = r(z) * s - PIO2_LO;
+        PI - 2.0 * (s + w)
+    } else {
+        if x >= 1.0 {
+            return 0.0;
+        }
+        let z = (1.0 - x) * 0.5;
+        let s = z.sqrt();
+        let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
+        let c = (z - df * df) / (s + df);
+        2.0 * (df + (r(z) * s + c))
+    }
+}
+
+/// [`triangle_frame`] on a triangle's f64 corners, with the same outcome: unit T and B, the uv
+/// determinant, the two edges from corner 0 and their squared lengths; `None` when degenerate.
+/// The degeneracy tests are decided from squared lengths where that is unambiguous (see
+/// [`sqrt_le`]), saving three square roots.
+#[inline(always)]
+fn triangle_frame_fast(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, DVec3, f64, [DVec3; 2], [f64; 2])> {
     let [p0, p1, p2] = p;
     let [w0, w1, w2] = w;
     let (q1, q2) = (p1 - p0, p2 - p0);
-    let (l1, l2) = (q1.length(), q2.length());
-    if q1.cross(q2).length() <= DEGENERATE_SINE * l1 * l2 {
+    let (l1s, l2s) = (q1.length_squared(), q2.length_squared());
+    let cross = q1.cross(q2);
+    let eps2 = DEGENERATE_SINE * DEGENERATE_SINE;
+    if sqrt_le(
+        cross.length_squared(),
+        eps2 * l1s * l2s,
+        || cross.length(),
+        || DEGENERATE_SINE * q1.length() * q2.length(),
+    ) {
         return None;
     }
     let (s1, t1) = (w1.x - w0.x, -(w1.y - w0.y));
     let (s2, t2) = (w2.x - w0.x, -(w2.y - w0.y));
     let det = s1 * t2 - s2 * t1;
-    let uv_lengths = (s1 * s1 + t1 * t1).sqrt() * (s2 * s2 + t2 * t2).sqrt();
-    if !(det.abs() > DEGENERATE_SINE * uv_lengths) {
+    let (u1s, u2s) = (s1 * s1 + t1 * t1, s2 * s2 + t2 * t2);
+    // Inputs are finite f32, so `det` is finite: `!(|det| > x)` is `|det| <= x`.
+    if sqrt_le(
+        det * det,
+        eps2 * u1s * u2s,
+        || det.abs(),
+        || DEGENERATE_SINE * (u1s.sqrt() * u2s.sqrt()),
+    ) {
         return None;
     }
     let r = 1.0 / det;
     let t = ((q1 * t2 - q2 * t1) * r).try_normalize()?;
     let b = ((q2 * s1 - q1 * s2) * r).try_normalize()?;
-    // normalize_or_zero, spelled with the lengths already at hand (same rounding).
+    Some((t, b, det, [q1, q2], [l1s, l2s]))
+}
+
+/// One triangle's contribution: unit T and B, `T x B`, the uv determinant and the corner angles
+/// (the weights), or `None` when degenerate. The frame of [`triangle_frame_fast`], plus the
+/// angles from three normalised edges instead of six: `normalize(-e) = -normalize(e)` and a
+/// negated dot product are exact, so the first two angles are those of the per-corner formula
+/// `acos(clamp(e1 . e2))`.
+#[inline(always)]
+fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<Contribution> {
+    let (t, b, det, [q1, q2], [l1s, l2s]) = triangle_frame_fast(p, w)?;
+    let [_, p1, p2] = p;
+    // normalize_or_zero, spelled with the lengths (same rounding as `length()`).
     let unit = |e: DVec3, len: f64| {
         let rcp = 1.0 / len;
         if rcp.is_finite() && rcp > 0.0 {
@@ -268,97 +375,227 @@ fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<(DVec3, D
             DVec3::ZERO
         }
     };
-    let d01 = unit(q1, l1);
-    let d02 = unit(q2, l2);
+    let d01 = unit(q1, l1s.sqrt());
+    let d02 = unit(q2, l2s.sqrt());
     let q12 = p2 - p1;
     let d12 = unit(q12, q12.length());
-    let angle = |d: f64| d.clamp(-1.0, 1.0).acos();
+    let angle = |d: f64| acos(d.clamp(-1.0, 1.0));
     // Two acos, not three: the angles sum to pi (to ~1e-16 absolute, far below the 1e-6 the
     // reference comparison allows even where a vertex's sums nearly cancel).
     let (a0, a1) = (angle(d01.dot(d02)), angle(d12.dot(-d01)));
     let angles = [a0, a1, (std::f64::consts::PI - a0 - a1).max(0.0)];
-    Some((t, b, t.cross(b), det, angles))
+    Some(Contribution {
+        t,
+        b,
+        txb: t.cross(b),
+        det,
+        angles,
+    })
+}
+
+/// What a non-degenerate triangle adds to its three vertices.
+#[derive(Clone, Copy, Default)]
+struct Contribution {
+    t: DVec3,
+    b: DVec3,
+    txb: DVec3,
+    det: f64,
+    angles: [f64; 3],
+}
+
+/// Triangles per pipeline block: one block's contributions (about 0.8 MiB) stay in cache while
+/// the next block is computed.
+const BLOCK: usize = 8 * 1024;
+/// Below this many triangles (and on one thread) Lengyel runs serially: the threads' start-up
+/// would cost more than they save.
+const PARALLEL_MIN_TRIANGLES: usize = 2 * BLOCK;
+
+/// The running per-vertex sums of the triangle pass, filled in index-buffer order.
+struct Accumulator<'a> {
+    unit_normals: &'a [DVec3],
+    sums: Vec<Sum>,
+    /// +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness.
+    own: Vec<i8>,
+    /// Per vertex: index into `others` of its other-handedness sum, or u32::MAX.
+    other_of: Vec<u32>,
+    others: Vec<(u32, Sum)>,
+    /// Corners re-indexed to the other-handedness copy.
+    mirrored_corners: Vec<u32>,
+    degenerate_triangles: usize,
+}
+
+impl Accumulator<'_> {
+    /// Adds one block of triangles (starting at triangle `first`), in order; `None` marks a
+    /// degenerate triangle.
+    fn scatter(&mut self, indices: &[u32], first: usize, block: &[Option<Contribution>]) {
+        for (j, (tri, c)) in indices.chunks_exact(3).zip(block).enumerate() {
+            let Some(c) = c else {
+                self.degenerate_triangles += 1;
+                continue;
+            };
+            let k = first + j;
+            for corner in 0..3 {
+                let v = tri[corner] as usize;
+                let d = c.txb.dot(self.unit_normals[v]);
+                let h: i8 = if d.abs() > 1e-9 {
+                    if d > 0.0 { 1 } else { -1 }
+                } else if c.det > 0.0 {
+                    1
+                } else {
+                    -1
+                };
+                if self.own[v] == 0 {
+                    self.own[v] = h;
+                }
+                let weight = c.angles[corner];
+                let s = if h == self.own[v] {
+                    &mut self.sums[v]
+                } else {
+                    self.mirrored_corners.push((3 * k + corner) as u32);
+                    if self.other_of[v] == u32::MAX {
+                        self.other_of[v] = self.others.len() as u32;
+                        self.others.push((v as u32, Sum::default()));
+                    }
+                    &mut self.others[self.other_of[v] as usize].1
+                };
+                s.t += c.t * weight;
+                s.b += c.b * weight;
+                s.used = true;
+            }
+        }
+    }
+}
+
+/// Computes the contributions of the triangles `indices` (a whole number of triangles).
+fn contributions(positions: &[glam::Vec3], uvs: &[glam::Vec2], indices: &[u32], out: &mut [Option<Contribution>]) {
+    for (tri, slot) in indices.chunks_exact(3).zip(out.iter_mut()) {
+        let tri = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
+        *slot = triangle_contribution(tri.map(|i| positions[i].as_dvec3()), tri.map(|i| uvs[i].as_dvec2()));
+    }
 }
 
 /// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
 /// triangle's frame and angles computed once (not per corner), the handedness the vertex keeps
 /// summed in a dense array and the rare other handedness in a side list.
+///
+/// In parallel (rayon) the triangle pass is a two-stage pipeline over blocks of [`BLOCK`]
+/// triangles: while one thread adds block `i` into the sums, in index-buffer order exactly as the
+/// serial pass does, the others compute block `i + 1`'s contributions. The sums are therefore made
+/// in the same order with the same arithmetic as serially: the parallel result is bit for bit the
+/// serial one. The per-vertex Gram-Schmidt and the output copy are parallel maps.
 fn lengyel(mesh: &Mesh) -> TangentOutput {
     let n = mesh.positions.len();
-    let unit_normals: Vec<DVec3> = mesh.normals.iter().map(|v| v.as_dvec3().normalize()).collect();
-    let mut sums = vec![Sum::default(); n];
-    // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness.
-    let mut own = vec![0i8; n];
-    // Per vertex: index into `others` of its other-handedness sum, or u32::MAX.
-    let mut other_of = vec![u32::MAX; n];
-    let mut others: Vec<(u32, Sum)> = Vec::new();
-    // Corners re-indexed to the other-handedness copy.
-    let mut mirrored_corners: Vec<u32> = Vec::new();
-    let mut degenerate_triangles = 0;
-    let (positions, uvs) = (&mesh.positions, &mesh.uvs);
-    for (k, tri) in mesh.indices.chunks_exact(3).enumerate() {
-        let tri = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
-        let p = tri.map(|i| positions[i].as_dvec3());
-        let w = tri.map(|i| uvs[i].as_dvec2());
-        let Some((t, b, txb, det, angles)) = triangle_contribution(p, w) else {
-            degenerate_triangles += 1;
-            continue;
-        };
-        for c in 0..3 {
-            let v = tri[c];
-            let d = txb.dot(unit_normals[v]);
-            let h: i8 = if d.abs() > 1e-9 {
-                if d > 0.0 { 1 } else { -1 }
-            } else if det > 0.0 {
-                1
-            } else {
-                -1
-            };
-            if own[v] == 0 {
-                own[v] = h;
+    let triangles = mesh.indices.len() / 3;
+    let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
+    let unit_normal = |v: &glam::Vec3| v.as_dvec3().normalize();
+    let unit_normals: Vec<DVec3> = if parallel {
+        mesh.normals.par_iter().map(unit_normal).collect()
+    } else {
+        mesh.normals.iter().map(unit_normal).collect()
+    };
+    let mut acc = Accumulator {
+        unit_normals: &unit_normals,
+        sums: vec![Sum::default(); n],
+        own: vec![0i8; n],
+        other_of: vec![u32::MAX; n],
+        others: Vec::new(),
+        mirrored_corners: Vec::new(),
+        degenerate_triangles: 0,
+    };
+    let (positions, uvs) = (&mesh.positions[..], &mesh.uvs[..]);
+    let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
+    let mut current = vec![None; BLOCK.min(triangles)];
+    let mut next = vec![None; BLOCK.min(triangles)];
+    if let Some(first) = blocks.first() {
+        contributions(positions, uvs, first, &mut current);
+    }
+    for (i, block) in blocks.iter().enumerate() {
+        let len = block.len() / 3;
+        let following = blocks.get(i + 1);
+        match following {
+            Some(f) if parallel => {
+                rayon::join(
+                    || acc.scatter(block, i * BLOCK, &current[..len]),
+                    || {
+                        next[..f.len() / 3]
+                            .par_chunks_mut(1024)
+                            .zip(f.par_chunks(3 * 1024))
+                            .for_each(|(out, tris)| contributions(positions, uvs, tris, out))
+                    },
+                );
             }
-            let weight = angles[c];
-            let s = if h == own[v] {
-                &mut sums[v]
-            } else {
-                mirrored_corners.push((3 * k + c) as u32);
-                if other_of[v] == u32::MAX {
-                    other_of[v] = others.len() as u32;
-                    others.push((v as u32, Sum::default()));
-                }
-                &mut others[other_of[v] as usize].1
-            };
-            s.t += t * weight;
-            s.b += b * weight;
-            s.used = true;
+            Some(f) => {
+                acc.scatter(block, i * BLOCK, &current[..len]);
+                contributions(positions, uvs, f, &mut next[..f.len() / 3]);
+            }
+            None => acc.scatter(block, i * BLOCK, &current[..len]),
         }
+        std::mem::swap(&mut current, &mut next);
     }
+    let Accumulator {
+        sums,
+        own,
+        other_of,
+        mut others,
+        mirrored_corners,
+        degenerate_triangles,
+        ..
+    } = acc;
 
-    let mut out = mesh.clone();
-    let mut tangents: Vec<Vec4> = Vec::with_capacity(n + others.len());
-    tangents.extend((0..n).map(|v| finish(sums[v], own[v] as f64, unit_normals[v])));
     // Copies in vertex order, appended after all original vertices.
-    let mut order: Vec<usize> = (0..others.len()).collect();
-    order.sort_unstable_by_key(|&i| others[i].0);
-    let mut copy_of = vec![0u32; others.len()];
-    for i in order {
-        let (v, sum) = others[i];
-        let v = v as usize;
-        copy_of[i] = out.positions.len() as u32;
-        out.positions.push(mesh.positions[v]);
-        out.normals.push(mesh.normals[v]);
-        out.uvs.push(mesh.uvs[v]);
-        tangents.push(finish(sum, -own[v] as f64, unit_normals[v]));
+    others.sort_unstable_by_key(|&(v, _)| v);
+    let total = n + others.len();
+    let finish_vertex = |v: usize| finish(sums[v], own[v] as f64, unit_normals[v]);
+    let mut tangents: Vec<Vec4> = Vec::with_capacity(total);
+    if parallel {
+        (0..n).into_par_iter().map(finish_vertex).collect_into_vec(&mut tangents);
+    } else {
+        tangents.extend((0..n).map(finish_vertex));
     }
+    tangents.extend(
+        others
+            .iter()
+            .map(|&(v, sum)| finish(sum, -own[v as usize] as f64, unit_normals[v as usize])),
+    );
+    // Sorted by vertex, the copy of vertex `v` is its rank among the split vertices, after n;
+    // `other_of` (ranks in the unsorted list) is reused for it.
+    let mut copy_of = other_of;
+    for (rank, &(v, _)) in others.iter().enumerate() {
+        copy_of[v as usize] = (n + rank) as u32;
+    }
+    fn copies<T: Copy>(src: &[T], others: &[(u32, Sum)]) -> Vec<T> {
+        let mut out = Vec::with_capacity(src.len() + others.len());
+        out.extend_from_slice(src);
+        out.extend(others.iter().map(|&(v, _)| src[v as usize]));
+        out
+    }
+    let (positions, normals, uvs, mut indices) = if parallel {
+        let ((positions, normals), (uvs, indices)) = rayon::join(
+            || rayon::join(|| copies(&mesh.positions, &others), || copies(&mesh.normals, &others)),
+            || rayon::join(|| copies(&mesh.uvs, &others), || mesh.indices.clone()),
+        );
+        (positions, normals, uvs, indices)
+    } else {
+        (
+            copies(&mesh.positions, &others),
+            copies(&mesh.normals, &others),
+            copies(&mesh.uvs, &others),
+            mesh.indices.clone(),
+        )
+    };
     for corner in mirrored_corners {
-        let index = &mut out.indices[corner as usize];
-        *index = copy_of[other_of[*index as usize] as usize];
+        let index = &mut indices[corner as usize];
+        *index = copy_of[*index as usize];
     }
-    let split_vertices = out.positions.len() - n;
-    out.tangents = Some(tangents);
     TangentOutput {
-        mesh: out,
-        split_vertices,
+        mesh: Mesh {
+            positions,
+            normals,
+            uvs,
+            tangents: Some(tangents),
+            indices,
+        },
+        split_vertices: total - n,
         degenerate_triangles,
     }
 }
@@ -411,116 +648,183 @@ fn polish(t: DVec3, w: f64, n: DVec3) -> Vec4 {
     }
 }
 
-/// Runs MikkTSpace on the corners and welds identical results back per vertex.
-fn mikktspace(mesh: &Mesh) -> TangentOutput {
+/// MikkTSpace's inputs as relief feeds them: positions scaled by a power of two, unit f32
+/// normals, `(u, 1 - v)`.
+struct MikkInput {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    uvs: Vec<[f32; 2]>,
+}
+
+impl MikkInput {
+    fn new(mesh: &Mesh) -> MikkInput {
+        // MikkTSpace works in f32 with absolute epsilons, so a mesh near 1e-6 or 1e6 gets
+        // slightly different frames than at unit scale. Tangents are invariant under uniform
+        // scaling, so feed it the mesh scaled by a power of two (exact in floating point) that
+        // brings the largest coordinate near 1; unit-scale meshes are unchanged bit for bit.
+        let extent = mesh.positions.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+        let scale = if extent > 0.0 {
+            2f32.powi(-(extent.log2().round() as i32))
+        } else {
+            1.0
+        };
+        MikkInput {
+            positions: mesh.positions.iter().map(|p| (*p * scale).to_array()).collect(),
+            // MikkTSpace projects with `t - dot(n, t) n`, which assumes a unit normal.
+            normals: mesh
+                .normals
+                .iter()
+                .map(|v| v.as_dvec3().normalize().as_vec3().to_array())
+                .collect(),
+            // v' = 1 - v: MikkTSpace's bitangent follows its second uv coordinate, and the
+            // convention's B points up the image.
+            uvs: mesh.uvs.iter().map(|uv| [uv.x, 1.0 - uv.y]).collect(),
+        }
+    }
+}
+
+/// MikkTSpace per corner through `bevy_mikktspace` itself (the reference implementation): the
+/// fallback for the inputs [`mikk::generate`] hands back.
+fn mikktspace_bevy(input: &MikkInput, indices: &[u32]) -> Vec<Option<[f32; 4]>> {
     struct Faces<'a> {
-        mesh: &'a Mesh,
-        normals: Vec<[f32; 3]>,
+        input: &'a MikkInput,
+        indices: &'a [u32],
         out: Vec<Option<[f32; 4]>>,
     }
     impl bevy_mikktspace::Geometry for Faces<'_> {
         fn num_faces(&self) -> usize {
-            self.mesh.indices.len() / 3
+            self.indices.len() / 3
         }
         fn num_vertices_of_face(&self, _face: usize) -> usize {
             3
         }
         fn position(&self, face: usize, vert: usize) -> [f32; 3] {
-            self.mesh.positions[self.mesh.indices[face * 3 + vert] as usize].to_array()
+            self.input.positions[self.indices[face * 3 + vert] as usize]
         }
         fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-            self.normals[self.mesh.indices[face * 3 + vert] as usize]
+            self.input.normals[self.indices[face * 3 + vert] as usize]
         }
         fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-            // v' = 1 - v: MikkTSpace's bitangent follows its second uv coordinate, and the
-            // convention's B points up the image.
-            let uv = self.mesh.uvs[self.mesh.indices[face * 3 + vert] as usize];
-            [uv.x, 1.0 - uv.y]
+            self.input.uvs[self.indices[face * 3 + vert] as usize]
         }
         fn set_tangent(&mut self, ts: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
             self.out[face * 3 + vert] = ts.map(|t| t.tangent_encoded());
         }
     }
-    let n = mesh.positions.len();
-    // MikkTSpace projects with `t - dot(n, t) n`, which assumes a unit normal.
-    let normals = mesh
-        .normals
-        .iter()
-        .map(|v| v.as_dvec3().normalize().as_vec3().to_array())
-        .collect();
-    // MikkTSpace works in f32 with absolute epsilons, so a mesh near 1e-6 or 1e6 gets slightly
-    // different frames than at unit scale. Tangents are invariant under uniform scaling, so feed
-    // it the mesh scaled by a power of two (exact in floating point) that brings the largest
-    // coordinate near 1; unit-scale meshes are unchanged bit for bit.
-    let extent = mesh.positions.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
-    let scale = if extent > 0.0 {
-        2f32.powi(-(extent.log2().round() as i32))
-    } else {
-        1.0
-    };
-    let scaled;
-    let mesh_for_mikk = if scale == 1.0 {
-        mesh
-    } else {
-        scaled = Mesh {
-            positions: mesh.positions.iter().map(|p| *p * scale).collect(),
-            ..mesh.clone()
-        };
-        &scaled
-    };
     let mut faces = Faces {
-        mesh: mesh_for_mikk,
-        normals,
-        out: vec![None; mesh.indices.len()],
+        input,
+        indices,
+        out: vec![None; indices.len()],
     };
     // The error type has no variants: generation cannot fail.
     let _ = bevy_mikktspace::generate_tangents(&mut faces);
+    faces.out
+}
 
-    let degenerate_triangles = mesh
-        .indices
-        .chunks_exact(3)
-        .filter(|t| triangle_frame(mesh, [t[0], t[1], t[2]]).is_none())
-        .count();
-    let mut out = mesh.clone();
-    // Distinct results seen at each vertex: (output vertex index, tangent).
-    let mut seen: Vec<Vec<(u32, Vec4)>> = vec![Vec::new(); n];
+/// Runs MikkTSpace on the corners (relief's port, [`mikk`], or `bevy_mikktspace` for the inputs
+/// the port hands back; both give the same results) and welds identical results back per vertex.
+fn mikktspace(mesh: &Mesh) -> TangentOutput {
+    let input = MikkInput::new(mesh);
+    let corners = mikk::generate(&mikk::Input {
+        positions: &input.positions,
+        normals: &input.normals,
+        uvs: &input.uvs,
+        indices: &mesh.indices,
+    })
+    .unwrap_or_else(|| mikktspace_bevy(&input, &mesh.indices));
+    weld_corners(mesh, &corners)
+}
+
+/// MikkTSpace through relief's port alone, or `None` where the port hands the input over to
+/// `bevy_mikktspace` (the cases listed in `src/surface/tangent_mikk.rs`): what the tests hold to
+/// the reference, knowing which path ran.
+#[doc(hidden)]
+pub fn mikktspace_port(mesh: &Mesh) -> Result<Option<TangentOutput>, TangentError> {
+    validate(mesh)?;
+    let input = MikkInput::new(mesh);
+    Ok(mikk::generate(&mikk::Input {
+        positions: &input.positions,
+        normals: &input.normals,
+        uvs: &input.uvs,
+        indices: &mesh.indices,
+    })
+    .map(|corners| weld_corners(mesh, &corners)))
+}
+
+/// Per-corner MikkTSpace results welded back per vertex: corners of one vertex with the same
+/// result share it, the first distinct result keeps the vertex's index and each further one
+/// gets a copy appended after all original vertices (in the order corners meet them).
+fn weld_corners(mesh: &Mesh, corners: &[Option<[f32; 4]>]) -> TangentOutput {
+    let n = mesh.positions.len();
+    let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
+    let is_degenerate = |t: &[u32]| {
+        let tri = [t[0], t[1], t[2]].map(|i| i as usize);
+        triangle_frame_fast(tri.map(|i| mesh.positions[i].as_dvec3()), tri.map(|i| mesh.uvs[i].as_dvec2())).is_none()
+    };
+    let degenerate_triangles = if parallel {
+        mesh.indices.par_chunks_exact(3).filter(|t| is_degenerate(t)).count()
+    } else {
+        mesh.indices.chunks_exact(3).filter(|t| is_degenerate(t)).count()
+    };
+    let mut indices = mesh.indices.clone();
+    // The first distinct result at each vertex, and the rare further ones per vertex (output
+    // index, tangent) in the order they were met.
     let mut tangents: Vec<Option<Vec4>> = vec![None; n];
-    for (i, index) in out.indices.iter_mut().enumerate() {
+    let mut further: std::collections::HashMap<u32, Vec<(u32, Vec4)>> = Default::default();
+    let mut copies: Vec<(u32, Vec4)> = Vec::new();
+    for (index, t) in indices.iter_mut().zip(corners) {
         let v = *index as usize;
-        let Some(t) = faces.out[i] else { continue };
+        let Some(t) = *t else { continue };
         let t = Vec4::from_array(t);
-        let normal = mesh.normals[v];
-        if let Some(&(o, _)) = seen[v].iter().find(|(_, s)| same_tangent(*s, t)) {
-            *index = o;
-        } else if seen[v].is_empty() {
-            seen[v].push((*index, t));
-            tangents[v] = Some(t);
-        } else {
-            let o = out.positions.len() as u32;
-            out.positions.push(mesh.positions[v]);
-            out.normals.push(normal);
-            out.uvs.push(mesh.uvs[v]);
-            tangents.push(Some(t));
-            seen[v].push((o, t));
-            *index = o;
+        match tangents[v] {
+            None => tangents[v] = Some(t),
+            Some(first) if same_tangent(first, t) => {}
+            Some(_) => {
+                let list = further.entry(v as u32).or_default();
+                if let Some(&(o, _)) = list.iter().find(|(_, s)| same_tangent(*s, t)) {
+                    *index = o;
+                } else {
+                    let o = (n + copies.len()) as u32;
+                    copies.push((v as u32, t));
+                    list.push((o, t));
+                    *index = o;
+                }
+            }
         }
     }
-    let tangents = tangents
+    let total = n + copies.len();
+    fn with_copies<T: Copy>(src: &[T], copies: &[(u32, Vec4)]) -> Vec<T> {
+        let mut out = Vec::with_capacity(src.len() + copies.len());
+        out.extend_from_slice(src);
+        out.extend(copies.iter().map(|&(v, _)| src[v as usize]));
+        out
+    }
+    let finish_vertex = |(t, normal): (Option<Vec4>, glam::Vec3)| {
+        let nd = normal.as_dvec3().normalize();
+        match t {
+            Some(t) => polish(t.truncate().as_dvec3(), t.w as f64, nd),
+            None => fallback(nd),
+        }
+    };
+    let all: Vec<(Option<Vec4>, glam::Vec3)> = tangents
         .into_iter()
-        .zip(&out.normals)
-        .map(|(t, normal)| {
-            let nd = normal.as_dvec3().normalize();
-            match t {
-                Some(t) => polish(t.truncate().as_dvec3(), t.w as f64, nd),
-                None => fallback(nd),
-            }
-        })
+        .zip(mesh.normals.iter().copied())
+        .chain(copies.iter().map(|&(v, t)| (Some(t), mesh.normals[v as usize])))
         .collect();
-    let split_vertices = out.positions.len() - n;
-    out.tangents = Some(tangents);
+    let tangents: Vec<Vec4> = if parallel {
+        all.into_par_iter().map(finish_vertex).collect()
+    } else {
+        all.into_iter().map(finish_vertex).collect()
+    };
     TangentOutput {
-        mesh: out,
-        split_vertices,
+        mesh: Mesh {
+            positions: with_copies(&mesh.positions, &copies),
+            normals: with_copies(&mesh.normals, &copies),
+            uvs: with_copies(&mesh.uvs, &copies),
+            tangents: Some(tangents),
+            indices,
+        },
+        split_vertices: total - n,
         degenerate_triangles,
     }
 }
