@@ -139,7 +139,11 @@ impl Hasher for FxHasher {
         self.0
     }
     fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            self.write_u64(u64::from_le_bytes(c.try_into().expect("8 bytes")));
+        }
+        for b in chunks.remainder() {
             self.write_u64(*b as u64);
         }
     }
@@ -179,20 +183,12 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
     // Weld classes: the first vertex index with the same (position, normal, uv).
     let mut class: Vec<u32> = Vec::with_capacity(n);
     {
-        let mut seen: HashMap<[u32; 8], u32, BuildHasherDefault<FxHasher>> =
+        let mut seen: HashMap<[u64; 4], u32, BuildHasherDefault<FxHasher>> =
             HashMap::with_capacity_and_hasher(n, Default::default());
         for v in 0..n {
             let (p, q, w) = (positions[v], normals[v], uvs[v]);
-            let key = [
-                key_bits(p[0]),
-                key_bits(p[1]),
-                key_bits(p[2]),
-                key_bits(q[0]),
-                key_bits(q[1]),
-                key_bits(q[2]),
-                key_bits(w[0]),
-                key_bits(w[1]),
-            ];
+            let pair = |a: f32, b: f32| (key_bits(a) as u64) << 32 | key_bits(b) as u64;
+            let key = [pair(p[0], p[1]), pair(p[2], q[0]), pair(q[1], q[2]), pair(w[0], w[1])];
             class.push(*seen.entry(key).or_insert(v as u32));
         }
     }
@@ -454,12 +450,13 @@ fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: 
     let total = 3 * (good + degenerate.len());
     let number = |k: usize| -> u64 { ((corner_face(k) as u64) << 2) | (k % 3) as u64 };
     let vertex_of = |k: usize| -> usize { indices[3 * corner_face(k) + k % 3] as usize };
-    // Smallest and largest corner number per welded vertex: bevy's number lies between.
+    // Smallest and largest corner number per welded vertex (bevy's number lies between), read
+    // straight off the index buffer: corner f, i is numbered f << 2 | i.
     let n = input.positions.len();
     let (mut lo, mut hi) = (vec![u64::MAX; n], vec![0u64; n]);
-    for k in 0..total {
-        let c = class[vertex_of(k)] as usize;
-        let x = number(k);
+    for (k, &v) in indices.iter().enumerate() {
+        let c = class[v as usize] as usize;
+        let x = ((k / 3) as u64) << 2 | (k % 3) as u64;
         lo[c] = lo[c].min(x);
         hi[c] = hi[c].max(x);
     }
@@ -472,9 +469,10 @@ fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: 
     let candidate = |c: u32| hi[c as usize] >= m_lo;
     // Replay bevy's welding for the slabs holding candidates, to get their exact numbers.
     let position = |k: usize| input.positions[vertex_of(k)];
-    let (mut min, mut max) = (position(0), position(0));
-    for k in 0..total {
-        let p = position(k);
+    // The bounding box of all corners is that of the vertices they use.
+    let (mut min, mut max) = (input.positions[indices[0] as usize], input.positions[indices[0] as usize]);
+    for &v in indices {
+        let p = input.positions[v as usize];
         for c in 0..3 {
             min[c] = min[c].min(p[c]);
             max[c] = max[c].max(p[c]);
@@ -504,11 +502,11 @@ fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: 
         buffer_of[s as usize] = i as u32;
     }
     let mut buffers: Vec<Vec<([f32; 3], usize)>> = vec![Vec::new(); slabs.len()];
+    let wanted: Vec<u32> = input.positions.iter().map(|&p| buffer_of[slab(p) as usize]).collect();
     for k in 0..total {
-        let p = position(k);
-        let b = buffer_of[slab(p) as usize];
+        let b = wanted[vertex_of(k)];
         if b != u32::MAX {
-            buffers[b as usize].push((p, k));
+            buffers[b as usize].push((position(k), k));
         }
     }
     let mut number_of: HashMap<u32, u64> = HashMap::new();
