@@ -173,3 +173,42 @@ fn random_hard_case_meshes_match_bevy_mikktspace() {
     eprintln!("random hard cases: the port took {taken} of 2000");
     assert!(taken >= 100, "the port took only {taken} of 2000");
 }
+
+/// Closed fans around one vertex with random uvs, some ring uvs on the centre's: triangles of
+/// both orientations and group-with-anything triangles (no uv area) meet at one welded vertex,
+/// where MikkTSpace's result depends on the order its depth-first walk reaches them.
+#[test]
+fn fans_with_mixed_orientations_match_bevy_mikktspace() {
+    let mut rng = Rng(0xdead_beef_cafe_f00d);
+    let mut taken = 0;
+    let cases = 3000;
+    for case in 0..cases {
+        let k = 3 + rng.pick(7);
+        let mut positions = vec![Vec3::new(0.0, 0.0, 0.2 * rng.unit())];
+        let mut uvs = vec![Vec2::new(rng.unit(), rng.unit())];
+        for i in 0..k {
+            let a = std::f32::consts::TAU * (i as f32 + 0.3 * rng.unit()) / k as f32;
+            positions.push(Vec3::new(a.cos(), a.sin(), 0.3 * (rng.unit() - 0.5)));
+            uvs.push(if rng.pick(4) == 0 {
+                uvs[0]
+            } else {
+                Vec2::new(rng.unit(), rng.unit())
+            });
+        }
+        let normals = vec![Vec3::Z; k + 1];
+        let indices = (0..k)
+            .flat_map(|i| [0, 1 + i as u32, 1 + ((i + 1) % k) as u32])
+            .collect();
+        let mesh = Mesh {
+            positions,
+            normals,
+            uvs,
+            tangents: None,
+            indices,
+        };
+        if compare(&format!("fan {case}"), &mesh) {
+            taken += 1;
+        }
+    }
+    assert_eq!(taken, cases, "closed fans are manifold: the port must take them all");
+}
