@@ -4,19 +4,20 @@
 //! built-in, displaced grids (one large enough for the parallel pipeline), the Khronos models
 //! and random hard-case meshes.
 
+#[path = "reference/hard_mesh.rs"]
+mod hard_mesh;
 #[path = "reference/lengyel_v1.rs"]
 mod reference;
 #[path = "reference/lengyel_v2.rs"]
 mod reference_v2;
-#[path = "reference/hard_mesh.rs"]
-mod hard_mesh;
 
 use hard_mesh::{Rng, hard_mesh};
 
 use std::path::PathBuf;
 
 use relief::surface::{
-    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, TangentOutput, builtin, displaced_grid, generate_tangents, load_gltf, procedural,
+    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, TangentOutput, builtin, displaced_grid, generate_tangents, load_gltf,
+    procedural,
 };
 
 /// Asserts the fast and both reference Lengyel outputs agree; returns the largest tangent

@@ -17,7 +17,8 @@ use glam::{Vec2, Vec3};
 use hard_mesh::{Rng, hard_mesh};
 use relief::surface::tangent::mikktspace_port;
 use relief::surface::{
-    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, builtin, displaced_grid, generate_tangents, grid, load_gltf, procedural,
+    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, builtin, displaced_grid, generate_tangents, grid, load_gltf,
+    procedural,
 };
 
 /// Whether the port took the mesh; panics where it did and differs from the reference. The
@@ -45,7 +46,10 @@ fn same(name: &str, fast: &relief::surface::TangentOutput, slow: &relief::surfac
     assert_eq!(fast.mesh.positions, slow.mesh.positions, "{name}: positions");
     assert_eq!(fast.mesh.normals, slow.mesh.normals, "{name}: normals");
     assert_eq!(fast.mesh.uvs, slow.mesh.uvs, "{name}: uvs");
-    let (a, b) = (fast.mesh.tangents.as_ref().unwrap(), slow.mesh.tangents.as_ref().unwrap());
+    let (a, b) = (
+        fast.mesh.tangents.as_ref().unwrap(),
+        slow.mesh.tangents.as_ref().unwrap(),
+    );
     assert_eq!(a.len(), b.len(), "{name}");
     for (v, (a, b)) in a.iter().zip(b).enumerate() {
         assert_eq!(a.w, b.w, "{name} vertex {v}: {a} vs {b}");
@@ -73,7 +77,10 @@ fn displaced_grids_and_builtins_match_bevy_mikktspace() {
         let field = procedural::heightfield(pattern, 64);
         for (n, scale) in [(1, 0.1), (17, 0.05), (64, 0.2), (64, 4.0), (150, 0.05)] {
             let name = format!("{pattern:?} {n} x {scale}");
-            assert!(compare(&name, &displaced_grid(n, &field, scale, 0.0)), "{name}: handed over");
+            assert!(
+                compare(&name, &displaced_grid(n, &field, scale, 0.0)),
+                "{name}: handed over"
+            );
         }
     }
     for name in BUILTIN_NAMES {
@@ -154,7 +161,10 @@ fn hard_case_grids_match_bevy_mikktspace() {
         degenerate += out.degenerate_triangles;
     }
     // The planted cases must be exercised, and (being manifold) taken by the port.
-    assert!(splits > 100 && degenerate > 100, "splits {splits}, degenerate {degenerate}");
+    assert!(
+        splits > 100 && degenerate > 100,
+        "splits {splits}, degenerate {degenerate}"
+    );
     eprintln!("hard grids: the port took {taken} of {cases}; {splits} splits, {degenerate} degenerate");
     assert!(taken >= cases * 9 / 10, "the port took only {taken} of {cases}");
 }

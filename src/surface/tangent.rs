@@ -293,7 +293,8 @@ fn acos(x: f64) -> f64 {
                             + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
         let q = 1.0
             + z * (-2.403_394_911_734_414_219e0
-                + z * (2.020_945_760_233_505_695e0 + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
+                + z * (2.020_945_760_233_505_695e0
+                    + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
         p / q
     }
     if x.abs() < 0.5 {
@@ -548,7 +549,10 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
     let finish_vertex = |v: usize| finish(sums[v], own[v] as f64, unit_normals[v]);
     let mut tangents: Vec<Vec4> = Vec::with_capacity(total);
     if parallel {
-        (0..n).into_par_iter().map(finish_vertex).collect_into_vec(&mut tangents);
+        (0..n)
+            .into_par_iter()
+            .map(finish_vertex)
+            .collect_into_vec(&mut tangents);
     } else {
         tangents.extend((0..n).map(finish_vertex));
     }
@@ -759,7 +763,11 @@ fn weld_corners(mesh: &Mesh, corners: &[Option<[f32; 4]>]) -> TangentOutput {
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     let is_degenerate = |t: &[u32]| {
         let tri = [t[0], t[1], t[2]].map(|i| i as usize);
-        triangle_frame_fast(tri.map(|i| mesh.positions[i].as_dvec3()), tri.map(|i| mesh.uvs[i].as_dvec2())).is_none()
+        triangle_frame_fast(
+            tri.map(|i| mesh.positions[i].as_dvec3()),
+            tri.map(|i| mesh.uvs[i].as_dvec2()),
+        )
+        .is_none()
     };
     let degenerate_triangles = if parallel {
         mesh.indices.par_chunks_exact(3).filter(|t| is_degenerate(t)).count()

@@ -57,7 +57,11 @@ impl V3 {
     const ZERO: V3 = V3 { x: 0.0, y: 0.0, z: 0.0 };
     #[inline(always)]
     fn new(a: [f32; 3]) -> V3 {
-        V3 { x: a[0], y: a[1], z: a[2] }
+        V3 {
+            x: a[0],
+            y: a[1],
+            z: a[2],
+        }
     }
     #[inline(always)]
     fn dot(self, o: V3) -> f32 {
@@ -329,7 +333,9 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             }
             while let Some(t) = stack.pop() {
                 let t = t as usize;
-                let j = (0..3).find(|&j| cls[3 * t + j] == rep).expect("a neighbour shares the vertex");
+                let j = (0..3)
+                    .find(|&j| cls[3 * t + j] == rep)
+                    .expect("a neighbour shares the vertex");
                 let info = &mut tris[t];
                 if info.assigned[j] != NONE {
                     continue;
@@ -356,7 +362,10 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             projected.clear();
             projected.extend(members.iter().map(|&m| {
                 let b = &tris[m as usize];
-                (b.s.project(nrm).normalized_or_zero(), b.t.project(nrm).normalized_or_zero())
+                (
+                    b.s.project(nrm).normalized_or_zero(),
+                    b.t.project(nrm).normalized_or_zero(),
+                )
             }));
             subgroups.clear();
             for (ai, &a) in members.iter().enumerate() {
@@ -470,7 +479,10 @@ fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: 
     // Replay bevy's welding for the slabs holding candidates, to get their exact numbers.
     let position = |k: usize| input.positions[vertex_of(k)];
     // The bounding box of all corners is that of the vertices they use.
-    let (mut min, mut max) = (input.positions[indices[0] as usize], input.positions[indices[0] as usize]);
+    let (mut min, mut max) = (
+        input.positions[indices[0] as usize],
+        input.positions[indices[0] as usize],
+    );
     for &v in indices {
         let p = input.positions[v as usize];
         for c in 0..3 {

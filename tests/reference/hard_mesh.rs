@@ -57,4 +57,3 @@ pub fn hard_mesh(rng: &mut Rng) -> Mesh {
         indices,
     }
 }
-

@@ -214,4 +214,3 @@ fn polish(t: DVec3, w: f64, n: DVec3) -> Vec4 {
         None => fallback(n),
     }
 }
-
