@@ -1,6 +1,6 @@
 //! relief's MikkTSpace port against `bevy_mikktspace` (through relief's previous wrapper, kept
 //! verbatim in `tests/reference/mikktspace_bevy.rs`): the same indices, split vertices and
-//! degenerate count, and tangents within 1e-5 (in practice bit for bit), on the Khronos models,
+//! degenerate count, and tangents within 1e-5, on the Khronos models,
 //! displaced grids, the built-ins, grids full of hard cases and random hard-case meshes.
 //!
 //! The port itself is called (`mikktspace_port`), so a case it hands over to bevy cannot pass by
