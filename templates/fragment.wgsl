@@ -18,6 +18,10 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     let uv_dx = dpdx(in.uv);
     let uv_dy = dpdy(in.uv);
 #endif
+#if FADE
+    // The footprint's level in uniform control flow, before the search (fade.wgsl).
+    fade_level = texel_level(dpdx(in.uv), dpdy(in.uv));
+#endif
     // ---- frame and view ----
 #if LIGHTING_WORLD && WORLD_NORMAL_VARYING
     let ng = safe_normalize(in.world_normal);
@@ -39,7 +43,11 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
 
     // ---- texture coordinate ----
 #if UV_SEARCH
+#if FADE
+    let uv = faded_search_uv(in.uv, view_ts);
+#else
     let uv = search_uv(in.uv, view_ts);
+#endif
 #else
     let uv = in.uv;
 #endif

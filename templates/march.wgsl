@@ -3,8 +3,16 @@
 // More layers toward grazing angles, where the ray crosses more texels per layer:
 // n = mix(max, min, |v.z|), clamped to [min, max].
 fn layer_count(view_ts: vec3<f32>) -> u32 {
+#if FADE
+    // Both bounds follow the footprint (fade.wgsl); MAX_SAMPLES still bounds the loop.
+    let lo = fade_layers(MIN_SAMPLES);
+    let hi = max(fade_layers(MAX_SAMPLES), lo);
+    let n = mix(f32(hi), f32(lo), abs(view_ts.z));
+    return clamp(u32(round(n)), lo, hi);
+#else
     let n = mix(f32(MAX_SAMPLES), f32(MIN_SAMPLES), abs(view_ts.z));
     return clamp(u32(round(n)), MIN_SAMPLES, MAX_SAMPLES);
+#endif
 }
 
 // The two ray samples that bracket the first intersection: ray height z and the gap

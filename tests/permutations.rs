@@ -76,6 +76,9 @@ fn every_structural_permutation_compiles() {
                     (key.shadows.is_some(), "fn light_visibility("),
                     (key.depth_offset, "@builtin(frag_depth)"),
                     (key.silhouette.is_some(), "discard;"),
+                    // The distance fade: its level, its blend and its layer halving.
+                    (key.fade, "fn faded_search_uv("),
+                    (key.fade, "fade_level"),
                 ] {
                     if wanted != compiled.wgsl.contains(needle) {
                         failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));

@@ -47,8 +47,8 @@ fn uber_renders_each_material_like_its_minimal_module() {
             continue;
         }
         let key = &compiled.plan.key;
-        if key.shadows.is_some() || key.depth_offset || key.silhouette.is_some() {
-            // The uber shader has none of the extras (shadows, depth offset, clipping).
+        if key.shadows.is_some() || key.depth_offset || key.silhouette.is_some() || key.fade {
+            // The uber shader has none of the extras (shadows, depth offset, clipping, fade).
             continue;
         }
         if key.model != relief::material::LightingModel::BlinnPhong {

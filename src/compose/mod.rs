@@ -103,6 +103,7 @@ features! {
     LightingMetallicRoughness = "LIGHTING_METALLIC_ROUGHNESS": "The glTF 2.0 metallic-roughness BRDF instead of Blinn-Phong.",
     MetallicRoughnessTexture = "METALLIC_ROUGHNESS_TEXTURE": "Metallic (B) and roughness (G) scaled by a texture.",
     OcclusionTexture = "OCCLUSION_TEXTURE": "An occlusion texture darkens the ambient term.",
+    Fade = "FADE": "Layer counts follow the height texture's mip level; far fragments fade to normal mapping (Tatarchuk 2006).",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -115,6 +116,8 @@ const HEADER: [Template; 3] = [
 const SHADOW: Template = template!("shadow.wgsl");
 /// The depth of the found point (`offset_depth`), in the modules that write depth.
 const DEPTH_OFFSET: Template = template!("depth_offset.wgsl");
+/// The distance fade (`faded_search_uv`), in the modules whose key asks for it.
+const FADE: Template = template!("fade.wgsl");
 const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
@@ -130,6 +133,9 @@ pub fn templates(key: &Key) -> Vec<Template> {
     }
     if key.depth_offset {
         out.push(DEPTH_OFFSET);
+    }
+    if key.fade {
+        out.push(FADE);
     }
     if key.lit() {
         out.extend_from_slice(technique::lighting_model(key.model).templates);
@@ -237,6 +243,7 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
     );
     set(F::MetallicRoughnessTexture, key.metallic_roughness.is_some());
     set(F::OcclusionTexture, key.occlusion.is_some());
+    set(F::Fade, key.fade);
     f
 }
 
@@ -272,6 +279,8 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         format!("{:?}", technique::cpu::CONE_MIN_STEP_TEXELS),
     );
     vars.insert("MAX_MIP_START_LEVEL", technique::cpu::MAX_MIP_START_LEVEL.to_string());
+    vars.insert("FADE_START_LEVEL", format!("{:?}", technique::cpu::FADE_START_LEVEL));
+    vars.insert("FADE_END_LEVEL", format!("{:?}", technique::cpu::FADE_END_LEVEL));
     use crate::plan::DerivedKind;
     for (name, kind) in [
         ("CONE_TEXTURE", DerivedKind::ConeMap),

@@ -67,6 +67,11 @@ pub struct Material {
     /// What happens where the search leaves the texture's tile.
     #[serde(default)]
     pub silhouette: Option<Silhouette>,
+    /// Fade the search to plain normal mapping where a height texel is far below a pixel, with
+    /// fewer layers as the footprint shrinks (Tatarchuk 2006; Steep, Occlusion and Relief).
+    /// Scenes with a quality budget turn it on per object (`scene::quality`).
+    #[serde(default)]
+    pub distance_fade: bool,
 }
 
 /// Self-shadowing: from the found point, a march toward each light through the height field.

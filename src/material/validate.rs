@@ -478,6 +478,11 @@ pub(super) fn check(
         c.unused(&depth_offset, "depth_offset", mode, "a parallax mode");
         c.unused(&material.silhouette, "silhouette", mode, "a parallax mode");
     }
+    // The fade scales the layer march's count (fade.wgsl); the other searches have no layers.
+    if !matches!(mode, Mode::Steep | Mode::Occlusion | Mode::Relief) {
+        let fade = material.distance_fade.then_some(());
+        c.unused(&fade, "distance_fade", mode, "Steep, Occlusion or Relief");
+    }
 
     // Runtime values.
     for (i, component) in material.base_color.iter().enumerate() {

@@ -21,6 +21,7 @@
 //! [.pbr[-mrSLOT][-aoSLOT]]         metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip]  self-shadowing, depth offset, silhouette clipping
+//! [.fade]                         distance fade to normal mapping (fade.wgsl)
 //! ```
 //!
 //! For example `parallax.nmap@1-ts.h1a.a0.tex2.lt1`: parallax mapping, a tangent-space normal
@@ -377,6 +378,9 @@ pub struct Key {
     pub depth_offset: bool,
     /// Silhouette handling of the uv search.
     pub silhouette: Option<Silhouette>,
+    /// The layer count follows the height texture's mip level and the search fades to normal
+    /// mapping far away (Tatarchuk 2006; layer marches with a height texture only).
+    pub fade: bool,
     /// The lighting model (`BlinnPhong` whenever unlit, so the key stays canonical).
     pub model: LightingModel,
     /// Texture slot of the metallic-roughness texture (metallic-roughness lighting only).
@@ -568,6 +572,9 @@ impl fmt::Display for Key {
         match self.silhouette {
             Some(Silhouette::Clip) => f.write_str(".clip")?,
             None => {}
+        }
+        if self.fade {
+            f.write_str(".fade")?;
         }
         Ok(())
     }

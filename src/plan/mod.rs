@@ -351,6 +351,13 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         }),
         depth_offset: m.depth_offset && uv_search != UvSearch::None,
         silhouette: m.silhouette.filter(|_| uv_search != UvSearch::None),
+        // The level is measured on the height texture (a constant field has no footprint).
+        fade: m.distance_fade
+            && matches!(height, Some(HeightRead::Texture { .. }))
+            && matches!(
+                uv_search,
+                UvSearch::Steep { .. } | UvSearch::Occlusion { .. } | UvSearch::Relief { .. }
+            ),
         model,
         metallic_roughness,
         occlusion,

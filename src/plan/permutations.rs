@@ -240,6 +240,45 @@ pub fn enumerate() -> Enumeration {
             }
         }
     }
+    // The distance fade on each layer march, in both lighting spaces, shaded and in the two
+    // views that show it (the uv it finds, the layers it counts), with and without shadows
+    // (which start from the faded uv).
+    for mode in [Mode::Steep, Mode::Occlusion, Mode::Relief] {
+        for lighting in [LightingSpace::Tangent, LightingSpace::World] {
+            for debug in [None, Some(DebugOutput::Uv), Some(DebugOutput::Samples)] {
+                for shadows in [None, shadow_choices[1]] {
+                    if debug.is_some() && shadows.is_some() {
+                        continue;
+                    }
+                    let mut material = build(
+                        mode,
+                        Some(ShadingNormal::FromHeight),
+                        None,
+                        Some(Height::GreyR),
+                        lighting,
+                        debug,
+                    );
+                    material.shadows = shadows;
+                    material.distance_fade = true;
+                    let description = format!(
+                        "{}/shadows={}/fade",
+                        describe(&material, Some(Height::GreyR)),
+                        shadows.map_or("none".into(), |s| s.samples.to_string())
+                    );
+                    let text = to_ron(&material).expect("a Material serialises");
+                    let checked = parse_material(&text, "permutation.ron", Path::new("."))
+                        .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
+                    let needs = SceneNeeds {
+                        lights: 1,
+                        reflections: false,
+                    };
+                    crate::plan::plan(&checked, needs)
+                        .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
+                    accepted.push((format!("{description}/lights=1"), checked.clone(), needs));
+                }
+            }
+        }
+    }
     // The lighting-model axis: metallic-roughness lighting (factors only, its packed texture,
     // and occlusion from the same image or from the albedo's, one slot two roles) on one
     // normal and height choice per mode, in both lighting spaces; the normal view checks that
@@ -393,6 +432,7 @@ fn build(
         shadows: None,
         depth_offset: false,
         silhouette: None,
+        distance_fade: false,
     }
 }
 

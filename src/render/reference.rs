@@ -53,6 +53,11 @@ pub struct Fragment {
     pub world_normal: Vec3,
     /// `safe_normalize(model * t.xyz)`, with w the handedness.
     pub world_tangent: Vec4,
+    /// `dpdx(uv)`: lavapipe's fine derivative, the uv difference across the pixel's row of its
+    /// 2x2 quad (right pixel minus left), from the plane's uv at those pixel centres.
+    pub uv_dx: Vec2,
+    /// `dpdy(uv)`: the difference down the pixel's column of its quad (lower minus upper).
+    pub uv_dy: Vec2,
 }
 
 /// Renders the built-in quad (model matrix `model`) with `plan`'s shader on the CPU.
@@ -87,18 +92,29 @@ pub fn render_quad(
     let clear = view.clear.map(|c| c as f32);
     let mut pixels = Vec::with_capacity((view.width * view.height) as usize);
     let mut covered = Vec::with_capacity(pixels.capacity());
+    // The ray through pixel centre (x, y) in the quad's own coordinates, where the quad is
+    // z = 0, |x|, |y| <= 1.
+    let ray = |x: u32, y: u32| {
+        // Pixel centres in NDC; framebuffer row 0 is at NDC y = +1.
+        let ndc_x = (x as f32 + 0.5) / view.width as f32 * 2.0 - 1.0;
+        let ndc_y = 1.0 - (y as f32 + 0.5) / view.height as f32 * 2.0;
+        let near = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
+        let far = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
+        (
+            model_inverse.transform_point3(near),
+            model_inverse.transform_point3(far),
+        )
+    };
+    // The interpolated uv at a pixel centre, on or off the quad (helper lanes extrapolate it
+    // along the plane, as this does).
+    let plane_uv = |x: u32, y: u32| {
+        let (a, b) = ray(x, y);
+        let p = a + (b - a) * (-a.z / (b.z - a.z));
+        Vec2::new((p.x + 1.0) * 0.5, (1.0 - p.y) * 0.5)
+    };
     for y in 0..view.height {
         for x in 0..view.width {
-            // Pixel centres in NDC; framebuffer row 0 is at NDC y = +1.
-            let ndc_x = (x as f32 + 0.5) / view.width as f32 * 2.0 - 1.0;
-            let ndc_y = 1.0 - (y as f32 + 0.5) / view.height as f32 * 2.0;
-            let near = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 0.0));
-            let far = inverse.project_point3(Vec3::new(ndc_x, ndc_y, 1.0));
-            // The ray in the quad's own coordinates, where the quad is z = 0, |x|, |y| <= 1.
-            let (a, b) = (
-                model_inverse.transform_point3(near),
-                model_inverse.transform_point3(far),
-            );
+            let (a, b) = ray(x, y);
             let hit = if (b.z - a.z).abs() > 0.0 {
                 let s = -a.z / (b.z - a.z);
                 let p = a + (b - a) * s;
@@ -115,6 +131,8 @@ pub fn render_quad(
                         world_position: model.transform_point3(Vec3::new(p.x, p.y, 0.0)),
                         world_normal: safe_normalize(shader.normal_matrix * Vec3::Z),
                         world_tangent: safe_normalize(model.transform_vector3(Vec3::X)).extend(1.0),
+                        uv_dx: plane_uv(x | 1, y) - plane_uv(x & !1, y),
+                        uv_dy: plane_uv(x, y | 1) - plane_uv(x, y & !1),
                     };
                     match shader.shade(&fragment) {
                         Some(rgba) => {
@@ -292,8 +310,18 @@ impl<'a> Shader<'a> {
         let derived = |x: i32, y: i32| self.derived.map_or([0.0; 4], |t| t.fetch(x, y).to_array());
         let fetched = || fetches.set(fetches.get() + 1);
 
+        // fade.wgsl: the footprint's level, the search it leaves and how far it has faded.
+        let (search, fade) = match (plan.key.fade, self.height) {
+            (true, Some(h)) => {
+                let level = cpu::texel_level(f.uv_dx, f.uv_dy, Vec2::new(h.width as f32, h.height as f32));
+                (cpu::faded_search(plan.key.uv_search, level), cpu::fade_weight(level))
+            }
+            _ => (plan.key.uv_search, 0.0),
+        };
         // ---- texture coordinate: the technique record's CPU reference of `search_uv` ----
         let uv = match technique::search_mode(plan.key.uv_search).map(|m| technique::of_mode(m).stage) {
+            // fade.wgsl `faded_search_uv`: past the fade, no search.
+            Some(Stage::UvSearch { .. }) if fade >= 1.0 => f.uv,
             Some(Stage::UvSearch { reference, .. }) => {
                 let field = Field {
                     height_at: &height_at,
@@ -309,7 +337,12 @@ impl<'a> Shader<'a> {
                         _ => None,
                     },
                 };
-                reference(plan.key.uv_search, f.uv, view_ts, &field)
+                let found = reference(search, f.uv, view_ts, &field);
+                if plan.key.fade {
+                    Vec2::new(cpu::mix(found.x, f.uv.x, fade), cpu::mix(found.y, f.uv.y, fade))
+                } else {
+                    found
+                }
             }
             _ => f.uv,
         };
@@ -360,7 +393,7 @@ impl<'a> Shader<'a> {
             Some(DebugOutput::Uv) => return Some(Vec4::new(uv.x, uv.y, 0.0, 1.0)),
             Some(DebugOutput::Normal) => return Some(n.extend(1.0)),
             Some(DebugOutput::Samples) => {
-                let layers = match plan.key.uv_search.samples() {
+                let layers = match search.samples() {
                     Some((min, max)) => layer_count(view_ts, min, max) as f32,
                     None => 0.0,
                 };

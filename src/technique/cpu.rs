@@ -409,6 +409,55 @@ pub fn layer_count(view_ts: Vec3, min: u32, max: u32) -> u32 {
     (n.round_ties_even().max(0.0) as u32).clamp(min, max)
 }
 
+/// fade.wgsl: the mip level of the height texture's footprint where the found uv starts to
+/// blend back to the unshifted one (a texel a quarter of a pixel wide)...
+pub const FADE_START_LEVEL: f32 = 2.0;
+/// ...and where the search is skipped (an eighth of a pixel): plain normal mapping.
+pub const FADE_END_LEVEL: f32 = 3.0;
+
+/// fade.wgsl `texel_level`: 0.5 log2 of the larger squared footprint axis, in texels of a
+/// `size` texture, of the unshifted uv's screen derivatives.
+pub fn texel_level(uv_dx: Vec2, uv_dy: Vec2, size: Vec2) -> f32 {
+    let (dx, dy) = (uv_dx * size, uv_dy * size);
+    0.5 * dx.dot(dx).max(dy.dot(dy)).max(1e-20).log2()
+}
+
+/// fade.wgsl `fade_layers`: `n` halved once per whole level above 0, at least 1.
+pub fn fade_layers(n: u32, level: f32) -> u32 {
+    let levels = level.floor().clamp(0.0, 31.0) as u32;
+    (n >> levels).max(1)
+}
+
+/// The search whose `layer_count` is fade.wgsl's at `level`: march.wgsl with `FADE` computes
+/// `mix(hi, lo, |v.z|)` clamped to `[lo, hi]` (the faded bounds), which is this search's plain
+/// `layer_count`; the loop bound only breaks earlier than the layer count, so it can shrink too.
+pub fn faded_search(search: UvSearch, level: f32) -> UvSearch {
+    let bounds = |min: u32, max: u32| {
+        let lo = fade_layers(min, level);
+        (lo, fade_layers(max, level).max(lo))
+    };
+    match search {
+        UvSearch::Steep { min, max } => {
+            let (min, max) = bounds(min, max);
+            UvSearch::Steep { min, max }
+        }
+        UvSearch::Occlusion { min, max } => {
+            let (min, max) = bounds(min, max);
+            UvSearch::Occlusion { min, max }
+        }
+        UvSearch::Relief { min, max, refine_steps } => {
+            let (min, max) = bounds(min, max);
+            UvSearch::Relief { min, max, refine_steps }
+        }
+        other => other,
+    }
+}
+
+/// fade.wgsl `fade_weight`: 0 near, 1 far.
+pub fn fade_weight(level: f32) -> f32 {
+    ((level - FADE_START_LEVEL) / (FADE_END_LEVEL - FADE_START_LEVEL)).clamp(0.0, 1.0)
+}
+
 /// shadow.wgsl `light_visibility`: the lit fraction of a light seen from the found point
 /// (`uv`, `z`) along the unit tangent-space light direction `l`; hard (Policarpo et al. 2005) or
 /// soft (Tatarchuk 2006) as `shadows` says, `softness` the runtime value of soft shadows.
