@@ -298,3 +298,84 @@ fn the_budget_only_picks_settings_the_material_validates_with() {
     let q = plan.quality.objects[0].as_ref().unwrap();
     assert!(!q.config.technique.marches(), "{}", q.line());
 }
+
+/// A wall 22 units from the camera (about 20 pixels tall: 12 texels per pixel) and one 2.5
+/// units away (a texel larger than half a pixel), both relief 8..32 + 5, seen head-on. A
+/// receding floor does not get the fade under this budget: at 85 degrees the whole parallax
+/// shift of its far end is ~9 px, so fading to normal mapping would break the budget.
+fn fade_scene() -> Scene {
+    let text = format!(
+        r#"(
+    camera: (position: (0.0, 1.0, 6.0), target: (0.0, 1.0, 0.0)),
+    quality: (budget_px: {BUDGET_PX}, resolution: ({}, {})),
+    objects: [
+        (name: "far_wall", mesh: "quad", material: "../materials/relief_height_normals.ron",
+            transform: (translation: (0.3, 1.2, -16.0))),
+        (name: "near_wall", mesh: "quad", material: "../materials/relief_height_normals.ron",
+            transform: (translation: (0.0, 1.0, 3.5))),
+    ],
+)"#,
+        SIZE.0, SIZE.1
+    );
+    scene::parse_scene(&text, Path::new("scenes/fade_quality.ron"), Path::new("scenes"))
+        .unwrap_or_else(|e| panic!("{}", relief::material::report(&e)))
+}
+
+#[test]
+fn the_budget_fades_the_far_wall_and_not_the_near_one() {
+    let plan = scene::plan_scene(&fade_scene()).expect("plans");
+    let [Some(far), Some(near)] = [0, 1].map(|i| plan.quality.objects[i].clone()) else {
+        panic!("both march and are seen: {:?}", plan.quality.objects);
+    };
+    eprintln!("far_wall: {}\nnear_wall: {}", far.line(), near.line());
+    assert!(far.met && near.met, "{}\n{}", far.line(), near.line());
+    assert!(
+        far.texels_per_pixel.1 >= quality::FADE_TEXELS_PER_PIXEL && far.fade,
+        "{}",
+        far.line()
+    );
+    assert!(
+        near.texels_per_pixel.1 < quality::FADE_TEXELS_PER_PIXEL && !near.fade,
+        "{}",
+        near.line()
+    );
+    let key = |i: usize| plan.permutations[plan.objects[i].permutation].0.to_string();
+    assert!(key(0).ends_with(".fade"), "{}", key(0));
+    assert!(!key(1).contains(".fade"), "{}", key(1));
+    assert!(scene::permutations_text(&plan).contains("with the distance fade"));
+}
+
+/// The faded far wall on the GPU: under the budget against the exact search, and fewer
+/// fetches than the same setting without the fade.
+#[test]
+fn the_faded_far_wall_meets_the_budget_with_fewer_fetches() {
+    let budgeted = fade_scene();
+    let plan = scene::plan_scene(&budgeted).expect("plans");
+    let q = plan.quality.objects[0].clone().expect("the far wall marches");
+    assert!(q.fade, "{}", q.line());
+    let mut author = budgeted.clone();
+    author.file.quality = None;
+    let exact = TechniqueConfig::fixed(Technique::Relief, 256, 8);
+    let normal_map = relief::material::load_material(Path::new("materials/normal_map.ron")).unwrap();
+    let surface = relief::measure::Surface::from_checked(&budgeted.materials[0]).unwrap();
+    let texels = quality::height_texture_size(&surface).unwrap().map(|t| t as f32);
+    let found = draw(&budgeted, 0, DebugOutput::Uv);
+    let truth = draw(&with_setting(&author, 0, &exact), 0, DebugOutput::Uv);
+    let mut flat = author.clone();
+    flat.materials[0] = normal_map;
+    let uv0 = draw(&flat, 0, DebugOutput::Uv);
+    let mut errors = pixel_errors(&found, &truth, &uv0, texels);
+    assert!(errors.len() > 150, "{} pixels measured", errors.len());
+    errors.sort_by(f32::total_cmp);
+    let p95 = errors[(errors.len() as f32 * 0.95) as usize];
+    let (faded, _) = mean_fetches(&draw(&budgeted, 0, DebugOutput::Samples));
+    let (unfaded, _) = mean_fetches(&draw(&with_setting(&author, 0, &q.config), 0, DebugOutput::Samples));
+    eprintln!(
+        "far_wall: {} with the fade: p95 {p95:.3} px (predicted {:.3}) over {} px, {faded:.2} fetches/px against {unfaded:.2} without",
+        q.chosen,
+        q.error_px,
+        errors.len()
+    );
+    assert!(p95 < BUDGET_PX, "p95 {p95} px over the budget {BUDGET_PX}");
+    assert!(faded < 0.9 * unfaded, "{faded} fetches/px faded against {unfaded}");
+}

@@ -92,7 +92,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
     for (i, (object, checked)) in file.objects.iter().zip(&scene.materials).enumerate() {
         // Under a budget the view chooses the setting; without one the material's stays.
         let mut checked = match &quality.objects[i] {
-            Some(q) => super::quality::apply(checked, &q.config)?,
+            Some(q) => super::quality::apply_quality(checked, q)?,
             None => checked.clone(),
         };
         if effects.debug.is_some() {

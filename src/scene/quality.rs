@@ -26,6 +26,11 @@ use crate::measure::{Surface, Technique, TechniqueConfig};
 use crate::plan::UvSearch;
 use crate::surface::heightfield::{Heightfield, MIN_VIEW_COS};
 use crate::surface::mesh::Mesh;
+use crate::technique::cpu::{FADE_END_LEVEL, FADE_START_LEVEL};
+
+/// An object whose largest texels per pixel reaches this (`2^FADE_START_LEVEL`: some texel is
+/// a quarter of a pixel or smaller) is considered for the distance fade; others never get it.
+pub const FADE_TEXELS_PER_PIXEL: f32 = 4.0;
 
 /// The view angles (degrees from the normal) each candidate is measured at.
 pub const ANGLES: [f32; 14] = [
@@ -352,12 +357,63 @@ impl ViewSummary {
     /// Predicted (p95 error in pixels, mean fetches per covered pixel) of `measured` (one per
     /// angle this view uses, in [`Self::angles`] order).
     pub fn predict(&self, measured: &[Arc<Measured>]) -> (f32, f32) {
-        let total: f32 = self.groups.iter().flatten().map(|g| g.1).sum();
-        let used: Vec<(&Vec<(f32, f32)>, &Measured)> = self
+        let used: Vec<(Vec<(f32, f32)>, &Measured)> = self
             .angles()
-            .map(|k| &self.groups[k])
+            .map(|k| self.groups[k].clone())
             .zip(measured.iter().map(|m| m.as_ref()))
             .collect();
+        predict_groups(&used)
+    }
+
+    /// Predicted (p95 error in pixels, mean fetches) of `config` with the distance fade
+    /// (fade.wgsl) on. Each group's mip level is bounded above by `log2(1 / (px_per_texel cos
+    /// angle))` (the footprint's short axis shrinks by the cosine, at the group's upper angle):
+    /// below [`FADE_START_LEVEL`] it gets the measurements of `config` with its layers halved
+    /// per whole level (more halving than the GPU does, so more error), from there on the
+    /// errors of no search at all (the blend lies between the searched and the unshifted uv,
+    /// and the searched one is the closer), and past [`FADE_END_LEVEL`] no fetches.
+    pub fn predict_faded(&self, surface: &Surface, config: &TechniqueConfig) -> Result<(f32, f32), String> {
+        use crate::technique::cpu::fade_layers;
+        let plain = TechniqueConfig::plain(Technique::Normal);
+        let mut owned: Vec<(Vec<(f32, f32)>, Arc<Measured>)> = Vec::new();
+        for k in self.angles() {
+            let cos = ANGLES[k].to_radians().cos().max(MIN_VIEW_COS);
+            for &(ppt, px) in &self.groups[k] {
+                let level = (1.0 / (ppt * cos).max(1e-12)).log2();
+                let halved = |level: f32| TechniqueConfig {
+                    samples: fade_layers(config.samples, level),
+                    min_samples: if config.min_samples == 0 {
+                        0
+                    } else {
+                        fade_layers(config.min_samples, level)
+                    },
+                    ..*config
+                };
+                let m = if level < FADE_START_LEVEL {
+                    measure(surface, &halved(level), k)?
+                } else {
+                    let fetches = if level >= FADE_END_LEVEL {
+                        0.0
+                    } else {
+                        measure(surface, &halved(level), k)?.mean_fetches
+                    };
+                    Arc::new(Measured {
+                        errors: measure(surface, &plain, k)?.errors.clone(),
+                        mean_fetches: fetches,
+                    })
+                };
+                owned.push((vec![(ppt, px)], m));
+            }
+        }
+        let used: Vec<(Vec<(f32, f32)>, &Measured)> = owned.iter().map(|(g, m)| (g.clone(), m.as_ref())).collect();
+        Ok(predict_groups(&used))
+    }
+}
+
+/// The prediction of groups of (px per texel, pixels), each with its measurement.
+fn predict_groups(used: &[(Vec<(f32, f32)>, &Measured)]) -> (f32, f32) {
+    {
+        let total: f32 = used.iter().flat_map(|(g, _)| g.iter()).map(|g| g.1).sum();
         let fetches = used
             .iter()
             .map(|(g, m)| g.iter().map(|x| x.1).sum::<f32>() * m.mean_fetches)
@@ -438,6 +494,11 @@ pub struct ObjectQuality {
     pub author_fetches: f32,
     /// Whether the chosen setting meets the budget (else it is the most accurate one).
     pub met: bool,
+    /// Whether the module fades to normal mapping far away (fade.wgsl): a candidate of every
+    /// layer march on an object reaching [`FADE_TEXELS_PER_PIXEL`] and never otherwise, chosen
+    /// like any other (its prediction: [`ViewSummary::predict_faded`]); `error_px` and
+    /// `fetches` are then the faded ones.
+    pub fade: bool,
     /// The setting chosen.
     #[serde(skip)]
     pub config: TechniqueConfig,
@@ -447,9 +508,10 @@ impl ObjectQuality {
     /// One line for reports.
     pub fn line(&self) -> String {
         format!(
-            "{} (view {:.0}..{:.0} deg, {:.2}..{:.2} texels/px, predicted p95 {:.3} px {} budget {} px, {:.1} fetches/px); \
+            "{}{} (view {:.0}..{:.0} deg, {:.2}..{:.2} texels/px, predicted p95 {:.3} px {} budget {} px, {:.1} fetches/px); \
              the material's {} would give {:.3} px at {:.1} fetches/px",
             self.chosen,
+            if self.fade { " with the distance fade" } else { "" },
             self.view_deg.0,
             self.view_deg.1,
             self.texels_per_pixel.0,
@@ -465,8 +527,8 @@ impl ObjectQuality {
     }
 }
 
-/// Chooses a setting for one object: the fewest predicted fetches under `budget_px`, else the
-/// smallest predicted error. `author` is the material's own setting.
+/// Chooses a setting for one object: the fewest predicted fetches under `budget_px` (a tie:
+/// fewer loop iterations, then no fade), else the smallest predicted error. `author` is the material's own setting.
 pub fn choose(
     surface: &Surface,
     view: &ViewSummary,
@@ -481,20 +543,30 @@ pub fn choose(
             .collect::<Result<Vec<_>, _>>()?;
         Ok(view.predict(&measured))
     };
-    let mut best: Option<(TechniqueConfig, f32, f32)> = None;
-    let mut closest: Option<(TechniqueConfig, f32, f32)> = None;
+    // Each layer march is a candidate with the fade too where the object reaches far enough.
+    let far = view.texels_per_pixel.1 >= FADE_TEXELS_PER_PIXEL;
+    let mut best: Option<(TechniqueConfig, bool, f32, f32)> = None;
+    let mut closest: Option<(TechniqueConfig, bool, f32, f32)> = None;
     for &config in candidates {
         let (error, fetches) = evaluate(&config)?;
-        let cheaper = |b: &(TechniqueConfig, f32, f32)| (fetches, config.samples) < (b.2, b.0.samples);
-        if error < budget_px && best.as_ref().is_none_or(cheaper) {
-            best = Some((config, error, fetches));
+        let mut options = vec![(false, error, fetches)];
+        if far && fades(config.technique) {
+            let (error, fetches) = view.predict_faded(surface, &config)?;
+            options.push((true, error, fetches));
         }
-        if closest.as_ref().is_none_or(|c| (error, fetches) < (c.1, c.2)) {
-            closest = Some((config, error, fetches));
+        for (fade, error, fetches) in options {
+            let cheaper =
+                |b: &(TechniqueConfig, bool, f32, f32)| (fetches, config.samples, fade) < (b.3, b.0.samples, b.1);
+            if error < budget_px && best.as_ref().is_none_or(cheaper) {
+                best = Some((config, fade, error, fetches));
+            }
+            if closest.as_ref().is_none_or(|c| (error, fetches) < (c.2, c.3)) {
+                closest = Some((config, fade, error, fetches));
+            }
         }
     }
     let met = best.is_some();
-    let (config, error_px, fetches) = best.or(closest).ok_or("no candidate setting")?;
+    let (config, fade, error_px, fetches) = best.or(closest).ok_or("no candidate setting")?;
     let (author_error_px, author_fetches) = evaluate(&author)?;
     Ok(ObjectQuality {
         budget_px,
@@ -508,8 +580,14 @@ pub fn choose(
         author_error_px,
         author_fetches,
         met,
+        fade,
         config,
     })
+}
+
+/// Whether `technique` can fade (fade.wgsl scales a layer march).
+pub fn fades(technique: Technique) -> bool {
+    matches!(technique, Technique::Steep | Technique::Occlusion | Technique::Relief)
 }
 
 /// The size in texels of the texture a height input reads.
@@ -518,12 +596,30 @@ pub fn height_texture_size(surface: &Surface) -> Result<[u32; 2], String> {
     Ok([f.heights.width, f.heights.height])
 }
 
-/// The material `checked` switched to `config`, validated again as a material file would be.
+/// The material `checked` switched to `config`, validated again as a material file would be
+/// (its own distance fade kept where `config` can fade).
 pub fn apply(
     checked: &crate::material::CheckedMaterial,
     config: &TechniqueConfig,
 ) -> Result<crate::material::CheckedMaterial, crate::Error> {
+    apply_fade(checked, config, checked.material.distance_fade)
+}
+
+/// What a budget chose for an object: [`apply`] with the fade it decided.
+pub fn apply_quality(
+    checked: &crate::material::CheckedMaterial,
+    quality: &ObjectQuality,
+) -> Result<crate::material::CheckedMaterial, crate::Error> {
+    apply_fade(checked, &quality.config, quality.fade)
+}
+
+fn apply_fade(
+    checked: &crate::material::CheckedMaterial,
+    config: &TechniqueConfig,
+    fade: bool,
+) -> Result<crate::material::CheckedMaterial, crate::Error> {
     let mut material = checked.material.clone();
+    material.distance_fade = fade && fades(config.technique);
     if config.technique.marches() {
         crate::measure::tune::apply(&mut material, config);
     } else {
