@@ -448,13 +448,14 @@ fn material() -> impl Strategy<Value = Material> {
             ),
             any::<bool>(),
             prop::option::of(Just(Silhouette::Clip)),
+            any::<bool>(),
         ),
     )
         .prop_map(
             |(
                 (name, mode, textures, albedo, base_color, height, normal_map),
                 (offset_map, shading_normal, samples, refine_steps, lighting, debug),
-                (shadows, depth_offset, silhouette),
+                (shadows, depth_offset, silhouette, distance_fade),
             )| Material {
                 name,
                 mode,
@@ -473,6 +474,7 @@ fn material() -> impl Strategy<Value = Material> {
                 shadows,
                 depth_offset,
                 silhouette,
+                distance_fade,
             },
         )
 }
