@@ -291,12 +291,17 @@ fn the_budget_only_picks_settings_the_material_validates_with() {
     let plan = scene::plan_scene(&scene).unwrap_or_else(|e| panic!("{}", relief::material::report(&e)));
     let q = plan.quality.objects[0].as_ref().expect("the wall marches");
     assert!(q.met && q.config.technique.marches(), "{}", q.line());
-    // Without shadows the same view takes one fetch.
+    // Without shadows the same view takes at most one fetch: a one-fetch parallax mapping, or
+    // (8.7 texels per pixel, past the fade's end) a faded march that never runs its search.
     let plain = text.replace("shadows_hard", "relief_height_normals");
     let scene = scene::parse_scene(&plain, Path::new("scenes/plain_quality.ron"), Path::new("scenes")).unwrap();
     let plan = scene::plan_scene(&scene).unwrap();
     let q = plan.quality.objects[0].as_ref().unwrap();
-    assert!(!q.config.technique.marches(), "{}", q.line());
+    assert!(
+        !q.config.technique.marches() || (q.fade && q.fetches < 1.0),
+        "{}",
+        q.line()
+    );
 }
 
 /// A wall 22 units from the camera (about 20 pixels tall: 12 texels per pixel) and one 2.5
