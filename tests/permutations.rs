@@ -104,6 +104,9 @@ fn every_structural_permutation_compiles() {
                                 )),
                         "var s_height: sampler;",
                     ),
+                    // The distance fade: its level, its blend and its layer halving.
+                    (key.fade, "fn faded_search_uv("),
+                    (key.fade, "fade_level"),
                 ] {
                     if wanted != compiled.wgsl.contains(needle) {
                         failures.push(format!("{description}: key {key} but `{needle}` present: {}", !wanted));

@@ -120,6 +120,7 @@ features! {
     ToneMap = "TONE_MAP": "The lit colour is tone mapped before it is written (tone_map.wgsl).",
     ToneMapPbrNeutral = "TONE_MAP_PBR_NEUTRAL": "The tone map is Khronos PBR Neutral.",
     ToneMapAces = "TONE_MAP_ACES": "The tone map is Narkowicz's ACES fit.",
+    Fade = "FADE": "Layer counts follow the height texture's mip level; far fragments fade to normal mapping (Tatarchuk 2006).",
 }
 
 /// The snippets every module is built from, around the technique's own (see [`templates`]).
@@ -138,6 +139,8 @@ const DEPTH_OFFSET: Template = template!("depth_offset.wgsl");
 const CURVED: Template = template!("curved.wgsl");
 /// The tone map (`tone_map`), in the modules whose material asks for one.
 const TONE_MAP: Template = template!("tone_map.wgsl");
+/// The distance fade (`faded_search_uv`), in the modules whose key asks for it.
+const FADE: Template = template!("fade.wgsl");
 const STAGES: [Template; 2] = [template!("vertex.wgsl"), template!("fragment.wgsl")];
 
 /// The snippets of a key's module, in order: header, the uv search's technique record, the
@@ -162,6 +165,9 @@ pub fn templates(key: &Key) -> Vec<Template> {
     }
     if key.depth_offset {
         out.push(DEPTH_OFFSET);
+    }
+    if key.fade {
+        out.push(FADE);
     }
     if key.lit() {
         out.extend_from_slice(technique::lighting_model(key.model).templates);
@@ -317,6 +323,7 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
         key.tone_map == Some(crate::material::ToneMap::PbrNeutral),
     );
     set(F::ToneMapAces, key.tone_map == Some(crate::material::ToneMap::Aces));
+    set(F::Fade, key.fade);
     f
 }
 
@@ -398,6 +405,8 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         format!("{:?}", technique::cpu::CONE_MIN_STEP_TEXELS),
     );
     vars.insert("MAX_MIP_START_LEVEL", technique::cpu::MAX_MIP_START_LEVEL.to_string());
+    vars.insert("FADE_START_LEVEL", format!("{:?}", technique::cpu::FADE_START_LEVEL));
+    vars.insert("FADE_END_LEVEL", format!("{:?}", technique::cpu::FADE_END_LEVEL));
     use crate::plan::DerivedKind;
     for (name, kind) in [
         ("CONE_TEXTURE", DerivedKind::ConeMap),

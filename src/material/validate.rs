@@ -498,6 +498,20 @@ pub(super) fn check(
             "use mode Steep, Occlusion or Relief, or `silhouette: Clip`",
         );
     }
+    // fragment.wgsl marches the curved field instead of the faded search: one or the other.
+    if material.silhouette == Some(Silhouette::Curved) && material.distance_fade {
+        c.error(
+            ErrorKind::Conflict,
+            "distance_fade",
+            "`distance_fade` and `silhouette: Curved` cannot be combined: the curved march has no fade".to_string(),
+            "drop `distance_fade: true`, or use `silhouette: Clip`",
+        );
+    }
+    // The fade scales the layer march's count (fade.wgsl); the other searches have no layers.
+    if !matches!(mode, Mode::Steep | Mode::Occlusion | Mode::Relief) {
+        let fade = material.distance_fade.then_some(());
+        c.unused(&fade, "distance_fade", mode, "Steep, Occlusion or Relief");
+    }
 
     // Runtime values.
     for (i, component) in material.base_color.iter().enumerate() {

@@ -23,6 +23,7 @@
 //! [.shSAMPLES[-soft]] [.zoff] [.clip|.curved]  self-shadowing, depth offset, silhouettes
 //! [.g[EXPR,...][-aN][-hN][-nN]]   the material graph's structure (`crate::graph::GraphKey`)
 //! [.tm-neutral | .tm-aces]         tone map of the lit colour (Khronos PBR Neutral, ACES fit)
+//! [.fade]                         distance fade to normal mapping (fade.wgsl)
 //! ```
 //!
 //! With a graph, the normal part is `.ngraph` and the height part `.hgraph`.
@@ -405,6 +406,9 @@ pub struct Key {
     pub depth_offset: bool,
     /// Silhouette handling of the uv search.
     pub silhouette: Option<Silhouette>,
+    /// The layer count follows the height texture's mip level and the search fades to normal
+    /// mapping far away (Tatarchuk 2006; layer marches with a height texture only).
+    pub fade: bool,
     /// The lighting model (`BlinnPhong` whenever unlit, so the key stays canonical).
     pub model: LightingModel,
     /// Texture slot of the metallic-roughness texture (metallic-roughness lighting only).
@@ -645,6 +649,9 @@ impl fmt::Display for Key {
             Some(ToneMap::PbrNeutral) => f.write_str(".tm-neutral")?,
             Some(ToneMap::Aces) => f.write_str(".tm-aces")?,
             None => {}
+        }
+        if self.fade {
+            f.write_str(".fade")?;
         }
         Ok(())
     }
