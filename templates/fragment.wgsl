@@ -186,6 +186,7 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
 #else
     color = color + material.emissive.rgb;
 #endif
+#endif
 #if TONE_MAP
     // In linear light, before the target's sRGB encode (tone_map.wgsl).
     color = {{TONE_MAP}}(color);
