@@ -364,10 +364,12 @@ pub fn library_templates(key: &Key) -> Vec<Template> {
 
 /// The WGSL source of a key's surface-function library, before `emit::build_library` turns
 /// the globals its functions read into their parameters. A library has no output, so it is
-/// composed without the key's debug view: the surface is the same.
+/// composed without the key's debug view: the surface is the same. Nor has it the distance
+/// fade, whose level comes from `fs_main`'s derivatives: an engine picks its own level of detail.
 pub fn compose_library(key: &Key) -> Result<String, PreprocessError> {
     let surface = Key {
         debug: None,
+        fade: false,
         ..key.clone()
     };
     compose_templates(&surface, &library_templates(&surface))
