@@ -27,8 +27,8 @@
 
 pub mod compose;
 pub mod emit;
-pub mod import;
 pub mod graph;
+pub mod import;
 pub mod material;
 pub mod measure;
 pub mod plan;

@@ -331,7 +331,10 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
 /// metallic-roughness and occlusion reads).
 fn uv_derivatives(key: &Key) -> bool {
     key.albedo.is_some()
-        || key.graph.as_ref().is_some_and(|g| g.albedo.is_some() || g.normal.is_some())
+        || key
+            .graph
+            .as_ref()
+            .is_some_and(|g| g.albedo.is_some() || g.normal.is_some())
         || key.metallic_roughness.is_some()
         || key.occlusion.is_some()
         || key.emissive.is_some()

@@ -583,7 +583,8 @@ pub fn max_anisotropy(key: &crate::plan::Key, sampling: Sampling) -> u16 {
     let heights_through_material_sampler = matches!(
         key.height,
         Some(crate::plan::HeightRead::Texture { .. } | crate::plan::HeightRead::Graph)
-    ) && !crate::compose::flags(key).contains(&crate::compose::Feature::HeightSampler);
+    ) && !crate::compose::flags(key)
+        .contains(&crate::compose::Feature::HeightSampler);
     if heights_through_material_sampler {
         1
     } else {
