@@ -234,12 +234,7 @@ pub fn enumerate() -> Enumeration {
                             let checked = parse_material(&text, "permutation.ron", Path::new("."))
                                 .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
                             let scenes: &[(u32, bool)] = if debug.is_some() { &scenes[1..2] } else { &scenes[..3] };
-                            for &(lights, reflections) in scenes {
-                                let needs = SceneNeeds { lights, reflections };
-                                crate::plan::plan(&checked, needs)
-                                    .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
-                                accepted.push((format!("{description}/lights={lights}"), checked.clone(), needs));
-                            }
+                            plan_under(&mut accepted, &description, &checked, scenes);
                         }
                     }
                 }
@@ -274,13 +269,7 @@ pub fn enumerate() -> Enumeration {
                     let text = to_ron(&material).expect("a Material serialises");
                     let checked = parse_material(&text, "permutation.ron", Path::new("."))
                         .unwrap_or_else(|d| panic!("{description}: rejected unexpectedly:\n{}", d.render()));
-                    let needs = SceneNeeds {
-                        lights: 1,
-                        reflections: false,
-                    };
-                    crate::plan::plan(&checked, needs)
-                        .unwrap_or_else(|e| panic!("{description}: plan rejected unexpectedly: {e}"));
-                    accepted.push((format!("{description}/lights=1"), checked.clone(), needs));
+                    plan_under(&mut accepted, &description, &checked, &[(1, false)]);
                 }
             }
         }
