@@ -40,7 +40,7 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
     }
     let surface = Surface::from_material(&args.material)?;
     // An unreadable map fails here, before any GPU work.
-    surface.heightfield()?;
+    surface.height()?;
     let checked = relief::material::load_material(&args.material).map_err(|e| relief::material::report(&e))?;
     let output = super::create_output(args.output.as_deref())?;
     let gpu = render::Gpu::new().map_err(|e| e.to_string())?;

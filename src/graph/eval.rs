@@ -108,3 +108,75 @@ pub fn eval(
     }
     values[root.index()]
 }
+
+/// Bounds of `output` of `g` over every uv, by interval arithmetic on the expressions:
+/// `range(slot)` bounds a slot's texels lane by lane (a bilinear read stays inside them). The
+/// bounds hold but need not be tight (a product of two reads of one texture is bounded as if
+/// they were independent); the ground truth starts its search at the upper one.
+pub fn bounds(
+    g: &GraphKey,
+    output: Output,
+    uniforms: &[[f32; 4]],
+    range: &dyn Fn(usize) -> (Vec4, Vec4),
+) -> (Vec4, Vec4) {
+    let Some(root) = g.root(output) else {
+        return (Vec4::ZERO, Vec4::ZERO);
+    };
+    let seen = g.reachable(output);
+    let u = |i: u16| Vec4::from_array(uniforms.get(i as usize).copied().unwrap_or_default());
+    let hull = |values: [Vec4; 4]| {
+        let lo = values.iter().copied().fold(Vec4::INFINITY, Vec4::min);
+        let hi = values.iter().copied().fold(Vec4::NEG_INFINITY, Vec4::max);
+        (lo, hi)
+    };
+    let mul = |(alo, ahi): (Vec4, Vec4), (blo, bhi): (Vec4, Vec4)| hull([alo * blo, alo * bhi, ahi * blo, ahi * bhi]);
+    let add = |(alo, ahi): (Vec4, Vec4), (blo, bhi): (Vec4, Vec4)| (alo + blo, ahi + bhi);
+    let unit = (-Vec4::ONE, Vec4::ONE);
+    let mut values = vec![(Vec4::ZERO, Vec4::ZERO); g.exprs.len()];
+    for (i, expr) in g.exprs.iter().enumerate() {
+        if !seen[i] {
+            continue;
+        }
+        let v = |h: Handle| values[h.index()];
+        values[i] = match *expr {
+            Expr::Uv { .. } => (Vec4::ZERO, Vec4::ZERO),
+            Expr::Fetch { image, .. } => range(g.slots[image as usize]),
+            Expr::Channel { fetch, channel } => {
+                let (lo, hi) = v(fetch);
+                (Vec4::splat(lo[channel.index()]), Vec4::splat(hi[channel.index()]))
+            }
+            Expr::Rgb { fetch } => (v(fetch).0.xyz().extend(0.0), v(fetch).1.xyz().extend(0.0)),
+            Expr::DecodeNormal { .. } | Expr::BlendNormals { .. } => unit,
+            Expr::Constant { ty, uniform } => {
+                let c = u(uniform);
+                let c = if ty == super::Ty::Color {
+                    c.xyz().extend(0.0)
+                } else {
+                    Vec4::splat(c.x)
+                };
+                (c, c)
+            }
+            Expr::Add(a, b) => add(v(a), v(b)),
+            Expr::Multiply(a, b) => mul(v(a), v(b)),
+            Expr::Max(a, b) => (v(a).0.max(v(b).0), v(a).1.max(v(b).1)),
+            Expr::Mix(a, b, m) => {
+                let (mlo, mhi) = v(m);
+                add(mul(v(a), (Vec4::ONE - mhi, Vec4::ONE - mlo)), mul(v(b), v(m)))
+            }
+            Expr::Clamp { input, uniform } => {
+                let (lo, hi) = (Vec4::splat(u(uniform).x), Vec4::splat(u(uniform).y));
+                (v(input).0.max(lo).min(hi), v(input).1.max(lo).min(hi))
+            }
+            Expr::OneMinus(input) => (Vec4::ONE - v(input).1, Vec4::ONE - v(input).0),
+            Expr::Remap { input, uniform } => {
+                let r = u(uniform);
+                let k = Vec4::splat((r.w - r.z) / (r.y - r.x));
+                let at = |x: Vec4| Vec4::splat(r.z) + (x - Vec4::splat(r.x)) * k;
+                hull([at(v(input).0), at(v(input).1), at(v(input).0), at(v(input).1)])
+            }
+            // A weighted mean of the two layers (the winner's weight is `depth` > 0).
+            Expr::HeightBlend { a, b, .. } => (v(a).0.min(v(b).0), v(a).1.max(v(b).1)),
+        };
+    }
+    values[root.index()]
+}

@@ -3,14 +3,15 @@
 //! Each covered pixel's `uv0` comes from a render of the unshifted uv (normal mapping's
 //! `debug: Uv`, the same rasterisation of the same quad as every technique, so no unprojection
 //! rounding enters). Its view vector is the one the shader forms ([`super::scene::view_ts_at`]),
-//! and [`Heightfield::first_intersection`] (fine march + bisection) gives the true uv. Both
+//! and [`first_intersection`] (fine march + bisection) gives the true uv, on a height map or a
+//! material graph's height. Both
 //! uvs are raw, unwrapped values of the same ray formula, so they are compared directly: a
 //! wrapped comparison would hide errors of a whole tile.
 
 use glam::Vec2;
 
 use crate::render::{Camera, Frame};
-use crate::surface::heightfield::Heightfield;
+use crate::surface::heightfield::{HeightFunction, first_intersection};
 
 use super::scene::view_ts_at;
 
@@ -62,7 +63,7 @@ impl GroundTruth {
         uv0_frame: &Frame,
         camera: &Camera,
         tiles: u32,
-        field: &Heightfield,
+        field: &dyn HeightFunction,
         scale: f32,
         bias: f32,
         texels: Vec2,
@@ -80,7 +81,7 @@ impl GroundTruth {
                 scope.spawn(move || {
                     for (uv, out) in inputs.iter().zip(outputs.iter_mut()) {
                         *out =
-                            uv.and_then(|uv| field.first_intersection(uv, view_ts_at(camera, uv, tiles), scale, bias));
+                            uv.and_then(|uv| first_intersection(field, uv, view_ts_at(camera, uv, tiles), scale, bias));
                     }
                 });
             }

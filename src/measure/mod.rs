@@ -10,6 +10,7 @@
 //! against the uber shader, [`lighting_cost`] tangent- against world-space lighting.
 
 pub mod budget;
+mod graph_height;
 pub mod ground_truth;
 pub mod lighting_cost;
 pub mod permutation_cost;
@@ -20,8 +21,15 @@ pub mod tune;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use std::collections::BTreeMap;
+
+use glam::Vec2;
+
+pub use graph_height::GraphHeight;
+
+use crate::graph::Node;
 use crate::material::{Channel, DebugOutput, Mode, TextureSource};
-use crate::surface::heightfield::Heightfield;
+use crate::surface::heightfield::{HeightFunction, Heightfield};
 use crate::surface::procedural::{self, Pattern};
 use crate::surface::texture::load_png;
 
@@ -189,6 +197,74 @@ pub enum HeightSource {
         /// The folder the image's file is relative to.
         base_dir: PathBuf,
     },
+    /// A material's height that is a graph node ([`GraphHeight`]).
+    Graph {
+        /// The name in CSV files (the material's).
+        name: String,
+        /// The node the height names.
+        node: String,
+        /// The material's graph.
+        nodes: BTreeMap<String, Node>,
+        /// The textures the graph's nodes read.
+        textures: BTreeMap<String, TextureSource>,
+        /// The folder their files are relative to.
+        base_dir: PathBuf,
+    },
+}
+
+/// The height function a measurement intersects: one texture's heights or a graph's.
+#[derive(Clone, Debug)]
+pub enum Height {
+    /// A pattern, a file, a material's height texture or a constant (1x1).
+    Field(Heightfield),
+    /// A material graph's height.
+    Graph(GraphHeight),
+}
+
+impl HeightFunction for Height {
+    fn height(&self, uv: Vec2) -> f32 {
+        match self {
+            Height::Field(f) => f.sample(uv),
+            Height::Graph(g) => g.height(uv),
+        }
+    }
+    fn bounds(&self) -> (f32, f32) {
+        match self {
+            Height::Field(f) => f.bounds(),
+            Height::Graph(g) => g.bounds(),
+        }
+    }
+    fn texels(&self) -> Vec2 {
+        match self {
+            Height::Field(f) => f.texels(),
+            Height::Graph(g) => g.texels(),
+        }
+    }
+}
+
+/// Texels per uv unit of every uv error: a map's size (a constant, 1x1 field counts 256), a
+/// graph's finest read ([`GraphHeight`]'s rule).
+pub fn error_texels(height: &dyn HeightFunction) -> Vec2 {
+    match height.texels() {
+        t if t == Vec2::ONE => Vec2::splat(256.0),
+        t => t,
+    }
+}
+
+impl Height {
+    /// How the sweep's notes state the error unit.
+    pub fn unit_note(&self) -> String {
+        let t = error_texels(self);
+        match self {
+            Height::Field(_) => format!("texels of the {}x{} height map", t.x, t.y),
+            Height::Graph(g) => format!(
+                "{}x{} texels per uv unit (a graph height of {} fetches: the finest texel spacing among its reads, texture size x uv scale)",
+                t.x,
+                t.y,
+                g.fetches()
+            ),
+        }
+    }
 }
 
 /// The displaced surface `z(uv) = scale * h(uv) + bias` a measurement looks at.
@@ -231,34 +307,34 @@ impl Surface {
                 path.display()
             ));
         }
-        if let Some(height) = &checked.material.height
-            && let crate::material::HeightSource::Texture(tc) = &height.source
-            && !checked.material.textures.contains_key(&tc.texture)
-        {
-            let text = std::fs::read_to_string(path).unwrap_or_default();
-            let at = crate::material::diagnostic::locate(&text, &["height", "source", "texture"]);
-            let (line, column) = crate::material::line_column(&text, at.start);
-            return Err(format!(
-                "{}:{line}:{column}: this material's height is the graph node \"{}\"; the ground truth measures one height texture\n  \
-                 help: measure a material whose height names a texture (a graph height is checked GPU against CPU by the render tests)",
-                path.display(),
-                tc.texture
-            ));
-        }
-        Ok(Surface::from_checked(&checked).expect("the material has a height texture"))
+        Ok(Surface::of_material(&checked).expect("the material has a height input"))
     }
 
-    /// The height input of a checked material (`None` if it has none, or if its height is a
-    /// material-graph node: the ground truth measures one height texture).
+    /// The height input of a checked material when it reads one texture or is a constant
+    /// (`None` if it has none, or if its height is a material-graph node: callers that need a
+    /// single [`Heightfield`] take this; [`Surface::of_material`] takes graphs too).
     pub fn from_checked(checked: &crate::material::CheckedMaterial) -> Option<Surface> {
+        Surface::of_material(checked).filter(|s| !matches!(s.source, HeightSource::Graph { .. }))
+    }
+
+    /// The height input of a checked material: a texture, a constant or a graph node (`None`
+    /// if it has none).
+    pub fn of_material(checked: &crate::material::CheckedMaterial) -> Option<Surface> {
         let m = &checked.material;
         let height = m.height.as_ref()?;
-        if let crate::material::HeightSource::Texture(tc) = &height.source
-            && !m.textures.contains_key(&tc.texture)
-        {
-            return None;
-        }
         let source = match &height.source {
+            crate::material::HeightSource::Texture(tc) if !m.textures.contains_key(&tc.texture) => {
+                let textures = crate::graph::node_textures(m)
+                    .filter_map(|t| Some((t.to_string(), m.textures.get(t)?.clone())))
+                    .collect();
+                HeightSource::Graph {
+                    name: checked.name.clone(),
+                    node: tc.texture.clone(),
+                    nodes: m.graph.clone(),
+                    textures,
+                    base_dir: checked.base_dir.clone(),
+                }
+            }
             crate::material::HeightSource::Texture(tc) => HeightSource::Texture {
                 name: checked.name.clone(),
                 source: m.textures[&tc.texture].clone(),
@@ -284,8 +360,15 @@ impl Surface {
             HeightSource::File(path) => path
                 .file_stem()
                 .map_or("file".into(), |s| s.to_string_lossy().into_owned()),
-            HeightSource::Texture { name, .. } => name.clone(),
+            HeightSource::Texture { name, .. } | HeightSource::Graph { name, .. } => name.clone(),
         }
+    }
+
+    /// Whether the sweep and `relief tune` measure `technique` on this surface: every one but
+    /// the modes that build acceleration data from one texture (cone stepping, max-mip), which
+    /// a graph height cannot take.
+    pub fn measures(&self, technique: Technique) -> bool {
+        !(matches!(self.source, HeightSource::Graph { .. }) && technique.material_mode().derives())
     }
 
     /// How far below the polygon the field can reach, in uv units (for framing).
@@ -293,10 +376,33 @@ impl Surface {
         self.scale.abs() + self.bias.abs()
     }
 
+    /// The height function the ground truth intersects: [`Surface::heightfield`], or a graph
+    /// height's [`GraphHeight`] (its textures read as the CPU reference reads them).
+    pub fn height(&self) -> Result<Height, String> {
+        match &self.source {
+            HeightSource::Graph {
+                node,
+                nodes,
+                textures,
+                base_dir,
+                name,
+            } => GraphHeight::new(nodes, node, textures, base_dir)
+                .map(Height::Graph)
+                .map_err(|e| format!("{name}: {e}")),
+            _ => self.heightfield().map(Height::Field),
+        }
+    }
+
     /// The heights the GPU samples, as the CPU ground truth sees them: 8-bit values k / 255,
-    /// deeper PNGs rounded to the half floats the renderer uploads them as.
+    /// deeper PNGs rounded to the half floats the renderer uploads them as. A graph height is
+    /// not one map: it errors (take [`Surface::height`]).
     pub fn heightfield(&self) -> Result<Heightfield, String> {
         let (texture, channel, depth) = match &self.source {
+            HeightSource::Graph { name, node, .. } => {
+                return Err(format!(
+                    "{name}: the height is the graph node \"{node}\", a function of several reads, not one height map"
+                ));
+            }
             HeightSource::Pattern(p) => return Ok(procedural::heightfield(*p, procedural::DEFAULT_SIZE)),
             HeightSource::Constant(c) => return Heightfield::new(1, 1, vec![*c]).map_err(|e| e.to_string()),
             HeightSource::File(path) => (load_png(path).map_err(|e| e.to_string())?, Channel::R, false),
@@ -319,7 +425,7 @@ impl Surface {
     pub fn base_dir(&self) -> &Path {
         match &self.source {
             HeightSource::File(path) => path.parent().unwrap_or(Path::new(".")),
-            HeightSource::Texture { base_dir, .. } => base_dir,
+            HeightSource::Texture { base_dir, .. } | HeightSource::Graph { base_dir, .. } => base_dir,
             _ => Path::new("."),
         }
     }
@@ -330,7 +436,7 @@ impl Surface {
             HeightSource::Pattern(p) => {
                 Some((format!("Procedural(pattern: {p:?}, output: Height)"), Channel::R, false))
             }
-            HeightSource::Constant(_) => None,
+            HeightSource::Constant(_) | HeightSource::Graph { .. } => None,
             HeightSource::File(path) => {
                 let file = path
                     .file_name()
@@ -384,30 +490,60 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
         HeightSource::Pattern(p) => format!("Procedural(pattern: {p:?}, output: Normal)"),
         _ => "Procedural(pattern: Bumps, output: Normal)".to_string(),
     };
-    let albedo = matches!(surface.source, HeightSource::Pattern(_)).then(|| surface.albedo());
     let technique = config.technique;
     let shaded = output == Output::Shaded;
+    // The albedo texture_only_source draws the image reference with, so the image error
+    // compares shading and not two colourings.
+    let albedo = shaded.then(|| surface.albedo());
     let mut s = format!(
         "(\n    name: Some({:?}),\n    mode: {},\n    textures: {{\n",
         config.label(),
         technique.mode()
     );
+    // A graph height brings its textures and nodes (the normal-mapped baseline reads neither).
+    let graph = match &surface.source {
+        HeightSource::Graph {
+            node, nodes, textures, ..
+        } if technique != Technique::Normal => Some((node, nodes, textures)),
+        _ => None,
+    };
     if technique == Technique::Normal {
         let _ = writeln!(s, "        \"normals\": {normals},");
     } else if let Some((t, _, _)) = &height_texture {
         let _ = writeln!(s, "        \"heights\": {t},");
     }
-    if let (Some(a), true) = (&albedo, shaded) {
-        let _ = writeln!(s, "        \"albedo\": {a},");
+    for (name, source) in graph.iter().flat_map(|g| g.2) {
+        let _ = writeln!(s, "        {name:?}: {},", texture_source_ron(source));
+    }
+    // A name no graph texture or node has.
+    let mut albedo_name = String::from("albedo");
+    while graph
+        .is_some_and(|(_, nodes, textures)| nodes.contains_key(&albedo_name) || textures.contains_key(&albedo_name))
+    {
+        albedo_name.insert(0, '_');
+    }
+    if let Some(a) = &albedo {
+        let _ = writeln!(s, "        {albedo_name:?}: {a},");
     }
     s.push_str("    },\n");
-    if let (Some(_), true) = (&albedo, shaded) {
-        s.push_str("    albedo: \"albedo\",\n");
+    if let Some((_, nodes, _)) = graph {
+        s.push_str("    graph: {\n");
+        for (name, node) in nodes {
+            let node = crate::material::ron_options()
+                .to_string(node)
+                .expect("a graph node serialises");
+            let _ = writeln!(s, "        {name:?}: {node},");
+        }
+        s.push_str("    },\n");
+    }
+    if albedo.is_some() {
+        let _ = writeln!(s, "    albedo: {albedo_name:?},");
     }
     if technique == Technique::Normal {
         s.push_str("    normal_map: (texture: \"normals\"),\n");
     } else {
         let (source, kind) = match &height_texture {
+            None if graph.is_some() => (format!("Texture(texture: {:?})", graph.expect("matched").0), "Height"),
             None => (
                 format!(
                     "Constant({:?})",
@@ -429,7 +565,7 @@ pub fn material_source(config: &TechniqueConfig, surface: &Surface, output: Outp
             surface.scale, surface.bias
         );
         // A constant field has no slope to shade with.
-        let normal = if height_texture.is_some() && shaded {
+        let normal = if (height_texture.is_some() || graph.is_some()) && shaded {
             "FromHeight"
         } else {
             "Geometric"

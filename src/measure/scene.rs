@@ -11,7 +11,7 @@
 use glam::{Mat4, Vec2, Vec3};
 
 use crate::render::{Camera, Light, Projection, Sampling, TargetFormat, View};
-use crate::surface::heightfield::{Heightfield, MIN_VIEW_COS};
+use crate::surface::heightfield::{HeightFunction, MIN_VIEW_COS};
 use crate::surface::mesh::{Mesh, displaced_grid};
 
 /// Camera distance. The shaders take V from the eye position, not the projection, so a far eye
@@ -200,7 +200,7 @@ pub fn uv_view(view_deg: f32, azimuth: &Azimuth, size: u32) -> Result<View, Stri
 /// The displaced-geometry reference: `displaced_grid(n, ...)` and its copies one tile above and
 /// below (texture repeat makes them the same mesh moved by 2 world units), because rays through
 /// the quad's far edge land on the next tile, which a single tile would leave empty.
-pub(crate) fn reference_mesh(n: u32, field: &Heightfield, scale: f32, bias: f32) -> Mesh {
+pub(crate) fn reference_mesh(n: u32, field: &dyn HeightFunction, scale: f32, bias: f32) -> Mesh {
     let tile = displaced_grid(n, field, scale, bias);
     let mut mesh = Mesh::default();
     for dy in [-2.0f32, 0.0, 2.0] {

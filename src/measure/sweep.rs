@@ -5,12 +5,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use glam::Vec2;
-
 use crate::Compiled;
 use crate::material::DebugOutput;
 use crate::render::{self, Frame, Gpu, PreparedDraw, TargetFormat, View, median, time_draws};
-use crate::surface::heightfield::Heightfield;
+use crate::surface::heightfield::HeightFunction;
 use crate::surface::mesh::{Mesh, builtin};
 use crate::surface::procedural::Pattern;
 
@@ -169,9 +167,14 @@ impl SweepConfig {
         self.azimuths = azimuths;
     }
 
-    /// Number of rows the sweep produces.
+    /// Number of rows the sweep produces (a graph height skips cone stepping and max-mip).
     pub fn len(&self) -> usize {
-        self.configs.len() * self.views.len() * self.surfaces.len()
+        let per_view: usize = self
+            .surfaces
+            .iter()
+            .map(|s| self.configs.iter().filter(|c| s.measures(c.technique)).count())
+            .sum();
+        per_view * self.views.len()
     }
 
     /// Whether the sweep has no row at all.
@@ -210,6 +213,8 @@ pub struct Row {
 pub struct SweepResult {
     /// Every row, in sweep order.
     pub rows: Vec<Row>,
+    /// Each surface's name and the unit its uv errors are in ([`Height::unit_note`]).
+    pub units: Vec<(String, String)>,
     /// `name (backend, device type, driver)`.
     pub adapter: String,
     /// Wall-clock time of the whole sweep.
@@ -248,7 +253,7 @@ fn compile_for(config: &TechniqueConfig, surface: &Surface, output: Output) -> R
 
 /// Renders the unshifted uv and computes the ground truth of one view of one surface.
 pub fn ground_truth(gpu: &Gpu, surface: &Surface, view_deg: f32, size: u32) -> Result<GroundTruth, String> {
-    let field = surface.heightfield()?;
+    let field = surface.height()?;
     let quad = builtin("quad").expect("the quad is built in");
     let view = scene::view(view_deg, size, TargetFormat::Rgba32Float)?;
     let uv0 = render_frame(
@@ -261,12 +266,6 @@ pub fn ground_truth(gpu: &Gpu, surface: &Surface, view_deg: f32, size: u32) -> R
         &quad,
         &view,
     )?;
-    // Errors in texels of the sampled texture; a constant field is measured against 256 texels.
-    let texels = if field.width * field.height == 1 {
-        Vec2::splat(256.0)
-    } else {
-        Vec2::new(field.width as f32, field.height as f32)
-    };
     Ok(GroundTruth::new(
         &uv0,
         &view.camera,
@@ -274,7 +273,7 @@ pub fn ground_truth(gpu: &Gpu, surface: &Surface, view_deg: f32, size: u32) -> R
         &field,
         surface.scale,
         surface.bias,
-        texels,
+        super::error_texels(&field),
     ))
 }
 
@@ -297,15 +296,6 @@ pub fn uv_error(
     Ok((truth.errors(&frame)?, frame))
 }
 
-/// Texels per uv unit of a field: the unit of every error (a constant field counts 256).
-fn texels_of(field: &Heightfield) -> Vec2 {
-    if field.width * field.height == 1 {
-        Vec2::splat(256.0)
-    } else {
-        Vec2::new(field.width as f32, field.height as f32)
-    }
-}
-
 /// The modules of one permutation: its uv and fetch-count views and its shaded output.
 struct Modules {
     uv: Compiled,
@@ -325,12 +315,12 @@ pub struct AzimuthTruths {
 }
 
 /// Renders the unshifted uv of a [`scene::tiled_quad`] at `view_deg` from `azimuths` directions
-/// and computes each one's ground truth on `field` (the surface's [`Surface::heightfield`],
-/// read once by the caller for all its views).
+/// and computes each one's ground truth on `field` (the surface's [`Surface::height`], read
+/// once by the caller for all its views).
 pub fn azimuth_truths(
     gpu: &Gpu,
     surface: &Surface,
-    field: &Heightfield,
+    field: &dyn HeightFunction,
     view_deg: f32,
     azimuths: u32,
     size: u32,
@@ -355,7 +345,7 @@ pub fn azimuth_truths(
             field,
             surface.scale,
             surface.bias,
-            texels_of(field),
+            super::error_texels(field),
         );
         views.push((view, truth));
     }
@@ -393,13 +383,21 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
     let start = Instant::now();
     let quad = builtin("quad").expect("the quad is built in");
     let mut rows = Vec::with_capacity(config.len());
+    let mut units = Vec::new();
     for surface in &config.surfaces {
-        let field = surface.heightfield()?;
+        let field = surface.height()?;
+        units.push((surface.name(), field.unit_note()));
+        // The displaced grid samples `field` at its vertices: a graph height as the truth sees it.
         let reference_mesh = scene::reference_mesh(config.reference_grid, &field, surface.scale, surface.bias);
         let texture_only = compile(&texture_only_source(surface), surface).map_err(|e| e.to_string())?;
-        // Each permutation's modules once per surface: views and azimuths only move the camera.
-        let modules = config
+        let configs: Vec<TechniqueConfig> = config
             .configs
+            .iter()
+            .copied()
+            .filter(|c| surface.measures(c.technique))
+            .collect();
+        // Each permutation's modules once per surface: views and azimuths only move the camera.
+        let modules = configs
             .iter()
             .map(|technique| {
                 Ok(Modules {
@@ -415,7 +413,7 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
             let shaded_view = scene::view(view_deg, config.error_size, TargetFormat::Rgba8)?;
             let timing_view = scene::view(view_deg, config.timing_size, TargetFormat::Rgba8)?;
             let reference = render_frame(gpu, &texture_only, &reference_mesh, &shaded_view)?;
-            for (technique, modules) in config.configs.iter().zip(&modules) {
+            for (technique, modules) in configs.iter().zip(&modules) {
                 let (uv, fetches, uv_err_worst_azimuth) = azimuth_errors(gpu, &modules.uv, &modules.samples, &truths)?;
                 let image_rmse = render::rmse(&render_frame(gpu, &modules.shaded, &quad, &shaded_view)?, &reference);
                 // The baseline is re-timed next to every permutation so drift hits both.
@@ -440,6 +438,7 @@ pub fn run(gpu: &Gpu, config: &SweepConfig, mut progress: impl FnMut(&str)) -> R
     }
     Ok(SweepResult {
         rows,
+        units,
         adapter: adapter_description(gpu),
         duration: start.elapsed(),
         config: config.clone(),
@@ -502,7 +501,11 @@ pub(crate) fn to_markdown(result: &SweepResult) -> String {
         "- errors on {0}x{0} frames (orthographic, built-in quad), image reference: displaced grid of {1} cells; timing: median of {2} frames at {3}x{3}, shaded, over texture-only timed next to it",
         c.error_size, c.reference_grid, c.timing_frames, c.timing_size
     );
-    s.push_str("- uv errors in texels over all covered pixels (no pixel lacked a true intersection unless `no hit` says so); samples = layers (min = max), 0 = no march\n\n");
+    s.push_str("- uv errors in texels over all covered pixels (no pixel lacked a true intersection unless `no hit` says so); samples = layers (min = max), 0 = no march\n");
+    for (name, unit) in &result.units {
+        let _ = writeln!(s, "- {name}: uv errors in {unit}");
+    }
+    s.push('\n');
     s.push_str("| technique | samples | refine | view | heightmap | uv mean | uv p95 | uv max | image RMSE | time ratio | fetches | no hit |\n");
     s.push_str("|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in &result.rows {

@@ -128,7 +128,7 @@ pub fn tune(
     // Hardest (most grazing) view first: it rejects most candidates.
     let mut views = config.views.clone();
     views.sort_by(|a, b| b.total_cmp(a));
-    let field = surface.heightfield()?;
+    let field = surface.height()?;
     let truths: Vec<(f32, AzimuthTruths)> = views
         .iter()
         .map(|&v| {
@@ -138,7 +138,13 @@ pub fn tune(
             ))
         })
         .collect::<Result<_, String>>()?;
-    let all = config.candidates.clone();
+    // A graph height takes no acceleration data: its candidates march the graph itself.
+    let all: Vec<TechniqueConfig> = config
+        .candidates
+        .iter()
+        .copied()
+        .filter(|c| surface.measures(c.technique))
+        .collect();
     let total = all.len() * truths.len();
     let mut done = 0;
     let mut measured = Vec::new();

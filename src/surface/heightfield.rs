@@ -70,6 +70,93 @@ pub enum HeightfieldError {
     },
 }
 
+/// A height function `h(uv)` the ground truth intersects: a [`Heightfield`], or a material
+/// graph's height (`measure::GraphHeight`), which combines several filtered reads.
+pub trait HeightFunction: Sync {
+    /// `h(uv)`, white = high, as the GPU's filtered reads give it (repeat addressing).
+    fn height(&self, uv: Vec2) -> f32;
+    /// A lower and an upper bound of `h` over every uv (they need not be tight: the search
+    /// starts at the upper one).
+    fn bounds(&self) -> (f32, f32);
+    /// Texels per uv unit along u and v of the finest texture `h` reads: the search steps 1/8
+    /// of the finer spacing, and the measurements count errors in these units.
+    fn texels(&self) -> Vec2;
+}
+
+impl HeightFunction for Heightfield {
+    fn height(&self, uv: Vec2) -> f32 {
+        self.sample(uv)
+    }
+    fn bounds(&self) -> (f32, f32) {
+        (self.min_height(), self.max_height())
+    }
+    fn texels(&self) -> Vec2 {
+        Vec2::new(self.width as f32, self.height as f32)
+    }
+}
+
+/// Ground truth: the first intersection, coming from the eye, of the ray
+/// `uv(z) = uv0 + z * (V.x, -V.y) / V.z` with the surface `z(uv) = scale * h(uv) + bias`.
+///
+/// The ray starts at the top of the field (its upper bound) and marches down, at most 1/8
+/// texel (of the finest [`HeightFunction::texels`]) of uv travel per step, to the bottom of
+/// the field; the first step that ends on or below the surface is refined by bisection to
+/// 1e-6 in z. `V.z` is clamped to [`MIN_VIEW_COS`]. A straight-down view returns `uv0` exactly
+/// and `scale = 0` returns `uv0 + bias * offset` exactly. Returns `None` only for non-finite
+/// input or a zero view vector.
+pub fn first_intersection<H: HeightFunction + ?Sized>(
+    field: &H,
+    uv0: Vec2,
+    view_ts: Vec3,
+    scale: f32,
+    bias: f32,
+) -> Option<Vec2> {
+    if !(uv0.is_finite() && view_ts.is_finite() && scale.is_finite() && bias.is_finite()) {
+        return None;
+    }
+    let v = view_ts.try_normalize()?;
+    let vz = v.z.max(MIN_VIEW_COS);
+    // uv travel per unit of height (in f64: the march accumulates many small steps).
+    let dir = (v.x as f64 / vz as f64, -v.y as f64 / vz as f64);
+    let travel = (dir.0 * dir.0 + dir.1 * dir.1).sqrt();
+    let at = |z: f64| Vec2::new((uv0.x as f64 + z * dir.0) as f32, (uv0.y as f64 + z * dir.1) as f32);
+    if travel == 0.0 {
+        return Some(uv0);
+    }
+    if scale == 0.0 {
+        return Some(at(bias as f64));
+    }
+    let (hmin, hmax) = field.bounds();
+    let (hmin, hmax) = (hmin as f64, hmax as f64);
+    let (s, b) = (scale as f64, bias as f64);
+    let z_top = (s * hmin).max(s * hmax) + b;
+    let z_bottom = (s * hmin).min(s * hmax) + b;
+    // Signed gap between the ray and the surface: > 0 while the ray is above it.
+    let gap = |z: f64| z - (s * field.height(at(z)) as f64 + b);
+    let texel = 1.0 / field.texels().max_element().max(1.0) as f64;
+    let dz = MARCH_STEP_TEXELS as f64 * texel / travel;
+    let steps = ((z_top - z_bottom) / dz).ceil().max(1.0) as u64;
+    let mut above = z_top;
+    if gap(above) <= 0.0 {
+        return Some(at(above));
+    }
+    for i in 1..=steps {
+        let z = (z_top - i as f64 * dz).max(z_bottom);
+        if gap(z) <= 0.0 {
+            let mut below = z;
+            while above - below > BISECTION_TOLERANCE_Z {
+                let mid = 0.5 * (above + below);
+                if gap(mid) > 0.0 { above = mid } else { below = mid }
+            }
+            return Some(at(0.5 * (above + below)));
+        }
+        above = z;
+    }
+    // At z_bottom the surface is never below the ray, so the loop returns; this only guards
+    // against rounding in `height`.
+    Some(at(z_bottom))
+}
+
 impl Heightfield {
     /// A heightfield from raw heights (checked: size and finiteness).
     pub fn new(width: u32, height: u32, heights: Vec<f32>) -> Result<Self, HeightfieldError> {
@@ -220,58 +307,10 @@ impl Heightfield {
         }
     }
 
-    /// Ground truth: the first intersection, coming from the eye, of the ray
-    /// `uv(z) = uv0 + z * (V.x, -V.y) / V.z` with the surface `z(uv) = scale * h(uv) + bias`.
-    ///
-    /// The ray starts at the top of the field and marches down, at most 1/8 texel of uv travel per
-    /// step, to the bottom of the field; the first step that ends on or below the surface is
-    /// refined by bisection to 1e-6 in z. `V.z` is clamped to [`MIN_VIEW_COS`]. A straight-down
-    /// view returns `uv0` exactly and `scale = 0` returns `uv0 + bias * offset` exactly. Returns
-    /// `None` only for non-finite input or a zero view vector.
+    /// Ground truth: the first intersection of the eye ray with `scale * h + bias`
+    /// ([`first_intersection`] of this field).
     pub fn first_intersection(&self, uv0: Vec2, view_ts: Vec3, scale: f32, bias: f32) -> Option<Vec2> {
-        if !(uv0.is_finite() && view_ts.is_finite() && scale.is_finite() && bias.is_finite()) {
-            return None;
-        }
-        let v = view_ts.try_normalize()?;
-        let vz = v.z.max(MIN_VIEW_COS);
-        // uv travel per unit of height (in f64: the march accumulates many small steps).
-        let dir = (v.x as f64 / vz as f64, -v.y as f64 / vz as f64);
-        let travel = (dir.0 * dir.0 + dir.1 * dir.1).sqrt();
-        let at = |z: f64| Vec2::new((uv0.x as f64 + z * dir.0) as f32, (uv0.y as f64 + z * dir.1) as f32);
-        if travel == 0.0 {
-            return Some(uv0);
-        }
-        if scale == 0.0 {
-            return Some(at(bias as f64));
-        }
-        let (hmin, hmax) = (self.min_height() as f64, self.max_height() as f64);
-        let (s, b) = (scale as f64, bias as f64);
-        let z_top = (s * hmin).max(s * hmax) + b;
-        let z_bottom = (s * hmin).min(s * hmax) + b;
-        // Signed gap between the ray and the surface: > 0 while the ray is above it.
-        let gap = |z: f64| z - (s * self.sample(at(z)) as f64 + b);
-        let texel = 1.0 / self.width.max(self.height) as f64;
-        let dz = MARCH_STEP_TEXELS as f64 * texel / travel;
-        let steps = ((z_top - z_bottom) / dz).ceil().max(1.0) as u64;
-        let mut above = z_top;
-        if gap(above) <= 0.0 {
-            return Some(at(above));
-        }
-        for i in 1..=steps {
-            let z = (z_top - i as f64 * dz).max(z_bottom);
-            if gap(z) <= 0.0 {
-                let mut below = z;
-                while above - below > BISECTION_TOLERANCE_Z {
-                    let mid = 0.5 * (above + below);
-                    if gap(mid) > 0.0 { above = mid } else { below = mid }
-                }
-                return Some(at(0.5 * (above + below)));
-            }
-            above = z;
-        }
-        // At z_bottom the surface is never below the ray, so the loop returns; this only guards
-        // against rounding in `sample`.
-        Some(at(z_bottom))
+        first_intersection(self, uv0, view_ts, scale, bias)
     }
 
     /// Ground truth of self-shadowing: where the light ray from the surface point at `uv`

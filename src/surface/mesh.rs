@@ -10,7 +10,7 @@ use std::f32::consts::TAU;
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::heightfield::Heightfield;
+use super::heightfield::{HeightFunction, Heightfield};
 
 /// An indexed triangle list: counter-clockwise front faces, right-handed, Y up.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -73,10 +73,10 @@ pub fn grid(n: u32) -> Mesh {
 /// "Conventions". z is in uv units and the quad spans 2 world units per uv unit, so the world
 /// displacement is `2 * z`. Normals are the area-weighted normals of the displaced triangles
 /// (the geometry's own, not the heightfield's differences), for the displaced-geometry ground truth.
-pub fn displaced_grid(n: u32, height: &Heightfield, scale: f32, bias: f32) -> Mesh {
+pub fn displaced_grid<H: HeightFunction + ?Sized>(n: u32, height: &H, scale: f32, bias: f32) -> Mesh {
     let mut mesh = grid(n);
     for (p, uv) in mesh.positions.iter_mut().zip(&mesh.uvs) {
-        p.z = 2.0 * (scale * height.sample(*uv) + bias);
+        p.z = 2.0 * (scale * height.height(*uv) + bias);
     }
     mesh.normals = area_weighted_normals(&mesh.positions, &mesh.indices);
     mesh
