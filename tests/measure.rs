@@ -671,3 +671,93 @@ fn relief_f16(value: f32) -> u16 {
     }
     half as u16
 }
+
+/// A material file in a fresh folder of the test's.
+fn graph_material(dir: &str, text: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("graph.ron");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Rays from a spread of starting points and view directions (R2 sequence, Roberts 2018).
+fn rays() -> impl Iterator<Item = (Vec2, Vec3)> {
+    (0..600).map(|i| {
+        let uv0 = Vec2::new(
+            (0.5 + i as f32 * 0.754_877_7).fract(),
+            (0.5 + i as f32 * 0.569_840_3).fract(),
+        );
+        let theta = [0.0f32, 45.0, 70.0, 85.0][i % 4].to_radians();
+        let phi = i as f32 * 2.399_963;
+        (uv0, Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()))
+    })
+}
+
+/// The bumps tiled 2x by a graph's uv transform and the bumps pre-tiled into a 512x512 map are
+/// one surface: the same bounds, error unit (512 texels per uv) and, ray by ray, the same
+/// first intersection within 1e-6 uv (measured: equal; `2u * 256` and `u * 512` round alike).
+#[test]
+fn a_tiled_graph_height_has_the_truth_of_the_pre_tiled_map() {
+    use relief::surface::heightfield::{HeightFunction, first_intersection};
+    let graph = graph_material(
+        "measure-tiled-graph",
+        r#"(
+    mode: Relief,
+    textures: { "bumps": Procedural(pattern: Bumps, output: Height) },
+    graph: {
+        "twice": Uv(scale: (2.0, 2.0)),
+        "h": Texture(texture: "bumps", channel: R, uv: "twice"),
+    },
+    height: (source: Texture(texture: "h"), scale: 0.05, bias: -0.05),
+    samples: (min: 8, max: 8),
+    refine_steps: 5,
+)"#,
+    );
+    let graph = Surface::from_material(&graph).unwrap_or_else(|e| panic!("{e}"));
+    assert!(matches!(graph.source, HeightSource::Graph { .. }));
+    assert!(graph.heightfield().is_err(), "a graph height is not one map");
+    let graph_height = graph.height().unwrap();
+    let bumps = relief::render::material::height_field(
+        &relief::surface::procedural::generate(
+            relief::surface::procedural::Pattern::Bumps,
+            relief::surface::procedural::ProceduralOutput::Height,
+            256,
+        ),
+        relief::material::Channel::R,
+        false,
+    )
+    .unwrap();
+    let tiled = Heightfield::from_fn(512, 512, |x, y| bumps.fetch(x as i32, y as i32)).unwrap();
+    assert_eq!(graph_height.texels(), Vec2::splat(512.0));
+    assert_eq!(graph_height.bounds(), tiled.bounds());
+    let mut worst = 0.0f32;
+    for (uv0, view) in rays() {
+        let a = first_intersection(&graph_height, uv0, view, 0.05, -0.05).unwrap();
+        let b = first_intersection(&tiled, uv0, view, 0.05, -0.05).unwrap();
+        worst = worst.max((a - b).abs().max_element());
+    }
+    assert!(worst <= 1e-6, "tiled graph against pre-tiled map: {worst} uv");
+}
+
+/// A graph height's bounds (interval arithmetic over its expressions) hold every value it
+/// takes, for each graph material with a height, and are not wider than the layers allow.
+#[test]
+fn graph_height_bounds_hold_its_values() {
+    use relief::surface::heightfield::HeightFunction;
+    for name in ["bricks_detail", "height_blend", "height_max"] {
+        let path = PathBuf::from(format!("materials/graph/{name}.ron"));
+        let h = Surface::from_material(&path).unwrap().height().unwrap();
+        let (lo, hi) = h.bounds();
+        let (mut min, mut max) = (f32::INFINITY, f32::NEG_INFINITY);
+        for (uv, _) in rays().take(400) {
+            for k in 0..16 {
+                let v = h.height(uv + Vec2::new(k as f32 / 97.0, k as f32 / 89.0));
+                (min, max) = (min.min(v), max.max(v));
+            }
+        }
+        assert!(lo <= min && max <= hi, "{name}: values {min}..{max} outside {lo}..{hi}");
+        // Every layer here lies in [0, 1] and bricks_detail adds a quarter of another.
+        assert!(lo >= 0.0 && hi <= 1.25, "{name}: {lo}..{hi}");
+    }
+}

@@ -261,3 +261,185 @@ fn readme_pick_table_quotes_the_per_fetch_tables() {
         );
     }
 }
+
+/// Writes `text` as `name.ron` in a fresh folder of the test's and returns its path.
+fn material_file(dir: &str, name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A relief material on the bumps' heights whose height input is `height` (a texture or a graph
+/// node), with `graph` as its graph.
+fn bumps_material(graph: &str, height: &str) -> String {
+    format!(
+        r#"(
+    mode: Relief,
+    textures: {{ "bumps": Procedural(pattern: Bumps, output: Height) }},
+    graph: {{ {graph} }},
+    height: (source: Texture(texture: "{height}"), scale: 0.06, bias: -0.06),
+    shading_normal: FromHeight,
+    samples: (min: 8, max: 8),
+    refine_steps: 5,
+)"#
+    )
+}
+
+/// A graph height whose function is its texture's (`a + 0`, `a * 1`) measures as the plain
+/// texture does, to the digit: the same truth (graph::eval over the same bilinear reads, the
+/// same bounds and texel unit), the same GPU uvs and fetches, the same image error.
+#[test]
+fn identity_graph_heights_measure_as_their_texture_to_the_digit() {
+    let gpu = render::shared().expect("an adapter (lavapipe in CI)");
+    let plain = material_file("sweep-identity", "plain", &bumps_material("", "bumps"));
+    let add = material_file(
+        "sweep-identity",
+        "add_zero",
+        &bumps_material(
+            r#""t": Texture(texture: "bumps", channel: R), "zero": Scalar(0.0), "h": Add(a: "t", b: "zero"),"#,
+            "h",
+        ),
+    );
+    let mul = material_file(
+        "sweep-identity",
+        "times_one",
+        &bumps_material(
+            r#""t": Texture(texture: "bumps", channel: R), "one": Scalar(1.0), "h": Multiply(a: "one", b: "t"),"#,
+            "h",
+        ),
+    );
+    let surfaces: Vec<Surface> = [&plain, &add, &mul]
+        .iter()
+        .map(|p| Surface::from_material(p).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    let config = SweepConfig {
+        configs: sweep::only(
+            technique_grid(&[(8, 8)], &[5]),
+            &[Technique::Parallax, Technique::Steep, Technique::Relief],
+        ),
+        views: vec![60.0],
+        surfaces,
+        error_size: 32,
+        azimuths: 2,
+        reference_grid: 32,
+        timing_size: 16,
+        timing_frames: 1,
+    };
+    let result = sweep::run(gpu, &config, |_| {}).expect("the sweep runs");
+    assert_eq!(result.rows.len(), 9);
+    // Every column but the height map's name and the timings.
+    let names: Vec<&str> = CSV_HEADER.split(',').collect();
+    let untimed = |line: &str| -> String {
+        names
+            .iter()
+            .zip(line.split(','))
+            .filter(|(n, _)| !matches!(**n, "heightmap" | "time_ratio" | "time_ms" | "baseline_ms"))
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let csv = sweep::to_csv(&result);
+    let lines: Vec<String> = csv.lines().skip(1).map(untimed).collect();
+    let (plain_rows, graphs) = lines.split_at(3);
+    for (i, graph) in graphs.iter().enumerate() {
+        assert_eq!(graph, &plain_rows[i % 3], "graph row {i} against the texture's");
+    }
+    assert!(
+        result.rows[..3].iter().all(|r| r.uv.pixels > 0 && r.uv.mean > 0.0),
+        "the rows measure something: {csv}"
+    );
+    assert_eq!(result.units[0].1, "texels of the 256x256 height map");
+    assert!(
+        result.units[1].1.starts_with("256x256 texels per uv unit (a graph height of 1 fetches"),
+        "{:?}",
+        result.units
+    );
+}
+
+fn relief_cli(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(args)
+        .output()
+        .expect("relief runs")
+}
+
+/// `relief sweep --material` on the README's graph material (one view, one technique, one
+/// count) measures its graph height end to end and says the error unit; cone stepping and
+/// max-mip, which need one height texture, are left out rather than failing.
+#[test]
+fn cli_sweep_measures_a_graph_material() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep-graph-cli");
+    let _ = std::fs::remove_dir_all(&out);
+    let output = relief_cli(&[
+        "sweep",
+        "--quick",
+        "--material",
+        "materials/graph/bricks_detail.ron",
+        "--views",
+        "60",
+        "--samples",
+        "8",
+        "--refine",
+        "5",
+        "--techniques",
+        "relief,cone,maxmip",
+        "--azimuths",
+        "1",
+        "--timing-frames",
+        "1",
+        "--timing-size",
+        "16",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows = parse_csv(&csv).expect("the CSV parses");
+    assert_eq!(rows.len(), 1, "relief only (a graph height takes no cone map or pyramid):\n{csv}");
+    let row = &rows[0];
+    assert_eq!((row.technique.as_str(), row.heightmap.as_str()), ("relief", "bricks_detail"));
+    // 2 fetches (bricks' alpha, bumps' red) per height read.
+    assert!(row.fetches() >= 2.0, "{csv}");
+    // Errors count texels of the bumps tiled 6x: 8 layers are 13 of them apart at 60 degrees
+    // (0.04 tan 60 / 8 uv), so relief's p95 is of that order, not of a whole march.
+    assert!(row.uv_p95().is_finite() && row.uv_p95() < 40.0, "{csv}");
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(
+        md.contains("- bricks_detail: uv errors in 1536x1536 texels per uv unit (a graph height of 2 fetches"),
+        "{md}"
+    );
+}
+
+/// `relief tune` on a graph material: the candidates march the graph and the tuned material
+/// it writes compiles (the CLI checks) with the graph kept.
+#[test]
+fn cli_tune_tunes_a_graph_material() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("tune-graph.ron");
+    let _ = std::fs::remove_file(&out);
+    let output = relief_cli(&[
+        "tune",
+        "materials/graph/height_max.ron",
+        "--budget",
+        "1",
+        "--views",
+        "60",
+        "--azimuths",
+        "1",
+        "--techniques",
+        "occlusion",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    let chosen = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("chosen: "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(chosen.starts_with("occlusion-s"), "{stdout}");
+    let tuned = std::fs::read_to_string(&out).unwrap();
+    assert!(tuned.contains("Max(") && tuned.contains("Occlusion"), "{tuned}");
+}

@@ -24,6 +24,10 @@ pub struct TuneArgs {
     /// Azimuths per view, evenly spread over 360 degrees.
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub azimuths: u32,
+    /// Try only these techniques, e.g. occlusion,relief (default: steep, occlusion, relief, cone,
+    /// maxmip; a graph height takes neither cone nor maxmip).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = super::sweep::parse_technique)]
+    pub techniques: Vec<relief::measure::Technique>,
     /// Write the material with the chosen mode, samples and refine steps here (RON, comments
     /// not kept).
     #[arg(short = 'o', long = "output", value_name = "TUNED.ron")]
@@ -48,6 +52,7 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
     let mut config = TuneConfig::new(args.budget);
     config.views = args.views.clone();
     config.azimuths = args.azimuths;
+    config.candidates = relief::measure::sweep::only(std::mem::take(&mut config.candidates), &args.techniques);
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
