@@ -227,6 +227,19 @@ fn the_uv_transform_follows_khr_texture_transform() {
     }
     // Scale, then rotate, then translate (not another order): (1, 0) lands on (0, 0.5).
     assert!((at(1.0, 0.0) - Vec2::new(0.0, 0.5)).length() < 1e-6);
+    // With a non-uniform scale the order shows: T R S uv is the rotation (alone) of the
+    // scaled uv, plus the offset; R S differs from S R by far more than rounding here.
+    let (scale, offset, rotation) = ([3.0, 0.5], [0.25, -0.5], 0.7);
+    let [m0, m1] = graph::uv_rows(scale, offset, rotation);
+    let [r0, r1] = graph::uv_rows([1.0, 1.0], [0.0, 0.0], rotation);
+    let rotate = |p: Vec2| graph::eval::uv(p, Vec4::from_array(r0), Vec4::from_array(r1));
+    for (u, v) in [(1.0, 0.0), (0.0, 1.0), (0.3, 0.8)] {
+        let trs = rotate(Vec2::new(u, v) * Vec2::from_array(scale)) + Vec2::from_array(offset);
+        let srt = rotate(Vec2::new(u, v)) * Vec2::from_array(scale) + Vec2::from_array(offset);
+        let got = graph::eval::uv(Vec2::new(u, v), Vec4::from_array(m0), Vec4::from_array(m1));
+        assert!((got - trs).length() < 1e-5, "({u}, {v}) -> {got}, T R S gives {trs}");
+        assert!((trs - srt).length() > 0.1, "the case tells the orders apart");
+    }
     // Identity.
     let [i0, i1] = graph::uv_rows([1.0, 1.0], [0.0, 0.0], 0.0);
     assert_eq!(

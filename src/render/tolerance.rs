@@ -11,6 +11,10 @@ use super::CoveredTolerance;
 /// Views at or beyond this many degrees from the normal are judged with the grazing bounds.
 pub const GRAZING_DEG: f32 = 80.0;
 
+/// The largest GPU-against-CPU difference of one pixel of a marched material-graph output (a
+/// flipped layer on a combined height; measured 0.59, [`tolerance`]).
+pub const GRAPH_MARCH_MAX: f32 = 0.65;
+
 /// How a technique turns filtering noise into pixel differences.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Class {
@@ -110,10 +114,16 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
         strict.tile_bias
     };
     // A material-graph output combines several filtered fetches, each off by the 8-bit
-    // filtering error above, so the bounds scale with the most fetches one output makes
-    // (measured on materials/graph: UDN and whiteout of two maps, mean 1.5e-3 against
-    // normal_map's 4.6e-4; the max of two height layers marched and differentiated, p99 1.8e-2,
-    // max 0.59 at 60 degrees). The tile bias stays strict: it is what catches a shifted patch.
+    // filtering error above, so the mean, the p99 and (where an output is a closed-form sum of
+    // its reads) the max scale with the most fetches one output makes. A march's max is a
+    // flipped layer, whose size is the shaded contrast between two surface points, not a sum
+    // of filtering errors: it stays finite at a measured bound. Measured on materials/graph at
+    // 0 and 60 degrees, both lighting spaces (96x96, lavapipe llvmpipe LLVM 15.0.6): UDN and
+    // whiteout of two maps max 2.2e-2 (bound 0.08), the mask mix of three reads 6.7e-3 (0.12);
+    // marched: height_max 0.59 at 60 degrees (one pixel, the march landing on the other side
+    // of the max() crease, where the normals of the combined field turn), bricks_detail 0.31
+    // (2 pixels over 0.2), height_blend 5.6e-2; p99 at most 1.8e-2. The tile bias stays
+    // strict: it is what catches a shifted patch.
     let fetches = plan.key.graph.as_ref().map_or(1, |g| {
         use crate::graph::Output;
         [Output::Albedo, Output::Height, Output::Normal]
@@ -123,7 +133,11 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
             .unwrap_or(1)
             .max(1)
     }) as f32;
-    let (mean, p99, max) = (mean * fetches, (p99 * fetches).min(1.0), (max * fetches).min(1.0));
+    let max = match class(plan) {
+        Class::Marching if fetches > 1.0 => GRAPH_MARCH_MAX.max(max),
+        _ => max * fetches,
+    };
+    let (mean, p99) = (mean * fetches, p99 * fetches);
     CoveredTolerance {
         mean,
         p99,
