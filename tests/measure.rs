@@ -690,7 +690,10 @@ fn rays() -> impl Iterator<Item = (Vec2, Vec3)> {
         );
         let theta = [0.0f32, 45.0, 70.0, 85.0][i % 4].to_radians();
         let phi = i as f32 * 2.399_963;
-        (uv0, Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()))
+        (
+            uv0,
+            Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()),
+        )
     })
 }
 

@@ -352,7 +352,9 @@ fn identity_graph_heights_measure_as_their_texture_to_the_digit() {
     );
     assert_eq!(result.units[0].1, "texels of the 256x256 height map");
     assert!(
-        result.units[1].1.starts_with("256x256 texels per uv unit (a graph height of 1 fetches"),
+        result.units[1]
+            .1
+            .starts_with("256x256 texels per uv unit (a graph height of 1 fetches"),
         "{:?}",
         result.units
     );
@@ -398,9 +400,16 @@ fn cli_sweep_measures_a_graph_material() {
     assert!(output.status.success(), "{stderr}");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let rows = parse_csv(&csv).expect("the CSV parses");
-    assert_eq!(rows.len(), 1, "relief only (a graph height takes no cone map or pyramid):\n{csv}");
+    assert_eq!(
+        rows.len(),
+        1,
+        "relief only (a graph height takes no cone map or pyramid):\n{csv}"
+    );
     let row = &rows[0];
-    assert_eq!((row.technique.as_str(), row.heightmap.as_str()), ("relief", "bricks_detail"));
+    assert_eq!(
+        (row.technique.as_str(), row.heightmap.as_str()),
+        ("relief", "bricks_detail")
+    );
     // 2 fetches (bricks' alpha, bumps' red) per height read.
     assert!(row.fetches() >= 2.0, "{csv}");
     // Errors count texels of the bumps tiled 6x: 8 layers are 13 of them apart at 60 degrees
@@ -434,7 +443,11 @@ fn cli_tune_tunes_a_graph_material() {
         out.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let chosen = stdout
         .lines()
         .find_map(|l| l.strip_prefix("chosen: "))
