@@ -18,10 +18,9 @@ pub mod scene;
 pub mod sweep;
 pub mod tune;
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-use std::collections::BTreeMap;
 
 use glam::Vec2;
 
