@@ -132,7 +132,7 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     var color = albedo * material.ambient;
 #if LIGHTING_METALLIC_ROUGHNESS
     let surface = pbr_surface(uv, albedo);
-#if OCCLUSION_TEXTURE
+#if OCCLUSION_TEXTURE || OCCLUSION_GRAPH
     color = color * sample_occlusion(uv);
 #endif
 #endif
@@ -181,7 +181,7 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     color = color + material.reflectivity * textureSampleLevel(t_environment, s_environment, reflect(-v, n), 0.0).rgb;
 #endif
 #if LIGHTING_METALLIC_ROUGHNESS
-#if EMISSIVE_TEXTURE
+#if EMISSIVE_TEXTURE || EMISSIVE_GRAPH
     color = color + sample_emissive(uv);
 #else
     color = color + material.emissive.rgb;

@@ -92,3 +92,24 @@ fn graph_normal(uv: vec2<f32>) -> vec3<f32> {
 {{GRAPH_NORMAL}}
 }
 #endif
+#if METALLIC_ROUGHNESS_GRAPH
+
+// The metallic-roughness graph, packed as glTF packs its texture: G roughness, B metallic.
+fn graph_metallic_roughness(uv: vec2<f32>) -> vec3<f32> {
+{{GRAPH_METALLIC_ROUGHNESS}}
+}
+#endif
+#if OCCLUSION_GRAPH
+
+// The occlusion graph (before the strength).
+fn graph_occlusion(uv: vec2<f32>) -> f32 {
+{{GRAPH_OCCLUSION}}
+}
+#endif
+#if EMISSIVE_GRAPH
+
+// The emissive graph (before the emissive factor).
+fn graph_emissive(uv: vec2<f32>) -> vec3<f32> {
+{{GRAPH_EMISSIVE}}
+}
+#endif

@@ -22,12 +22,24 @@ fn sample_metallic_roughness(uv: vec2<f32>) -> vec2<f32> {
     return textureSampleGrad({{METALLIC_ROUGHNESS_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).gb;
 }
 #endif
+#if METALLIC_ROUGHNESS_GRAPH
+// The material graph's colour, packed as the texture is.
+fn sample_metallic_roughness(uv: vec2<f32>) -> vec2<f32> {
+    return graph_metallic_roughness(uv).gb;
+}
+#endif
 
 #if OCCLUSION_TEXTURE
 // glTF's occlusion: 1 + strength * (R - 1), applied to the ambient term.
 fn sample_occlusion(uv: vec2<f32>) -> f32 {
     let ao = textureSampleGrad({{OCCLUSION_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).r;
     return 1.0 + material.occlusion_strength * (ao - 1.0);
+}
+#endif
+#if OCCLUSION_GRAPH
+// The same, of the material graph's occlusion.
+fn sample_occlusion(uv: vec2<f32>) -> f32 {
+    return 1.0 + material.occlusion_strength * (graph_occlusion(uv) - 1.0);
 }
 #endif
 
@@ -38,9 +50,15 @@ fn sample_emissive(uv: vec2<f32>) -> vec3<f32> {
     return material.emissive.rgb * textureSampleGrad({{EMISSIVE_TEXTURE}}, s_material, uv, uv_ddx, uv_ddy).rgb;
 }
 #endif
+#if EMISSIVE_GRAPH
+// The same, of the material graph's emissive colour.
+fn sample_emissive(uv: vec2<f32>) -> vec3<f32> {
+    return material.emissive.rgb * graph_emissive(uv);
+}
+#endif
 
 fn pbr_surface(uv: vec2<f32>, base: vec3<f32>) -> PbrSurface {
-#if METALLIC_ROUGHNESS_TEXTURE
+#if METALLIC_ROUGHNESS_TEXTURE || METALLIC_ROUGHNESS_GRAPH
     let rm = sample_metallic_roughness(uv);
     return PbrSurface(base, material.metallic * rm.y, material.roughness * rm.x);
 #else

@@ -109,6 +109,9 @@ features! {
     AlbedoGraph = "ALBEDO_GRAPH": "The albedo is the material graph's `graph_albedo`.",
     HeightGraph = "HEIGHT_GRAPH": "Heights are the material graph's `graph_height`.",
     NormalGraph = "NORMAL_GRAPH": "The shading normal is the material graph's `graph_normal`.",
+    MetallicRoughnessGraph = "METALLIC_ROUGHNESS_GRAPH": "Metallic (B) and roughness (G) scaled by the material graph's `graph_metallic_roughness`.",
+    OcclusionGraph = "OCCLUSION_GRAPH": "The material graph's `graph_occlusion` darkens the ambient term.",
+    EmissiveGraph = "EMISSIVE_GRAPH": "The material graph's `graph_emissive` scales the emissive colour.",
     GraphUv = "GRAPH_UV": "A graph node reads through a uv transform.",
     GraphDecodeRgb = "GRAPH_DECODE_RGB": "A graph node decodes a three-channel normal map.",
     GraphDecodeRg = "GRAPH_DECODE_RG": "A graph node decodes a two-channel normal map.",
@@ -295,6 +298,11 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
         set(F::AlbedoGraph, g.albedo.is_some());
         set(F::HeightGraph, g.height.is_some());
         set(F::NormalGraph, g.normal.is_some());
+        // The lighting slots' graphs are read only by the metallic-roughness model (planning
+        // leaves them out otherwise).
+        set(F::MetallicRoughnessGraph, g.metallic_roughness.is_some());
+        set(F::OcclusionGraph, g.occlusion.is_some());
+        set(F::EmissiveGraph, g.emissive.is_some());
         set(F::GraphUv, g.any(|e| matches!(e, Expr::Uv { .. })));
         set(
             F::GraphDecodeRgb,
@@ -328,13 +336,13 @@ pub fn flags(key: &Key) -> BTreeSet<Feature> {
 }
 
 /// Whether a key samples shading textures through `textureSampleGrad` (colour, normal, offset,
-/// metallic-roughness and occlusion reads).
+/// metallic-roughness, occlusion and emissive reads, of textures or of graphs).
 fn uv_derivatives(key: &Key) -> bool {
     key.albedo.is_some()
-        || key
-            .graph
-            .as_ref()
-            .is_some_and(|g| g.albedo.is_some() || g.normal.is_some())
+        || key.graph.as_ref().is_some_and(|g| {
+            use crate::graph::Output;
+            Output::ALL.iter().any(|&o| o != Output::Height && g.root(o).is_some())
+        })
         || key.metallic_roughness.is_some()
         || key.occlusion.is_some()
         || key.emissive.is_some()
@@ -495,6 +503,12 @@ fn variables(key: &Key, flags: &BTreeSet<Feature>) -> BTreeMap<&'static str, Str
         vars.insert("GRAPH_ALBEDO", lower::body(g, Output::Albedo, &variable));
         vars.insert("GRAPH_HEIGHT", lower::body(g, Output::Height, &variable));
         vars.insert("GRAPH_NORMAL", lower::body(g, Output::Normal, &variable));
+        vars.insert(
+            "GRAPH_METALLIC_ROUGHNESS",
+            lower::body(g, Output::MetallicRoughness, &variable),
+        );
+        vars.insert("GRAPH_OCCLUSION", lower::body(g, Output::Occlusion, &variable));
+        vars.insert("GRAPH_EMISSIVE", lower::body(g, Output::Emissive, &variable));
     }
     let height_fetches = match (&key.graph, key.height) {
         (Some(g), Some(HeightRead::Graph)) => g.fetches(crate::graph::Output::Height),

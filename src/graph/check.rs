@@ -17,6 +17,12 @@ pub struct SlotUse<'a> {
     pub height: Option<&'a str>,
     /// `normal_map.texture`, when it names a node.
     pub normal: Option<&'a str>,
+    /// `lighting.metallic_roughness`, when it names a node.
+    pub metallic_roughness: Option<&'a str>,
+    /// `lighting.occlusion.texture`, when it names a node.
+    pub occlusion: Option<&'a str>,
+    /// `lighting.emissive_texture`, when it names a node.
+    pub emissive: Option<&'a str>,
 }
 
 impl<'a> SlotUse<'a> {
@@ -30,7 +36,22 @@ impl<'a> SlotUse<'a> {
                 _ => None,
             },
             normal: m.normal_map.as_ref().and_then(|n| node(&n.texture)),
+            metallic_roughness: m.lighting.metallic_roughness.as_deref().and_then(node),
+            occlusion: m.lighting.occlusion.as_ref().and_then(|o| node(&o.texture)),
+            emissive: m.lighting.emissive_texture.as_deref().and_then(node),
         }
+    }
+
+    /// Every slot's node, in build order.
+    pub fn all(&self) -> [Option<&'a str>; 6] {
+        [
+            self.albedo,
+            self.height,
+            self.normal,
+            self.metallic_roughness,
+            self.occlusion,
+            self.emissive,
+        ]
     }
 }
 
@@ -404,6 +425,31 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
             "name a NormalMap or BlendNormals node",
         );
     }
+    if let Some(node) = slots.metallic_roughness {
+        slot_type(
+            "lighting.metallic_roughness",
+            node,
+            &[Ty::Color],
+            "name a colour node packed as glTF packs it (G roughness, B metallic), e.g. the \
+             roughness times a Color(0.0, 1.0, 0.0) node, plus a Color(0.0, 0.0, 1.0) node",
+        );
+    }
+    if let Some(node) = slots.occlusion {
+        slot_type(
+            "lighting.occlusion.texture",
+            node,
+            &[Ty::Scalar, Ty::Color],
+            "name a scalar node (or a colour node, whose R is read as glTF reads it)",
+        );
+    }
+    if let Some(node) = slots.emissive {
+        slot_type(
+            "lighting.emissive_texture",
+            node,
+            &[Ty::Color, Ty::Scalar],
+            "name a colour node",
+        );
+    }
     if let (Some(_), Some(h)) = (slots.height, &m.height) {
         if let HeightSource::Texture(tc) = &h.source
             && tc.channel != Channel::R
@@ -465,10 +511,7 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
 
     // Warnings: nodes that no slot reads.
     let mut used: Vec<&str> = Vec::new();
-    let mut stack: Vec<&str> = [slots.albedo, slots.height, slots.normal]
-        .into_iter()
-        .flatten()
-        .collect();
+    let mut stack: Vec<&str> = slots.all().into_iter().flatten().collect();
     while let Some(n) = stack.pop() {
         if !used.contains(&n) {
             used.push(n);
@@ -484,7 +527,9 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
                 kind: ErrorKind::UnusedInput,
                 field: format!("graph.{qn}"),
                 message: format!("node \"{n}\" is not read by any slot"),
-                help: Some("remove it, or connect it to albedo, height or normal_map".into()),
+                help: Some(
+                    "remove it, or connect it to a slot (albedo, height, normal_map or a lighting texture)".into(),
+                ),
                 span: locate(source, &["graph", &qn]),
             }
         })

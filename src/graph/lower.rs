@@ -1,5 +1,5 @@
-//! Lowering: the body of one graph function (`graph_albedo`, `graph_height`, `graph_normal`)
-//! as a list of `let` statements, one per expression the function reads, each a texture read,
+//! Lowering: the body of one graph function (`graph_albedo`, `graph_height`, `graph_normal`,
+//! `graph_metallic_roughness`, `graph_occlusion`, `graph_emissive`) as a list of `let` statements, one per expression the function reads, each a texture read,
 //! a swizzle, a WGSL builtin (`+`, `*`, `max`, `mix`, `clamp`, `1 -`) or a call of an operation
 //! that `templates/graph.wgsl` defines (uv transforms, normal decoding and blending, remap,
 //! height blending): the maths of those lives there, and `eval` mirrors them line by line.
@@ -97,14 +97,12 @@ pub fn body(g: &GraphKey, output: Output, variable: &dyn Fn(usize) -> String) ->
         };
         let _ = writeln!(out, "    let e{i} = {value};");
     }
-    let _ = write!(
-        out,
-        "    return {};",
-        if output == Output::Albedo {
-            as_ty(root, Ty::Color)
-        } else {
-            e(root)
-        }
-    );
+    // Colour slots broadcast a scalar; occlusion reads a colour's R, as glTF reads its texture.
+    let value = match output {
+        Output::Albedo | Output::MetallicRoughness | Output::Emissive => as_ty(root, Ty::Color),
+        Output::Occlusion if g.ty(root) == Ty::Color => format!("{}.x", e(root)),
+        Output::Height | Output::Normal | Output::Occlusion => e(root),
+    };
+    let _ = write!(out, "    return {value};");
     out
 }

@@ -3,7 +3,9 @@
 //! interprets, so the maths has one description.
 //!
 //! A material names its nodes in `graph: { "name": Node, ... }`; a slot that takes a texture
-//! name (`albedo`, `height.source.texture`, `normal_map.texture`) may name a node instead, and a
+//! name (`albedo`, `height.source.texture`, `normal_map.texture`, and under metallic-roughness
+//! lighting `lighting.metallic_roughness`, `lighting.occlusion.texture`,
+//! `lighting.emissive_texture`) may name a node instead, and a
 //! plain texture name stays what it always was (the one-node graph), so existing materials
 //! compile to byte-identical modules. Stages:
 //!
@@ -341,6 +343,12 @@ pub struct GraphKey {
     pub height: Option<Handle>,
     /// The tangent-space shading normal's expression.
     pub normal: Option<Handle>,
+    /// The metallic-roughness colour's expression (glTF's packing: G roughness, B metallic).
+    pub metallic_roughness: Option<Handle>,
+    /// The occlusion's expression (a scalar, or a colour whose R is read, as glTF's).
+    pub occlusion: Option<Handle>,
+    /// The emissive colour's expression (a colour or a scalar; it scales `emissive`).
+    pub emissive: Option<Handle>,
     /// How many `vec4<f32>` uniforms (`g0, g1, ...`) the constants take.
     pub uniforms: u16,
 }
@@ -354,6 +362,37 @@ pub enum Output {
     Height,
     /// `graph_normal(uv) -> vec3<f32>` (sampled with the uv derivatives).
     Normal,
+    /// `graph_metallic_roughness(uv) -> vec3<f32>`: G scales roughness, B metallic (sampled
+    /// with the uv derivatives).
+    MetallicRoughness,
+    /// `graph_occlusion(uv) -> f32` (before the strength; sampled with the uv derivatives).
+    Occlusion,
+    /// `graph_emissive(uv) -> vec3<f32>` (scales `emissive`; sampled with the uv derivatives).
+    Emissive,
+}
+
+impl Output {
+    /// Every output, in build (and key) order.
+    pub const ALL: [Output; 6] = [
+        Output::Albedo,
+        Output::Height,
+        Output::Normal,
+        Output::MetallicRoughness,
+        Output::Occlusion,
+        Output::Emissive,
+    ];
+
+    /// The output's tag in the key string (`-aN`, `-hN`, ...).
+    pub const fn tag(self) -> &'static str {
+        match self {
+            Output::Albedo => "a",
+            Output::Height => "h",
+            Output::Normal => "n",
+            Output::MetallicRoughness => "mr",
+            Output::Occlusion => "ao",
+            Output::Emissive => "em",
+        }
+    }
 }
 
 impl GraphKey {
@@ -363,6 +402,9 @@ impl GraphKey {
             Output::Albedo => self.albedo,
             Output::Height => self.height,
             Output::Normal => self.normal,
+            Output::MetallicRoughness => self.metallic_roughness,
+            Output::Occlusion => self.occlusion,
+            Output::Emissive => self.emissive,
         }
     }
 
@@ -445,7 +487,8 @@ impl GraphKey {
     }
 }
 
-/// The key's string part: `g[EXPR,...]` then `-aN`, `-hN`, `-nN` (the slots' roots). Each
+/// The key's string part: `g[EXPR,...]` then `-aN`, `-hN`, `-nN`, `-mrN`, `-aoN`, `-emN` (the
+/// slots' roots). Each
 /// expression names its inputs by index: `uv` (a transform), `t1@0` (slot 1 through uv 0),
 /// `2r` / `2rgb` (a channel / the RGB of fetch 2), `nm2[-rg][-gd]`, `k` / `kc` (a scalar / colour
 /// runtime value), `add0-1`, `mul`, `max`, `mix0-1-2`, `clamp3`, `inv3`, `remap3`,
@@ -496,9 +539,9 @@ impl fmt::Display for GraphKey {
             }
         }
         f.write_str("]")?;
-        for (tag, root) in [("a", self.albedo), ("h", self.height), ("n", self.normal)] {
-            if let Some(root) = root {
-                write!(f, "-{tag}{}", root.0)?;
+        for output in Output::ALL {
+            if let Some(root) = self.root(output) {
+                write!(f, "-{}{}", output.tag(), root.0)?;
             }
         }
         Ok(())
@@ -540,10 +583,17 @@ pub struct Outputs<'a> {
     pub height: Option<&'a str>,
     /// The normal's node, when the normal map is read.
     pub normal: Option<&'a str>,
+    /// The metallic-roughness node, when metallic-roughness lighting reads it.
+    pub metallic_roughness: Option<&'a str>,
+    /// The occlusion node, when metallic-roughness lighting reads it.
+    pub occlusion: Option<&'a str>,
+    /// The emissive node, when metallic-roughness lighting reads it.
+    pub emissive: Option<&'a str>,
 }
 
 /// Lowers the nodes `outputs` read (a graph [`check`] accepted) into a [`Graph`]: post order
-/// from the albedo, then the height, then the normal; one fetch per (texture, uv node); one
+/// from the albedo, then the height, the normal, the metallic-roughness, the occlusion and the
+/// emissive (so a material without the later ones keeps its handles); one fetch per (texture, uv node); one
 /// uniform (two for a uv transform) per node holding runtime values.
 pub fn build(nodes: &std::collections::BTreeMap<String, Node>, outputs: Outputs) -> Graph {
     let mut b = Builder {
@@ -557,6 +607,9 @@ pub fn build(nodes: &std::collections::BTreeMap<String, Node>, outputs: Outputs)
                 albedo: None,
                 height: None,
                 normal: None,
+                metallic_roughness: None,
+                occlusion: None,
+                emissive: None,
                 uniforms: 0,
             },
             images: Vec::new(),
@@ -567,6 +620,9 @@ pub fn build(nodes: &std::collections::BTreeMap<String, Node>, outputs: Outputs)
     b.graph.key.albedo = outputs.albedo.map(|n| b.node(n));
     b.graph.key.height = outputs.height.map(|n| b.node(n));
     b.graph.key.normal = outputs.normal.map(|n| b.node(n));
+    b.graph.key.metallic_roughness = outputs.metallic_roughness.map(|n| b.node(n));
+    b.graph.key.occlusion = outputs.occlusion.map(|n| b.node(n));
+    b.graph.key.emissive = outputs.emissive.map(|n| b.node(n));
     b.graph.key.uniforms = b.graph.values.len() as u16;
     b.graph.key.slots = (0..b.graph.images.len()).collect();
     b.graph

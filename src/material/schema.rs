@@ -429,6 +429,7 @@ pub enum LightingModel {
 }
 
 /// An occlusion texture (glTF `occlusionTexture`): R darkens the ambient term.
+/// `texture` may name a node of `graph` instead: a scalar, or a colour whose R is read.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OcclusionInput {
@@ -469,7 +470,7 @@ pub struct Lighting {
     #[serde(default = "one")]
     pub roughness: f32,
     /// A texture in `textures` whose G scales `roughness` and B `metallic` (glTF's packing,
-    /// linear data; `MetallicRoughness`).
+    /// linear data; `MetallicRoughness`), or a colour node of `graph` packed the same way.
     #[serde(default)]
     pub metallic_roughness: Option<String>,
     /// An occlusion texture (`MetallicRoughness`).
@@ -479,7 +480,8 @@ pub struct Lighting {
     #[serde(default)]
     pub emissive: [f32; 3],
     /// A texture in `textures` whose RGB multiplies `emissive` (glTF's `emissiveTexture`;
-    /// colour, so an sRGB file unless `color_spaces` says otherwise; `MetallicRoughness`).
+    /// colour, so an sRGB file unless `color_spaces` says otherwise; `MetallicRoughness`), or a
+    /// colour (or scalar) node of `graph`.
     #[serde(default)]
     pub emissive_texture: Option<String>,
     /// Tone map of the lit colour before it is written (default none: values above 1 clip).

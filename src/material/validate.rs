@@ -182,8 +182,9 @@ pub(super) fn check(
             },
         }
     }
-    // `albedo`, `height.source.texture` and `normal_map.texture` may name a graph node, which
-    // `crate::graph::check` checks (a name both a texture and a node is an error there).
+    // `albedo`, `height.source.texture`, `normal_map.texture` and the lighting textures may name
+    // a graph node, which `crate::graph::check` checks (a name both a texture and a node is an
+    // error there).
     let is_node = |name: &str| material.graph.contains_key(name) && !material.textures.contains_key(name);
     let known = |c: &mut Checker, name: &str, field: &str| {
         if material.textures.contains_key(name) {
@@ -584,7 +585,8 @@ pub(super) fn check(
                 "add `model: MetallicRoughness` to `lighting`, or remove the texture",
             );
         }
-        if let Some(count) = known(&mut c, name, "lighting.metallic_roughness")
+        if !is_node(name)
+            && let Some(count) = known(&mut c, name, "lighting.metallic_roughness")
             && count < 3
         {
             c.error(
@@ -604,7 +606,9 @@ pub(super) fn check(
                 "add `model: MetallicRoughness` to `lighting`, or remove the occlusion",
             );
         }
-        known(&mut c, &occlusion.texture, "lighting.occlusion.texture");
+        if !is_node(&occlusion.texture) {
+            known(&mut c, &occlusion.texture, "lighting.occlusion.texture");
+        }
         c.range(
             occlusion.strength,
             "lighting.occlusion.strength",
@@ -622,7 +626,9 @@ pub(super) fn check(
                 "add `model: MetallicRoughness` to `lighting`, or remove the texture",
             );
         }
-        known(&mut c, name, "lighting.emissive_texture");
+        if !is_node(name) {
+            known(&mut c, name, "lighting.emissive_texture");
+        }
     }
 
     for key in material.color_spaces.keys() {

@@ -21,7 +21,7 @@
 //! [.pbr[-mrSLOT][-aoSLOT][-emSLOT]] metallic-roughness lighting; its texture slots
 //! [.refl] [.dbg-uv|.dbg-normal|.dbg-samples]
 //! [.shSAMPLES[-soft]] [.zoff] [.clip|.curved]  self-shadowing, depth offset, silhouettes
-//! [.g[EXPR,...][-aN][-hN][-nN]]   the material graph's structure (`crate::graph::GraphKey`)
+//! [.g[EXPR,...][-aN][-hN][-nN][-mrN][-aoN][-emN]]  the material graph (`crate::graph::GraphKey`)
 //! [.tm-neutral | .tm-aces]         tone map of the lit colour (Khronos PBR Neutral, ACES fit)
 //! [.fade]                         distance fade to normal mapping (fade.wgsl)
 //! ```
@@ -418,7 +418,8 @@ pub struct Key {
     /// Texture slot of the emissive texture (metallic-roughness lighting only).
     pub emissive: Option<usize>,
     /// The material graph's structure, where a slot reads one (its albedo, with `albedo`
-    /// `None`; `HeightRead::Graph`; `NormalSource::Graph`).
+    /// `None`; `HeightRead::Graph`; `NormalSource::Graph`; a lighting texture, with its slot
+    /// here `None`).
     pub graph: Option<crate::graph::GraphKey>,
     /// The tone map applied to the lit colour before it is written (lit only).
     pub tone_map: Option<ToneMap>,
@@ -452,7 +453,10 @@ impl Key {
             TextureRole::Albedo => Output::Albedo,
             TextureRole::Height => Output::Height,
             TextureRole::Normal => Output::Normal,
-            _ => return false,
+            TextureRole::MetallicRoughness => Output::MetallicRoughness,
+            TextureRole::Occlusion => Output::Occlusion,
+            TextureRole::Emissive => Output::Emissive,
+            TextureRole::Offset => return false,
         };
         self.graph
             .as_ref()
@@ -519,7 +523,7 @@ impl Key {
                 LightingModel::BlinnPhong => params.extend([ParamName::Specular, ParamName::Shininess]),
                 LightingModel::MetallicRoughness => {
                     params.extend([ParamName::Metallic, ParamName::Roughness, ParamName::Emissive]);
-                    if self.occlusion.is_some() {
+                    if self.occlusion.is_some() || self.graph.as_ref().is_some_and(|g| g.occlusion.is_some()) {
                         params.push(ParamName::OcclusionStrength);
                     }
                 }

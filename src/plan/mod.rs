@@ -224,12 +224,23 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     };
     let needs_height = uv_search != UvSearch::None || normal == Normal::Height;
 
+    // The lighting model: an unlit view reads none of the metallic-roughness inputs.
+    let model = if lit {
+        m.lighting.model
+    } else {
+        LightingModel::BlinnPhong
+    };
+    let pbr = model == LightingModel::MetallicRoughness;
+
     // The material graph: the nodes the slots this permutation reads name (crate::graph).
     let nodes = crate::graph::SlotUse::of(m);
     let outputs = crate::graph::Outputs {
         albedo: nodes.albedo.filter(|_| lit),
         height: nodes.height.filter(|_| needs_height),
         normal: nodes.normal.filter(|_| normal == Normal::Map),
+        metallic_roughness: nodes.metallic_roughness.filter(|_| pbr),
+        occlusion: nodes.occlusion.filter(|_| pbr),
+        emissive: nodes.emissive.filter(|_| pbr),
     };
     let mut graph = (outputs != Default::default()).then(|| crate::graph::build(&m.graph, outputs));
     // The material's name of a graph image (validated: a declared texture).
@@ -252,6 +263,9 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     let albedo_images = graph_images(crate::graph::Output::Albedo);
     let height_images = graph_images(crate::graph::Output::Height);
     let normal_images = graph_images(crate::graph::Output::Normal);
+    let metallic_roughness_images = graph_images(crate::graph::Output::MetallicRoughness);
+    let occlusion_images = graph_images(crate::graph::Output::Occlusion);
+    let emissive_images = graph_images(crate::graph::Output::Emissive);
 
     // Texture slots: one binding per distinct image, assigned in role order (albedo, height,
     // normal, offset), so the key's slot numbers say which image each role reads.
@@ -303,22 +317,28 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
         },
     };
     // Metallic-roughness inputs come last in role order, so Blinn-Phong materials keep their
-    // slots; an unlit view reads none of them.
-    let model = if lit {
-        m.lighting.model
-    } else {
-        LightingModel::BlinnPhong
-    };
-    let pbr = model == LightingModel::MetallicRoughness;
+    // slots. A slot that names a graph node has its images here and no slot of its own.
     let metallic_roughness = match (&m.lighting.metallic_roughness, pbr) {
+        (Some(_), true) if outputs.metallic_roughness.is_some() => {
+            metallic_roughness_images.iter().for_each(|name| _ = slot_for(name));
+            None
+        }
         (Some(name), true) => Some(slot_for(name)),
         _ => None,
     };
     let occlusion = match (&m.lighting.occlusion, pbr) {
+        (Some(_), true) if outputs.occlusion.is_some() => {
+            occlusion_images.iter().for_each(|name| _ = slot_for(name));
+            None
+        }
         (Some(o), true) => Some(slot_for(&o.texture)),
         _ => None,
     };
     let emissive = match (&m.lighting.emissive_texture, pbr) {
+        (Some(_), true) if outputs.emissive.is_some() => {
+            emissive_images.iter().for_each(|name| _ = slot_for(name));
+            None
+        }
         (Some(name), true) => Some(slot_for(name)),
         _ => None,
     };

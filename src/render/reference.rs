@@ -465,23 +465,36 @@ impl<'a> Shader<'a> {
         let mut color = albedo * self.ambient;
         // metallic_roughness.wgsl `pbr_surface` and `sample_occlusion`.
         let pbr = plan.key.model == LightingModel::MetallicRoughness;
-        let surface = match self.metallic_roughness {
-            Some(texture) => {
-                let rm = texture.sample_bilinear(uv);
-                cpu::PbrSurface {
-                    base: albedo,
-                    metallic: self.metallic * rm.z,
-                    roughness: self.roughness * rm.y,
-                }
-            }
+        let graph_reads = |output| plan.key.graph.as_ref().is_some_and(|g| g.root(output).is_some());
+        use crate::graph::Output;
+        let metallic_roughness = if graph_reads(Output::MetallicRoughness) {
+            Some(self.graph(Output::MetallicRoughness, uv))
+        } else {
+            self.metallic_roughness
+                .filter(|_| plan.key.metallic_roughness.is_some())
+                .map(|texture| texture.sample_bilinear(uv))
+        };
+        let surface = match metallic_roughness {
+            Some(rm) => cpu::PbrSurface {
+                base: albedo,
+                metallic: self.metallic * rm.z,
+                roughness: self.roughness * rm.y,
+            },
             None => cpu::PbrSurface {
                 base: albedo,
                 metallic: self.metallic,
                 roughness: self.roughness,
             },
         };
-        if let Some(texture) = self.occlusion {
-            color *= 1.0 + self.occlusion_strength * (texture.sample_bilinear(uv).x - 1.0);
+        let occlusion = if graph_reads(Output::Occlusion) {
+            Some(self.graph(Output::Occlusion, uv).x)
+        } else {
+            self.occlusion
+                .filter(|_| plan.key.occlusion.is_some())
+                .map(|texture| texture.sample_bilinear(uv).x)
+        };
+        if let Some(ao) = occlusion {
+            color *= 1.0 + self.occlusion_strength * (ao - 1.0);
         }
         let light_term = |l: Vec3, geometric_cos: f32, radiance: Vec3| {
             if pbr {
@@ -507,9 +520,13 @@ impl<'a> Shader<'a> {
         }
         // fragment.wgsl: emissive last, scaled by metallic_roughness.wgsl `sample_emissive`.
         if pbr {
-            color += match self.emissive_texture {
-                Some(texture) => self.emissive * texture.sample_bilinear(uv).xyz(),
-                None => self.emissive,
+            color += if graph_reads(Output::Emissive) {
+                self.emissive * self.graph(Output::Emissive, uv).xyz()
+            } else {
+                match self.emissive_texture.filter(|_| plan.key.emissive.is_some()) {
+                    Some(texture) => self.emissive * texture.sample_bilinear(uv).xyz(),
+                    None => self.emissive,
+                }
             };
         }
         // fragment.wgsl TONE_MAP: in linear light, before the target's encode.
