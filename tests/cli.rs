@@ -206,6 +206,74 @@ fn budget_px_exits_2_when_not_a_number_and_1_when_not_positive() {
     );
 }
 
+/// `relief render --param NAME=VALUE` sets a named graph parameter: a malformed value (or one
+/// with `--scene`, whose objects set their own) is a usage error (exit 2); a name the material
+/// lacks or a wrong type is bad input (exit 1) that says what the material has; two values
+/// render two different pictures.
+#[test]
+fn render_param_exits_2_when_malformed_and_1_when_unknown_or_mistyped() {
+    let out = scratch("cli-render-param");
+    std::fs::create_dir_all(&out).unwrap();
+    let material = "materials/graph/albedo_mask_mix.ron";
+    let render = |param: &str, name: &str| {
+        let picture = out.join(name);
+        let output = relief(&[
+            "render",
+            material,
+            "--size",
+            "48x48",
+            "-o",
+            picture.to_str().unwrap(),
+            "--param",
+            param,
+        ]);
+        (output, picture)
+    };
+    for (param, code, says) in [
+        ("tint", 2, "NAME=VALUE"),
+        ("tint=0.1,0.2", 2, "three"),
+        ("tint=red", 2, "red"),
+        ("tnit=0.2,0.4,0.9", 1, "its parameters are: tint"),
+        ("tint=0.5", 1, "Color"),
+        ("tint=0.5,inf,0.5", 1, "finite"),
+    ] {
+        let (output, picture) = render(param, "bad.png");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(code), "--param {param}:\n{stderr}");
+        assert!(stderr.contains(says), "--param {param} says why:\n{stderr}");
+        assert!(!picture.exists(), "--param {param} renders nothing");
+    }
+    let output = relief(&[
+        "render",
+        "--scene",
+        "scenes/graph_params.ron",
+        "--param",
+        "tint=0.5,0.5,0.5",
+    ]);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+
+    let (blue, blue_png) = render("tint=0.2,0.4,0.9", "blue.png");
+    let (red, red_png) = render("tint=0.9,0.2,0.1", "red.png");
+    for output in [&blue, &red] {
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    }
+    let key = |output: &std::process::Output| {
+        let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+        stderr.lines().find(|l| l.starts_with("rendering")).map(str::to_string)
+    };
+    assert_eq!(key(&blue), key(&red), "one permutation for both values");
+    let (blue, red) = (
+        image::open(blue_png).unwrap().to_rgba8(),
+        image::open(red_png).unwrap().to_rgba8(),
+    );
+    assert_ne!(blue.as_raw(), red.as_raw(), "the tint shows");
+}
+
 /// `relief render` with no arguments renders the built-in relief-mapped bricks with every
 /// default (the README's "defaults for everything").
 #[test]

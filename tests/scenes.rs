@@ -106,7 +106,8 @@ fn assert_minimal(key: &str, c: &Compiled) {
     );
     assert_eq!(
         textures.contains(&"t_albedo"),
-        plan.key.albedo.is_some(),
+        // A graph albedo reads its images through bindings named for the albedo too.
+        plan.key.albedo.is_some() || plan.key.graph.as_ref().is_some_and(|g| g.albedo.is_some()),
         "{key}: albedo binding"
     );
     assert_eq!(

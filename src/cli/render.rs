@@ -18,7 +18,7 @@ pub struct RenderArgs {
     /// Render a whole scene file instead (`scenes/*.ron`): every object with its own
     /// permutation, transform and values, the scene's lights, camera and environment.
     /// `--mesh`, `--view-angle` and `--light` come from the scene and cannot be given.
-    #[arg(long, value_name = "SCENE.ron", conflicts_with_all = ["material", "mesh", "view_angle", "lights"])]
+    #[arg(long, value_name = "SCENE.ron", conflicts_with_all = ["material", "mesh", "view_angle", "lights", "params"])]
     pub scene: Option<PathBuf>,
     /// A built-in mesh (quad, cube, sphere, torus, and their `_mirrored` variants) or a
     /// .gltf/.glb file (its primitives, with their node transforms, drawn with this material).
@@ -31,6 +31,11 @@ pub struct RenderArgs {
     /// radiance (default 1,1,1). Repeat for several lights. Default: one light from 0.8,0.35,0.45.
     #[arg(long = "light", value_name = "DIRX,DIRY,DIRZ[,R,G,B]", value_parser = parse_light, allow_negative_numbers = true)]
     pub lights: Vec<Light>,
+    /// Sets a named parameter of the material's graph (a `Param` node), as a scene object's
+    /// `params` does: `--param tint=0.2,0.4,0.9` (a colour) or `--param tile=4` (a scalar).
+    /// A runtime value: the module is the same. Repeat for several.
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param, allow_negative_numbers = true)]
+    pub params: Vec<(String, relief::graph::ParamDefault)>,
     /// Image size in pixels.
     #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -80,6 +85,28 @@ pub fn parse_light(text: &str) -> Result<Light, String> {
     Ok(Light::directional(direction, color))
 }
 
+/// `NAME=V` (a scalar) or `NAME=R,G,B` (a colour).
+pub fn parse_param(text: &str) -> Result<(String, relief::graph::ParamDefault), String> {
+    use relief::graph::ParamDefault;
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=VALUE or NAME=R,G,B, got {text:?}"))?;
+    let values: Vec<f32> = value
+        .split(',')
+        .map(|v| v.trim().parse::<f32>().map_err(|e| format!("{v:?} in {text:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    let value = match values.as_slice() {
+        [v] => ParamDefault::Scalar(*v),
+        [r, g, b] => ParamDefault::Color([*r, *g, *b]),
+        _ => {
+            return Err(format!(
+                "expected one number (a scalar) or three (a colour), got {text:?}"
+            ));
+        }
+    };
+    Ok((name.trim().to_string(), value))
+}
+
 pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
     let (w, h) = text
         .split_once(['x', 'X'])
@@ -121,9 +148,10 @@ pub fn run_render(args: &RenderArgs) -> Result<(), String> {
     }
     let lights = lights_or_default(&args.lights);
     let needs = figure::needs_for(&lights);
-    let (compiled, name, stem) = match &args.material {
+    let (mut checked, file, name, stem) = match &args.material {
         Some(path) => (
-            relief::compile_file(path, needs).map_err(|e| e.to_string())?,
+            relief::material::load_material(path).map_err(|e| e.to_string())?,
+            path.display().to_string(),
             path.display().to_string(),
             path.file_stem()
                 .map_or_else(|| "material".to_string(), |s| s.to_string_lossy().into_owned()),
@@ -131,12 +159,21 @@ pub fn run_render(args: &RenderArgs) -> Result<(), String> {
         None => {
             let (file, text) = figure::DEFAULT_MATERIAL;
             (
-                relief::compile_str(text, file, Path::new("."), needs).map_err(|e| e.to_string())?,
+                relief::material::parse_material(text, file, Path::new("."))
+                    .map_err(|e| relief::Error::Material(e).to_string())?,
+                file.to_string(),
                 format!("the built-in {file}"),
                 file.trim_end_matches(".ron").to_string(),
             )
         }
     };
+    // Named parameters are runtime values of the graph: the same module, other uniforms.
+    for (param, value) in &args.params {
+        relief::graph::check_param(&checked.material.graph, param, value)
+            .map_err(|e| format!("--param {param}: {} (help: {})", e.message(&file), e.help()))?;
+        relief::graph::set_param(&mut checked.material.graph, param, *value);
+    }
+    let compiled = relief::compile_checked(&checked, needs, &file).map_err(|e| e.to_string())?;
     let mesh = load_mesh(&args.mesh)?;
     let gpu = gpu()?;
     eprintln!(

@@ -751,3 +751,130 @@ impl<'a> Builder<'a> {
         h
     }
 }
+
+/// The named parameters of a material graph (its `Param` nodes) with their defaults.
+pub fn params(nodes: &std::collections::BTreeMap<String, Node>) -> std::collections::BTreeMap<&str, ParamDefault> {
+    nodes
+        .values()
+        .filter_map(|node| match node {
+            Node::Param { name, value } => Some((name.as_str(), *value)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Why a value cannot be given to a named parameter (a scene's `params`, `relief render
+/// --param`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamError {
+    /// No `Param` node has the name; `known` are the names the material has.
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The material's parameter names.
+        known: Vec<String>,
+    },
+    /// The value is a scalar where the parameter is a colour, or the reverse.
+    Type {
+        /// The parameter.
+        name: String,
+        /// Its default (so its type).
+        default: ParamDefault,
+    },
+    /// A value is not finite.
+    NotFinite {
+        /// The parameter.
+        name: String,
+    },
+}
+
+impl ParamDefault {
+    /// `Scalar` or `Color`.
+    pub const fn kind(&self) -> &'static str {
+        match self {
+            ParamDefault::Scalar(_) => "Scalar",
+            ParamDefault::Color(_) => "Color",
+        }
+    }
+}
+
+impl fmt::Display for ParamDefault {
+    /// As RON writes it: `Scalar(0.5)`, `Color(0.2, 0.4, 0.9)`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamDefault::Scalar(v) => write!(f, "Scalar({v:?})"),
+            ParamDefault::Color(c) => write!(f, "Color({:?}, {:?}, {:?})", c[0], c[1], c[2]),
+        }
+    }
+}
+
+impl ParamError {
+    /// What is wrong (`material` names the material file).
+    pub fn message(&self, material: &str) -> String {
+        match self {
+            ParamError::Unknown { name, known } if known.is_empty() => {
+                format!("material \"{material}\" has no named parameters, so none called \"{name}\"")
+            }
+            ParamError::Unknown { name, .. } => format!("material \"{material}\" has no parameter \"{name}\""),
+            ParamError::Type { name, default } => format!(
+                "parameter \"{name}\" of material \"{material}\" is a {}, and this gives a {}",
+                default.kind(),
+                if default.kind() == "Color" { "Scalar" } else { "Color" }
+            ),
+            ParamError::NotFinite { name } => format!("parameter \"{name}\" has a value that is not finite"),
+        }
+    }
+
+    /// What would be right.
+    pub fn help(&self) -> String {
+        match self {
+            ParamError::Unknown { known, .. } if known.is_empty() => {
+                "remove it, or add a `Param(name: ..., value: ...)` node to the material's graph".into()
+            }
+            ParamError::Unknown { known, .. } => format!("its parameters are: {}", known.join(", ")),
+            ParamError::Type { default, .. } => format!("give a {} such as its default, {default}", default.kind()),
+            ParamError::NotFinite { .. } => "use finite numbers".into(),
+        }
+    }
+}
+
+/// Checks `value` for the parameter `name` of the graph `nodes`.
+pub fn check_param(
+    nodes: &std::collections::BTreeMap<String, Node>,
+    name: &str,
+    value: &ParamDefault,
+) -> Result<(), ParamError> {
+    let declared = params(nodes);
+    let Some(default) = declared.get(name) else {
+        return Err(ParamError::Unknown {
+            name: name.to_string(),
+            known: declared.keys().map(|k| k.to_string()).collect(),
+        });
+    };
+    if default.kind() != value.kind() {
+        return Err(ParamError::Type {
+            name: name.to_string(),
+            default: *default,
+        });
+    }
+    let finite = match value {
+        ParamDefault::Scalar(v) => v.is_finite(),
+        ParamDefault::Color(c) => c.iter().all(|v| v.is_finite()),
+    };
+    if !finite {
+        return Err(ParamError::NotFinite { name: name.to_string() });
+    }
+    Ok(())
+}
+
+/// Sets every `Param` node named `name` to `value` (a value [`check_param`] accepted). Only
+/// runtime values change: the graph's key, so the permutation, stays.
+pub fn set_param(nodes: &mut std::collections::BTreeMap<String, Node>, name: &str, value: ParamDefault) {
+    for node in nodes.values_mut() {
+        if let Node::Param { name: n, value: v } = node
+            && n == name
+        {
+            *v = value;
+        }
+    }
+}

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use super::schema::*;
 use super::{BUILTIN_MESHES, MAX_OBJECTS, MAX_SCENE_LIGHTS};
+use crate::graph::ParamDefault;
 use crate::material::{CheckedMaterial, ErrorKind, MAX_HEIGHT_SCALE, MAX_SHININESS, MaterialError, locate};
 
 struct Checker<'a> {
@@ -502,6 +503,7 @@ pub(crate) fn check_overrides(file: &SceneFile, materials: &[CheckedMaterial], s
                 "remove `height_scale`, or use a heightfield material",
             );
         }
+        check_params(&mut c, &object.params, material, &object.material, i);
         // Each lighting model reads its own values: the others' would silently do nothing.
         let pbr = material.material.lighting.model == crate::material::LightingModel::MetallicRoughness;
         let unread = [
@@ -533,4 +535,33 @@ pub(crate) fn check_overrides(file: &SceneFile, materials: &[CheckedMaterial], s
         }
     }
     c.errors
+}
+
+/// An object's named parameters: each must be a `Param` node of its material, of the node's
+/// type, with finite values (`graph::check_param`). Errors point at the parameter's name.
+fn check_params(
+    c: &mut Checker,
+    params: &std::collections::BTreeMap<String, ParamDefault>,
+    material: &CheckedMaterial,
+    file: &str,
+    i: usize,
+) {
+    for (name, value) in params {
+        if let Err(e) = crate::graph::check_param(&material.material.graph, name, value) {
+            let kind = match e {
+                crate::graph::ParamError::Unknown { .. } => ErrorKind::UnknownNode,
+                crate::graph::ParamError::Type { .. } => ErrorKind::Type,
+                crate::graph::ParamError::NotFinite { .. } => ErrorKind::OutOfRange,
+            };
+            let quoted = format!("\"{name}\"");
+            let span = entry_span(c.source, "objects", i, &["params", &quoted]);
+            c.push(
+                kind,
+                format!("objects[{i}].params.{quoted}"),
+                span,
+                e.message(file),
+                e.help(),
+            );
+        }
+    }
 }

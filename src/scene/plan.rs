@@ -27,6 +27,9 @@ pub struct ObjectInstance {
     pub permutation: usize,
     /// The `MaterialParams` uniform: this object's material values with its overrides applied.
     pub params_bytes: Vec<u8>,
+    /// The values `params_bytes` holds, field by field (its material's, with the object's
+    /// overrides and named parameters applied): what a CPU reference of this object shades.
+    pub params: Vec<Param>,
     /// This object's images for the permutation's texture slots (same bindings and roles):
     /// objects sharing a key may still use different images.
     pub textures: Vec<crate::plan::TextureSlot>,
@@ -105,6 +108,10 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             // So does a scene-wide tone map replace the material's.
             checked.material.lighting.tone_map = effects.tone_map;
         }
+        // Named parameters are constants of the graph: they change uniforms, never the key.
+        for (name, value) in &object.params {
+            crate::graph::set_param(&mut checked.material.graph, name, *value);
+        }
         let mut plan = crate::plan::plan(&checked, needs).map_err(|e| {
             scene.object_error(
                 i,
@@ -141,6 +148,7 @@ pub fn plan_scene(scene: &Scene) -> Result<ScenePlan, crate::Error> {
             transform: model_matrix(&object.transform),
             permutation: index,
             params_bytes,
+            params: plan.params.clone(),
             textures: plan.textures.clone(),
             material_dir: checked.base_dir.clone(),
         });

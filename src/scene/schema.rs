@@ -99,6 +99,11 @@ pub struct Object {
     /// Runtime values that replace the material's for this object only.
     #[serde(default)]
     pub overrides: Overrides,
+    /// Values of the material's named graph parameters (its `Param` nodes) for this object
+    /// only: `params: {"tint": Color(0.2, 0.4, 0.9), "tile": Scalar(4.0)}`. Runtime values:
+    /// objects sharing a material still share its module.
+    #[serde(default)]
+    pub params: std::collections::BTreeMap<String, crate::graph::ParamDefault>,
 }
 
 /// Scale, then rotation, then translation.
