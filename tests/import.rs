@@ -283,13 +283,21 @@ fn bad_input_is_an_error_naming_the_object() {
         err.contains("material 0 \"Material\" normalTexture (texture 1), image 1 \"normal.gif\" is Gif"),
         "{err}"
     );
-    let err = import_error("transform-required", &[], |j| {
+    // KHR_texture_transform is supported, so it may be required: on the normal texture it
+    // imports; on the occlusion texture (a lighting slot without graph nodes) it cannot be drawn.
+    let required = edited_copy("transform-required-normal", |j| {
         j["extensionsUsed"] = json!(["KHR_texture_transform"]);
         j["extensionsRequired"] = json!(["KHR_texture_transform"]);
         j["materials"][0]["normalTexture"]["extensions"] = json!({"KHR_texture_transform": {"scale": [2.0, 2.0]}});
     });
+    import(&required, &scratch("transform-required-normal"));
+    let err = import_error("transform-required", &[], |j| {
+        j["extensionsUsed"] = json!(["KHR_texture_transform"]);
+        j["extensionsRequired"] = json!(["KHR_texture_transform"]);
+        j["materials"][0]["occlusionTexture"]["extensions"] = json!({"KHR_texture_transform": {"scale": [2.0, 2.0]}});
+    });
     assert!(
-        err.contains("normalTexture (texture 1): KHR_texture_transform"),
+        err.contains("occlusionTexture (texture 0): KHR_texture_transform"),
         "{err}"
     );
     assert!(err.contains("marks the extension required"), "{err}");
@@ -318,10 +326,8 @@ fn optional_extensions_and_what_relief_cannot_express_are_warnings() {
         warnings.contains("optional extension KHR_materials_clearcoat is not supported"),
         "{warnings}"
     );
-    assert!(
-        warnings.contains("normalTexture (texture 1): KHR_texture_transform (offset [0.5, 0.0]"),
-        "{warnings}"
-    );
+    // The normal texture's transform is carried as graph nodes, not warned about.
+    assert!(!warnings.contains("KHR_texture_transform"), "{warnings}");
     // An identity transform is what relief draws anyway: no warning.
     assert!(
         !warnings.contains("baseColorTexture (texture 2): KHR_texture_transform"),
@@ -364,4 +370,370 @@ fn height_option_adds_relief_mapping() {
     let scene = load_scene(&report.scene).unwrap();
     let key = plan_scene(&scene).unwrap().permutations[0].0.to_string();
     assert!(key.starts_with("relief-s8-32-r5.nmap@"), "{key}");
+}
+
+// ---- KHR_texture_transform ----
+
+/// A smooth texture, periodic in u and v (so repeat wrapping is seamless) and with no
+/// symmetry a rotation's sense or a swapped order could hide: R varies along u, G along v,
+/// B along the diagonal u - v.
+fn periodic_texture(size: u32) -> relief::surface::Texture {
+    use std::f32::consts::TAU;
+    let texels = (0..size * size)
+        .map(|i| {
+            let (u, v) = (
+                ((i % size) as f32 + 0.5) / size as f32,
+                ((i / size) as f32 + 0.5) / size as f32,
+            );
+            [
+                0.5 + 0.4 * (TAU * u).cos(),
+                0.5 + 0.4 * (TAU * v).sin(),
+                0.5 + 0.3 * (TAU * (u - v)).cos(),
+                1.0,
+            ]
+        })
+        .collect();
+    relief::surface::Texture::new(size, size, 3, 8, texels).unwrap()
+}
+
+/// Writes `quad.gltf` (+ `quad.bin`, `base.png`) into `dir`: a 2x2 quad in z = 0 facing +Z,
+/// uv (0, 0) at its top left, one material reading `texture` as base colour (and, if
+/// `normal`, a flat normal map) with `transform` as its `KHR_texture_transform`.
+fn write_quad(dir: &Path, texture: &relief::surface::Texture, transform: Option<Value>, normal: bool) -> PathBuf {
+    let positions: [[f32; 3]; 4] = [[-1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [1.0, -1.0, 0.0], [-1.0, -1.0, 0.0]];
+    let uvs: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let indices: [u16; 6] = [0, 3, 2, 0, 2, 1];
+    let mut bin = Vec::new();
+    for p in positions {
+        bin.extend(p.iter().flat_map(|x| x.to_le_bytes()));
+    }
+    for _ in 0..4 {
+        bin.extend([0.0f32, 0.0, 1.0].iter().flat_map(|x| x.to_le_bytes()));
+    }
+    for t in uvs {
+        bin.extend(t.iter().flat_map(|x| x.to_le_bytes()));
+    }
+    bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
+    std::fs::write(dir.join("quad.bin"), &bin).unwrap();
+    texture.save_png(&dir.join("base.png"), 8).unwrap();
+    let flat = relief::surface::Texture::new(4, 4, 3, 8, vec![[0.5, 0.5, 1.0, 1.0]; 16]).unwrap();
+    flat.save_png(&dir.join("flat.png"), 8).unwrap();
+    let info = |index: u32| {
+        let mut info = json!({"index": index});
+        if let Some(t) = &transform {
+            info["extensions"] = json!({"KHR_texture_transform": t});
+        }
+        info
+    };
+    let mut material = json!({
+        "name": "quad",
+        "pbrMetallicRoughness": {"baseColorTexture": info(0), "metallicFactor": 0.0, "roughnessFactor": 1.0},
+    });
+    if normal {
+        material["normalTexture"] = info(1);
+    }
+    let gltf = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_texture_transform"],
+        "extensionsRequired": ["KHR_texture_transform"],
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
+        "materials": [material],
+        "textures": [{"source": 0}, {"source": 1}],
+        "images": [{"uri": "base.png"}, {"uri": "flat.png"}],
+        "buffers": [{"uri": "quad.bin", "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 32},
+            {"buffer": 0, "byteOffset": 128, "byteLength": 12},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1.0, -1.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"},
+        ],
+    });
+    let file = dir.join("quad.gltf");
+    std::fs::write(&file, serde_json::to_vec_pretty(&gltf).unwrap()).unwrap();
+    file
+}
+
+/// The extension's formula, `uv' = T(offset) * R(rotation) * S(scale) * uv`, as 3x3 matrices
+/// (columns). R is the rotation the extension's worked example fixes: offset (0, 1), rotation
+/// 90 degrees, scale 0.5 "utilizes only the lower left quadrant of the source image", which
+/// needs `u' = cos u + sin v`, `v' = -sin u + cos v` (glTF's v points down). Reading the
+/// README's GLSL `mat3(cos, sin, 0, -sin, cos, 0, ...)` column-major gives the transpose, which
+/// maps that example onto the upper right quadrant; three.js and Babylon.js follow the example.
+fn khr_matrix(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> glam::Mat3 {
+    let (s, c) = rotation.sin_cos();
+    let t = glam::Mat3::from_translation(glam::Vec2::from(offset));
+    let r = glam::Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z);
+    let s = glam::Mat3::from_scale(glam::Vec2::from(scale));
+    t * r * s
+}
+
+/// `texture` resampled on the CPU through `m`: texel (i, j) of a `size` square holds
+/// `texture(m * uv)` at its centre's uv (bilinear, repeat, as the GPU samples).
+fn baked(texture: &relief::surface::Texture, m: glam::Mat3, size: u32) -> relief::surface::Texture {
+    let texels = (0..size * size)
+        .map(|i| {
+            let uv = glam::Vec2::new(
+                ((i % size) as f32 + 0.5) / size as f32,
+                ((i / size) as f32 + 0.5) / size as f32,
+            );
+            texture.sample_bilinear(m.transform_point2(uv)).to_array()
+        })
+        .collect();
+    relief::surface::Texture::new(size, size, 3, 8, texels).unwrap()
+}
+
+/// The quad seen straight on, filling most of a 128 x 128 frame.
+fn quad_frame(model: &Path, out: &Path) -> Frame {
+    let report = import(model, out);
+    let mut scene = load_scene(&report.scene).unwrap_or_else(|e| panic!("{e}"));
+    scene.file.camera = Camera {
+        position: [0.0, 0.0, 3.0],
+        target: [0.0; 3],
+        fov: 2.0 * (1.0f32 / 2.7).atan().to_degrees(),
+    };
+    let gpu = render::shared().unwrap_or_else(|e| panic!("{e}"));
+    let plan = plan_scene(&scene).unwrap_or_else(|e| panic!("{e}"));
+    render_scene(gpu, &plan, &scene.base_dir(), (128, 128), TargetFormat::Rgba32Float, None)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The largest channel difference over the pixels whose 7 x 7 neighbourhood is all quad in
+/// both frames (the baked texture's border texels wrap onto the opposite edge), and how many.
+fn interior_difference(a: &Frame, b: &Frame) -> (f32, usize) {
+    let clear = CLEAR.map(|c| c as f32);
+    let (w, h) = (a.width as i32, a.height as i32);
+    let quad = |f: &Frame, x: i32, y: i32| {
+        (0..w).contains(&x) && (0..h).contains(&y) && f.pixels[(y * w + x) as usize][..3] != clear[..3]
+    };
+    let (mut worst, mut count) = (0.0f32, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let inside = (-3..=3).all(|dy| (-3..=3).all(|dx| quad(a, x + dx, y + dy) && quad(b, x + dx, y + dy)));
+            if inside {
+                let (p, q) = (a.pixels[(y * w + x) as usize], b.pixels[(y * w + x) as usize]);
+                worst = (0..3).map(|c| (p[c] - q[c]).abs()).fold(worst, f32::max);
+                count += 1;
+            }
+        }
+    }
+    (worst, count)
+}
+
+/// Bound of the transformed read against the CPU bake: 8-bit texels quantised twice (the bake
+/// is written as 8-bit PNG), bilinear filtering of a bilinear resample (the bake's 64 texels
+/// per unit; the pattern's curvature makes that under 0.002) and the trilinear level blend
+/// where the bake is slightly minified.
+const TRANSFORM_TOLERANCE: f32 = 0.02;
+
+#[test]
+fn khr_texture_transform_renders_as_the_extension_maps_uvs() {
+    let (offset, rotation, scale) = ([0.3f32, -0.2], 0.6f32, [2.0f32, 0.5]);
+    // The CPU formula meets the extension's worked example before it judges the GPU.
+    let example = khr_matrix([0.0, 1.0], std::f32::consts::FRAC_PI_2, [0.5, 0.5]);
+    for uv in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+        let p = example.transform_point2(glam::Vec2::from(uv));
+        assert!(
+            (-1e-5..=0.5 + 1e-5).contains(&p.x) && (0.5 - 1e-5..=1.0 + 1e-5).contains(&p.y),
+            "{uv:?} -> {p}: outside the lower left quadrant"
+        );
+    }
+    let source = periodic_texture(32);
+    let transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
+    let dir = scratch("transform-model");
+    let model = write_quad(&dir, &source, Some(transform), false);
+    let out = scratch("transform");
+    let transformed = quad_frame(&model, &out);
+    let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
+    assert!(material.contains("Uv(scale: (2.0, 0.5), offset: (0.3, -0.2), rotation: 0.6)"), "{material}");
+
+    let (c, s) = (rotation.cos(), rotation.sin());
+    let spec = khr_matrix(offset, rotation, scale);
+    let wrong_order = glam::Mat3::from_scale(glam::Vec2::from(scale))
+        * glam::Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z)
+        * glam::Mat3::from_translation(glam::Vec2::from(offset));
+    let column_major_glsl = khr_matrix(offset, -rotation, scale);
+    let mut differences = Vec::new();
+    for (name, m) in [("T R S", spec), ("S R T", wrong_order), ("R transposed", column_major_glsl)] {
+        let dir = scratch(&format!("transform-bake-{name}"));
+        let model = write_quad(&dir, &baked(&source, m, 64), None, false);
+        let expected = quad_frame(&model, &scratch(&format!("transform-bake-{name}-out")));
+        let (worst, count) = interior_difference(&transformed, &expected);
+        eprintln!("KHR_texture_transform vs CPU bake with {name}: worst {worst} over {count} pixels");
+        assert!(count > 5000, "{name}: only {count} interior pixels");
+        differences.push(worst);
+    }
+    assert!(
+        differences[0] <= TRANSFORM_TOLERANCE,
+        "the transformed read differs from the extension's formula by {}",
+        differences[0]
+    );
+    // The bound tells the orders apart: each wrong one misses it by far.
+    for (name, d) in ["S R T", "R transposed"].iter().zip(&differences[1..]) {
+        assert!(*d > 5.0 * TRANSFORM_TOLERANCE, "a bake with {name} passes too: {d}");
+    }
+}
+
+/// Base colour and normal reads through the same transform share one Uv node; a transform on
+/// a lighting texture slot is a warning naming material and slot (an error where required).
+#[test]
+fn transformed_reads_share_a_uv_node_and_lighting_slots_warn() {
+    let dir = scratch("transform-shared-model");
+    let transform = json!({"offset": [0.5, 0.0], "rotation": 0.25, "scale": [3.0, 3.0]});
+    let model = write_quad(&dir, &periodic_texture(8), Some(transform), true);
+    let out = scratch("transform-shared");
+    let report = import(&model, &out);
+    assert!(report.warnings.iter().all(|w| !w.contains("KHR_texture_transform")), "{:?}", report.warnings);
+    let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
+    assert_eq!(material.matches("Uv(").count(), 1, "{material}");
+    assert!(material.contains("Texture(texture: \"base\", uv: \"uv0\")"), "{material}");
+    assert!(material.contains("NormalMap(texture: \"flat\", uv: \"uv0\")"), "{material}");
+    assert!(material.contains("albedo: \"base_color\""), "{material}");
+    assert!(material.contains("normal_map: (texture: \"normal\")"), "{material}");
+
+    // The same transform on the occlusion texture: not expressible yet.
+    let mut json: Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
+    json["materials"][0]["occlusionTexture"] =
+        json!({"index": 1, "extensions": {"KHR_texture_transform": {"scale": [2.0, 2.0]}}});
+    json["extensionsRequired"] = json!([]);
+    std::fs::write(&model, serde_json::to_vec(&json).unwrap()).unwrap();
+    let report = import(&model, &scratch("transform-occlusion"));
+    let warnings = report.warnings.join("\n");
+    assert!(
+        warnings.contains("material 0 \"quad\" occlusionTexture (texture 1): KHR_texture_transform"),
+        "{warnings}"
+    );
+    json["extensionsRequired"] = json!(["KHR_texture_transform"]);
+    std::fs::write(&model, serde_json::to_vec(&json).unwrap()).unwrap();
+    let err = import_gltf(&model, &scratch("transform-occlusion-required"), &ImportOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("marks the extension required"), "{err}");
+}
+
+// ---- data: URIs ----
+
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for chunk in bytes.chunks(3) {
+        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                s.push(A[(n >> (18 - 6 * i)) as usize & 63] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// Every non-comment line of a written file, with `from` replaced by `to` (the model's path).
+fn text_of(path: &Path, from: &str, to: &str) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .map(|l| l.replace(from, to))
+        .collect()
+}
+
+#[test]
+fn data_uris_import_like_the_files_they_embed() {
+    let src = asset_dir("NormalTangentMirrorTest");
+    // Both copies name the base colour image as its file is named (an embedded image has no
+    // file name for the written texture), so their imports may be compared file for file.
+    let files = edited_copy("data-uri-files", |j| {
+        j["images"][2]["name"] = json!("NormalTangentMirrorTest_BaseColor");
+    });
+    let bin = std::fs::read(src.join("NormalTangentMirrorTest.bin")).unwrap();
+    let png = std::fs::read(src.join("NormalTangentMirrorTest_BaseColor.png")).unwrap();
+    let embedded = edited_copy("data-uri", |j| {
+        j["images"][2] = json!({
+            "name": "NormalTangentMirrorTest_BaseColor",
+            "uri": format!("data:image/png;base64,{}", base64(&png)),
+        });
+        j["buffers"][0]["uri"] = json!(format!("data:application/octet-stream;base64,{}", base64(&bin)));
+    });
+    let embedded_dir = embedded.parent().unwrap();
+    std::fs::remove_file(embedded_dir.join("NormalTangentMirrorTest.bin")).unwrap();
+    std::fs::remove_file(embedded_dir.join("NormalTangentMirrorTest_BaseColor.png")).unwrap();
+
+    let (a, b) = (scratch("data-uri-files-out"), scratch("data-uri-out"));
+    let (ra, rb) = (import(&files, &a), import(&embedded, &b));
+    assert_eq!((ra.materials, ra.objects), (rb.materials, rb.objects));
+    let names = |r: &ImportReport, dir: &Path| -> Vec<PathBuf> {
+        let mut v: Vec<_> = r.written.iter().map(|p| p.strip_prefix(dir).unwrap().to_path_buf()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&ra, &a), names(&rb, &b));
+    let (fa, fb) = (files.display().to_string(), embedded.display().to_string());
+    let (ma, mb) = (
+        files.strip_prefix(a.parent().unwrap()).unwrap().display().to_string(),
+        embedded.strip_prefix(b.parent().unwrap()).unwrap().display().to_string(),
+    );
+    for file in names(&ra, &a) {
+        if file.extension().is_some_and(|e| e == "png") {
+            assert_eq!(
+                relief::surface::load_png(&a.join(&file)).unwrap().texels,
+                relief::surface::load_png(&b.join(&file)).unwrap().texels,
+                "{}",
+                file.display()
+            );
+        } else {
+            // The scene names its mesh by the model's path relative to the output folder.
+            assert_eq!(
+                text_of(&a.join(&file), &fa, "MODEL").iter().map(|l| l.replace(&ma, "MODEL")).collect::<Vec<_>>(),
+                text_of(&b.join(&file), &fb, "MODEL").iter().map(|l| l.replace(&mb, "MODEL")).collect::<Vec<_>>(),
+                "{}",
+                file.display()
+            );
+        }
+    }
+    // The meshes read from the embedded buffer are the file's.
+    let (pa, pb) = (
+        relief::surface::load_gltf(&files).unwrap(),
+        relief::surface::load_gltf(&embedded).unwrap(),
+    );
+    assert_eq!(pa.len(), pb.len());
+    for (p, q) in pa.iter().zip(&pb) {
+        assert_eq!((&p.mesh, p.transform, &p.base_color), (&q.mesh, q.transform, &q.base_color));
+    }
+    assert!(load_scene(&rb.scene).is_ok());
+}
+
+#[test]
+fn bad_data_uris_are_errors_naming_the_object_and_position() {
+    let err = import_error("data-uri-bad-char", &[], |j| {
+        j["images"][2]["uri"] = json!("data:image/png;base64,iVBO*w0K");
+    });
+    assert!(
+        err.contains("baseColorTexture (texture 2), image 2: data: URI has '*' at character 26"),
+        "{err}"
+    );
+    let err = import_error("data-uri-media", &[], |j| {
+        j["images"][1]["uri"] = json!("data:image/gif;base64,R0lGODlh");
+    });
+    assert!(
+        err.contains("normalTexture (texture 1), image 1: data: URI has media type image/gif; expected image/png or image/jpeg"),
+        "{err}"
+    );
+    let err = import_error("data-uri-buffer", &[], |j| {
+        j["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,AAAA$AAA");
+    });
+    assert!(err.contains("buffer 0"), "{err}");
+    assert!(err.contains("'$' at character 41"), "{err}");
+    let err = import_error("data-uri-buffer-short", &[], |j| {
+        j["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,AAAA");
+    });
+    assert!(err.contains("byteLength 164400 but its data: URI holds only 3 bytes"), "{err}");
 }

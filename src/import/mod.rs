@@ -6,10 +6,14 @@
 //! (a `scale` other than 1 is baked into the written map: the schema has no normal scale);
 //! metallic/roughness factors and texture, occlusion with its strength, emissive factor (times
 //! `KHR_materials_emissive_strength`) and texture -> `lighting: (model: MetallicRoughness, ..)`.
-//! The schema has no per-texture uv transform and reads `TEXCOORD_0` only: an identity
-//! `KHR_texture_transform` is accepted, any other (or `texCoord` > 0) is a warning, or an error
-//! where the file marks `KHR_texture_transform` required. Alpha modes and double-sidedness are
-//! warnings (relief draws opaque, back faces culled). glTF has no ratified height map
+//! A `KHR_texture_transform` on the base colour or the normal texture becomes material graph
+//! nodes, `Uv(scale, offset, rotation)` (one per distinct transform, shared) read by a
+//! `Texture` or `NormalMap` node; the lighting's texture slots take texture names only, so a
+//! transform there is a warning, or an error where the file marks the extension required.
+//! relief reads `TEXCOORD_0` only: another `texCoord` is a warning. Buffers and images may be
+//! `data:` URIs (base64, capped, see [`crate::surface::data_uri`]). Alpha modes and
+//! double-sidedness are warnings: the schema has neither (relief draws opaque, back faces
+//! culled). glTF has no ratified height map
 //! (KhronosGroup/glTF PR #2196 was a draft): [`ImportOptions::height`] turns every material into
 //! relief mapping over one height texture.
 //!
@@ -25,6 +29,8 @@ use std::path::{Component, Path, PathBuf};
 use glam::Vec3;
 use serde_json::Value;
 
+use crate::surface::data_uri;
+use crate::surface::gltf_check::MAX_FILE_BYTES;
 use crate::surface::texture::{Texture, load_image_bytes};
 use crate::surface::{GltfPrimitive, load_gltf};
 
@@ -303,6 +309,75 @@ struct Writer<'a> {
 struct TextureRef {
     file: String,
     name: String,
+    /// A non-identity `KHR_texture_transform`, where the slot takes graph nodes.
+    transform: Option<UvTransform>,
+}
+
+/// A `KHR_texture_transform`'s offset, rotation (radians) and scale, as the graph's `Uv` node
+/// takes them (`uv' = T(offset) R(rotation) S(scale) uv`, the extension's order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct UvTransform {
+    offset: [f32; 2],
+    rotation: f32,
+    scale: [f32; 2],
+}
+
+impl UvTransform {
+    const IDENTITY: Self = UvTransform {
+        offset: [0.0; 2],
+        rotation: 0.0,
+        scale: [1.0; 2],
+    };
+
+    /// The graph node's RON text.
+    fn node(&self) -> String {
+        format!(
+            "Uv(scale: ({}, {}), offset: ({}, {}), rotation: {})",
+            f(self.scale[0]),
+            f(self.scale[1]),
+            f(self.offset[0]),
+            f(self.offset[1]),
+            f(self.rotation)
+        )
+    }
+}
+
+/// How a material slot takes a texture transform: through graph nodes (`albedo`,
+/// `normal_map`), or not at all (the lighting's texture slots take texture names only).
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    Graph,
+    Plain { required: bool },
+}
+
+/// The graph a material's transformed texture reads need: one `Uv` node per distinct
+/// transform (so reads through the same transform share it), a read node per slot; names never
+/// collide with the material's texture names.
+#[derive(Default)]
+struct GraphText {
+    taken: BTreeSet<String>,
+    uvs: Vec<(UvTransform, String)>,
+    nodes: Vec<(String, String)>,
+}
+
+impl GraphText {
+    /// The name `r` goes by in its slot: its texture's, or a new read node's through a `Uv`
+    /// node (`read` builds the node's text from the texture and uv names).
+    fn slot(&mut self, r: TextureRef, stem: &str, read: impl FnOnce(&str, &str) -> String) -> String {
+        let Some(t) = r.transform else { return r.name };
+        let uv = match self.uvs.iter().find(|(u, _)| *u == t) {
+            Some((_, name)) => name.clone(),
+            None => {
+                let name = unique(&mut self.taken, &format!("uv{}", self.uvs.len()));
+                self.nodes.push((name.clone(), t.node()));
+                self.uvs.push((t, name.clone()));
+                name
+            }
+        };
+        let name = unique(&mut self.taken, stem);
+        self.nodes.push((name.clone(), read(&quoted(&r.name), &quoted(&uv))));
+        name
+    }
 }
 
 impl Writer<'_> {
@@ -318,34 +393,60 @@ impl Writer<'_> {
         let empty = Value::Object(Default::default());
         let pbr = material.get("pbrMetallicRoughness").unwrap_or(&empty);
         let mut textures: BTreeMap<String, String> = BTreeMap::new();
-        let mut texture =
-            |this: &mut Self, role: &str, info: Option<&Value>, normal_scale: f32, warnings: &mut Vec<String>| {
-                let Some(info) = info else { return Ok(None) };
-                let r = this.texture_info(
-                    info,
-                    &format!("{what} {role}"),
-                    normal_scale,
-                    transform_required,
-                    warnings,
-                )?;
-                textures.insert(r.name.clone(), r.file.clone());
-                Ok::<_, String>(Some(r.name))
-            };
+        let plain = Slot::Plain {
+            required: transform_required,
+        };
+        let mut texture = |this: &mut Self,
+                           role: &str,
+                           info: Option<&Value>,
+                           normal_scale: f32,
+                           slot: Slot,
+                           warnings: &mut Vec<String>| {
+            let Some(info) = info else { return Ok(None) };
+            let r = this.texture_info(info, &format!("{what} {role}"), normal_scale, slot, warnings)?;
+            textures.insert(r.name.clone(), r.file.clone());
+            Ok::<_, String>(Some(r))
+        };
         let base_color = floats(pbr, "baseColorFactor", [1.0; 4]);
-        let albedo = texture(self, "baseColorTexture", pbr.get("baseColorTexture"), 1.0, warnings)?;
+        let albedo = texture(
+            self,
+            "baseColorTexture",
+            pbr.get("baseColorTexture"),
+            1.0,
+            Slot::Graph,
+            warnings,
+        )?;
         let normal_info = material.get("normalTexture");
         let normal_scale = normal_info.map_or(1.0, |n| number(n, "scale", 1.0) as f32);
-        let normal = texture(self, "normalTexture", normal_info, normal_scale, warnings)?;
-        let metallic_roughness = texture(
+        let normal = texture(self, "normalTexture", normal_info, normal_scale, Slot::Graph, warnings)?;
+        let name = |r: Option<TextureRef>| r.map(|r| r.name);
+        let metallic_roughness = name(texture(
             self,
             "metallicRoughnessTexture",
             pbr.get("metallicRoughnessTexture"),
             1.0,
+            plain,
             warnings,
-        )?;
+        )?);
         let occlusion_info = material.get("occlusionTexture");
-        let occlusion = texture(self, "occlusionTexture", occlusion_info, 1.0, warnings)?;
-        let emissive_texture = texture(self, "emissiveTexture", material.get("emissiveTexture"), 1.0, warnings)?;
+        let occlusion = name(texture(self, "occlusionTexture", occlusion_info, 1.0, plain, warnings)?);
+        let emissive_texture = name(texture(
+            self,
+            "emissiveTexture",
+            material.get("emissiveTexture"),
+            1.0,
+            plain,
+            warnings,
+        )?);
+        // Transformed reads of the albedo and the normal map become graph nodes.
+        let mut graph = GraphText {
+            taken: textures.keys().cloned().chain(["white".into(), "height".into()]).collect(),
+            ..GraphText::default()
+        };
+        let albedo = albedo.map(|r| {
+            graph.slot(r, "base_color", |t, uv| format!("Texture(texture: {t}, uv: {uv})"))
+        });
+        let normal = normal.map(|r| graph.slot(r, "normal", |t, uv| format!("NormalMap(texture: {t}, uv: {uv})")));
         let strength = material
             .pointer("/extensions/KHR_materials_emissive_strength/emissiveStrength")
             .and_then(Value::as_f64)
@@ -412,6 +513,13 @@ impl Writer<'_> {
             let _ = writeln!(text, "        {}: File({}),", quoted(name), quoted(file));
         }
         text.push_str("    },\n");
+        if !graph.nodes.is_empty() {
+            text.push_str("    graph: {\n");
+            for (name, node) in &graph.nodes {
+                let _ = writeln!(text, "        {}: {node},", quoted(name));
+            }
+            text.push_str("    },\n");
+        }
         if let Some(a) = &albedo {
             let _ = writeln!(text, "    albedo: {},", quoted(a));
         }
@@ -503,7 +611,7 @@ impl Writer<'_> {
         info: &Value,
         what: &str,
         normal_scale: f32,
-        transform_required: bool,
+        slot: Slot,
         warnings: &mut Vec<String>,
     ) -> Result<TextureRef, String> {
         let index = info
@@ -514,29 +622,35 @@ impl Writer<'_> {
             .get(index)
             .ok_or_else(|| format!("{what}: texture {index} does not exist"))?;
         let at = format!("{what} (texture {index})");
-        if number(info, "texCoord", 0.0) != 0.0 {
-            warnings.push(format!(
-                "{at}: texCoord {} is not supported: relief reads TEXCOORD_0",
-                number(info, "texCoord", 0.0)
-            ));
-        }
+        let mut tex_coord = number(info, "texCoord", 0.0);
+        let mut transform = None;
         if let Some(t) = info.pointer("/extensions/KHR_texture_transform") {
-            let identity = floats(t, "offset", [0.0; 2]) == [0.0; 2]
-                && number(t, "rotation", 0.0) == 0.0
-                && floats(t, "scale", [1.0; 2]) == [1.0; 2]
-                && t.get("texCoord").is_none();
-            if !identity {
-                let message = format!(
-                    "{at}: KHR_texture_transform (offset {:?}, rotation {}, scale {:?}) cannot be expressed: relief materials have no per-texture uv transform",
-                    floats(t, "offset", [0.0; 2]),
-                    number(t, "rotation", 0.0),
-                    floats(t, "scale", [1.0; 2])
-                );
-                if transform_required {
-                    return Err(format!("{message}, and the file marks the extension required"));
+            // The extension's texCoord overrides the textureInfo's where the extension is read.
+            tex_coord = number(t, "texCoord", tex_coord);
+            let read = UvTransform {
+                offset: floats(t, "offset", [0.0; 2]),
+                rotation: number(t, "rotation", 0.0) as f32,
+                scale: floats(t, "scale", [1.0; 2]),
+            };
+            match slot {
+                _ if read == UvTransform::IDENTITY => {}
+                Slot::Graph => transform = Some(read),
+                Slot::Plain { required } => {
+                    let message = format!(
+                        "{at}: KHR_texture_transform (offset {:?}, rotation {}, scale {:?}) cannot be expressed: this slot of relief's lighting takes a texture name, not graph nodes (only base colour and normal reads are transformed)",
+                        read.offset, read.rotation, read.scale
+                    );
+                    if required {
+                        return Err(format!("{message}, and the file marks the extension required"));
+                    }
+                    warnings.push(format!("{message}: ignored"));
                 }
-                warnings.push(format!("{message}: ignored"));
             }
+        }
+        if tex_coord != 0.0 {
+            warnings.push(format!(
+                "{at}: texCoord {tex_coord} is not supported: relief reads TEXCOORD_0"
+            ));
         }
         if let Some(sampler) = texture
             .get("sampler")
@@ -563,6 +677,7 @@ impl Writer<'_> {
             return Ok(TextureRef {
                 name: texture_name(file),
                 file: file.clone(),
+                transform,
             });
         }
         let (mut decoded, stem) = self.image(image, &at)?;
@@ -585,6 +700,7 @@ impl Writer<'_> {
         Ok(TextureRef {
             name: texture_name(&file),
             file,
+            transform,
         })
     }
 
@@ -601,9 +717,9 @@ impl Writer<'_> {
         };
         let bytes: Vec<u8> = match uri {
             Some(uri) if uri.starts_with("data:") => {
-                return Err(format!(
-                    "{at}, {what}: data: URIs are not supported; use a file or a .glb buffer view"
-                ));
+                data_uri::decode(uri, &data_uri::IMAGE_TYPES, MAX_FILE_BYTES)
+                    .map_err(|e| format!("{at}, {what}: {e}"))?
+                    .1
             }
             Some(uri) => {
                 let path = self.base.join(crate::surface::gltf_load::percent_decode(uri));
@@ -630,7 +746,9 @@ impl Writer<'_> {
         let texture = load_image_bytes(&bytes, &name).map_err(|e| format!("{at}, {what} ({format}): {e}"))?;
         let stem = match (image.get("name").and_then(Value::as_str), uri) {
             (Some(n), _) => sanitize(n),
-            (None, Some(u)) => sanitize(Path::new(u).file_stem().and_then(|s| s.to_str()).unwrap_or("image")),
+            (None, Some(u)) if !u.starts_with("data:") => {
+                sanitize(Path::new(u).file_stem().and_then(|s| s.to_str()).unwrap_or("image"))
+            }
             _ => format!("image{index}"),
         };
         Ok((texture, stem))
@@ -643,7 +761,11 @@ impl Writer<'_> {
             .get(buffer_index)
             .ok_or_else(|| format!("buffer {buffer_index} does not exist"))?;
         let data: Vec<u8> = match buffer.get("uri").and_then(Value::as_str) {
-            Some(uri) if uri.starts_with("data:") => return Err("data: buffers are not supported for images".into()),
+            Some(uri) if uri.starts_with("data:") => {
+                data_uri::decode(uri, &data_uri::BUFFER_TYPES, MAX_FILE_BYTES)
+                    .map_err(|e| format!("buffer {buffer_index}: {e}"))?
+                    .1
+            }
             Some(uri) => {
                 let path = self.base.join(crate::surface::gltf_load::percent_decode(uri));
                 std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?

@@ -144,7 +144,18 @@ pub(crate) fn check_buffers(document: &gltf::Document, base: &Path, blob: Option
             },
             gltf::buffer::Source::Uri(uri) => {
                 check_uri(&object, uri)?;
-                if !uri.starts_with("data:") {
+                if uri.starts_with("data:") {
+                    // Decoded here for the media type, the cap and a positioned error (the
+                    // `gltf` crate's own decode reports neither); it decodes again on import.
+                    let (_, data) = super::data_uri::decode(uri, &super::data_uri::BUFFER_TYPES, MAX_FILE_BYTES)
+                        .map_err(|e| problem(object.clone(), e.0))?;
+                    if (data.len() as u64) < len {
+                        return Err(problem(
+                            object,
+                            format!("byteLength {len} but its data: URI holds only {} bytes", data.len()),
+                        ));
+                    }
+                } else {
                     let file = base.join(super::gltf_load::percent_decode(uri));
                     let size = std::fs::metadata(&file)
                         .map(|m| m.len())

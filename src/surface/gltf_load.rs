@@ -356,11 +356,21 @@ impl Loader<'_> {
         let texture = match image.source() {
             gltf::image::Source::Uri { uri, .. } => {
                 if uri.starts_with("data:") {
-                    return Err(GltfError::UnsupportedImage {
+                    let (_, bytes) =
+                        super::data_uri::decode(uri, &super::data_uri::IMAGE_TYPES, gltf_check::MAX_FILE_BYTES)
+                            .map_err(|e| GltfError::UnsupportedImage {
+                                path: path.into(),
+                                image: index,
+                                message: e.0,
+                            })?;
+                    let name = PathBuf::from(format!("{}#image{index}", path.display()));
+                    let texture = load_image_bytes(&bytes, &name).map_err(|source| GltfError::Image {
                         path: path.into(),
                         image: index,
-                        message: "data: URIs are not supported; use a file or a .glb buffer view".into(),
-                    });
+                        source,
+                    })?;
+                    self.images.insert(index, texture.clone());
+                    return Ok(texture);
                 }
                 let file = self.base.join(percent_decode(uri));
                 std::fs::read(&file)

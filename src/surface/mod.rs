@@ -9,6 +9,8 @@ pub mod accel;
 pub mod color;
 /// Per-vertex quadric curvature for curved silhouettes (Oliveira and Policarpo 2005).
 pub mod curvature;
+/// `data:` URIs (base64) as glTF embeds buffers and images: media type, size cap, positioned errors.
+pub mod data_uri;
 /// Structural checks of glTF documents (bounds, counts, types, node forest) and the allocation cap.
 pub mod gltf_check;
 /// glTF 2.0 loading: primitives, node transforms, base-colour and normal-map textures.
