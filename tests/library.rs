@@ -1,7 +1,9 @@
 //! The surface-function library (`relief compile --emit library`): every permutation's library
 //! validates, binds nothing and has no entry point; one is snapshotted; and a hand-written host
 //! shader (`tests/library/host.wgsl`, its own bindings and lighting) imports it with WESL and
-//! with naga_oil and renders what the full relief module of the same material renders.
+//! with naga_oil and renders what the full relief module of the same material renders; a
+//! second host (`tests/library/host_shadow.wgsl`) does so with `relief_shadow` on a
+//! self-shadowed material.
 
 use glam::{Mat4, Vec3};
 use relief::plan::{ParamName, ParamValue, TextureRole};
@@ -59,10 +61,20 @@ const MATERIAL: &str = "materials/occlusion_normal_map.ron";
 /// The material's text with `fields` added (the debug view; the lighting the host reproduces:
 /// tangent space, no specular term).
 fn variant(fields: &str) -> Compiled {
-    let text = std::fs::read_to_string(MATERIAL).unwrap();
+    variant_of(MATERIAL, fields)
+}
+
+/// `material`'s text with the host's lighting and `fields` added.
+fn variant_of(material: &str, fields: &str) -> Compiled {
+    variant_edited(material, fields, |t| t)
+}
+
+/// [`variant_of`] with the file's text passed through `edit` first.
+fn variant_edited(material: &str, fields: &str, edit: impl FnOnce(String) -> String) -> Compiled {
+    let text = edit(std::fs::read_to_string(material).unwrap());
     let end = text.trim_end().strip_suffix(')').expect("a material is one RON struct");
     let text = format!("{end}    lighting: (space: Tangent, specular: 0.0),\n    {fields}\n)\n");
-    relief::compile_str(&text, MATERIAL, "materials".as_ref(), SceneNeeds::default())
+    relief::compile_str(&text, material, "materials".as_ref(), SceneNeeds::default())
         .unwrap_or_else(|e| panic!("{}", relief::material::report(&e)))
 }
 
@@ -76,19 +88,34 @@ fn a_library_snapshot() {
 }
 
 /// The host's import line for each importer, and its text.
-fn host(import: &str) -> String {
-    let body = std::fs::read_to_string("tests/library/host.wgsl").unwrap();
+fn host(import: &str, file: &str) -> String {
+    let body = std::fs::read_to_string(file).unwrap();
     format!("{import}\n{body}")
 }
 
-const IMPORTED: &str = "relief_uv, relief_normal_ts, view_to_tangent, sample_albedo";
+/// A host shader and the library functions it imports.
+#[derive(Clone, Copy)]
+struct Host {
+    file: &'static str,
+    imported: &'static str,
+}
+
+const HOST: Host = Host {
+    file: "tests/library/host.wgsl",
+    imported: "relief_uv, relief_normal_ts, view_to_tangent, sample_albedo",
+};
 
 fn link_wesl(library: &str) -> naga::Module {
+    link_wesl_host(library, HOST)
+}
+
+fn link_wesl_host(library: &str, h: Host) -> naga::Module {
+    let imported = h.imported;
     let mut resolver = wesl::VirtualResolver::new();
     resolver.add_module("package::relief".parse().unwrap(), library.to_string().into());
     resolver.add_module(
         "package::host".parse().unwrap(),
-        host(&format!("import package::relief::{{{IMPORTED}}};")).into(),
+        host(&format!("import package::relief::{{{imported}}};"), h.file).into(),
     );
     let compiler = wesl::Wesl::new("").set_custom_resolver(resolver);
     let wgsl = compiler
@@ -99,6 +126,11 @@ fn link_wesl(library: &str) -> naga::Module {
 }
 
 fn link_naga_oil(library: &str) -> naga::Module {
+    link_naga_oil_host(library, HOST)
+}
+
+fn link_naga_oil_host(library: &str, h: Host) -> naga::Module {
+    let imported = h.imported;
     use naga_oil::compose::{ComposableModuleDescriptor, Composer, NagaModuleDescriptor};
     let mut composer = Composer::default();
     let added = composer
@@ -112,7 +144,7 @@ fn link_naga_oil(library: &str) -> naga::Module {
     if let Err(e) = added {
         panic!("naga_oil does not take the library: {}", e.emit_to_string(&composer));
     }
-    let host = host(&format!("#import relief::{{{IMPORTED}}}"));
+    let host = host(&format!("#import relief::{{{imported}}}"), h.file);
     let linked = composer.make_naga_module(NagaModuleDescriptor {
         source: &host,
         file_path: "host.wgsl",
@@ -127,8 +159,12 @@ const SIZE: u32 = 96;
 const LIGHT: [f32; 3] = [0.6, 0.5, 0.6];
 
 fn view() -> View {
+    view_toward(LIGHT)
+}
+
+fn view_toward(light: [f32; 3]) -> View {
     let camera = Camera::tilted(55.0, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
-    let lights = vec![render::Light::directional(Vec3::from_array(LIGHT), Vec3::ONE)];
+    let lights = vec![render::Light::directional(Vec3::from_array(light), Vec3::ONE)];
     let mut view = View::new(camera, lights, SIZE, SIZE, TargetFormat::Rgba32Float);
     view.clear = [0.0; 4];
     view
@@ -144,8 +180,27 @@ fn param(compiled: &Compiled, name: ParamName) -> f32 {
 /// Draws the host module's `entry` with its own bindings: the relief draw's vertices and
 /// texture images, `scale` times the material's height scale.
 fn render_host(module: &naga::Module, entry: &str, compiled: &Compiled, scale: f32) -> Frame {
+    let roles = [
+        (2, TextureRole::Albedo),
+        (3, TextureRole::Height),
+        (4, TextureRole::Normal),
+    ];
+    render_host_with(module, entry, compiled, scale, LIGHT, None, &roles)
+}
+
+/// [`render_host`] under `light`, binding each texture role at its binding; `shadow_light`
+/// (the host's direction for `relief_shadow`) is appended to the uniform where given.
+fn render_host_with(
+    module: &naga::Module,
+    entry: &str,
+    compiled: &Compiled,
+    scale: f32,
+    light: [f32; 3],
+    shadow_light: Option<[f32; 3]>,
+    roles: &[(u32, TextureRole)],
+) -> Frame {
     let gpu = render::shared().expect("a GPU adapter");
-    let view = view();
+    let view = view_toward(light);
     let textures = render::material::load_textures(compiled).unwrap();
     let quad = relief::surface::builtin("quad").unwrap();
     let draw = PreparedDraw::new(compiled, &textures, &quad, Mat4::IDENTITY, &view, None).unwrap();
@@ -162,35 +217,30 @@ fn render_host(module: &naga::Module, entry: &str, compiled: &Compiled, scale: f
     };
     let mut floats = view.camera.view_proj(1.0).to_cols_array().to_vec();
     floats.extend(view.camera.eye.extend(1.0).to_array());
-    floats.extend(Vec3::from_array(LIGHT).extend(0.0).to_array());
+    floats.extend(Vec3::from_array(light).extend(0.0).to_array());
     floats.extend([
         param(compiled, ParamName::Ambient),
         param(compiled, ParamName::HeightScale) * scale,
         param(compiled, ParamName::HeightBias),
         0.0,
     ]);
-    let bindings = vec![
+    if let Some(l) = shadow_light {
+        floats.extend(Vec3::from_array(l).extend(0.0).to_array());
+    }
+    let mut bindings = vec![
         Binding::Uniform {
             binding: 0,
             bytes: bytemuck::cast_slice(&floats).to_vec(),
         },
         Binding::Sampler { binding: 1 },
-        Binding::Texture {
-            binding: 2,
-            image: image(TextureRole::Albedo),
-            cube: false,
-        },
-        Binding::Texture {
-            binding: 3,
-            image: image(TextureRole::Height),
-            cube: false,
-        },
-        Binding::Texture {
-            binding: 4,
-            image: image(TextureRole::Normal),
-            cube: false,
-        },
     ];
+    for &(binding, role) in roles {
+        bindings.push(Binding::Texture {
+            binding,
+            image: image(role),
+            cube: false,
+        });
+    }
     let spec = DrawSpec {
         module,
         vertex_entry: "vs",
@@ -211,9 +261,13 @@ fn render_host(module: &naga::Module, entry: &str, compiled: &Compiled, scale: f
 }
 
 fn render_relief(compiled: &Compiled) -> Frame {
+    render_relief_toward(compiled, LIGHT)
+}
+
+fn render_relief_toward(compiled: &Compiled, light: [f32; 3]) -> Frame {
     let gpu = render::shared().expect("a GPU adapter");
     let quad = relief::surface::builtin("quad").unwrap();
-    render::render_material(gpu, compiled, &quad, Mat4::IDENTITY, &view()).unwrap()
+    render::render_material(gpu, compiled, &quad, Mat4::IDENTITY, &view_toward(light)).unwrap()
 }
 
 /// Pixels both cover, and the fraction of them whose largest channel difference exceeds
@@ -298,4 +352,78 @@ fn wesl_links_the_library_into_a_host_that_renders_like_relief() {
 fn naga_oil_links_the_library_into_a_host_that_renders_like_relief() {
     let library = relief::compile_library(variant("").key()).unwrap();
     check_host("naga_oil", &link_naga_oil(&library.wgsl));
+}
+
+/// The self-shadowed material of the shadow host: relief mapping, normals from the height
+/// field, 16 hard shadow samples (Policarpo et al. 2005).
+const SHADOW_MATERIAL: &str = "materials/shadows_hard.ron";
+
+const SHADOW_HOST: Host = Host {
+    file: "tests/library/host_shadow.wgsl",
+    imported: "relief_uv, relief_normal_ts, view_to_tangent, sample_albedo, relief_shadow",
+};
+
+/// A low light (tangent-space z about 0.3, still high enough that relief's `saturate(4 cos)`
+/// is 1), so bricks cast shadows several texels long on the mortar.
+const SHADOW_LIGHT: [f32; 3] = [0.9, 0.3, 0.3];
+
+/// The same light mirrored about the normal's plane of incidence: what a host passing its
+/// light vector with a wrong sign on the tangent axes (or in the wrong frame) would hand over.
+const WRONG_SHADOW_LIGHT: [f32; 3] = [-0.9, -0.3, 0.3];
+
+fn check_shadow_host(importer: &str, module: &naga::Module) {
+    relief::emit::validate(module).unwrap_or_else(|e| panic!("{importer}: the linked host does not validate: {e:?}"));
+    let compiled = variant_of(SHADOW_MATERIAL, "");
+    assert!(compiled.key().shadows.is_some(), "{}", compiled.key());
+    assert_eq!(compiled.key().lighting, relief::plan::Space::Tangent);
+    let roles = [(2, TextureRole::Albedo), (3, TextureRole::Height)];
+    let relief_frame = render_relief_toward(&compiled, SHADOW_LIGHT);
+    let host = |shadow_light| {
+        render_host_with(module, "fs_shadowed", &compiled, 1.0, SHADOW_LIGHT, Some(shadow_light), &roles)
+    };
+    let (covered, fraction, largest) = compare(&relief_frame, &host(SHADOW_LIGHT), THRESHOLD);
+    eprintln!(
+        "{importer} fs_shadowed: {covered} pixels, {:.3}% over {THRESHOLD}, largest {largest:.2e}",
+        100.0 * fraction
+    );
+    assert!(covered > (SIZE * SIZE / 4) as usize, "{importer}: {covered} pixels covered");
+    assert!(
+        fraction <= MAX_FRACTION,
+        "{importer} fs_shadowed: {:.2}% of pixels differ by more than {THRESHOLD}",
+        100.0 * fraction
+    );
+    // The shadows are there to compare: without them (all light through) pixels change.
+    let unshadowed = variant_edited(SHADOW_MATERIAL, "", |t| t.replace("shadows: (samples: 16),", ""));
+    assert!(unshadowed.key().shadows.is_none(), "{}", unshadowed.key());
+    let unshadowed = render_relief_toward(&unshadowed, SHADOW_LIGHT);
+    let (_, shadowed, _) = compare(&relief_frame, &unshadowed, THRESHOLD);
+    // The check bites: the mirrored light vector casts the shadows on the other sides.
+    let (_, wrong, _) = compare(&relief_frame, &host(WRONG_SHADOW_LIGHT), THRESHOLD);
+    eprintln!(
+        "{importer}: {:.1}% of pixels shadowed; the host with a mirrored light vector differs on {:.1}%",
+        100.0 * shadowed,
+        100.0 * wrong
+    );
+    assert!(shadowed > MIN_SHADOWED, "{:.2}% shadowed", 100.0 * shadowed);
+    assert!(
+        wrong > shadowed,
+        "{importer}: a wrong light vector passes ({:.2}% of pixels differ)",
+        100.0 * wrong
+    );
+}
+
+/// Enough shadow for the comparison to mean something (lavapipe: 4.5% of the covered pixels;
+/// the mirrored light vector changes 14.2%).
+const MIN_SHADOWED: f32 = 0.03;
+
+#[test]
+fn wesl_links_the_shadow_into_a_host_that_renders_like_relief() {
+    let library = relief::compile_library(variant_of(SHADOW_MATERIAL, "").key()).unwrap();
+    check_shadow_host("WESL", &link_wesl_host(&library.wgsl, SHADOW_HOST));
+}
+
+#[test]
+fn naga_oil_links_the_shadow_into_a_host_that_renders_like_relief() {
+    let library = relief::compile_library(variant_of(SHADOW_MATERIAL, "").key()).unwrap();
+    check_shadow_host("naga_oil", &link_naga_oil_host(&library.wgsl, SHADOW_HOST));
 }
