@@ -304,3 +304,33 @@ fn compile_emit_library_writes_a_library() {
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).contains("min_above_max.ron:"));
 }
+
+/// `relief import` on an embedded (`data:`) buffer or image that is not what it says: exit 1,
+/// naming the glTF object and the position of the bad character, or the media type.
+#[test]
+fn import_exits_1_on_bad_data_uris() {
+    let dir = scratch("cli-import-data-uri");
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = std::path::Path::new("tests/assets/gltf/NormalTangentTest/glTF");
+    for entry in std::fs::read_dir(src).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+    }
+    let file = dir.join("NormalTangentTest.gltf");
+    let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+    let cases = [
+        ("/buffers/0/uri", "data:application/octet-stream;base64,AA!A", "buffer 0"),
+        ("/images/0/uri", "data:image/png;base64,AA!A", "'!' at character 24"),
+        ("/images/0/uri", "data:image/webp;base64,AAAA", "media type image/webp"),
+    ];
+    for (pointer, uri, said) in cases {
+        let mut json = original.clone();
+        *json.pointer_mut(pointer).unwrap() = serde_json::json!(uri);
+        std::fs::write(&file, serde_json::to_vec(&json).unwrap()).unwrap();
+        let out = dir.join("out");
+        let output = relief(&["import", file.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{uri}:\n{stderr}");
+        assert!(stderr.contains(said), "{uri} names {said}:\n{stderr}");
+    }
+}
