@@ -319,7 +319,11 @@ fn import_exits_1_on_bad_data_uris() {
     let file = dir.join("NormalTangentTest.gltf");
     let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
     let cases = [
-        ("/buffers/0/uri", "data:application/octet-stream;base64,AA!A", "buffer 0"),
+        (
+            "/buffers/0/uri",
+            "data:application/octet-stream;base64,AA!A",
+            "buffer 0",
+        ),
         ("/images/0/uri", "data:image/png;base64,AA!A", "'!' at character 24"),
         ("/images/0/uri", "data:image/webp;base64,AAAA", "media type image/webp"),
     ];

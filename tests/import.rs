@@ -502,8 +502,15 @@ fn quad_frame(model: &Path, out: &Path) -> Frame {
     };
     let gpu = render::shared().unwrap_or_else(|e| panic!("{e}"));
     let plan = plan_scene(&scene).unwrap_or_else(|e| panic!("{e}"));
-    render_scene(gpu, &plan, &scene.base_dir(), (128, 128), TargetFormat::Rgba32Float, None)
-        .unwrap_or_else(|e| panic!("{e}"))
+    render_scene(
+        gpu,
+        &plan,
+        &scene.base_dir(),
+        (128, 128),
+        TargetFormat::Rgba32Float,
+        None,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The largest channel difference over the pixels whose 7 x 7 neighbourhood is all quad in
@@ -553,7 +560,10 @@ fn khr_texture_transform_renders_as_the_extension_maps_uvs() {
     let out = scratch("transform");
     let transformed = quad_frame(&model, &out);
     let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
-    assert!(material.contains("Uv(scale: (2.0, 0.5), offset: (0.3, -0.2), rotation: 0.6)"), "{material}");
+    assert!(
+        material.contains("Uv(scale: (2.0, 0.5), offset: (0.3, -0.2), rotation: 0.6)"),
+        "{material}"
+    );
 
     let (c, s) = (rotation.cos(), rotation.sin());
     let spec = khr_matrix(offset, rotation, scale);
@@ -562,7 +572,11 @@ fn khr_texture_transform_renders_as_the_extension_maps_uvs() {
         * glam::Mat3::from_translation(glam::Vec2::from(offset));
     let column_major_glsl = khr_matrix(offset, -rotation, scale);
     let mut differences = Vec::new();
-    for (name, m) in [("T R S", spec), ("S R T", wrong_order), ("R transposed", column_major_glsl)] {
+    for (name, m) in [
+        ("T R S", spec),
+        ("S R T", wrong_order),
+        ("R transposed", column_major_glsl),
+    ] {
         let dir = scratch(&format!("transform-bake-{name}"));
         let model = write_quad(&dir, &baked(&source, m, 64), None, false);
         let expected = quad_frame(&model, &scratch(&format!("transform-bake-{name}-out")));
@@ -591,11 +605,21 @@ fn transformed_reads_share_a_uv_node_and_lighting_slots_warn() {
     let model = write_quad(&dir, &periodic_texture(8), Some(transform), true);
     let out = scratch("transform-shared");
     let report = import(&model, &out);
-    assert!(report.warnings.iter().all(|w| !w.contains("KHR_texture_transform")), "{:?}", report.warnings);
+    assert!(
+        report.warnings.iter().all(|w| !w.contains("KHR_texture_transform")),
+        "{:?}",
+        report.warnings
+    );
     let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
     assert_eq!(material.matches("Uv(").count(), 1, "{material}");
-    assert!(material.contains("Texture(texture: \"base\", uv: \"uv0\")"), "{material}");
-    assert!(material.contains("NormalMap(texture: \"flat\", uv: \"uv0\")"), "{material}");
+    assert!(
+        material.contains("Texture(texture: \"base\", uv: \"uv0\")"),
+        "{material}"
+    );
+    assert!(
+        material.contains("NormalMap(texture: \"flat\", uv: \"uv0\")"),
+        "{material}"
+    );
     assert!(material.contains("albedo: \"base_color\""), "{material}");
     assert!(material.contains("normal_map: (texture: \"normal\")"), "{material}");
 
@@ -613,7 +637,12 @@ fn transformed_reads_share_a_uv_node_and_lighting_slots_warn() {
     );
     json["extensionsRequired"] = json!(["KHR_texture_transform"]);
     std::fs::write(&model, serde_json::to_vec(&json).unwrap()).unwrap();
-    let err = import_gltf(&model, &scratch("transform-occlusion-required"), &ImportOptions::default()).unwrap_err();
+    let err = import_gltf(
+        &model,
+        &scratch("transform-occlusion-required"),
+        &ImportOptions::default(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("marks the extension required"), "{err}");
 }
 
@@ -671,7 +700,11 @@ fn data_uris_import_like_the_files_they_embed() {
     let (ra, rb) = (import(&files, &a), import(&embedded, &b));
     assert_eq!((ra.materials, ra.objects), (rb.materials, rb.objects));
     let names = |r: &ImportReport, dir: &Path| -> Vec<PathBuf> {
-        let mut v: Vec<_> = r.written.iter().map(|p| p.strip_prefix(dir).unwrap().to_path_buf()).collect();
+        let mut v: Vec<_> = r
+            .written
+            .iter()
+            .map(|p| p.strip_prefix(dir).unwrap().to_path_buf())
+            .collect();
         v.sort();
         v
     };
@@ -679,7 +712,11 @@ fn data_uris_import_like_the_files_they_embed() {
     let (fa, fb) = (files.display().to_string(), embedded.display().to_string());
     let (ma, mb) = (
         files.strip_prefix(a.parent().unwrap()).unwrap().display().to_string(),
-        embedded.strip_prefix(b.parent().unwrap()).unwrap().display().to_string(),
+        embedded
+            .strip_prefix(b.parent().unwrap())
+            .unwrap()
+            .display()
+            .to_string(),
     );
     for file in names(&ra, &a) {
         if file.extension().is_some_and(|e| e == "png") {
@@ -692,8 +729,14 @@ fn data_uris_import_like_the_files_they_embed() {
         } else {
             // The scene names its mesh by the model's path relative to the output folder.
             assert_eq!(
-                text_of(&a.join(&file), &fa, "MODEL").iter().map(|l| l.replace(&ma, "MODEL")).collect::<Vec<_>>(),
-                text_of(&b.join(&file), &fb, "MODEL").iter().map(|l| l.replace(&mb, "MODEL")).collect::<Vec<_>>(),
+                text_of(&a.join(&file), &fa, "MODEL")
+                    .iter()
+                    .map(|l| l.replace(&ma, "MODEL"))
+                    .collect::<Vec<_>>(),
+                text_of(&b.join(&file), &fb, "MODEL")
+                    .iter()
+                    .map(|l| l.replace(&mb, "MODEL"))
+                    .collect::<Vec<_>>(),
                 "{}",
                 file.display()
             );
@@ -706,7 +749,10 @@ fn data_uris_import_like_the_files_they_embed() {
     );
     assert_eq!(pa.len(), pb.len());
     for (p, q) in pa.iter().zip(&pb) {
-        assert_eq!((&p.mesh, p.transform, &p.base_color), (&q.mesh, q.transform, &q.base_color));
+        assert_eq!(
+            (&p.mesh, p.transform, &p.base_color),
+            (&q.mesh, q.transform, &q.base_color)
+        );
     }
     assert!(load_scene(&rb.scene).is_ok());
 }
@@ -724,7 +770,9 @@ fn bad_data_uris_are_errors_naming_the_object_and_position() {
         j["images"][1]["uri"] = json!("data:image/gif;base64,R0lGODlh");
     });
     assert!(
-        err.contains("normalTexture (texture 1), image 1: data: URI has media type image/gif; expected image/png or image/jpeg"),
+        err.contains(
+            "normalTexture (texture 1), image 1: data: URI has media type image/gif; expected image/png or image/jpeg"
+        ),
         "{err}"
     );
     let err = import_error("data-uri-buffer", &[], |j| {
@@ -735,5 +783,8 @@ fn bad_data_uris_are_errors_naming_the_object_and_position() {
     let err = import_error("data-uri-buffer-short", &[], |j| {
         j["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,AAAA");
     });
-    assert!(err.contains("byteLength 164400 but its data: URI holds only 3 bytes"), "{err}");
+    assert!(
+        err.contains("byteLength 164400 but its data: URI holds only 3 bytes"),
+        "{err}"
+    );
 }

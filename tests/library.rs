@@ -379,14 +379,25 @@ fn check_shadow_host(importer: &str, module: &naga::Module) {
     let roles = [(2, TextureRole::Albedo), (3, TextureRole::Height)];
     let relief_frame = render_relief_toward(&compiled, SHADOW_LIGHT);
     let host = |shadow_light| {
-        render_host_with(module, "fs_shadowed", &compiled, 1.0, SHADOW_LIGHT, Some(shadow_light), &roles)
+        render_host_with(
+            module,
+            "fs_shadowed",
+            &compiled,
+            1.0,
+            SHADOW_LIGHT,
+            Some(shadow_light),
+            &roles,
+        )
     };
     let (covered, fraction, largest) = compare(&relief_frame, &host(SHADOW_LIGHT), THRESHOLD);
     eprintln!(
         "{importer} fs_shadowed: {covered} pixels, {:.3}% over {THRESHOLD}, largest {largest:.2e}",
         100.0 * fraction
     );
-    assert!(covered > (SIZE * SIZE / 4) as usize, "{importer}: {covered} pixels covered");
+    assert!(
+        covered > (SIZE * SIZE / 4) as usize,
+        "{importer}: {covered} pixels covered"
+    );
     assert!(
         fraction <= MAX_FRACTION,
         "{importer} fs_shadowed: {:.2}% of pixels differ by more than {THRESHOLD}",

@@ -440,12 +440,14 @@ impl Writer<'_> {
         )?);
         // Transformed reads of the albedo and the normal map become graph nodes.
         let mut graph = GraphText {
-            taken: textures.keys().cloned().chain(["white".into(), "height".into()]).collect(),
+            taken: textures
+                .keys()
+                .cloned()
+                .chain(["white".into(), "height".into()])
+                .collect(),
             ..GraphText::default()
         };
-        let albedo = albedo.map(|r| {
-            graph.slot(r, "base_color", |t, uv| format!("Texture(texture: {t}, uv: {uv})"))
-        });
+        let albedo = albedo.map(|r| graph.slot(r, "base_color", |t, uv| format!("Texture(texture: {t}, uv: {uv})")));
         let normal = normal.map(|r| graph.slot(r, "normal", |t, uv| format!("NormalMap(texture: {t}, uv: {uv})")));
         let strength = material
             .pointer("/extensions/KHR_materials_emissive_strength/emissiveStrength")

@@ -122,7 +122,10 @@ mod tests {
         let e = decode("data:application/octet-stream;base64,Zm9v!mFy", &BUFFER_TYPES, 100).unwrap_err();
         assert!(e.0.contains("'!' at character 41 (payload character 4)"), "{e}");
         let e = decode("data:image/gif;base64,R0lG", &IMAGE_TYPES, 100).unwrap_err();
-        assert!(e.0.contains("media type image/gif; expected image/png or image/jpeg"), "{e}");
+        assert!(
+            e.0.contains("media type image/gif; expected image/png or image/jpeg"),
+            "{e}"
+        );
         let e = decode("data:image/png,abc", &IMAGE_TYPES, 100).unwrap_err();
         assert!(e.0.contains("not base64-encoded"), "{e}");
         let e = decode("data:image/png;base64,Zm9vYmFy", &IMAGE_TYPES, 5).unwrap_err();
