@@ -537,8 +537,10 @@ fn interior_difference(a: &Frame, b: &Frame) -> (f32, usize) {
 
 /// Bound of the transformed read against the CPU bake: 8-bit texels quantised twice (the bake
 /// is written as 8-bit PNG), bilinear filtering of a bilinear resample (the bake's 64 texels
-/// per unit; the pattern's curvature makes that under 0.002) and the trilinear level blend
-/// where the bake is slightly minified.
+/// per unit; the pattern's curvature makes that under 0.002), the GPU filtering sRGB texels
+/// after decoding where the bake interpolates the stored values, and the trilinear level blend
+/// where the bake is slightly minified; all of it grows up to ~2x through the sRGB decode and
+/// the lighting. lavapipe: 0.0149 with the extension's order, 0.89 with either wrong one.
 const TRANSFORM_TOLERANCE: f32 = 0.02;
 
 #[test]
