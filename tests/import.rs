@@ -283,24 +283,19 @@ fn bad_input_is_an_error_naming_the_object() {
         err.contains("material 0 \"Material\" normalTexture (texture 1), image 1 \"normal.gif\" is Gif"),
         "{err}"
     );
-    // KHR_texture_transform is supported, so it may be required: on the normal texture it
-    // imports; on the occlusion texture (a lighting slot without graph nodes) it cannot be drawn.
-    let required = edited_copy("transform-required-normal", |j| {
-        j["extensionsUsed"] = json!(["KHR_texture_transform"]);
-        j["extensionsRequired"] = json!(["KHR_texture_transform"]);
-        j["materials"][0]["normalTexture"]["extensions"] = json!({"KHR_texture_transform": {"scale": [2.0, 2.0]}});
-    });
-    import(&required, &scratch("transform-required-normal"));
-    let err = import_error("transform-required", &[], |j| {
-        j["extensionsUsed"] = json!(["KHR_texture_transform"]);
-        j["extensionsRequired"] = json!(["KHR_texture_transform"]);
-        j["materials"][0]["occlusionTexture"]["extensions"] = json!({"KHR_texture_transform": {"scale": [2.0, 2.0]}});
-    });
-    assert!(
-        err.contains("occlusionTexture (texture 0): KHR_texture_transform"),
-        "{err}"
-    );
-    assert!(err.contains("marks the extension required"), "{err}");
+    // KHR_texture_transform is supported, so it may be required (it once was an error here).
+    for slot in ["normalTexture", "occlusionTexture"] {
+        let required = edited_copy(&format!("transform-required-{slot}"), |j| {
+            j["extensionsUsed"] = json!(["KHR_texture_transform"]);
+            j["extensionsRequired"] = json!(["KHR_texture_transform"]);
+            j["materials"][0][slot]["extensions"] = json!({"KHR_texture_transform": {"scale": [2.0, 2.0]}});
+        });
+        let report = import(&required, &scratch(&format!("transform-required-{slot}")));
+        assert!(
+            report.warnings.iter().all(|w| !w.contains("KHR_texture_transform")),
+            "{report:?}"
+        );
+    }
 }
 
 #[test]
@@ -396,10 +391,25 @@ fn periodic_texture(size: u32) -> relief::surface::Texture {
     relief::surface::Texture::new(size, size, 3, 8, texels).unwrap()
 }
 
-/// Writes `quad.gltf` (+ `quad.bin`, `base.png`) into `dir`: a 2x2 quad in z = 0 facing +Z,
-/// uv (0, 0) at its top left, one material reading `texture` as base colour (and, if
+/// Which texture of the quad's material reads the test texture.
+#[derive(Clone, Copy, Debug)]
+enum Read {
+    BaseColor,
+    /// The emissive texture, over a black base colour (the lighting is then the same small
+    /// specular term in both renders compared).
+    Emissive,
+}
+
+/// Writes `quad.gltf` (+ `quad.bin`, `base.png`, `flat.png`) into `dir`: a 2x2 quad in z = 0
+/// facing +Z, uv (0, 0) at its top left, one material reading `texture` as `read` (and, if
 /// `normal`, a flat normal map) with `transform` as its `KHR_texture_transform`.
-fn write_quad(dir: &Path, texture: &relief::surface::Texture, transform: Option<Value>, normal: bool) -> PathBuf {
+fn write_quad(
+    dir: &Path,
+    texture: &relief::surface::Texture,
+    transform: Option<Value>,
+    normal: bool,
+    read: Read,
+) -> PathBuf {
     let positions: [[f32; 3]; 4] = [[-1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [1.0, -1.0, 0.0], [-1.0, -1.0, 0.0]];
     let uvs: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
     let indices: [u16; 6] = [0, 3, 2, 0, 2, 1];
@@ -427,8 +437,16 @@ fn write_quad(dir: &Path, texture: &relief::surface::Texture, transform: Option<
     };
     let mut material = json!({
         "name": "quad",
-        "pbrMetallicRoughness": {"baseColorTexture": info(0), "metallicFactor": 0.0, "roughnessFactor": 1.0},
+        "pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 1.0},
     });
+    match read {
+        Read::BaseColor => material["pbrMetallicRoughness"]["baseColorTexture"] = info(0),
+        Read::Emissive => {
+            material["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.0, 0.0, 0.0, 1.0]);
+            material["emissiveFactor"] = json!([1.0, 1.0, 1.0]);
+            material["emissiveTexture"] = info(0);
+        }
+    }
     if normal {
         material["normalTexture"] = info(1);
     }
@@ -540,7 +558,8 @@ fn interior_difference(a: &Frame, b: &Frame) -> (f32, usize) {
 /// per unit; the pattern's curvature makes that under 0.002), the GPU filtering sRGB texels
 /// after decoding where the bake interpolates the stored values, and the trilinear level blend
 /// where the bake is slightly minified; all of it grows up to ~2x through the sRGB decode and
-/// the lighting. lavapipe: 0.0149 with the extension's order, 0.89 with either wrong one.
+/// the lighting. lavapipe: 0.0149 (base colour) and 0.0129 (emissive) with the extension's
+/// order, 0.89 and 0.77 with either wrong one.
 const TRANSFORM_TOLERANCE: f32 = 0.02;
 
 #[test]
@@ -556,55 +575,65 @@ fn khr_texture_transform_renders_as_the_extension_maps_uvs() {
         );
     }
     let source = periodic_texture(32);
-    let transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
-    let dir = scratch("transform-model");
-    let model = write_quad(&dir, &source, Some(transform), false);
-    let out = scratch("transform");
-    let transformed = quad_frame(&model, &out);
-    let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
-    assert!(
-        material.contains("Uv(scale: (2.0, 0.5), offset: (0.3, -0.2), rotation: 0.6)"),
-        "{material}"
-    );
-
     let (c, s) = (rotation.cos(), rotation.sin());
     let spec = khr_matrix(offset, rotation, scale);
     let wrong_order = glam::Mat3::from_scale(glam::Vec2::from(scale))
         * glam::Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z)
         * glam::Mat3::from_translation(glam::Vec2::from(offset));
     let column_major_glsl = khr_matrix(offset, -rotation, scale);
-    let mut differences = Vec::new();
-    for (name, m) in [
-        ("T R S", spec),
-        ("S R T", wrong_order),
-        ("R transposed", column_major_glsl),
-    ] {
-        let dir = scratch(&format!("transform-bake-{name}"));
-        let model = write_quad(&dir, &baked(&source, m, 64), None, false);
-        let expected = quad_frame(&model, &scratch(&format!("transform-bake-{name}-out")));
-        let (worst, count) = interior_difference(&transformed, &expected);
-        eprintln!("KHR_texture_transform vs CPU bake with {name}: worst {worst} over {count} pixels");
-        assert!(count > 5000, "{name}: only {count} interior pixels");
-        differences.push(worst);
-    }
-    assert!(
-        differences[0] <= TRANSFORM_TOLERANCE,
-        "the transformed read differs from the extension's formula by {}",
-        differences[0]
-    );
-    // The bound tells the orders apart: each wrong one misses it by far.
-    for (name, d) in ["S R T", "R transposed"].iter().zip(&differences[1..]) {
-        assert!(*d > 5.0 * TRANSFORM_TOLERANCE, "a bake with {name} passes too: {d}");
+    for read in [Read::BaseColor, Read::Emissive] {
+        let transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
+        let dir = scratch(&format!("transform-{read:?}-model"));
+        let model = write_quad(&dir, &source, Some(transform), false, read);
+        let out = scratch(&format!("transform-{read:?}"));
+        let transformed = quad_frame(&model, &out);
+        let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
+        assert!(
+            material.contains("Uv(scale: (2.0, 0.5), offset: (0.3, -0.2), rotation: 0.6)"),
+            "{material}"
+        );
+        let mut differences = Vec::new();
+        for (name, m) in [
+            ("T R S", spec),
+            ("S R T", wrong_order),
+            ("R transposed", column_major_glsl),
+        ] {
+            let dir = scratch(&format!("transform-{read:?}-bake-{name}"));
+            let model = write_quad(&dir, &baked(&source, m, 64), None, false, read);
+            let expected = quad_frame(&model, &scratch(&format!("transform-{read:?}-bake-{name}-out")));
+            let (worst, count) = interior_difference(&transformed, &expected);
+            eprintln!("{read:?} KHR_texture_transform vs CPU bake with {name}: worst {worst} over {count} pixels");
+            assert!(count > 5000, "{read:?} {name}: only {count} interior pixels");
+            differences.push(worst);
+        }
+        assert!(
+            differences[0] <= TRANSFORM_TOLERANCE,
+            "{read:?}: the transformed read differs from the extension's formula by {}",
+            differences[0]
+        );
+        // The bound tells the orders apart: each wrong one misses it by far.
+        for (name, d) in ["S R T", "R transposed"].iter().zip(&differences[1..]) {
+            assert!(
+                *d > 5.0 * TRANSFORM_TOLERANCE,
+                "{read:?}: a bake with {name} passes too: {d}"
+            );
+        }
     }
 }
 
-/// Base colour and normal reads through the same transform share one Uv node; a transform on
-/// a lighting texture slot is a warning naming material and slot (an error where required).
+/// Reads through the same transform share one Uv node (and, of one texture, one fetch): base
+/// colour and normal here, metallic-roughness and occlusion of one packed texture below; every
+/// slot takes the transform, none warns.
 #[test]
-fn transformed_reads_share_a_uv_node_and_lighting_slots_warn() {
+fn transformed_reads_share_a_uv_node() {
     let dir = scratch("transform-shared-model");
     let transform = json!({"offset": [0.5, 0.0], "rotation": 0.25, "scale": [3.0, 3.0]});
-    let model = write_quad(&dir, &periodic_texture(8), Some(transform), true);
+    let model = write_quad(&dir, &periodic_texture(8), Some(transform), true, Read::BaseColor);
+    let mut json: Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
+    let packed = json!({"index": 0, "extensions": {"KHR_texture_transform": {"scale": [2.0, 2.0]}}});
+    json["materials"][0]["occlusionTexture"] = packed.clone();
+    json["materials"][0]["pbrMetallicRoughness"]["metallicRoughnessTexture"] = packed;
+    std::fs::write(&model, serde_json::to_vec(&json).unwrap()).unwrap();
     let out = scratch("transform-shared");
     let report = import(&model, &out);
     assert!(
@@ -613,39 +642,34 @@ fn transformed_reads_share_a_uv_node_and_lighting_slots_warn() {
         report.warnings
     );
     let material = std::fs::read_to_string(out.join("quad.ron")).unwrap();
-    assert_eq!(material.matches("Uv(").count(), 1, "{material}");
-    assert!(
-        material.contains("Texture(texture: \"base\", uv: \"uv0\")"),
-        "{material}"
+    assert_eq!(material.matches("Uv(").count(), 2, "{material}");
+    for line in [
+        "\"uv0\": Uv(scale: (3.0, 3.0), offset: (0.5, 0.0), rotation: 0.25)",
+        "\"base_color\": Texture(texture: \"base\", uv: \"uv0\")",
+        "\"normal\": NormalMap(texture: \"flat\", uv: \"uv0\")",
+        "\"uv1\": Uv(scale: (2.0, 2.0), offset: (0.0, 0.0), rotation: 0.0)",
+        "\"metallic_roughness\": Texture(texture: \"base\", uv: \"uv1\")",
+        "\"occlusion\": Texture(texture: \"base\", channel: R, uv: \"uv1\")",
+        "albedo: \"base_color\"",
+        "normal_map: (texture: \"normal\")",
+        "metallic_roughness: \"metallic_roughness\"",
+        "occlusion: (texture: \"occlusion\"",
+    ] {
+        assert!(material.contains(line), "{line} in\n{material}");
+    }
+    // One image, read through two transforms: two fetches of one binding.
+    let scene = load_scene(&report.scene).unwrap();
+    let plan = plan_scene(&scene).unwrap();
+    let graph = plan.permutations[0].0.graph.clone().expect("a graph");
+    let fetches = graph
+        .exprs
+        .iter()
+        .filter(|e| matches!(e, relief::graph::Expr::Fetch { .. }))
+        .count();
+    assert_eq!(
+        fetches, 3,
+        "base colour + normal through uv0, the packed texture through uv1: {graph:?}"
     );
-    assert!(
-        material.contains("NormalMap(texture: \"flat\", uv: \"uv0\")"),
-        "{material}"
-    );
-    assert!(material.contains("albedo: \"base_color\""), "{material}");
-    assert!(material.contains("normal_map: (texture: \"normal\")"), "{material}");
-
-    // The same transform on the occlusion texture: not expressible yet.
-    let mut json: Value = serde_json::from_slice(&std::fs::read(&model).unwrap()).unwrap();
-    json["materials"][0]["occlusionTexture"] =
-        json!({"index": 1, "extensions": {"KHR_texture_transform": {"scale": [2.0, 2.0]}}});
-    json["extensionsRequired"] = json!([]);
-    std::fs::write(&model, serde_json::to_vec(&json).unwrap()).unwrap();
-    let report = import(&model, &scratch("transform-occlusion"));
-    let warnings = report.warnings.join("\n");
-    assert!(
-        warnings.contains("material 0 \"quad\" occlusionTexture (texture 1): KHR_texture_transform"),
-        "{warnings}"
-    );
-    json["extensionsRequired"] = json!(["KHR_texture_transform"]);
-    std::fs::write(&model, serde_json::to_vec(&json).unwrap()).unwrap();
-    let err = import_gltf(
-        &model,
-        &scratch("transform-occlusion-required"),
-        &ImportOptions::default(),
-    )
-    .unwrap_err();
-    assert!(err.to_string().contains("marks the extension required"), "{err}");
 }
 
 // ---- data: URIs ----

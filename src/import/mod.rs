@@ -6,11 +6,10 @@
 //! (a `scale` other than 1 is baked into the written map: the schema has no normal scale);
 //! metallic/roughness factors and texture, occlusion with its strength, emissive factor (times
 //! `KHR_materials_emissive_strength`) and texture -> `lighting: (model: MetallicRoughness, ..)`.
-//! A `KHR_texture_transform` on the base colour or the normal texture becomes material graph
-//! nodes, `Uv(scale, offset, rotation)` (one per distinct transform, shared) read by a
-//! `Texture` or `NormalMap` node; the lighting's texture slots take texture names only, so a
-//! transform there is a warning, or an error where the file marks the extension required.
-//! relief reads `TEXCOORD_0` only: another `texCoord` is a warning. Buffers and images may be
+//! A `KHR_texture_transform` on any of the five textures becomes material graph nodes,
+//! `Uv(scale, offset, rotation)` (one per distinct transform, shared) read by a `Texture` or
+//! `NormalMap` node in that slot (the graph has no normal strength: a normal `scale` stays baked
+//! into the written map). relief reads `TEXCOORD_0` only: another `texCoord` is a warning. Buffers and images may be
 //! `data:` URIs (base64, capped, see [`crate::surface::data_uri`]). Alpha modes and
 //! double-sidedness are warnings: the schema has neither (relief draws opaque, back faces
 //! culled). glTF has no ratified height map
@@ -94,7 +93,6 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
             warnings.push(format!("optional extension {extension} is not supported: ignored"));
         }
     }
-    let transform_required = required.iter().any(|e| e == "KHR_texture_transform");
     let materials = array(&root, "materials");
     if materials.is_empty() {
         return Err(fail(
@@ -168,7 +166,7 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
         };
         let stem = unique(&mut stems, &sanitize(name.unwrap_or(&format!("material{index}"))));
         let text = writer
-            .material(material, &what, height.as_deref(), transform_required, &mut warnings)
+            .material(material, &what, height.as_deref(), &mut warnings)
             .map_err(|m| fail(format!("{what}: {m}")))?;
         material_files.push(writer.write_material(&format!("{stem}.ron"), &what, &text)?);
     }
@@ -180,7 +178,6 @@ pub fn import_gltf(model: &Path, out: &Path, options: &ImportOptions) -> Result<
                 &Value::Object(Default::default()),
                 "the default material",
                 height.as_deref(),
-                false,
                 &mut warnings,
             )
             .map_err(|m| fail(format!("the default material: {m}")))?;
@@ -309,7 +306,7 @@ struct Writer<'a> {
 struct TextureRef {
     file: String,
     name: String,
-    /// A non-identity `KHR_texture_transform`, where the slot takes graph nodes.
+    /// A non-identity `KHR_texture_transform`.
     transform: Option<UvTransform>,
 }
 
@@ -340,14 +337,6 @@ impl UvTransform {
             f(self.rotation)
         )
     }
-}
-
-/// How a material slot takes a texture transform: through graph nodes (`albedo`,
-/// `normal_map`), or not at all (the lighting's texture slots take texture names only).
-#[derive(Clone, Copy, Debug)]
-enum Slot {
-    Graph,
-    Plain { required: bool },
 }
 
 /// The graph a material's transformed texture reads need: one `Uv` node per distinct
@@ -387,58 +376,35 @@ impl Writer<'_> {
         material: &Value,
         what: &str,
         height: Option<&str>,
-        transform_required: bool,
         warnings: &mut Vec<String>,
     ) -> Result<String, String> {
         let empty = Value::Object(Default::default());
         let pbr = material.get("pbrMetallicRoughness").unwrap_or(&empty);
         let mut textures: BTreeMap<String, String> = BTreeMap::new();
-        let plain = Slot::Plain {
-            required: transform_required,
-        };
-        let mut texture = |this: &mut Self,
-                           role: &str,
-                           info: Option<&Value>,
-                           normal_scale: f32,
-                           slot: Slot,
-                           warnings: &mut Vec<String>| {
-            let Some(info) = info else { return Ok(None) };
-            let r = this.texture_info(info, &format!("{what} {role}"), normal_scale, slot, warnings)?;
-            textures.insert(r.name.clone(), r.file.clone());
-            Ok::<_, String>(Some(r))
-        };
+        let mut texture =
+            |this: &mut Self, role: &str, info: Option<&Value>, normal_scale: f32, warnings: &mut Vec<String>| {
+                let Some(info) = info else { return Ok(None) };
+                let r = this.texture_info(info, &format!("{what} {role}"), normal_scale, warnings)?;
+                textures.insert(r.name.clone(), r.file.clone());
+                Ok::<_, String>(Some(r))
+            };
         let base_color = floats(pbr, "baseColorFactor", [1.0; 4]);
-        let albedo = texture(
-            self,
-            "baseColorTexture",
-            pbr.get("baseColorTexture"),
-            1.0,
-            Slot::Graph,
-            warnings,
-        )?;
+        let albedo = texture(self, "baseColorTexture", pbr.get("baseColorTexture"), 1.0, warnings)?;
         let normal_info = material.get("normalTexture");
         let normal_scale = normal_info.map_or(1.0, |n| number(n, "scale", 1.0) as f32);
-        let normal = texture(self, "normalTexture", normal_info, normal_scale, Slot::Graph, warnings)?;
-        let name = |r: Option<TextureRef>| r.map(|r| r.name);
-        let metallic_roughness = name(texture(
+        let normal = texture(self, "normalTexture", normal_info, normal_scale, warnings)?;
+        let metallic_roughness = texture(
             self,
             "metallicRoughnessTexture",
             pbr.get("metallicRoughnessTexture"),
             1.0,
-            plain,
             warnings,
-        )?);
+        )?;
         let occlusion_info = material.get("occlusionTexture");
-        let occlusion = name(texture(self, "occlusionTexture", occlusion_info, 1.0, plain, warnings)?);
-        let emissive_texture = name(texture(
-            self,
-            "emissiveTexture",
-            material.get("emissiveTexture"),
-            1.0,
-            plain,
-            warnings,
-        )?);
-        // Transformed reads of the albedo and the normal map become graph nodes.
+        let occlusion = texture(self, "occlusionTexture", occlusion_info, 1.0, warnings)?;
+        let emissive_texture = texture(self, "emissiveTexture", material.get("emissiveTexture"), 1.0, warnings)?;
+        // Transformed reads become graph nodes: colour reads for the albedo, the packed
+        // metallic-roughness (G, B) and the emissive; the decoded normal; occlusion's R.
         let mut graph = GraphText {
             taken: textures
                 .keys()
@@ -449,6 +415,18 @@ impl Writer<'_> {
         };
         let albedo = albedo.map(|r| graph.slot(r, "base_color", |t, uv| format!("Texture(texture: {t}, uv: {uv})")));
         let normal = normal.map(|r| graph.slot(r, "normal", |t, uv| format!("NormalMap(texture: {t}, uv: {uv})")));
+        let metallic_roughness = metallic_roughness.map(|r| {
+            graph.slot(r, "metallic_roughness", |t, uv| {
+                format!("Texture(texture: {t}, uv: {uv})")
+            })
+        });
+        let occlusion = occlusion.map(|r| {
+            graph.slot(r, "occlusion", |t, uv| {
+                format!("Texture(texture: {t}, channel: R, uv: {uv})")
+            })
+        });
+        let emissive_texture =
+            emissive_texture.map(|r| graph.slot(r, "emissive", |t, uv| format!("Texture(texture: {t}, uv: {uv})")));
         let strength = material
             .pointer("/extensions/KHR_materials_emissive_strength/emissiveStrength")
             .and_then(Value::as_f64)
@@ -613,7 +591,6 @@ impl Writer<'_> {
         info: &Value,
         what: &str,
         normal_scale: f32,
-        slot: Slot,
         warnings: &mut Vec<String>,
     ) -> Result<TextureRef, String> {
         let index = info
@@ -634,19 +611,8 @@ impl Writer<'_> {
                 rotation: number(t, "rotation", 0.0) as f32,
                 scale: floats(t, "scale", [1.0; 2]),
             };
-            match slot {
-                _ if read == UvTransform::IDENTITY => {}
-                Slot::Graph => transform = Some(read),
-                Slot::Plain { required } => {
-                    let message = format!(
-                        "{at}: KHR_texture_transform (offset {:?}, rotation {}, scale {:?}) cannot be expressed: this slot of relief's lighting takes a texture name, not graph nodes (only base colour and normal reads are transformed)",
-                        read.offset, read.rotation, read.scale
-                    );
-                    if required {
-                        return Err(format!("{message}, and the file marks the extension required"));
-                    }
-                    warnings.push(format!("{message}: ignored"));
-                }
+            if read != UvTransform::IDENTITY {
+                transform = Some(read);
             }
         }
         if tex_coord != 0.0 {
