@@ -2,7 +2,9 @@
 //! CC-BY 4.0): the imported scene, drawn by `render_scene` with the imported metallic-roughness
 //! materials and textures, shades every normal-mapped cell like the real-geometry cell of its
 //! row, as tests/render_gltf.rs checks for the hand-written material; node transforms place the
-//! primitives; JPEG images are read; bad input is an error naming the glTF object.
+//! primitives; JPEG images are read; `KHR_texture_transform` renders as the extension maps uvs
+//! (against a CPU bake); embedded `data:` buffers and images import like the files; bad input is
+//! an error naming the glTF object.
 
 use std::path::{Path, PathBuf};
 
