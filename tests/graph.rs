@@ -147,6 +147,40 @@ fn unused_nodes_are_warnings_not_errors() {
     );
 }
 
+#[test]
+fn a_height_graph_that_can_leave_zero_to_one_is_a_warning() {
+    // Two layers weighted 1 and 0.25 reach 1.25: the marches search [0, 1], so the top is cut
+    // flat (the README material once did this). Weights summing to 1 warn nothing.
+    let material = |weight: f32| {
+        format!(
+            r#"(
+    mode: Occlusion,
+    textures: {{
+        "a": Procedural(pattern: Bricks, output: Height),
+        "b": Procedural(pattern: Bumps, output: Height),
+    }},
+    graph: {{
+        "ha": Texture(texture: "a", channel: R),
+        "hb": Texture(texture: "b", channel: R),
+        "w": Scalar({weight}),
+        "fine": Multiply(a: "hb", b: "w"),
+        "h": Add(a: "ha", b: "fine"),
+    }},
+    height: (source: Texture(texture: "h"), scale: 0.04),
+)"#
+        )
+    };
+    let source = material(0.25);
+    let checked = parse_material(&source, "graph.ron", Path::new(".")).expect("a warning does not reject");
+    assert_eq!(checked.warnings.len(), 1, "{:?}", checked.warnings);
+    let w = &checked.warnings[0];
+    assert_eq!(w.kind, ErrorKind::OutOfRange);
+    assert!(w.message.contains("1.250"), "{}", w.message);
+    assert_eq!(&source[w.span.clone()], "texture", "the warning points at the height's source");
+    let checked = parse_material(&material(0.0), "graph.ron", Path::new(".")).unwrap();
+    assert!(checked.warnings.is_empty(), "{:?}", checked.warnings);
+}
+
 /// A chain of `n` OneMinus nodes over a texture read (depth `n + 1`).
 fn chain(n: usize) -> String {
     let mut nodes = String::from("\"n0\": Texture(texture: \"t\", channel: R),\n");

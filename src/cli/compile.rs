@@ -124,6 +124,7 @@ pub fn compile(args: &CompileArgs) -> Result<usize, String> {
                     written.join(", "),
                     compiled.key()
                 );
+                print_warnings(path);
             }
             Err(error) => {
                 failed += 1;
@@ -150,6 +151,7 @@ fn compile_libraries(args: &CompileArgs) -> Result<usize, String> {
                     file_path.display(),
                     compiled.key()
                 );
+                print_warnings(path);
             }
             Err(error) => {
                 failed += 1;
@@ -174,16 +176,7 @@ pub fn check(args: &CheckArgs) -> usize {
         match relief::compile_file(path, args.needs.needs()) {
             Ok(compiled) => {
                 eprintln!("ok {} ({})", path.display(), compiled.key());
-                // What is legal but probably a mistake (a graph node no slot reads).
-                if let (Ok(source), Ok(checked)) =
-                    (std::fs::read_to_string(path), relief::material::load_material(path))
-                {
-                    let file = path.display().to_string();
-                    eprint!(
-                        "{}",
-                        relief::material::render_warnings(&file, &source, &checked.warnings)
-                    );
-                }
+                print_warnings(path);
             }
             Err(error) => {
                 failed += 1;
@@ -210,4 +203,13 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
 /// Writes a file, naming it in the error.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
     std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Prints what is legal but probably a mistake in a material that compiled (a graph node no
+/// slot reads, a height graph that leaves the marches' range).
+fn print_warnings(path: &Path) {
+    if let (Ok(source), Ok(checked)) = (std::fs::read_to_string(path), relief::material::load_material(path)) {
+        let file = path.display().to_string();
+        eprint!("{}", relief::material::render_warnings(&file, &source, &checked.warnings));
+    }
 }

@@ -518,7 +518,7 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
             stack.extend(inputs(&graph[n]).into_iter().map(|(_, i, _)| i));
         }
     }
-    let warnings = names
+    let mut warnings: Vec<MaterialError> = names
         .iter()
         .filter(|n| !used.contains(n))
         .map(|n| {
@@ -534,6 +534,32 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
             }
         })
         .collect();
+    // A height graph whose values can leave [0, 1]: every march searches heights from 1 down
+    // to 0, so a layer sum that reaches past 1 is cut flat there whatever the sample count (the
+    // bounds assume each texel in [0, 1], as normalised images are; see `eval::bounds`).
+    if let Some(node) = slots.height
+        && c.errors.is_empty()
+    {
+        let outputs = super::Outputs {
+            height: Some(node),
+            ..Default::default()
+        };
+        let built = super::build(graph, outputs);
+        let unit = |_| (glam::Vec4::ZERO, glam::Vec4::ONE);
+        let (lo, hi) = super::eval::bounds(&built.key, super::Output::Height, &built.values, &unit);
+        if lo.x < -1e-6 || hi.x > 1.0 + 1e-6 {
+            warnings.push(MaterialError {
+                kind: ErrorKind::OutOfRange,
+                field: "height.source.texture".into(),
+                message: format!(
+                    "the height graph of \"{node}\" can reach {:.3} to {:.3}, but marches search heights in [0, 1]: what lies outside is cut flat",
+                    lo.x, hi.x
+                ),
+                help: Some("scale the layers so the combined height stays in [0, 1] (e.g. weights that sum to 1), and use `height.scale` for depth".into()),
+                span: locate(source, &["height", "source", "texture"]),
+            });
+        }
+    }
     (c.errors, warnings)
 }
 

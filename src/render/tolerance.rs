@@ -126,7 +126,7 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
     // strict: it is what catches a shifted patch.
     let fetches = plan.key.graph.as_ref().map_or(1, |g| {
         use crate::graph::Output;
-        [Output::Albedo, Output::Height, Output::Normal]
+        Output::ALL
             .into_iter()
             .map(|o| g.fetches(o))
             .max()
