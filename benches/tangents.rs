@@ -4,11 +4,17 @@
 //! on one thread) against `bevy_mikktspace` through relief's previous wrapper
 //! (`tests/reference/mikktspace_bevy.rs`).
 //!
-//! `RELIEF_BENCH_SIZES=100k,1M` picks sizes (default all three); `bevy_mikktspace` at 4M is
+//! `lengyel_plain_f32` (`tests/reference/lengyel_plain_f32.rs`) is the floor: the textbook
+//! per-triangle solve in f32 on one thread, with none of the safeguards.
+//!
+//! `RELIEF_BENCH_SIZES=100k,1M` picks sizes (default all three); `RELIEF_BENCH_LENGYEL_ONLY=1`
+//! skips the MikkTSpace rows; `bevy_mikktspace` at 4M is
 //! skipped unless `RELIEF_BENCH_MIKK_4M=1` (about 7 s per iteration here).
 
 #[path = "../tests/reference/lengyel_v1.rs"]
 mod reference;
+#[path = "../tests/reference/lengyel_plain_f32.rs"]
+mod reference_plain;
 #[path = "../tests/reference/mikktspace_bevy.rs"]
 mod reference_mikk;
 
@@ -36,6 +42,13 @@ fn bench(c: &mut Criterion) {
             b.iter(|| one.install(|| generate_tangents(&mesh, TangentMethod::Lengyel).unwrap()))
         });
         group.bench_function("lengyel_v1", |b| b.iter(|| reference::lengyel(&mesh)));
+        group.bench_function("lengyel_plain_f32", |b| {
+            b.iter(|| reference_plain::lengyel_plain_f32(&mesh))
+        });
+        if std::env::var_os("RELIEF_BENCH_LENGYEL_ONLY").is_some() {
+            group.finish();
+            continue;
+        }
         group.bench_function("mikktspace", |b| {
             b.iter(|| generate_tangents(&mesh, TangentMethod::MikkTSpace).unwrap())
         });

@@ -1,8 +1,10 @@
-//! The pipelined Lengyel generator against the two implementations before it, kept verbatim in
-//! `tests/reference/lengyel_v1.rs` (the original) and `tests/reference/lengyel_v2.rs` (the
-//! single-pass one): same indices, splits and degenerate count, tangents within 1e-6, on every
-//! built-in, displaced grids (one large enough for the parallel pipeline), the Khronos models
-//! and random hard-case meshes.
+//! The pipelined, vectorised Lengyel generator against the two implementations before it, kept
+//! verbatim in `tests/reference/lengyel_v1.rs` (the original) and
+//! `tests/reference/lengyel_v2.rs` (the single-pass one): same indices, splits and degenerate
+//! count, tangents within 1e-6, on every built-in, displaced grids (one large enough for the
+//! parallel pipeline), the Khronos models and random hard-case meshes. On the same meshes the
+//! vectorised per-triangle kernel is held bit for bit to the scalar per-triangle path
+//! (`lengyel_scalar`), which decides every degenerate and handedness test the same way.
 
 #[path = "reference/hard_mesh.rs"]
 mod hard_mesh;
@@ -15,6 +17,7 @@ use hard_mesh::{Rng, hard_mesh};
 
 use std::path::PathBuf;
 
+use relief::surface::tangent::lengyel_scalar;
 use relief::surface::{
     BUILTIN_NAMES, Mesh, Pattern, TangentMethod, TangentOutput, builtin, displaced_grid, generate_tangents, load_gltf,
     procedural,
@@ -26,7 +29,24 @@ fn compare(name: &str, mesh: &Mesh) -> f32 {
     let fast = generate_tangents(mesh, TangentMethod::Lengyel).unwrap_or_else(|e| panic!("{name}: {e}"));
     let v1 = compare_with(name, &fast, reference::lengyel(mesh));
     let v2 = compare_with(&format!("{name} (v2)"), &fast, reference_v2::lengyel(mesh));
+    same_bits(name, &fast, &lengyel_scalar(mesh).unwrap());
     v1.max(v2)
+}
+
+/// The vectorised kernel's output is the scalar path's, bit for bit.
+fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
+    assert_eq!(fast.split_vertices, scalar.split_vertices, "{name}: split vertices (scalar path)");
+    assert_eq!(
+        fast.degenerate_triangles, scalar.degenerate_triangles,
+        "{name}: degenerate triangles (scalar path)"
+    );
+    assert!(fast.mesh.indices == scalar.mesh.indices, "{name}: indices (scalar path)");
+    let (a, b) = (fast.mesh.tangents.as_ref().unwrap(), scalar.mesh.tangents.as_ref().unwrap());
+    assert_eq!(a.len(), b.len(), "{name}");
+    for (v, (a, b)) in a.iter().zip(b).enumerate() {
+        let bits = |t: &glam::Vec4| t.to_array().map(f32::to_bits);
+        assert_eq!(bits(a), bits(b), "{name} vertex {v}: {a} vs {b} (scalar path)");
+    }
 }
 
 fn compare_with(name: &str, fast: &TangentOutput, slow: TangentOutput) -> f32 {

@@ -128,7 +128,7 @@ pub enum TangentError {
 pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOutput, TangentError> {
     validate(mesh)?;
     match method {
-        TangentMethod::Lengyel => Ok(lengyel(mesh)),
+        TangentMethod::Lengyel => Ok(lengyel(mesh, batch)),
         TangentMethod::MikkTSpace => Ok(mikktspace(mesh)),
     }
 }
@@ -394,7 +394,8 @@ fn triangle_contribution(p: [DVec3; 3], w: [glam::DVec2; 3]) -> Option<Contribut
     })
 }
 
-/// What a non-degenerate triangle adds to its three vertices.
+/// What a non-degenerate triangle adds to its three vertices (the scalar path: fix-ups of the
+/// batched kernel and `ensure_tangents`).
 #[derive(Clone, Copy, Default)]
 struct Contribution {
     t: DVec3,
@@ -404,7 +405,234 @@ struct Contribution {
     angles: [f64; 3],
 }
 
-/// Triangles per pipeline block: one block's contributions (about 0.8 MiB) stay in cache while
+/// A corner's handedness is -1: `sign(det[T; B; N])`, where `T x B` is the triangle's and `N`
+/// the unit vertex normal; the uv determinant's sign where N lies in the face plane.
+#[inline(always)]
+fn corner_negative(txb: DVec3, det: f64, n: DVec3) -> bool {
+    let d = txb.dot(n);
+    if d.abs() > 1e-9 { !(d > 0.0) } else { !(det > 0.0) }
+}
+
+/// Triangles per batch of the vectorised kernel ([`batch_kernel`]); its inputs and outputs
+/// (about 20 KiB) stay in L1.
+const LANES: usize = 64;
+/// Bit of [`Batch::flags`] marking a degenerate triangle (bits 0-2: corner `c` is mirrored,
+/// i.e. its handedness is -1).
+const DEGENERATE: u8 = 8;
+
+/// The contributions of up to [`LANES`] consecutive triangles, as structure of arrays so that
+/// the kernel computing them vectorises across triangles.
+#[derive(Clone)]
+struct Batch {
+    t: [[f64; LANES]; 3],
+    b: [[f64; LANES]; 3],
+    angles: [[f64; LANES]; 3],
+    flags: [u8; LANES],
+}
+
+impl Default for Batch {
+    fn default() -> Batch {
+        Batch {
+            t: [[0.0; LANES]; 3],
+            b: [[0.0; LANES]; 3],
+            angles: [[0.0; LANES]; 3],
+            flags: [DEGENERATE; LANES],
+        }
+    }
+}
+
+/// [`acos`] with the branches turned into selects (all three of fdlibm's formulas evaluated,
+/// one kept), so that a loop of it vectorises; bit for bit [`acos`] on `[-1, 1]`.
+#[inline(always)]
+fn acos_select(x: f64) -> f64 {
+    const PI: f64 = std::f64::consts::PI;
+    const PIO2_HI: f64 = 1.570_796_326_794_896_558e0;
+    const PIO2_LO: f64 = 6.123_233_995_736_766_036e-17;
+    let small = x.abs() < 0.5;
+    // (1 + x) for x < 0 and (1 - x) for x > 0 are both 1 - |x|, exactly.
+    let z = if small { x * x } else { (1.0 - x.abs()) * 0.5 };
+    let p = z
+        * (1.666_666_666_666_666_574e-1
+            + z * (-3.255_658_186_224_009_154e-1
+                + z * (2.012_125_321_348_629_259e-1
+                    + z * (-4.005_553_450_067_941_140e-2
+                        + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
+    let q = 1.0
+        + z * (-2.403_394_911_734_414_219e0
+            + z * (2.020_945_760_233_505_695e0 + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
+    let r = p / q;
+    let s = z.sqrt();
+    let near_zero = PIO2_HI - (x - (PIO2_LO - x * r));
+    let negative = PI - 2.0 * (s + (r * s - PIO2_LO));
+    let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
+    let c = (z - df * df) / (s + df);
+    let positive = 2.0 * (df + (r * s + c));
+    let a = if small {
+        near_zero
+    } else if x < 0.0 {
+        negative
+    } else {
+        positive
+    };
+    if x <= -1.0 {
+        PI
+    } else if x >= 1.0 {
+        0.0
+    } else {
+        a
+    }
+}
+
+/// The batched [`triangle_contribution`]: the same f64 arithmetic in the same order, with every
+/// branch a select, over [`LANES`] triangles at a time so LLVM vectorises it (4 f64 lanes with
+/// AVX2, see [`batch`]). The degeneracy tests use the squared forms of [`sqrt_le`]; a triangle
+/// within its 1e-9 margin (rare: exactly degenerate or within rounding of the threshold) is
+/// redone by the scalar path, so every decision is the scalar one. `tris` holds at most
+/// [`LANES`] triangles; lanes past them are left degenerate.
+#[inline(always)]
+fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut Batch) {
+    let count = tris.len() / 3;
+    debug_assert!(count <= LANES);
+    // Gathered corners, [corner][axis][lane]; unused lanes stay zero (degenerate).
+    let mut p = [[[0.0f64; LANES]; 3]; 3];
+    let mut w = [[[0.0f64; LANES]; 2]; 3];
+    let mut nrm = [[[0.0f64; LANES]; 3]; 3];
+    for (j, tri) in tris.chunks_exact(3).enumerate() {
+        for c in 0..3 {
+            let v = tri[c] as usize;
+            let (pos, uv, n) = (positions[v], uvs[v], unit_normals[v]);
+            (p[c][0][j], p[c][1][j], p[c][2][j]) = (pos.x as f64, pos.y as f64, pos.z as f64);
+            (w[c][0][j], w[c][1][j]) = (uv.x as f64, uv.y as f64);
+            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x, n.y, n.z);
+        }
+    }
+    let mut redo = [false; LANES];
+    let eps2 = DEGENERATE_SINE * DEGENERATE_SINE;
+    for j in 0..LANES {
+        let corner = |c: usize| DVec3::new(p[c][0][j], p[c][1][j], p[c][2][j]);
+        let (p0, p1, p2) = (corner(0), corner(1), corner(2));
+        let (q1, q2) = (p1 - p0, p2 - p0);
+        let (l1s, l2s) = (q1.length_squared(), q2.length_squared());
+        // Position test of `triangle_frame_fast`: degenerate when |Q1 x Q2|^2 <= eps^2 l1^2 l2^2.
+        let (a2, b2) = (q1.cross(q2).length_squared(), eps2 * l1s * l2s);
+        let (pos_degenerate, pos_ok) = (a2 < b2 - 1e-9 * b2, a2 > b2 + 1e-9 * b2);
+        let (s1, t1) = (w[1][0][j] - w[0][0][j], -(w[1][1][j] - w[0][1][j]));
+        let (s2, t2) = (w[2][0][j] - w[0][0][j], -(w[2][1][j] - w[0][1][j]));
+        let det = s1 * t2 - s2 * t1;
+        let (u1s, u2s) = (s1 * s1 + t1 * t1, s2 * s2 + t2 * t2);
+        let (c2, d2) = (det * det, eps2 * u1s * u2s);
+        let (uv_degenerate, uv_ok) = (c2 < d2 - 1e-9 * d2, c2 > d2 + 1e-9 * d2);
+        let r = 1.0 / det;
+        let tv = (q1 * t2 - q2 * t1) * r;
+        let bv = (q2 * s1 - q1 * s2) * r;
+        // try_normalize, as selects.
+        let (t_rcp, b_rcp) = (1.0 / tv.length(), 1.0 / bv.length());
+        let (t_ok, b_ok) = (
+            t_rcp.is_finite() && t_rcp > 0.0,
+            b_rcp.is_finite() && b_rcp > 0.0,
+        );
+        let (t, b) = (tv * t_rcp, bv * b_rcp);
+        let unit = |e: DVec3, len: f64| {
+            let rcp = 1.0 / len;
+            if rcp.is_finite() && rcp > 0.0 { e * rcp } else { DVec3::ZERO }
+        };
+        let d01 = unit(q1, l1s.sqrt());
+        let d02 = unit(q2, l2s.sqrt());
+        let q12 = p2 - p1;
+        let d12 = unit(q12, q12.length());
+        let a0 = acos_select(d01.dot(d02).clamp(-1.0, 1.0));
+        let a1 = acos_select(d12.dot(-d01).clamp(-1.0, 1.0));
+        let a_2 = (std::f64::consts::PI - a0 - a1).max(0.0);
+        let txb = t.cross(b);
+        let mut flags = 0u8;
+        for c in 0..3 {
+            let n = DVec3::new(nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]);
+            flags |= (corner_negative(txb, det, n) as u8) << c;
+        }
+        let ok = pos_ok && uv_ok && t_ok && b_ok;
+        flags |= (!ok as u8) * DEGENERATE;
+        // Within a margin of a threshold that mattered: decided by the scalar path.
+        redo[j] = (!pos_degenerate && !pos_ok) || (pos_ok && !uv_degenerate && !uv_ok);
+        (out.t[0][j], out.t[1][j], out.t[2][j]) = (t.x, t.y, t.z);
+        (out.b[0][j], out.b[1][j], out.b[2][j]) = (b.x, b.y, b.z);
+        (out.angles[0][j], out.angles[1][j], out.angles[2][j]) = (a0, a1, a_2);
+        out.flags[j] = flags;
+    }
+    for (j, tri) in tris.chunks_exact(3).enumerate() {
+        if !redo[j] {
+            continue;
+        }
+        let tri = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+        out.flags[j] = match triangle_contribution(
+            tri.map(|i| positions[i].as_dvec3()),
+            tri.map(|i| uvs[i].as_dvec2()),
+        ) {
+            None => DEGENERATE,
+            Some(c) => {
+                for k in 0..3 {
+                    (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
+                }
+                (0..3).fold(0, |f, k| f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k)
+            }
+        };
+    }
+    for j in count..LANES {
+        out.flags[j] = DEGENERATE;
+    }
+}
+
+/// [`batch_kernel`] compiled for AVX2 (wider vectors, no FMA: the results are the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn batch_kernel_avx2(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut Batch) {
+    batch_kernel(positions, uvs, unit_normals, tris, out)
+}
+
+/// Computes the batches of the triangles `tris` (a whole number of triangles, `LANES` per batch).
+fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
+            // SAFETY: AVX2 was detected at run time.
+            unsafe { batch_kernel_avx2(positions, uvs, unit_normals, tris, out) };
+        }
+        return;
+    }
+    for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
+        batch_kernel(positions, uvs, unit_normals, tris, out);
+    }
+}
+
+/// The scalar equivalent of [`batch`], one [`triangle_contribution`] per triangle: what
+/// [`lengyel_scalar`] runs, so the tests can hold the vectorised kernel to it bit for bit.
+fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+    for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
+        *out = Batch::default();
+        for (j, tri) in tris.chunks_exact(3).enumerate() {
+            let tri = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+            let c = triangle_contribution(
+                tri.map(|i| positions[i].as_dvec3()),
+                tri.map(|i| uvs[i].as_dvec2()),
+            );
+            if let Some(c) = c {
+                for k in 0..3 {
+                    (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
+                }
+                out.flags[j] = (0..3).fold(0, |f, k| f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k);
+            }
+        }
+    }
+}
+
+/// Lengyel tangents with the per-triangle solve done triangle by triangle (no vectorised
+/// kernel), otherwise as [`generate_tangents`]: the tests compare the two bit for bit.
+#[doc(hidden)]
+pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
+    validate(mesh)?;
+    Ok(lengyel(mesh, batch_scalar))
+}
+
+/// Triangles per pipeline block: one block's contributions (about 0.6 MiB) stay in cache while
 /// the next block is computed.
 const BLOCK: usize = 8 * 1024;
 /// Below this many triangles (and on one thread) Lengyel runs serially: the threads' start-up
@@ -412,8 +640,7 @@ const BLOCK: usize = 8 * 1024;
 const PARALLEL_MIN_TRIANGLES: usize = 2 * BLOCK;
 
 /// The running per-vertex sums of the triangle pass, filled in index-buffer order.
-struct Accumulator<'a> {
-    unit_normals: &'a [DVec3],
+struct Accumulator {
     sums: Vec<Sum>,
     /// +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness.
     own: Vec<i8>,
@@ -425,66 +652,58 @@ struct Accumulator<'a> {
     degenerate_triangles: usize,
 }
 
-impl Accumulator<'_> {
-    /// Adds one block of triangles (starting at triangle `first`), in order; `None` marks a
-    /// degenerate triangle.
-    fn scatter(&mut self, indices: &[u32], first: usize, block: &[Option<Contribution>]) {
-        for (j, (tri, c)) in indices.chunks_exact(3).zip(block).enumerate() {
-            let Some(c) = c else {
-                self.degenerate_triangles += 1;
-                continue;
-            };
-            let k = first + j;
-            for corner in 0..3 {
-                let v = tri[corner] as usize;
-                let d = c.txb.dot(self.unit_normals[v]);
-                let h: i8 = if d.abs() > 1e-9 {
-                    if d > 0.0 { 1 } else { -1 }
-                } else if c.det > 0.0 {
-                    1
-                } else {
-                    -1
-                };
-                if self.own[v] == 0 {
-                    self.own[v] = h;
+impl Accumulator {
+    /// Adds one block of triangles (starting at triangle `first`), in order.
+    fn scatter(&mut self, indices: &[u32], first: usize, block: &[Batch]) {
+        for (i, (tris, batch)) in indices.chunks(3 * LANES).zip(block).enumerate() {
+            for (j, tri) in tris.chunks_exact(3).enumerate() {
+                let flags = batch.flags[j];
+                if flags & DEGENERATE != 0 {
+                    self.degenerate_triangles += 1;
+                    continue;
                 }
-                let weight = c.angles[corner];
-                let s = if h == self.own[v] {
-                    &mut self.sums[v]
-                } else {
-                    self.mirrored_corners.push((3 * k + corner) as u32);
-                    if self.other_of[v] == u32::MAX {
-                        self.other_of[v] = self.others.len() as u32;
-                        self.others.push((v as u32, Sum::default()));
+                let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
+                let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
+                for corner in 0..3 {
+                    let v = tri[corner] as usize;
+                    let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
+                    if self.own[v] == 0 {
+                        self.own[v] = h;
                     }
-                    &mut self.others[self.other_of[v] as usize].1
-                };
-                s.t += c.t * weight;
-                s.b += c.b * weight;
-                s.used = true;
+                    let weight = batch.angles[corner][j];
+                    let s = if h == self.own[v] {
+                        &mut self.sums[v]
+                    } else {
+                        self.mirrored_corners.push((3 * (first + i * LANES + j) + corner) as u32);
+                        if self.other_of[v] == u32::MAX {
+                            self.other_of[v] = self.others.len() as u32;
+                            self.others.push((v as u32, Sum::default()));
+                        }
+                        &mut self.others[self.other_of[v] as usize].1
+                    };
+                    s.t += t * weight;
+                    s.b += b * weight;
+                    s.used = true;
+                }
             }
         }
     }
 }
 
-/// Computes the contributions of the triangles `indices` (a whole number of triangles).
-fn contributions(positions: &[glam::Vec3], uvs: &[glam::Vec2], indices: &[u32], out: &mut [Option<Contribution>]) {
-    for (tri, slot) in indices.chunks_exact(3).zip(out.iter_mut()) {
-        let tri = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
-        *slot = triangle_contribution(tri.map(|i| positions[i].as_dvec3()), tri.map(|i| uvs[i].as_dvec2()));
-    }
-}
-
 /// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
-/// triangle's frame and angles computed once (not per corner), the handedness the vertex keeps
-/// summed in a dense array and the rare other handedness in a side list.
+/// triangle's frame and angles computed once (not per corner) by a vectorised kernel, the
+/// handedness the vertex keeps summed in a dense array and the rare other handedness in a side
+/// list.
 ///
 /// In parallel (rayon) the triangle pass is a two-stage pipeline over blocks of [`BLOCK`]
 /// triangles: while one thread adds block `i` into the sums, in index-buffer order exactly as the
 /// serial pass does, the others compute block `i + 1`'s contributions. The sums are therefore made
 /// in the same order with the same arithmetic as serially: the parallel result is bit for bit the
 /// serial one. The per-vertex Gram-Schmidt and the output copy are parallel maps.
-fn lengyel(mesh: &Mesh) -> TangentOutput {
+/// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
+type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[DVec3], &[u32], &mut [Batch]);
+
+fn lengyel(mesh: &Mesh, kernel: Kernel) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
@@ -495,7 +714,6 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
         mesh.normals.iter().map(unit_normal).collect()
     };
     let mut acc = Accumulator {
-        unit_normals: &unit_normals,
         sums: vec![Sum::default(); n],
         own: vec![0i8; n],
         other_of: vec![u32::MAX; n],
@@ -503,31 +721,32 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
         mirrored_corners: Vec::new(),
         degenerate_triangles: 0,
     };
-    let (positions, uvs) = (&mesh.positions[..], &mesh.uvs[..]);
+    let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &unit_normals[..]);
     let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
-    let mut current = vec![None; BLOCK.min(triangles)];
-    let mut next = vec![None; BLOCK.min(triangles)];
+    let batches = BLOCK.min(triangles).div_ceil(LANES);
+    let mut current = vec![Batch::default(); batches];
+    let mut next = vec![Batch::default(); batches];
     if let Some(first) = blocks.first() {
-        contributions(positions, uvs, first, &mut current);
+        kernel(positions, uvs, normals, first, &mut current);
     }
     for (i, block) in blocks.iter().enumerate() {
-        let len = block.len() / 3;
+        let len = (block.len() / 3).div_ceil(LANES);
         let following = blocks.get(i + 1);
         match following {
             Some(f) if parallel => {
                 rayon::join(
                     || acc.scatter(block, i * BLOCK, &current[..len]),
                     || {
-                        next[..f.len() / 3]
-                            .par_chunks_mut(1024)
-                            .zip(f.par_chunks(3 * 1024))
-                            .for_each(|(out, tris)| contributions(positions, uvs, tris, out))
+                        next[..(f.len() / 3).div_ceil(LANES)]
+                            .par_chunks_mut(16)
+                            .zip(f.par_chunks(3 * 16 * LANES))
+                            .for_each(|(out, tris)| kernel(positions, uvs, normals, tris, out))
                     },
                 );
             }
             Some(f) => {
                 acc.scatter(block, i * BLOCK, &current[..len]);
-                contributions(positions, uvs, f, &mut next[..f.len() / 3]);
+                kernel(positions, uvs, normals, f, &mut next[..(f.len() / 3).div_ceil(LANES)]);
             }
             None => acc.scatter(block, i * BLOCK, &current[..len]),
         }
@@ -540,22 +759,26 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
         mut others,
         mirrored_corners,
         degenerate_triangles,
-        ..
     } = acc;
 
     // Copies in vertex order, appended after all original vertices.
     others.sort_unstable_by_key(|&(v, _)| v);
     let total = n + others.len();
-    let finish_vertex = |v: usize| finish(sums[v], own[v] as f64, unit_normals[v]);
     let mut tangents: Vec<Vec4> = Vec::with_capacity(total);
-    if parallel {
-        (0..n)
-            .into_par_iter()
-            .map(finish_vertex)
-            .collect_into_vec(&mut tangents);
-    } else {
-        tangents.extend((0..n).map(finish_vertex));
+    {
+        let out = &mut tangents.spare_capacity_mut()[..n];
+        const CHUNK: usize = 64 * LANES;
+        if parallel {
+            out.par_chunks_mut(CHUNK).enumerate().for_each(|(i, out)| {
+                let r = i * CHUNK..i * CHUNK + out.len();
+                finish_vertices(&sums[r.clone()], &own[r.clone()], &unit_normals[r], out)
+            });
+        } else {
+            finish_vertices(&sums, &own, &unit_normals, out);
+        }
     }
+    // SAFETY: `finish_vertices` wrote all of the first n elements.
+    unsafe { tangents.set_len(n) };
     tangents.extend(
         others
             .iter()
@@ -601,6 +824,64 @@ fn lengyel(mesh: &Mesh) -> TangentOutput {
         },
         split_vertices: total - n,
         degenerate_triangles,
+    }
+}
+
+/// [`finish`] over up to [`LANES`] consecutive vertices: the common case (a used sum whose
+/// projected T and handedness are well clear of the "vanishes" thresholds) as selects, so the
+/// loop vectorises, with the same f64 arithmetic in the same order; every other vertex goes
+/// through [`finish`] itself. `handedness[j]` is vertex `j`'s own handedness (as in [`finish`]).
+#[inline(always)]
+fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+    let count = sums.len();
+    debug_assert!(count <= LANES && handedness.len() == count && normals.len() == count && out.len() == count);
+    let mut scalar = [false; LANES];
+    for j in 0..count {
+        let (s, n) = (sums[j], normals[j]);
+        let t = s.t - n * n.dot(s.t);
+        let b = s.b - n * n.dot(s.b);
+        let tiny = 1e-9 * (s.t.length() + s.b.length());
+        let t_length = t.length();
+        let t = t * (1.0 / t_length);
+        let d = t.cross(b).dot(n);
+        // polish(t, sign(d), n)
+        let t = t - n * n.dot(t);
+        let rcp = 1.0 / t.length();
+        scalar[j] = !(s.used && t_length > tiny && d.abs() > tiny && rcp.is_finite() && rcp > 0.0);
+        out[j].write((t * rcp).as_vec3().extend(if d < 0.0 { -1.0 } else { 1.0 }));
+    }
+    for j in 0..count {
+        if scalar[j] {
+            out[j].write(finish(sums[j], handedness[j] as f64, normals[j]));
+        }
+    }
+}
+
+/// [`finish_kernel`] compiled for AVX2 (no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn finish_kernel_avx2(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+    finish_kernel(sums, handedness, normals, out)
+}
+
+/// Finishes the vertices of `sums` (with their own handedness and unit normals) into `out`,
+/// writing every element.
+fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+    let chunks = sums
+        .chunks(LANES)
+        .zip(handedness.chunks(LANES))
+        .zip(normals.chunks(LANES))
+        .zip(out.chunks_mut(LANES));
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        for (((s, h), n), o) in chunks {
+            // SAFETY: AVX2 was detected at run time.
+            unsafe { finish_kernel_avx2(s, h, n, o) };
+        }
+        return;
+    }
+    for (((s, h), n), o) in chunks {
+        finish_kernel(s, h, n, o);
     }
 }
 
