@@ -835,20 +835,36 @@ fn lengyel(mesh: &Mesh, kernel: Kernel) -> TangentOutput {
 fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     let count = sums.len();
     debug_assert!(count <= LANES && handedness.len() == count && normals.len() == count && out.len() == count);
+    // Gathered into structure of arrays (unused lanes stay zero, and are not written out).
+    let (mut st, mut sb, mut nn) = ([[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3]);
+    let mut used = [false; LANES];
+    for (j, (s, n)) in sums.iter().zip(normals).enumerate() {
+        (st[0][j], st[1][j], st[2][j]) = (s.t.x, s.t.y, s.t.z);
+        (sb[0][j], sb[1][j], sb[2][j]) = (s.b.x, s.b.y, s.b.z);
+        (nn[0][j], nn[1][j], nn[2][j]) = (n.x, n.y, n.z);
+        used[j] = s.used;
+    }
     let mut scalar = [false; LANES];
-    for j in 0..count {
-        let (s, n) = (sums[j], normals[j]);
-        let t = s.t - n * n.dot(s.t);
-        let b = s.b - n * n.dot(s.b);
-        let tiny = 1e-9 * (s.t.length() + s.b.length());
+    let mut result = [[0.0f32; LANES]; 4];
+    for j in 0..LANES {
+        let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
+        let (s_t, s_b, n) = (v(&st), v(&sb), v(&nn));
+        let t = s_t - n * n.dot(s_t);
+        let b = s_b - n * n.dot(s_b);
+        let tiny = 1e-9 * (s_t.length() + s_b.length());
         let t_length = t.length();
         let t = t * (1.0 / t_length);
         let d = t.cross(b).dot(n);
         // polish(t, sign(d), n)
         let t = t - n * n.dot(t);
         let rcp = 1.0 / t.length();
-        scalar[j] = !(s.used && t_length > tiny && d.abs() > tiny && rcp.is_finite() && rcp > 0.0);
-        out[j].write((t * rcp).as_vec3().extend(if d < 0.0 { -1.0 } else { 1.0 }));
+        scalar[j] = !(used[j] && t_length > tiny && d.abs() > tiny && rcp.is_finite() && rcp > 0.0);
+        let t = (t * rcp).as_vec3();
+        (result[0][j], result[1][j], result[2][j]) = (t.x, t.y, t.z);
+        result[3][j] = if d < 0.0 { -1.0 } else { 1.0 };
+    }
+    for (j, o) in out.iter_mut().enumerate() {
+        o.write(Vec4::new(result[0][j], result[1][j], result[2][j], result[3][j]));
     }
     for j in 0..count {
         if scalar[j] {
