@@ -13,10 +13,10 @@
 
 #[path = "../tests/reference/lengyel_v1.rs"]
 mod reference;
-#[path = "../tests/reference/lengyel_plain_f32.rs"]
-mod reference_plain;
 #[path = "../tests/reference/mikktspace_bevy.rs"]
 mod reference_mikk;
+#[path = "../tests/reference/lengyel_plain_f32.rs"]
+mod reference_plain;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use relief::surface::{TangentMethod, displaced_grid, generate_tangents, procedural};

@@ -35,13 +35,22 @@ fn compare(name: &str, mesh: &Mesh) -> f32 {
 
 /// The vectorised kernel's output is the scalar path's, bit for bit.
 fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
-    assert_eq!(fast.split_vertices, scalar.split_vertices, "{name}: split vertices (scalar path)");
+    assert_eq!(
+        fast.split_vertices, scalar.split_vertices,
+        "{name}: split vertices (scalar path)"
+    );
     assert_eq!(
         fast.degenerate_triangles, scalar.degenerate_triangles,
         "{name}: degenerate triangles (scalar path)"
     );
-    assert!(fast.mesh.indices == scalar.mesh.indices, "{name}: indices (scalar path)");
-    let (a, b) = (fast.mesh.tangents.as_ref().unwrap(), scalar.mesh.tangents.as_ref().unwrap());
+    assert!(
+        fast.mesh.indices == scalar.mesh.indices,
+        "{name}: indices (scalar path)"
+    );
+    let (a, b) = (
+        fast.mesh.tangents.as_ref().unwrap(),
+        scalar.mesh.tangents.as_ref().unwrap(),
+    );
     assert_eq!(a.len(), b.len(), "{name}");
     for (v, (a, b)) in a.iter().zip(b).enumerate() {
         let bits = |t: &glam::Vec4| t.to_array().map(f32::to_bits);

@@ -28,6 +28,13 @@
 //! - **Fallbacks**, deterministic and orthogonal to N: if `T'` vanishes (T parallel to N) but
 //!   B survives, `T' = h * cross(B', N)`; with no usable contribution at all (unused vertex, only
 //!   degenerate triangles), T is the coordinate axis least aligned with N, projected, w = +1.
+//! - **Speed without changing a bit** (figures in docs/tangents.md): the per-triangle solve and
+//!   the per-vertex finish run over batches of 64 triangles (vertices) gathered into structure
+//!   of arrays, every branch written as a select, so LLVM vectorises them; they are compiled for
+//!   AVX2 where the CPU has it (detected at run time; no FMA, so the results are the scalar
+//!   code's bits). The few triangles within rounding of a degeneracy threshold, and vertices
+//!   near a "vanishes" threshold, are redone by the scalar code, so every decision is the
+//!   scalar one. The triangle pass is pipelined with rayon (see [`lengyel`]).
 //!
 //! # MikkTSpace
 //! Through `bevy_mikktspace`, a byte-compatible port of Mikkelsen's reference code. It reads
@@ -275,37 +282,44 @@ fn sqrt_le(a2: f64, b2: f64, a: impl FnOnce() -> f64, b: impl FnOnce() -> f64) -
     }
 }
 
+/// fdlibm's pi/2 split in two: `ACOS_PIO2_HI` (the f64 nearest pi/2) + `ACOS_PIO2_LO`.
+const ACOS_PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
+const ACOS_PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+
+/// fdlibm's rational approximation `R(z)` of `(asin(sqrt z) - sqrt z) / sqrt z^3` (`e_acos.c`),
+/// shared by [`acos`] and [`acos_select`].
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+fn acos_rational(z: f64) -> f64 {
+    let p = z
+        * (1.666_666_666_666_666_574e-1
+            + z * (-3.255_658_186_224_009_154e-1
+                + z * (2.012_125_321_348_629_259e-1
+                    + z * (-4.005_553_450_067_941_140e-2
+                        + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
+    let q = 1.0
+        + z * (-2.403_394_911_734_414_219e0
+            + z * (2.020_945_760_233_505_695e0
+                + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
+    p / q
+}
+
 /// `acos` in f64 to within an ulp or so of libm's: fdlibm's `e_acos.c` (Sun Microsystems, 1993),
 /// its rational approximation of `asin` around 0 and the half-angle identities beyond 0.5. About
 /// half the cost of glibc's `acos` here, and far inside the 1e-6 the Lengyel weights tolerate.
 #[inline(always)]
 fn acos(x: f64) -> f64 {
     const PI: f64 = std::f64::consts::PI;
-    const PIO2_HI: f64 = 1.570_796_326_794_896_558e0;
-    const PIO2_LO: f64 = 6.123_233_995_736_766_036e-17;
-    #[inline(always)]
-    fn r(z: f64) -> f64 {
-        let p = z
-            * (1.666_666_666_666_666_574e-1
-                + z * (-3.255_658_186_224_009_154e-1
-                    + z * (2.012_125_321_348_629_259e-1
-                        + z * (-4.005_553_450_067_941_140e-2
-                            + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
-        let q = 1.0
-            + z * (-2.403_394_911_734_414_219e0
-                + z * (2.020_945_760_233_505_695e0
-                    + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
-        p / q
-    }
+    let r = acos_rational;
     if x.abs() < 0.5 {
-        PIO2_HI - (x - (PIO2_LO - x * r(x * x)))
+        ACOS_PIO2_HI - (x - (ACOS_PIO2_LO - x * r(x * x)))
     } else if x < 0.0 {
         if x <= -1.0 {
             return PI;
         }
         let z = (1.0 + x) * 0.5;
         let s = z.sqrt();
-        let w = r(z) * s - PIO2_LO;
+        let w = r(z) * s - ACOS_PIO2_LO;
         PI - 2.0 * (s + w)
     } else {
         if x >= 1.0 {
@@ -407,7 +421,9 @@ struct Contribution {
 
 /// A corner's handedness is -1: `sign(det[T; B; N])`, where `T x B` is the triangle's and `N`
 /// the unit vertex normal; the uv determinant's sign where N lies in the face plane.
+/// (`!(d > 0)` as the scalar code had it: a NaN counts as negative.)
 #[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn corner_negative(txb: DVec3, det: f64, n: DVec3) -> bool {
     let d = txb.dot(n);
     if d.abs() > 1e-9 { !(d > 0.0) } else { !(det > 0.0) }
@@ -446,24 +462,13 @@ impl Default for Batch {
 #[inline(always)]
 fn acos_select(x: f64) -> f64 {
     const PI: f64 = std::f64::consts::PI;
-    const PIO2_HI: f64 = 1.570_796_326_794_896_558e0;
-    const PIO2_LO: f64 = 6.123_233_995_736_766_036e-17;
     let small = x.abs() < 0.5;
     // (1 + x) for x < 0 and (1 - x) for x > 0 are both 1 - |x|, exactly.
     let z = if small { x * x } else { (1.0 - x.abs()) * 0.5 };
-    let p = z
-        * (1.666_666_666_666_666_574e-1
-            + z * (-3.255_658_186_224_009_154e-1
-                + z * (2.012_125_321_348_629_259e-1
-                    + z * (-4.005_553_450_067_941_140e-2
-                        + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
-    let q = 1.0
-        + z * (-2.403_394_911_734_414_219e0
-            + z * (2.020_945_760_233_505_695e0 + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
-    let r = p / q;
+    let r = acos_rational(z);
     let s = z.sqrt();
-    let near_zero = PIO2_HI - (x - (PIO2_LO - x * r));
-    let negative = PI - 2.0 * (s + (r * s - PIO2_LO));
+    let near_zero = ACOS_PIO2_HI - (x - (ACOS_PIO2_LO - x * r));
+    let negative = PI - 2.0 * (s + (r * s - ACOS_PIO2_LO));
     let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
     let c = (z - df * df) / (s + df);
     let positive = 2.0 * (df + (r * s + c));
@@ -527,14 +532,15 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         let bv = (q2 * s1 - q1 * s2) * r;
         // try_normalize, as selects.
         let (t_rcp, b_rcp) = (1.0 / tv.length(), 1.0 / bv.length());
-        let (t_ok, b_ok) = (
-            t_rcp.is_finite() && t_rcp > 0.0,
-            b_rcp.is_finite() && b_rcp > 0.0,
-        );
+        let (t_ok, b_ok) = (t_rcp.is_finite() && t_rcp > 0.0, b_rcp.is_finite() && b_rcp > 0.0);
         let (t, b) = (tv * t_rcp, bv * b_rcp);
         let unit = |e: DVec3, len: f64| {
             let rcp = 1.0 / len;
-            if rcp.is_finite() && rcp > 0.0 { e * rcp } else { DVec3::ZERO }
+            if rcp.is_finite() && rcp > 0.0 {
+                e * rcp
+            } else {
+                DVec3::ZERO
+            }
         };
         let d01 = unit(q1, l1s.sqrt());
         let d02 = unit(q2, l2s.sqrt());
@@ -545,9 +551,8 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         let a_2 = (std::f64::consts::PI - a0 - a1).max(0.0);
         let txb = t.cross(b);
         let mut flags = 0u8;
-        for c in 0..3 {
-            let n = DVec3::new(nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]);
-            flags |= (corner_negative(txb, det, n) as u8) << c;
+        for (c, n) in nrm.iter().enumerate() {
+            flags |= (corner_negative(txb, det, DVec3::new(n[0][j], n[1][j], n[2][j])) as u8) << c;
         }
         let ok = pos_ok && uv_ok && t_ok && b_ok;
         flags |= (!ok as u8) * DEGENERATE;
@@ -562,19 +567,7 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         if !redo[j] {
             continue;
         }
-        let tri = [tri[0], tri[1], tri[2]].map(|i| i as usize);
-        out.flags[j] = match triangle_contribution(
-            tri.map(|i| positions[i].as_dvec3()),
-            tri.map(|i| uvs[i].as_dvec2()),
-        ) {
-            None => DEGENERATE,
-            Some(c) => {
-                for k in 0..3 {
-                    (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
-                }
-                (0..3).fold(0, |f, k| f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k)
-            }
-        };
+        scalar_lane(positions, uvs, unit_normals, tri, out, j);
     }
     for j in count..LANES {
         out.flags[j] = DEGENERATE;
@@ -584,7 +577,13 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
 /// [`batch_kernel`] compiled for AVX2 (wider vectors, no FMA: the results are the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn batch_kernel_avx2(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut Batch) {
+fn batch_kernel_avx2(
+    positions: &[glam::Vec3],
+    uvs: &[glam::Vec2],
+    unit_normals: &[DVec3],
+    tris: &[u32],
+    out: &mut Batch,
+) {
     batch_kernel(positions, uvs, unit_normals, tris, out)
 }
 
@@ -609,19 +608,33 @@ fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
         *out = Batch::default();
         for (j, tri) in tris.chunks_exact(3).enumerate() {
-            let tri = [tri[0], tri[1], tri[2]].map(|i| i as usize);
-            let c = triangle_contribution(
-                tri.map(|i| positions[i].as_dvec3()),
-                tri.map(|i| uvs[i].as_dvec2()),
-            );
-            if let Some(c) = c {
-                for k in 0..3 {
-                    (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
-                }
-                out.flags[j] = (0..3).fold(0, |f, k| f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k);
-            }
+            scalar_lane(positions, uvs, unit_normals, tri, out, j);
         }
     }
+}
+
+/// Lane `j` of `out` from the scalar [`triangle_contribution`] of triangle `tri`.
+fn scalar_lane(
+    positions: &[glam::Vec3],
+    uvs: &[glam::Vec2],
+    unit_normals: &[DVec3],
+    tri: &[u32],
+    out: &mut Batch,
+    j: usize,
+) {
+    let tri = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+    let c = triangle_contribution(tri.map(|i| positions[i].as_dvec3()), tri.map(|i| uvs[i].as_dvec2()));
+    out.flags[j] = match c {
+        None => DEGENERATE,
+        Some(c) => {
+            for k in 0..3 {
+                (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
+            }
+            (0..3).fold(0, |f, k| {
+                f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k
+            })
+        }
+    };
 }
 
 /// Lengyel tangents with the per-triangle solve done triangle by triangle (no vectorised
@@ -674,7 +687,8 @@ impl Accumulator {
                     let s = if h == self.own[v] {
                         &mut self.sums[v]
                     } else {
-                        self.mirrored_corners.push((3 * (first + i * LANES + j) + corner) as u32);
+                        self.mirrored_corners
+                            .push((3 * (first + i * LANES + j) + corner) as u32);
                         if self.other_of[v] == u32::MAX {
                             self.other_of[v] = self.others.len() as u32;
                             self.others.push((v as u32, Sum::default()));
