@@ -33,8 +33,7 @@
 //! them first), and coordinates large enough for bevy's slab split to overflow (relief scales
 //! positions near 1 first).
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use rayon::prelude::*;
 
 /// Per-vertex MikkTSpace inputs, as relief feeds them: scaled positions, unit normals, (u, 1 - v).
 pub(super) struct Input<'a> {
@@ -117,48 +116,30 @@ fn not_zero(x: f32) -> bool {
 
 const NONE: u32 = u32::MAX;
 
-/// One non-degenerate triangle (bevy's `TriangleInfo`, without the quad fields).
+/// [`Face::flags`]: both ends of an edge at one position (no frame, copied from neighbours).
+const DEGENERATE: u8 = 1;
+/// [`Face::flags`]: no usable uv frame; joins any group that reaches it (bevy's `group_with_any`).
+const GROUP_WITH_ANY: u8 = 2;
+/// [`Face::flags`]: positive uv area, or the orientation of the first group that reached it.
+const ORIENTATION_PRESERVING: u8 = 4;
+
+/// Below this many items a parallel stage runs on the calling thread: rayon's task overhead
+/// would cost more than the work.
+const MIN_LEN: usize = 4096;
+
+/// Per-face frame (bevy's `TriangleInfo`, without the quad fields, the magnitudes relief does not
+/// read and the neighbours and groups, which live in their own arrays).
 #[derive(Clone, Copy)]
-struct Tri {
+struct Face {
     s: V3,
     t: V3,
-    mag_s: f32,
-    mag_t: f32,
-    /// Original face index.
-    face: u32,
-    group_with_any: bool,
-    orientation_preserving: bool,
-    /// Neighbouring good triangle across edge e (vertices e and e + 1), or NONE.
-    neighbors: [u32; 3],
-    /// Group of each corner, or NONE.
-    assigned: [u32; 3],
+    flags: u8,
 }
 
-/// A multiply-rotate hasher (FxHash's constant) for the weld table: keys are already
-/// well-mixed float bits, and SipHash would cost more than the rest of the weld.
-#[derive(Default)]
-struct FxHasher(u64);
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        let mut chunks = bytes.chunks_exact(8);
-        for c in &mut chunks {
-            self.write_u64(u64::from_le_bytes(c.try_into().expect("8 bytes")));
-        }
-        for b in chunks.remainder() {
-            self.write_u64(*b as u64);
-        }
-    }
-    #[inline(always)]
-    fn write_u32(&mut self, i: u32) {
-        self.write_u64(i as u64);
-    }
-    #[inline(always)]
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
+/// The multiply-rotate step of FxHash, for the weld table: the keys are float bits.
+#[inline(always)]
+fn fx(h: u64, word: u64) -> u64 {
+    (h.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
 }
 
 /// Float bits with `-0.0` folded into `0.0` (MikkTSpace welds with `==`).
@@ -167,291 +148,406 @@ fn key_bits(x: f32) -> u32 {
     if x == 0.0 { 0 } else { x.to_bits() }
 }
 
+/// Weld classes: for each vertex the first vertex index with the same position, normal and uv
+/// (compared as [`key_bits`]), through an open-addressing table of (hash, vertex) words.
+fn weld(input: &Input) -> Vec<u32> {
+    let n = input.positions.len();
+    let key = |v: usize| -> [u32; 8] {
+        let (p, q, w) = (input.positions[v], input.normals[v], input.uvs[v]);
+        [p[0], p[1], p[2], q[0], q[1], q[2], w[0], w[1]].map(key_bits)
+    };
+    let hashes: Vec<u32> = (0..n)
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|v| {
+            let k = key(v);
+            let h = k
+                .chunks_exact(2)
+                .fold(0u64, |h, w| fx(h, (w[0] as u64) << 32 | w[1] as u64));
+            (h >> 32) as u32
+        })
+        .collect();
+    let mask = (2 * n).next_power_of_two().max(16) - 1;
+    // (hash << 32 | vertex), or u64::MAX for an empty slot: the hash spares most key reads.
+    let mut table = vec![u64::MAX; mask + 1];
+    let mut class = Vec::with_capacity(n);
+    for (v, &h) in hashes.iter().enumerate() {
+        let mut slot = h as usize & mask;
+        let mut k = None;
+        class.push(loop {
+            let e = table[slot];
+            if e == u64::MAX {
+                table[slot] = (h as u64) << 32 | v as u64;
+                break v as u32;
+            }
+            if (e >> 32) as u32 == h {
+                let other = e as u32;
+                if key(other as usize) == *k.get_or_insert_with(|| key(v)) {
+                    break other;
+                }
+            }
+            slot = (slot + 1) & mask;
+        });
+    }
+    class
+}
+
+/// bevy's per-triangle frame (generate_triangle_info_list), operation for operation.
+fn face_frame(input: &Input, f: usize) -> Face {
+    let idx = [0, 1, 2].map(|i| input.indices[3 * f + i] as usize);
+    let p = idx.map(|i| input.positions[i]);
+    if p[0] == p[1] || p[1] == p[2] || p[2] == p[0] {
+        return Face {
+            s: V3::ZERO,
+            t: V3::ZERO,
+            flags: DEGENERATE,
+        };
+    }
+    let v = p.map(V3::new);
+    let tx = idx.map(|i| input.uvs[i]);
+    let d_tx = [1, 2].map(|t| [0, 1].map(|i| tx[t][i] - tx[0][i]));
+    let d_v = [v[1].sub(v[0]), v[2].sub(v[0])];
+    let signed_area_double = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
+    let area_double = signed_area_double.abs();
+    let s = d_v[0].scale(d_tx[1][1]).sub(d_v[1].scale(d_tx[0][1]));
+    let t = d_v[0].scale(-d_tx[1][0]).add(d_v[1].scale(d_tx[0][0]));
+    let preserving = signed_area_double > 0.0;
+    let mut face = Face {
+        s: V3::ZERO,
+        t: V3::ZERO,
+        flags: GROUP_WITH_ANY | if preserving { ORIENTATION_PRESERVING } else { 0 },
+    };
+    if not_zero(area_double) {
+        let sign = if preserving { 1.0f32 } else { -1.0 };
+        face.s = s.normalized_or_zero().scale(sign);
+        face.t = t.normalized_or_zero().scale(sign);
+        if not_zero(s.length() / area_double) && not_zero(t.length() / area_double) {
+            face.flags &= !GROUP_WITH_ANY;
+        }
+    }
+    face
+}
+
 /// Per-corner MikkTSpace results (`tangent_encoded`, or `None` where MikkTSpace gives none),
 /// identical to `bevy_mikktspace::generate_tangents` on the same faces; `None` for an input
 /// with one of the quirks of the module doc.
+///
+/// Corners are numbered `3 * face + i` throughout; degenerate faces keep their numbers and are
+/// skipped, which visits the good ones in bevy's order.
 pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
     let Input {
         positions,
         normals,
-        uvs,
         indices,
+        ..
     } = *input;
     let faces = indices.len() / 3;
     let n = positions.len();
     // bevy's slab split stops welding where coordinates overflow; relief scales them near 1.
-    if positions.iter().flatten().any(|x| !(x.abs() < 1e30)) {
+    if positions
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .any(|p| p.iter().any(|x| !(x.abs() < 1e30)))
+    {
         return None;
     }
-
-    // Weld classes: the first vertex index with the same (position, normal, uv).
-    let mut class: Vec<u32> = Vec::with_capacity(n);
-    {
-        let mut seen: HashMap<[u64; 4], u32, BuildHasherDefault<FxHasher>> =
-            HashMap::with_capacity_and_hasher(n, Default::default());
-        for v in 0..n {
-            let (p, q, w) = (positions[v], normals[v], uvs[v]);
-            let pair = |a: f32, b: f32| (key_bits(a) as u64) << 32 | key_bits(b) as u64;
-            let key = [pair(p[0], p[1]), pair(p[2], q[0]), pair(q[1], q[2]), pair(w[0], w[1])];
-            class.push(*seen.entry(key).or_insert(v as u32));
-        }
-    }
-
-    // Triangle info, good triangles in face order; degenerate faces listed apart.
-    let mut tris: Vec<Tri> = Vec::with_capacity(faces);
-    let mut degenerate: Vec<u32> = Vec::new();
-    for f in 0..faces {
-        let idx = [indices[3 * f], indices[3 * f + 1], indices[3 * f + 2]].map(|i| i as usize);
-        let p = idx.map(|i| positions[i]);
-        if p[0] == p[1] || p[1] == p[2] || p[2] == p[0] {
-            degenerate.push(f as u32);
-            continue;
-        }
-        let v = p.map(V3::new);
-        let tx = idx.map(|i| uvs[i]);
-        let d_tx = [1, 2].map(|t| [0, 1].map(|i| tx[t][i] - tx[0][i]));
-        let d_v = [v[1].sub(v[0]), v[2].sub(v[0])];
-        let signed_area_double = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
-        let area_double = signed_area_double.abs();
-        let s = d_v[0].scale(d_tx[1][1]).sub(d_v[1].scale(d_tx[0][1]));
-        let t = d_v[0].scale(-d_tx[1][0]).add(d_v[1].scale(d_tx[0][0]));
-        let mut tri = Tri {
-            s: V3::ZERO,
-            t: V3::ZERO,
-            mag_s: 0.0,
-            mag_t: 0.0,
-            face: f as u32,
-            group_with_any: true,
-            orientation_preserving: signed_area_double > 0.0,
-            neighbors: [NONE; 3],
-            assigned: [NONE; 3],
-        };
-        if not_zero(area_double) {
-            let sign = if tri.orientation_preserving { 1.0f32 } else { -1.0 };
-            tri.s = s.normalized_or_zero().scale(sign);
-            tri.t = t.normalized_or_zero().scale(sign);
-            tri.mag_s = s.length() / area_double;
-            tri.mag_t = t.length() / area_double;
-            if not_zero(tri.mag_s) && not_zero(tri.mag_t) {
-                tri.group_with_any = false;
-            }
-        }
-        tris.push(tri);
-    }
-    let good = tris.len();
-    // Welded vertex of each good corner.
-    let cls: Vec<u32> = tris
-        .iter()
-        .flat_map(|t| {
-            let f = t.face as usize;
-            [0, 1, 2].map(|i| class[indices[3 * f + i] as usize])
-        })
+    let class = weld(input);
+    let mut tris: Vec<Face> = (0..faces)
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|f| face_frame(input, f))
         .collect();
+    // Welded vertex of each corner.
+    let cls: Vec<u32> = indices
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|&i| class[i as usize])
+        .collect();
+    let is_good = |f: usize| tris[f].flags & DEGENERATE == 0;
 
-    // Good corners per welded vertex (counting sort, in corner order).
+    // Good corners per welded vertex (counting sort, in corner order): `start[c]` ends up at the
+    // start of c's run after the placing pass has moved each to the next run's start.
     let mut start = vec![0u32; n + 1];
-    for &c in &cls {
-        start[c as usize + 1] += 1;
+    for f in (0..faces).filter(|&f| is_good(f)) {
+        for &c in &cls[3 * f..3 * f + 3] {
+            start[c as usize + 1] += 1;
+        }
     }
     for v in 0..n {
         start[v + 1] += start[v];
     }
-    let mut fill = start.clone();
-    let mut corners_of = vec![0u32; cls.len()];
-    for (k, &c) in cls.iter().enumerate() {
-        corners_of[fill[c as usize] as usize] = k as u32;
-        fill[c as usize] += 1;
-    }
-    drop(fill);
-
-    // Neighbours: the other good triangle holding both ends of an edge, if it runs the other
-    // way. An edge in three or more good triangles is one of the order-dependent cases.
-    for g in 0..good {
-        for e in 0..3 {
-            if tris[g].neighbors[e] != NONE {
-                continue;
-            }
-            let (a, b) = (cls[3 * g + e], cls[3 * g + (e + 1) % 3]);
-            let mut count = 1;
-            let mut found = None;
-            for &k in &corners_of[start[a as usize] as usize..start[a as usize + 1] as usize] {
-                let (g2, i2) = (k as usize / 3, k as usize % 3);
-                if g2 == g {
-                    continue;
-                }
-                if cls[3 * g2 + (i2 + 2) % 3] == b {
-                    // g2's edge (i2 + 2) runs b -> a: opposite, a neighbour.
-                    count += 1;
-                    found = Some((g2, (i2 + 2) % 3));
-                } else if cls[3 * g2 + (i2 + 1) % 3] == b {
-                    count += 1;
-                }
-            }
-            if count > 2 {
-                return None;
-            }
-            if let Some((g2, e2)) = found {
-                tris[g].neighbors[e] = g2 as u32;
-                tris[g2].neighbors[e2] = g as u32;
-            }
+    let mut corners_of = vec![0u32; start[n] as usize];
+    for f in (0..faces).filter(|&f| is_good(f)) {
+        for k in 3 * f..3 * f + 3 {
+            let s = &mut start[cls[k] as usize];
+            corners_of[*s as usize] = k as u32;
+            *s += 1;
         }
     }
+    start.copy_within(0..n, 1);
+    start[0] = 0;
 
-    if !edge_sort_quirk_is_harmless(input, &tris, &cls, &class, &degenerate) {
+    // Neighbours: the other good face holding both ends of an edge, if it runs the other way.
+    // An edge in three or more good faces is one of the order-dependent cases. Each edge finds
+    // its own neighbour, so both halves of a pair agree.
+    let mut neighbors = vec![[NONE; 3]; faces];
+    let manifold = neighbors
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .all(|(f, nb)| {
+            if !is_good(f) {
+                return true;
+            }
+            for e in 0..3 {
+                let (a, b) = (cls[3 * f + e] as usize, cls[3 * f + (e + 1) % 3]);
+                let (mut count, mut found) = (1, NONE);
+                for &k in &corners_of[start[a] as usize..start[a + 1] as usize] {
+                    let (g, i) = (k as usize / 3, k as usize % 3);
+                    if g == f {
+                        continue;
+                    }
+                    if cls[3 * g + (i + 2) % 3] == b {
+                        // g's edge (i + 2) runs b -> a: opposite, a neighbour.
+                        count += 1;
+                        found = g as u32;
+                    } else if cls[3 * g + (i + 1) % 3] == b {
+                        count += 1;
+                    }
+                }
+                if count > 2 {
+                    return false;
+                }
+                nb[e] = found;
+            }
+            true
+        });
+    drop((start, corners_of));
+    if !manifold {
         return None;
     }
+    let (good_faces, degenerate): (Vec<u32>, Vec<u32>) = (0..faces as u32).partition(|&f| is_good(f as usize));
+    if !edge_sort_quirk_is_harmless(input, &good_faces, &cls, &class, &degenerate) {
+        return None;
+    }
+    drop(good_faces);
 
-    // Groups (bevy's build_4_rule_groups) and their tangent spaces, group by group.
-    let mut out: Vec<Option<([f32; 3], bool)>> = vec![None; 3 * faces];
-    let mut members: Vec<u32> = Vec::new();
+    // Groups (bevy's build_4_rule_groups): the corners of each group, in the order bevy adds
+    // them, as runs of `members`; `assigned` holds each corner's place in `members`.
+    let mut assigned = vec![NONE; 3 * faces];
+    let mut members: Vec<u32> = Vec::with_capacity(3 * faces);
+    let mut group_start: Vec<u32> = vec![0];
+    let mut group_of: Vec<(u32, bool)> = Vec::new();
     let mut stack: Vec<u32> = Vec::new();
-    let mut projected: Vec<(V3, V3)> = Vec::new();
-    let mut subgroups: Vec<(Vec<u32>, V3)> = Vec::new();
-    let mut scratch: Vec<u32> = Vec::new();
-    let mut group_id = 0u32;
-    for g in 0..good {
+    for f in 0..faces {
+        if tris[f].flags & (DEGENERATE | GROUP_WITH_ANY) != 0 {
+            continue;
+        }
+        let orientation = tris[f].flags & ORIENTATION_PRESERVING != 0;
         for i in 0..3 {
-            let tri = &tris[g];
-            if tri.group_with_any || tri.assigned[i] != NONE {
+            if assigned[3 * f + i] != NONE {
                 continue;
             }
-            let id = group_id;
-            group_id += 1;
-            let rep = cls[3 * g + i];
-            let orientation = tri.orientation_preserving;
-            members.clear();
-            members.push(g as u32);
-            tris[g].assigned[i] = id;
+            let rep = cls[3 * f + i];
+            assigned[3 * f + i] = members.len() as u32;
+            members.push((3 * f + i) as u32);
             // bevy recurses into neighbours [(i + 2) % 3, i], depth first: a stack popped in
-            // that order visits the same triangles in the same order.
+            // that order visits the same faces in the same order.
             stack.clear();
-            for e in [i, (i + 2) % 3] {
-                let nb = tris[g].neighbors[e];
-                if nb != NONE {
-                    stack.push(nb);
-                }
-            }
+            stack.extend([i, (i + 2) % 3].map(|e| neighbors[f][e]).into_iter().filter(|&nb| nb != NONE));
             while let Some(t) = stack.pop() {
                 let t = t as usize;
                 let j = (0..3)
                     .find(|&j| cls[3 * t + j] == rep)
                     .expect("a neighbour shares the vertex");
-                let info = &mut tris[t];
-                if info.assigned[j] != NONE {
+                if assigned[3 * t + j] != NONE {
                     continue;
                 }
-                if info.group_with_any && info.assigned == [NONE; 3] {
-                    // The first group to reach a group-with-anything triangle sets its orientation.
-                    info.orientation_preserving = orientation;
+                let face = &mut tris[t];
+                if face.flags & GROUP_WITH_ANY != 0 && assigned[3 * t..3 * t + 3] == [NONE; 3] {
+                    // The first group to reach a group-with-anything face sets its orientation.
+                    face.flags = face.flags & !ORIENTATION_PRESERVING
+                        | if orientation { ORIENTATION_PRESERVING } else { 0 };
                 }
-                if info.orientation_preserving != orientation {
+                if (face.flags & ORIENTATION_PRESERVING != 0) != orientation {
                     continue;
                 }
-                members.push(t as u32);
-                info.assigned[j] = id;
-                for e in [j, (j + 2) % 3] {
-                    let nb = info.neighbors[e];
-                    if nb != NONE {
-                        stack.push(nb);
-                    }
-                }
+                assigned[3 * t + j] = members.len() as u32;
+                members.push((3 * t + j) as u32);
+                stack.extend([j, (j + 2) % 3].map(|e| neighbors[t][e]).into_iter().filter(|&nb| nb != NONE));
             }
-
-            // bevy's generate_tangent_spaces for this group (linear threshold -1).
-            let nrm = V3::new(normals[rep as usize]);
-            projected.clear();
-            projected.extend(members.iter().map(|&m| {
-                let b = &tris[m as usize];
-                (
-                    b.s.project(nrm).normalized_or_zero(),
-                    b.t.project(nrm).normalized_or_zero(),
-                )
-            }));
-            subgroups.clear();
-            for (ai, &a) in members.iter().enumerate() {
-                let ta = &tris[a as usize];
-                let (s_a, t_a) = projected[ai];
-                scratch.clear();
-                scratch.extend(members.iter().enumerate().filter_map(|(bi, &b)| {
-                    let tb = &tris[b as usize];
-                    let (s_b, t_b) = projected[bi];
-                    let meets = s_a.dot(s_b) > -1.0 && t_a.dot(t_b) > -1.0;
-                    (ta.group_with_any || tb.group_with_any || a == b || meets).then_some(b)
-                }));
-                scratch.sort_unstable();
-                let value = match subgroups.iter().find(|(m, _)| *m == scratch) {
-                    Some(&(_, value)) => value,
-                    None => {
-                        let value = evaluate(&scratch, &tris, &cls, rep, nrm, input);
-                        subgroups.push((scratch.clone(), value));
-                        value
-                    }
-                };
-                let corner = (0..3).find(|&j| ta.assigned[j] == id).expect("member corner");
-                out[3 * ta.face as usize + corner] = Some(([value.x, value.y, value.z], orientation));
-            }
+            group_start.push(members.len() as u32);
+            group_of.push((rep, orientation));
         }
     }
+    drop((neighbors, stack));
 
-    // Degenerate triangles copy the first good corner of the same welded vertex.
+    // Each group's tangent spaces (bevy's generate_tangent_spaces), in blocks of whole groups
+    // run in parallel: a group reads only the faces and writes only its own members' values.
+    let mut values = vec![[0f32; 4]; members.len()];
+    let mut blocks: Vec<(std::ops::Range<usize>, &mut [[f32; 4]])> = Vec::new();
+    {
+        let mut rest = &mut values[..];
+        let mut g = 0;
+        while g < group_of.len() {
+            let mut h = g + 1;
+            while h < group_of.len() && ((group_start[h] - group_start[g]) as usize) < MIN_LEN {
+                h += 1;
+            }
+            let (block, tail) = std::mem::take(&mut rest).split_at_mut((group_start[h] - group_start[g]) as usize);
+            blocks.push((g..h, block));
+            rest = tail;
+            g = h;
+        }
+    }
+    blocks.into_par_iter().for_each(|(groups, out)| {
+        let mut scratch = Vec::new();
+        let base = group_start[groups.start] as usize;
+        for g in groups {
+            let (a, b) = (group_start[g] as usize, group_start[g + 1] as usize);
+            let (rep, orientation) = group_of[g];
+            let n = V3::new(normals[rep as usize]);
+            let value = |v: V3| [v.x, v.y, v.z, if orientation { 1.0 } else { -1.0 }];
+            group_tangents(input, &tris, &members[a..b], n, &mut scratch, &mut |slot, v| {
+                out[a - base + slot] = value(v)
+            });
+        }
+    });
+    drop((members, group_start, group_of));
+
+    // Degenerate faces copy the first good corner of the same welded vertex.
     if !degenerate.is_empty() {
         let mut first_good = vec![NONE; n];
-        for (k, &c) in cls.iter().enumerate().rev() {
-            first_good[c as usize] = k as u32;
+        for k in (0..3 * faces).rev() {
+            if tris[k / 3].flags & DEGENERATE == 0 {
+                first_good[cls[k] as usize] = k as u32;
+            }
         }
         for &f in &degenerate {
-            for i in 0..3 {
-                let c = class[indices[3 * f as usize + i] as usize] as usize;
-                let k = first_good[c];
-                if k != NONE {
-                    let src = 3 * tris[k as usize / 3].face as usize + k as usize % 3;
-                    out[3 * f as usize + i] = out[src];
+            for k in 3 * f as usize..3 * f as usize + 3 {
+                let src = first_good[cls[k] as usize];
+                if src != NONE {
+                    assigned[k] = assigned[src as usize];
                 }
             }
         }
     }
+    drop(tris);
     Some(
-        out.into_iter()
-            .map(|o| o.map(|(s, op)| [s[0], s[1], s[2], if op { 1.0 } else { -1.0 }]))
+        assigned
+            .par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|&m| (m != NONE).then(|| values[m as usize]))
             .collect(),
     )
 }
 
-/// bevy's evaluate_tangent_space: the angle-weighted average of the members' projected frames
-/// (only the tangent direction is returned; relief uses nothing else).
-fn evaluate(members: &[u32], tris: &[Tri], cls: &[u32], rep: u32, n: V3, input: &Input) -> V3 {
-    let mut sum = V3::ZERO;
-    for &f in members {
-        let tri = &tris[f as usize];
-        if tri.group_with_any {
-            continue;
+/// One group member, as bevy's subgroup test and evaluate_tangent_space read it.
+#[derive(Clone, Copy)]
+struct Member {
+    /// The member's corner (`3 * face + i`): bevy sorts subgroups by face.
+    corner: u32,
+    /// Place in the group's member list, where its value goes.
+    slot: u32,
+    /// The face's s and t projected into the group normal's plane and normalised.
+    s: V3,
+    t: V3,
+    /// The face's angle at the corner, in the same plane (0 for group-with-anything faces).
+    angle: f32,
+    group_with_any: bool,
+}
+
+/// bevy's generate_tangent_spaces for one group (linear threshold -1) with normal `n`: each
+/// member's subgroup (the members whose projected frames are not opposite to its own, plus the
+/// group-with-anything ones) averaged by evaluate_tangent_space, passed to `put` with the
+/// member's slot. Only the tangent direction is computed (relief uses nothing else).
+fn group_tangents(
+    input: &Input,
+    tris: &[Face],
+    members: &[u32],
+    n: V3,
+    scratch: &mut Vec<Member>,
+    put: &mut impl FnMut(usize, V3),
+) {
+    scratch.clear();
+    scratch.extend(members.iter().enumerate().map(|(slot, &k)| {
+        let (f, i) = (k as usize / 3, k as usize % 3);
+        let face = &tris[f];
+        let group_with_any = face.flags & GROUP_WITH_ANY != 0;
+        let angle = if group_with_any {
+            0.0
+        } else {
+            let corner = |j: usize| V3::new(input.positions[input.indices[3 * f + (i + j) % 3] as usize]);
+            let p = [corner(1), corner(0), corner(2)];
+            let v = [p[0].sub(p[1]), p[2].sub(p[1])].map(|v| v.project(n).normalized_or_zero());
+            let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
+            (cos as f64).acos() as f32
+        };
+        Member {
+            corner: k,
+            slot: slot as u32,
+            s: face.s.project(n).normalized_or_zero(),
+            t: face.t.project(n).normalized_or_zero(),
+            angle,
+            group_with_any,
         }
-        let f = f as usize;
-        let i = (0..3).find(|&i| cls[3 * f + i] == rep).expect("member corner");
-        let face = tri.face as usize;
-        let p = [1, 0, 2].map(|j| V3::new(input.positions[input.indices[3 * face + (i + j) % 3] as usize]));
-        let v = [p[0].sub(p[1]), p[2].sub(p[1])].map(|v| v.project(n).normalized_or_zero());
-        let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
-        let angle = (cos as f64).acos() as f32;
-        sum = sum.add(tri.s.project(n).normalized_or_zero().scale(angle));
+    }));
+    // bevy sums each subgroup in face order.
+    scratch.sort_unstable_by_key(|m| m.corner);
+    let members = &scratch[..];
+    let sum = |include: &dyn Fn(&Member) -> bool| {
+        members
+            .iter()
+            .filter(|b| !b.group_with_any && include(b))
+            .fold(V3::ZERO, |sum, b| sum.add(b.s.scale(b.angle)))
+            .normalized_or_zero()
+    };
+    // Almost always every pair meets bevy's test (dot products > -1), so every subgroup is the
+    // whole group. That is certain when all frames lie within 84 degrees of the first one: then
+    // no two are more than 169 degrees apart, and their f32 dot products are near -0.98 at worst.
+    let mut frames = members.iter().filter(|m| !m.group_with_any);
+    let close = match frames.clone().next() {
+        None => true,
+        Some(d) => frames.all(|m| {
+            let unit = |v: V3| (v.dot(v) - 1.0).abs() < 1e-3;
+            unit(m.s) && unit(m.t) && m.s.dot(d.s) > 0.1 && m.t.dot(d.t) > 0.1
+        }),
+    };
+    if close {
+        let value = sum(&|_| true);
+        for m in members {
+            put(m.slot as usize, value);
+        }
+        return;
     }
-    sum.normalized_or_zero()
+    for a in members {
+        let meets = |b: &Member| {
+            a.group_with_any || b.group_with_any || a.corner == b.corner || (a.s.dot(b.s) > -1.0 && a.t.dot(b.t) > -1.0)
+        };
+        put(a.slot as usize, sum(&meets));
+    }
 }
 
 /// bevy numbers corners `face << 2 | vertex` and a welded vertex by one of its corners, chosen
 /// by its slab welding. Its edge sort leaves the edges whose smaller end is the largest such
 /// number unsorted (see the module doc). Returns whether that chunk cannot change the result:
 /// at most two edges, or no edge in it twice.
-fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: &[u32], degenerate: &[u32]) -> bool {
-    let good = tris.len();
+fn edge_sort_quirk_is_harmless(
+    input: &Input,
+    good_faces: &[u32],
+    cls: &[u32],
+    class: &[u32],
+    degenerate: &[u32],
+) -> bool {
+    let good = good_faces.len();
     if good == 0 {
         return true;
     }
     let indices = input.indices;
-    // bevy's corner list: good triangles' corners, then degenerate ones.
+    // bevy's corner list: good faces' corners, then degenerate ones.
     let corner_face = |k: usize| -> usize {
         if k < 3 * good {
-            tris[k / 3].face as usize
+            good_faces[k / 3] as usize
         } else {
             degenerate[(k - 3 * good) / 3] as usize
         }
@@ -463,13 +559,17 @@ fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: 
     // straight off the index buffer: corner f, i is numbered f << 2 | i.
     let n = input.positions.len();
     let (mut lo, mut hi) = (vec![u64::MAX; n], vec![0u64; n]);
-    for (k, &v) in indices.iter().enumerate() {
-        let c = class[v as usize] as usize;
+    for (k, &c) in cls.iter().enumerate() {
+        let c = c as usize;
         let x = ((k / 3) as u64) << 2 | (k % 3) as u64;
         lo[c] = lo[c].min(x);
         hi[c] = hi[c].max(x);
     }
-    let edges = || (0..good).flat_map(|g| (0..3).map(move |e| (cls[3 * g + e], cls[3 * g + (e + 1) % 3])));
+    let edges = || {
+        good_faces
+            .iter()
+            .flat_map(|&f| (0..3).map(move |e| (cls[3 * f as usize + e], cls[3 * f as usize + (e + 1) % 3])))
+    };
     let m_lo = edges()
         .map(|(a, b)| lo[a as usize].min(lo[b as usize]))
         .max()
@@ -521,18 +621,19 @@ fn edge_sort_quirk_is_harmless(input: &Input, tris: &[Tri], cls: &[u32], class: 
             buffers[b as usize].push((position(k), k));
         }
     }
-    let mut number_of: HashMap<u32, u64> = HashMap::new();
+    // bevy's number of each candidate welded vertex, u64::MAX elsewhere.
+    let mut number_of = vec![u64::MAX; n];
     for buffer in &mut buffers {
         merge_verts(buffer, &mut |leaf| {
             for &(_, k) in leaf {
-                let c = class[vertex_of(k)];
-                if candidate(c) {
-                    number_of.entry(c).or_insert(number(k));
+                let c = class[vertex_of(k)] as usize;
+                if candidate(c as u32) && number_of[c] == u64::MAX {
+                    number_of[c] = number(k);
                 }
             }
         });
     }
-    let exact = |c: u32| number_of.get(&c).copied();
+    let exact = |c: u32| Some(number_of[c as usize]).filter(|&x| x != u64::MAX);
     // The chunk's smaller end: the largest min over edges between candidates.
     let mut m = 0u64;
     for (a, b) in edges() {
