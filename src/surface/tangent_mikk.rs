@@ -276,11 +276,13 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
     for v in 0..n {
         start[v + 1] += start[v];
     }
-    let mut corners_of = vec![0u32; start[n] as usize];
+    // Each entry: the corner, and the welded vertices after and before it in its face.
+    let mut corners_of = vec![[0u32; 3]; start[n] as usize];
     for f in (0..faces).filter(|&f| is_good(f)) {
-        for k in 3 * f..3 * f + 3 {
-            let s = &mut start[cls[k] as usize];
-            corners_of[*s as usize] = k as u32;
+        let c = &cls[3 * f..3 * f + 3];
+        for i in 0..3 {
+            let s = &mut start[c[i] as usize];
+            corners_of[*s as usize] = [(3 * f + i) as u32, c[(i + 1) % 3], c[(i + 2) % 3]];
             *s += 1;
         }
     }
@@ -302,16 +304,16 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             for e in 0..3 {
                 let (a, b) = (cls[3 * f + e] as usize, cls[3 * f + (e + 1) % 3]);
                 let (mut count, mut found) = (1, NONE);
-                for &k in &corners_of[start[a] as usize..start[a + 1] as usize] {
-                    let (g, i) = (k as usize / 3, k as usize % 3);
-                    if g == f {
+                for &[k, next, previous] in &corners_of[start[a] as usize..start[a + 1] as usize] {
+                    let g = k / 3;
+                    if g as usize == f {
                         continue;
                     }
-                    if cls[3 * g + (i + 2) % 3] == b {
-                        // g's edge (i + 2) runs b -> a: opposite, a neighbour.
+                    if previous == b {
+                        // g's edge before the corner runs b -> a: opposite, a neighbour.
                         count += 1;
-                        found = g as u32;
-                    } else if cls[3 * g + (i + 1) % 3] == b {
+                        found = g;
+                    } else if next == b {
                         count += 1;
                     }
                 }
@@ -539,57 +541,63 @@ fn edge_sort_quirk_is_harmless(
     class: &[u32],
     degenerate: &[u32],
 ) -> bool {
-    let good = good_faces.len();
-    if good == 0 {
+    if good_faces.is_empty() {
         return true;
     }
-    let indices = input.indices;
-    // bevy's corner list: good faces' corners, then degenerate ones.
-    let corner_face = |k: usize| -> usize {
-        if k < 3 * good {
-            good_faces[k / 3] as usize
-        } else {
-            degenerate[(k - 3 * good) / 3] as usize
-        }
-    };
-    let total = 3 * (good + degenerate.len());
-    let number = |k: usize| -> u64 { ((corner_face(k) as u64) << 2) | (k % 3) as u64 };
-    let vertex_of = |k: usize| -> usize { indices[3 * corner_face(k) + k % 3] as usize };
-    // Smallest and largest corner number per welded vertex (bevy's number lies between), read
-    // straight off the index buffer: corner f, i is numbered f << 2 | i.
-    let n = input.positions.len();
-    let (mut lo, mut hi) = (vec![u64::MAX; n], vec![0u64; n]);
+    let Input {
+        positions, indices, ..
+    } = *input;
+    let n = positions.len();
+    let edge = |f: u32, e: usize| (cls[3 * f as usize + e], cls[3 * f as usize + (e + 1) % 3]);
+    // First and last corner of each welded vertex in the index buffer (bevy's number lies
+    // between; corner f, i is numbered f << 2 | i, in the same order).
+    let (mut lo, mut hi) = (vec![NONE; n], vec![0u32; n]);
     for (k, &c) in cls.iter().enumerate() {
         let c = c as usize;
-        let x = ((k / 3) as u64) << 2 | (k % 3) as u64;
-        lo[c] = lo[c].min(x);
-        hi[c] = hi[c].max(x);
+        if lo[c] == NONE {
+            lo[c] = k as u32;
+        }
+        hi[c] = k as u32;
     }
-    let edges = || {
-        good_faces
-            .iter()
-            .flat_map(|&f| (0..3).map(move |e| (cls[3 * f as usize + e], cls[3 * f as usize + (e + 1) % 3])))
-    };
-    let m_lo = edges()
-        .map(|(a, b)| lo[a as usize].min(lo[b as usize]))
+    let m_lo = good_faces
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|&f| {
+            (0..3)
+                .map(|e| {
+                    let (a, b) = edge(f, e);
+                    lo[a as usize].min(lo[b as usize])
+                })
+                .max()
+                .unwrap_or(0)
+        })
         .max()
         .unwrap_or(0);
     // Only welded vertices that can reach m_lo can end the chunk.
-    let candidate = |c: u32| hi[c as usize] >= m_lo;
-    // Replay bevy's welding for the slabs holding candidates, to get their exact numbers.
-    let position = |k: usize| input.positions[vertex_of(k)];
-    // The bounding box of all corners is that of the vertices they use.
-    let (mut min, mut max) = (
-        input.positions[indices[0] as usize],
-        input.positions[indices[0] as usize],
-    );
-    for &v in indices {
-        let p = input.positions[v as usize];
-        for c in 0..3 {
-            min[c] = min[c].min(p[c]);
-            max[c] = max[c].max(p[c]);
-        }
-    }
+    let candidate = |c: usize| lo[c] != NONE && hi[c] >= m_lo;
+    // Replay bevy's welding for the slabs holding candidates, to get their exact numbers. The
+    // bounding box of all corners is that of the welded vertices they use (a welded vertex has
+    // its members' position, up to the sign of zero, which the box does not see).
+    let first = positions[indices[0] as usize];
+    let (min, max) = (0..n)
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .filter(|&v| lo[v] != NONE)
+        .fold(
+            || (first, first),
+            |(mut min, mut max), v| {
+                let p = positions[v];
+                for c in 0..3 {
+                    min[c] = min[c].min(p[c]);
+                    max[c] = max[c].max(p[c]);
+                }
+                (min, max)
+            },
+        )
+        .reduce(
+            || (first, first),
+            |(a, b), (c, d)| ([0, 1, 2].map(|i| a[i].min(c[i])), [0, 1, 2].map(|i| b[i].max(d[i]))),
+        );
     let d = [max[0] - min[0], max[1] - min[1], max[2] - min[2]];
     let axis = if d[1] > d[0] && d[1] > d[2] {
         1
@@ -603,47 +611,66 @@ fn edge_sort_quirk_is_harmless(
         ((2048.0 * t.clamp(0.0, 1.0)) as u16).clamp(0, 2047)
     };
     let mut slabs: Vec<u16> = (0..n)
-        .filter(|&v| class[v] as usize == v && lo[v] != u64::MAX && candidate(v as u32))
-        .map(|v| slab(input.positions[v]))
+        .filter(|&v| class[v] as usize == v && candidate(v))
+        .map(|v| slab(positions[v]))
         .collect();
     slabs.sort_unstable();
     slabs.dedup();
-    // One pass gathers the corners of every wanted slab, in corner order (bevy's stable sort).
-    let mut buffer_of = vec![u32::MAX; 2048];
+    // One pass gathers the corners of every wanted slab, in bevy's corner order (good faces,
+    // then degenerate ones; its sort is stable).
+    let mut buffer_of = vec![NONE; 2048];
     for (i, &s) in slabs.iter().enumerate() {
         buffer_of[s as usize] = i as u32;
     }
-    let mut buffers: Vec<Vec<([f32; 3], usize)>> = vec![Vec::new(); slabs.len()];
-    let wanted: Vec<u32> = input.positions.iter().map(|&p| buffer_of[slab(p) as usize]).collect();
-    for k in 0..total {
-        let b = wanted[vertex_of(k)];
-        if b != u32::MAX {
-            buffers[b as usize].push((position(k), k));
+    let wanted: Vec<u32> = positions
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|&p| buffer_of[slab(p) as usize])
+        .collect();
+    let list: Vec<u32> = good_faces.iter().chain(degenerate).copied().collect();
+    let mut buffers: Vec<Vec<WeldEntry>> = vec![Vec::new(); slabs.len()];
+    // The good faces with a candidate corner: only their edges can join two candidates.
+    let mut near: Vec<u32> = Vec::new();
+    for (g, &f) in list.iter().enumerate() {
+        for i in 0..3 {
+            let v = indices[3 * f as usize + i] as usize;
+            if wanted[v] != NONE {
+                let wanted_corner = candidate(class[v] as usize);
+                buffers[wanted[v] as usize].push((positions[v], (3 * g + i) as u32, wanted_corner));
+                if wanted_corner && g < good_faces.len() && near.last() != Some(&f) {
+                    near.push(f);
+                }
+            }
         }
     }
     // bevy's number of each candidate welded vertex, u64::MAX elsewhere.
     let mut number_of = vec![u64::MAX; n];
     for buffer in &mut buffers {
         merge_verts(buffer, &mut |leaf| {
-            for &(_, k) in leaf {
-                let c = class[vertex_of(k)] as usize;
-                if candidate(c as u32) && number_of[c] == u64::MAX {
-                    number_of[c] = number(k);
+            for &(_, k, _) in leaf {
+                let k = k as usize;
+                let face = list[k / 3] as usize;
+                let c = class[indices[3 * face + k % 3] as usize] as usize;
+                if candidate(c) && number_of[c] == u64::MAX {
+                    number_of[c] = (face as u64) << 2 | (k % 3) as u64;
                 }
             }
         });
     }
-    let exact = |c: u32| Some(number_of[c as usize]).filter(|&x| x != u64::MAX);
     // The chunk's smaller end: the largest min over edges between candidates.
-    let mut m = 0u64;
-    for (a, b) in edges() {
-        if let (Some(x), Some(y)) = (exact(a), exact(b)) {
-            m = m.max(x.min(y));
-        }
-    }
+    let exact = |f: u32, e: usize| {
+        let (a, b) = edge(f, e);
+        let (x, y) = (number_of[a as usize], number_of[b as usize]);
+        (x != u64::MAX && y != u64::MAX).then_some(x.min(y))
+    };
+    let edges = || near.iter().flat_map(|&f| (0..3).map(move |e| (f, e)));
+    let m = edges().filter_map(|(f, e)| exact(f, e)).max().unwrap_or(0);
     let mut chunk: Vec<(u32, u32)> = edges()
-        .filter(|&(a, b)| matches!((exact(a), exact(b)), (Some(x), Some(y)) if x.min(y) == m))
-        .map(|(a, b)| (a.min(b), a.max(b)))
+        .filter(|&(f, e)| exact(f, e) == Some(m))
+        .map(|(f, e)| {
+            let (a, b) = edge(f, e);
+            (a.min(b), a.max(b))
+        })
         .collect();
     if chunk.len() <= 2 {
         return true;
@@ -654,15 +681,24 @@ fn edge_sort_quirk_is_harmless(
     chunk.len() == len
 }
 
+/// One corner in bevy's weld: its position, its place in bevy's corner list, and whether its
+/// welded vertex is wanted.
+type WeldEntry = ([f32; 3], u32, bool);
+
 /// bevy's `merge_verts_fast` split (weld_vertices_legacy.rs), calling `leaf` on each final
 /// buffer in its final order (where bevy welds each corner to the first equal one before it).
-fn merge_verts(buffer: &mut [([f32; 3], usize)], leaf: &mut impl FnMut(&[([f32; 3], usize)])) {
+/// Only buffers holding a wanted corner are split further: how one is split depends on nothing
+/// outside it, so the leaves that hold wanted corners come out as bevy's do.
+fn merge_verts(buffer: &mut [WeldEntry], leaf: &mut impl FnMut(&[WeldEntry])) {
+    if !buffer.iter().any(|e| e.2) {
+        return;
+    }
     if buffer.len() < 2 {
         leaf(buffer);
         return;
     }
     let (mut min, mut max) = (buffer[0].0, buffer[0].0);
-    for (p, _) in buffer.iter() {
+    for (p, _, _) in buffer.iter() {
         for c in 0..3 {
             min[c] = min[c].min(p[c]);
             max[c] = max[c].max(p[c]);
