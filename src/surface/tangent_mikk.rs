@@ -9,13 +9,19 @@
 //!
 //! What changes is only how the work is organised, never what is computed:
 //! - **Welding** (MikkTSpace merges corners with equal position, normal and uv): bevy sorts all
-//!   corners into 2048 slabs and splits them recursively; here the vertices are hashed by value
-//!   (`-0.0` as `0.0`, which `==` also equates), once per vertex instead of per corner.
+//!   corners into 2048 slabs and splits them recursively; here the vertices go once each through
+//!   an open-addressing table keyed on their bits (`-0.0` as `0.0`, which `==` also equates).
 //! - **Neighbours**: bevy sorts all edges (its "pricy one"); here each edge is looked up in the
-//!   corner lists of its first vertex (a counting sort by welded vertex).
-//! - **Groups and subgroups** are evaluated as soon as each group is complete (nothing later
-//!   changes what a group reads), with the projected first-order frames computed once per group
-//!   member instead of once per pair, and no allocation per group.
+//!   corner lists of its first vertex (one flat counting sort by welded vertex, each entry
+//!   carrying its face's other two welded vertices), every edge on its own, in parallel.
+//! - **Groups** are walked in bevy's order, on one thread (a group-with-anything face takes the
+//!   orientation of the first group that reaches it); **subgroups** are then evaluated in
+//!   parallel blocks of whole groups, with the projected frames and angle weights computed once
+//!   per member instead of once per pair, and the pairwise test skipped where all of a group's
+//!   frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - Faces keep their index-buffer numbers (degenerate ones are skipped, not compacted), every
+//!   per-face and per-corner quantity is one flat array, and the per-face frames are computed
+//!   in parallel (rayon; serial below a few thousand items).
 //!
 //! Two of the C implementation's quirks, which bevy reproduces, depend on an order this port
 //! does not rebuild; where an input could hit them, [`generate`] returns `None` and the caller
@@ -27,7 +33,8 @@
 //!   edge can end up apart and not become neighbours. Where that chunk holds three or more edges
 //!   and some edge twice, the input is handed over; otherwise the quirk cannot change anything.
 //!   Finding that chunk needs bevy's own vertex numbers, which its welding picks in slab order:
-//!   that welding is replayed exactly, but only for the few slabs holding candidates.
+//!   that welding is replayed exactly, but only for the slabs holding candidates, and within
+//!   them only down the splits that hold a candidate.
 //!
 //! Also not reproduced, and outside relief's inputs: quads, non-finite values (relief rejects
 //! them first), and coordinates large enough for bevy's slab split to overflow (relief scales
@@ -356,7 +363,12 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             // bevy recurses into neighbours [(i + 2) % 3, i], depth first: a stack popped in
             // that order visits the same faces in the same order.
             stack.clear();
-            stack.extend([i, (i + 2) % 3].map(|e| neighbors[f][e]).into_iter().filter(|&nb| nb != NONE));
+            stack.extend(
+                [i, (i + 2) % 3]
+                    .map(|e| neighbors[f][e])
+                    .into_iter()
+                    .filter(|&nb| nb != NONE),
+            );
             while let Some(t) = stack.pop() {
                 let t = t as usize;
                 let j = (0..3)
@@ -368,15 +380,20 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
                 let face = &mut tris[t];
                 if face.flags & GROUP_WITH_ANY != 0 && assigned[3 * t..3 * t + 3] == [NONE; 3] {
                     // The first group to reach a group-with-anything face sets its orientation.
-                    face.flags = face.flags & !ORIENTATION_PRESERVING
-                        | if orientation { ORIENTATION_PRESERVING } else { 0 };
+                    face.flags =
+                        face.flags & !ORIENTATION_PRESERVING | if orientation { ORIENTATION_PRESERVING } else { 0 };
                 }
                 if (face.flags & ORIENTATION_PRESERVING != 0) != orientation {
                     continue;
                 }
                 assigned[3 * t + j] = members.len() as u32;
                 members.push((3 * t + j) as u32);
-                stack.extend([j, (j + 2) % 3].map(|e| neighbors[t][e]).into_iter().filter(|&nb| nb != NONE));
+                stack.extend(
+                    [j, (j + 2) % 3]
+                        .map(|e| neighbors[t][e])
+                        .into_iter()
+                        .filter(|&nb| nb != NONE),
+                );
             }
             group_start.push(members.len() as u32);
             group_of.push((rep, orientation));
@@ -544,9 +561,7 @@ fn edge_sort_quirk_is_harmless(
     if good_faces.is_empty() {
         return true;
     }
-    let Input {
-        positions, indices, ..
-    } = *input;
+    let Input { positions, indices, .. } = *input;
     let n = positions.len();
     let edge = |f: u32, e: usize| (cls[3 * f as usize + e], cls[3 * f as usize + (e + 1) % 3]);
     // First and last corner of each welded vertex in the index buffer (bevy's number lies
