@@ -176,7 +176,11 @@ fn a_height_graph_that_can_leave_zero_to_one_is_a_warning() {
     let w = &checked.warnings[0];
     assert_eq!(w.kind, ErrorKind::OutOfRange);
     assert!(w.message.contains("1.250"), "{}", w.message);
-    assert_eq!(&source[w.span.clone()], "texture", "the warning points at the height's source");
+    assert_eq!(
+        &source[w.span.clone()],
+        "texture",
+        "the warning points at the height's source"
+    );
     let checked = parse_material(&material(0.0), "graph.ron", Path::new(".")).unwrap();
     assert!(checked.warnings.is_empty(), "{:?}", checked.warnings);
 }

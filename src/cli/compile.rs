@@ -210,6 +210,9 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
 fn print_warnings(path: &Path) {
     if let (Ok(source), Ok(checked)) = (std::fs::read_to_string(path), relief::material::load_material(path)) {
         let file = path.display().to_string();
-        eprint!("{}", relief::material::render_warnings(&file, &source, &checked.warnings));
+        eprint!(
+            "{}",
+            relief::material::render_warnings(&file, &source, &checked.warnings)
+        );
     }
 }

@@ -126,12 +126,7 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
     // strict: it is what catches a shifted patch.
     let fetches = plan.key.graph.as_ref().map_or(1, |g| {
         use crate::graph::Output;
-        Output::ALL
-            .into_iter()
-            .map(|o| g.fetches(o))
-            .max()
-            .unwrap_or(1)
-            .max(1)
+        Output::ALL.into_iter().map(|o| g.fetches(o)).max().unwrap_or(1).max(1)
     }) as f32;
     let max = match class(plan) {
         Class::Marching if fetches > 1.0 => GRAPH_MARCH_MAX.max(max),
