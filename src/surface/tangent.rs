@@ -258,12 +258,15 @@ fn triangle_frame(mesh: &Mesh, tri: [u32; 3]) -> Option<(DVec3, DVec3, f64)> {
     Some((t, b, det))
 }
 
-/// Per-vertex accumulator for one handedness.
-#[derive(Clone, Copy, Default)]
-struct Sum {
-    t: DVec3,
-    b: DVec3,
-    used: bool,
+/// Per-vertex accumulator for one handedness: the weighted sums of T (`[0..3]`) and B
+/// (`[3..6]`). A plain array so that `vec![[0.0; 6]; n]` is a zeroed allocation (fresh zero
+/// pages, no fill pass). Whether a vertex's sum was used is its handedness being set (non-zero).
+type Sum = [f64; 6];
+
+/// The T and B of a [`Sum`].
+#[inline(always)]
+fn sum_tb(s: &Sum) -> (DVec3, DVec3) {
+    (DVec3::new(s[0], s[1], s[2]), DVec3::new(s[3], s[4], s[5]))
 }
 
 /// `a <= b` for `a = sqrt(a2)` and `b = sqrt(b2)`, both non-negative and finite, decided from
@@ -655,9 +658,11 @@ const PARALLEL_MIN_TRIANGLES: usize = 2 * BLOCK;
 /// The running per-vertex sums of the triangle pass, filled in index-buffer order.
 struct Accumulator {
     sums: Vec<Sum>,
-    /// +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness.
+    /// +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness (and adds
+    /// to `sums`); 0 while the vertex is unused.
     own: Vec<i8>,
-    /// Per vertex: index into `others` of its other-handedness sum, or u32::MAX.
+    /// Per vertex: 1 + the index into `others` of its other-handedness sum, or 0 (so the array
+    /// starts as a zeroed allocation).
     other_of: Vec<u32>,
     others: Vec<(u32, Sum)>,
     /// Corners re-indexed to the other-handedness copy.
@@ -689,15 +694,20 @@ impl Accumulator {
                     } else {
                         self.mirrored_corners
                             .push((3 * (first + i * LANES + j) + corner) as u32);
-                        if self.other_of[v] == u32::MAX {
+                        if self.other_of[v] == 0 {
+                            self.others.push((v as u32, [0.0; 6]));
                             self.other_of[v] = self.others.len() as u32;
-                            self.others.push((v as u32, Sum::default()));
                         }
-                        &mut self.others[self.other_of[v] as usize].1
+                        &mut self.others[self.other_of[v] as usize - 1].1
                     };
-                    s.t += t * weight;
-                    s.b += b * weight;
-                    s.used = true;
+                    // Component by component, as `DVec3 += DVec3 * f64` does.
+                    let (tw, bw) = (t * weight, b * weight);
+                    s[0] += tw.x;
+                    s[1] += tw.y;
+                    s[2] += tw.z;
+                    s[3] += bw.x;
+                    s[4] += bw.y;
+                    s[5] += bw.z;
                 }
             }
         }
@@ -728,9 +738,9 @@ fn lengyel(mesh: &Mesh, kernel: Kernel) -> TangentOutput {
         mesh.normals.iter().map(unit_normal).collect()
     };
     let mut acc = Accumulator {
-        sums: vec![Sum::default(); n],
+        sums: vec![[0.0; 6]; n],
         own: vec![0i8; n],
-        other_of: vec![u32::MAX; n],
+        other_of: vec![0u32; n],
         others: Vec::new(),
         mirrored_corners: Vec::new(),
         degenerate_triangles: 0,
@@ -852,11 +862,11 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     // Gathered into structure of arrays (unused lanes stay zero, and are not written out).
     let (mut st, mut sb, mut nn) = ([[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3]);
     let mut used = [false; LANES];
-    for (j, (s, n)) in sums.iter().zip(normals).enumerate() {
-        (st[0][j], st[1][j], st[2][j]) = (s.t.x, s.t.y, s.t.z);
-        (sb[0][j], sb[1][j], sb[2][j]) = (s.b.x, s.b.y, s.b.z);
+    for (j, ((s, n), &h)) in sums.iter().zip(normals).zip(handedness).enumerate() {
+        (st[0][j], st[1][j], st[2][j]) = (s[0], s[1], s[2]);
+        (sb[0][j], sb[1][j], sb[2][j]) = (s[3], s[4], s[5]);
         (nn[0][j], nn[1][j], nn[2][j]) = (n.x, n.y, n.z);
-        used[j] = s.used;
+        used[j] = h != 0;
     }
     let mut scalar = [false; LANES];
     let mut result = [[0.0f32; LANES]; 4];
@@ -916,15 +926,17 @@ fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut
 }
 
 /// Gram-Schmidt against the unit normal, handedness, and the fallbacks of the module doc.
+/// `handedness` 0: the vertex is unused (no non-degenerate corner).
 fn finish(sum: Sum, handedness: f64, n: DVec3) -> Vec4 {
     let h = if handedness < 0.0 { -1.0 } else { 1.0 };
-    if !sum.used {
+    if handedness == 0.0 {
         return fallback(n);
     }
-    let t = sum.t - n * n.dot(sum.t);
-    let b = sum.b - n * n.dot(sum.b);
+    let (sum_t, sum_b) = sum_tb(&sum);
+    let t = sum_t - n * n.dot(sum_t);
+    let b = sum_b - n * n.dot(sum_b);
     // "Vanishes" relative to what was summed: the sums have magnitude ~ total corner angle.
-    let tiny = 1e-9 * (sum.t.length() + sum.b.length());
+    let tiny = 1e-9 * (sum_t.length() + sum_b.length());
     let t_length = t.length();
     let t = if t_length > tiny {
         // = t.normalize(), reusing the length.
