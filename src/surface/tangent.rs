@@ -977,23 +977,41 @@ impl MikkInput {
         // slightly different frames than at unit scale. Tangents are invariant under uniform
         // scaling, so feed it the mesh scaled by a power of two (exact in floating point) that
         // brings the largest coordinate near 1; unit-scale meshes are unchanged bit for bit.
-        let extent = mesh.positions.iter().fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+        // One parallel pass per attribute (rayon runs short ones on the calling thread).
+        const MIN: usize = 16 * 1024;
+        let extent = mesh
+            .positions
+            .par_iter()
+            .with_min_len(MIN)
+            .map(|p| p.abs().max_element())
+            .reduce(|| 0.0f32, f32::max);
         let scale = if extent > 0.0 {
             2f32.powi(-(extent.log2().round() as i32))
         } else {
             1.0
         };
         MikkInput {
-            positions: mesh.positions.iter().map(|p| (*p * scale).to_array()).collect(),
+            positions: mesh
+                .positions
+                .par_iter()
+                .with_min_len(MIN)
+                .map(|p| (*p * scale).to_array())
+                .collect(),
             // MikkTSpace projects with `t - dot(n, t) n`, which assumes a unit normal.
             normals: mesh
                 .normals
-                .iter()
+                .par_iter()
+                .with_min_len(MIN)
                 .map(|v| v.as_dvec3().normalize().as_vec3().to_array())
                 .collect(),
             // v' = 1 - v: MikkTSpace's bitangent follows its second uv coordinate, and the
             // convention's B points up the image.
-            uvs: mesh.uvs.iter().map(|uv| [uv.x, 1.0 - uv.y]).collect(),
+            uvs: mesh
+                .uvs
+                .par_iter()
+                .with_min_len(MIN)
+                .map(|uv| [uv.x, 1.0 - uv.y])
+                .collect(),
         }
     }
 }

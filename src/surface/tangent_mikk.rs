@@ -285,11 +285,14 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
     }
     // Each entry: the corner, and the welded vertices after and before it in its face.
     let mut corners_of = vec![[0u32; 3]; start[n] as usize];
+    // Where each good corner went in `corners_of` (its value's place on the fused path).
+    let mut place = vec![NONE; 3 * faces];
     for f in (0..faces).filter(|&f| is_good(f)) {
         let c = &cls[3 * f..3 * f + 3];
         for i in 0..3 {
             let s = &mut start[c[i] as usize];
             corners_of[*s as usize] = [(3 * f + i) as u32, c[(i + 1) % 3], c[(i + 2) % 3]];
+            place[3 * f + i] = *s;
             *s += 1;
         }
     }
@@ -331,7 +334,6 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             }
             true
         });
-    drop((start, corners_of));
     if !manifold {
         return None;
     }
@@ -340,6 +342,22 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
         return None;
     }
     drop(good_faces);
+    if !tris
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .any(|t| t.flags & GROUP_WITH_ANY != 0)
+    {
+        return Some(fused_groups(
+            input,
+            &tris,
+            &cls,
+            &start,
+            &corners_of,
+            &place,
+            &neighbors,
+        ));
+    }
+    drop((start, corners_of, place));
 
     // Groups (bevy's build_4_rule_groups): the corners of each group, in the order bevy adds
     // them, as runs of `members`; `assigned` holds each corner's place in `members`.
@@ -459,6 +477,107 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             .map(|&m| (m != NONE).then(|| values[m as usize]))
             .collect(),
     )
+}
+
+/// Groups and their tangent spaces for an input where every good face has a usable uv frame,
+/// per welded vertex in parallel. Then no face's orientation depends on which group reaches it
+/// first, so bevy's groups at a welded vertex are the connected components of its fan: its good
+/// corners, joined across each shared edge (the neighbours are symmetric) between faces of one
+/// orientation. Which group finds a component first changes nothing: each group is summed in
+/// face order, and `corners_of` lists a vertex's corners in that order already.
+fn fused_groups(
+    input: &Input,
+    tris: &[Face],
+    cls: &[u32],
+    start: &[u32],
+    corners_of: &[[u32; 3]],
+    place: &[u32],
+    neighbors: &[[u32; 3]],
+) -> Vec<Option<[f32; 4]>> {
+    let n = start.len() - 1;
+    // Values in `corners_of` order, in blocks of whole welded vertices.
+    let mut values = vec![[0f32; 4]; corners_of.len()];
+    const BLOCK: usize = 2048;
+    let mut blocks: Vec<(std::ops::Range<usize>, &mut [[f32; 4]])> = Vec::with_capacity(n / BLOCK + 1);
+    {
+        let mut rest = &mut values[..];
+        for v in (0..n).step_by(BLOCK) {
+            let w = (v + BLOCK).min(n);
+            let (block, tail) = std::mem::take(&mut rest).split_at_mut((start[w] - start[v]) as usize);
+            blocks.push((v..w, block));
+            rest = tail;
+        }
+    }
+    let preserving = |f: usize| tris[f].flags & ORIENTATION_PRESERVING != 0;
+    blocks.into_par_iter().for_each(|(vertices, out)| {
+        let base = start[vertices.start] as usize;
+        let (mut scratch, mut root) = (Vec::new(), Vec::<u32>::new());
+        let (mut group, mut corners) = (Vec::<u32>::new(), Vec::<u32>::new());
+        for v in vertices {
+            let (a, b) = (start[v] as usize, start[v + 1] as usize);
+            let fan = &corners_of[a..b];
+            // Union-find over the fan's corners.
+            root.clear();
+            root.extend(0..fan.len() as u32);
+            for (x, entry) in fan.iter().enumerate() {
+                let (f, i) = (entry[0] as usize / 3, entry[0] as usize % 3);
+                // The two edges at the corner: i (v -> next) and (i + 2) % 3 (previous -> v).
+                for e in [i, (i + 2) % 3] {
+                    let t = neighbors[f][e];
+                    if t == NONE || t as usize <= f || preserving(t as usize) != preserving(f) {
+                        continue;
+                    }
+                    let y = fan
+                        .iter()
+                        .position(|o| o[0] / 3 == t)
+                        .expect("a neighbour across an edge at v has a corner at v");
+                    let (rx, ry) = (find(&mut root, x as u32), find(&mut root, y as u32));
+                    root[rx.max(ry) as usize] = rx.min(ry);
+                }
+            }
+            let normal = V3::new(input.normals[v]);
+            for x in 0..fan.len() {
+                if find(&mut root, x as u32) != x as u32 {
+                    continue;
+                }
+                // x is the first corner of its component: gather the component in fan order.
+                group.clear();
+                corners.clear();
+                for y in x..fan.len() {
+                    if find(&mut root, y as u32) == x as u32 {
+                        group.push(y as u32);
+                        corners.push(fan[y][0]);
+                    }
+                }
+                let w = if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
+                group_tangents(input, tris, &corners, normal, &mut scratch, &mut |slot, t| {
+                    out[a - base + group[slot] as usize] = [t.x, t.y, t.z, w];
+                });
+            }
+        }
+    });
+    (0..cls.len())
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .map(|k| {
+            if tris[k / 3].flags & DEGENERATE == 0 {
+                Some(values[place[k] as usize])
+            } else {
+                // Degenerate faces copy the first good corner of the same welded vertex.
+                let c = cls[k] as usize;
+                (start[c] < start[c + 1]).then(|| values[start[c] as usize])
+            }
+        })
+        .collect()
+}
+
+/// Union-find root of `x`, halving the path on the way.
+fn find(root: &mut [u32], mut x: u32) -> u32 {
+    while root[x as usize] != x {
+        root[x as usize] = root[root[x as usize] as usize];
+        x = root[x as usize];
+    }
+    x
 }
 
 /// One group member, as bevy's subgroup test and evaluate_tangent_space read it.
