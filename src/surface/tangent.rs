@@ -1058,14 +1058,18 @@ fn mikktspace_bevy(input: &MikkInput, indices: &[u32]) -> Vec<Option<[f32; 4]>> 
 /// the port hands back; both give the same results) and welds identical results back per vertex.
 fn mikktspace(mesh: &Mesh) -> TangentOutput {
     let input = MikkInput::new(mesh);
-    let corners = mikk::generate(&mikk::Input {
+    match mikk::generate(&mikk::Input {
         positions: &input.positions,
         normals: &input.normals,
         uvs: &input.uvs,
         indices: &mesh.indices,
-    })
-    .unwrap_or_else(|| mikktspace_bevy(&input, &mesh.indices));
-    weld_corners(mesh, &corners)
+    }) {
+        Some(corners) => weld_corners(mesh, |k| corners.get(k)),
+        None => {
+            let corners = mikktspace_bevy(&input, &mesh.indices);
+            weld_corners(mesh, |k| corners[k])
+        }
+    }
 }
 
 /// MikkTSpace through relief's port alone, or `None` where the port hands the input over to
@@ -1081,13 +1085,13 @@ pub fn mikktspace_port(mesh: &Mesh) -> Result<Option<TangentOutput>, TangentErro
         uvs: &input.uvs,
         indices: &mesh.indices,
     })
-    .map(|corners| weld_corners(mesh, &corners)))
+    .map(|corners| weld_corners(mesh, |k| corners.get(k))))
 }
 
-/// Per-corner MikkTSpace results welded back per vertex: corners of one vertex with the same
+/// Per-corner MikkTSpace results (`corner(k)` for corner `k`) welded back per vertex: corners of one vertex with the same
 /// result share it, the first distinct result keeps the vertex's index and each further one
 /// gets a copy appended after all original vertices (in the order corners meet them).
-fn weld_corners(mesh: &Mesh, corners: &[Option<[f32; 4]>]) -> TangentOutput {
+fn weld_corners(mesh: &Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> TangentOutput {
     let n = mesh.positions.len();
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     let is_degenerate = |t: &[u32]| {
@@ -1109,9 +1113,9 @@ fn weld_corners(mesh: &Mesh, corners: &[Option<[f32; 4]>]) -> TangentOutput {
     let mut tangents: Vec<Option<Vec4>> = vec![None; n];
     let mut further: std::collections::HashMap<u32, Vec<(u32, Vec4)>> = Default::default();
     let mut copies: Vec<(u32, Vec4)> = Vec::new();
-    for (index, t) in indices.iter_mut().zip(corners) {
+    for (k, index) in indices.iter_mut().enumerate() {
         let v = *index as usize;
-        let Some(t) = *t else { continue };
+        let Some(t) = corner(k) else { continue };
         let t = Vec4::from_array(t);
         match tangents[v] {
             None => tangents[v] = Some(t),

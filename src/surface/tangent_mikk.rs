@@ -235,13 +235,30 @@ fn face_frame(input: &Input, f: usize) -> Face {
     face
 }
 
+/// Per-corner MikkTSpace results, kept as the distinct values and each corner's place among
+/// them (one corner list of 20-byte options would be the largest array of the run).
+pub(super) struct Corners {
+    values: Vec<[f32; 4]>,
+    /// Per corner, the index of its value, or [`NONE`] where MikkTSpace gives none.
+    place: Vec<u32>,
+}
+
+impl Corners {
+    /// Corner `k`'s `tangent_encoded`, or `None` where MikkTSpace gives none.
+    #[inline(always)]
+    pub(super) fn get(&self, k: usize) -> Option<[f32; 4]> {
+        let m = self.place[k];
+        (m != NONE).then(|| self.values[m as usize])
+    }
+}
+
 /// Per-corner MikkTSpace results (`tangent_encoded`, or `None` where MikkTSpace gives none),
 /// identical to `bevy_mikktspace::generate_tangents` on the same faces; `None` for an input
 /// with one of the quirks of the module doc.
 ///
 /// Corners are numbered `3 * face + i` throughout; degenerate faces keep their numbers and are
 /// skipped, which visits the good ones in bevy's order.
-pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
+pub(super) fn generate(input: &Input) -> Option<Corners> {
     let Input {
         positions,
         normals,
@@ -347,17 +364,9 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
         .with_min_len(MIN_LEN)
         .any(|t| t.flags & GROUP_WITH_ANY != 0)
     {
-        return Some(fused_groups(
-            input,
-            &tris,
-            &cls,
-            &start,
-            &corners_of,
-            &place,
-            &neighbors,
-        ));
+        return Some(fused_groups(input, &tris, &cls, &start, &corners_of, place, &neighbors));
     }
-    drop((start, corners_of, place));
+    drop((start, corners_of));
 
     // Groups (bevy's build_4_rule_groups): the corners of each group, in the order bevy adds
     // them, as runs of `members`; `assigned` holds each corner's place in `members`.
@@ -470,13 +479,10 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
         }
     }
     drop(tris);
-    Some(
-        assigned
-            .par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|&m| (m != NONE).then(|| values[m as usize]))
-            .collect(),
-    )
+    Some(Corners {
+        values,
+        place: assigned,
+    })
 }
 
 /// Groups and their tangent spaces for an input where every good face has a usable uv frame,
@@ -491,9 +497,9 @@ fn fused_groups(
     cls: &[u32],
     start: &[u32],
     corners_of: &[[u32; 3]],
-    place: &[u32],
+    mut place: Vec<u32>,
     neighbors: &[[u32; 3]],
-) -> Vec<Option<[f32; 4]>> {
+) -> Corners {
     let n = start.len() - 1;
     // Values in `corners_of` order, in blocks of whole welded vertices.
     let mut values = vec![[0f32; 4]; corners_of.len()];
@@ -527,10 +533,11 @@ fn fused_groups(
                     if t == NONE || t as usize <= f || preserving(t as usize) != preserving(f) {
                         continue;
                     }
-                    let y = fan
-                        .iter()
-                        .position(|o| o[0] / 3 == t)
+                    let t = t as usize;
+                    let j = (0..3)
+                        .find(|&j| cls[3 * t + j] as usize == v)
                         .expect("a neighbour across an edge at v has a corner at v");
+                    let y = place[3 * t + j] as usize - a;
                     let (rx, ry) = (find(&mut root, x as u32), find(&mut root, y as u32));
                     root[rx.max(ry) as usize] = rx.min(ry);
                 }
@@ -556,19 +563,14 @@ fn fused_groups(
             }
         }
     });
-    (0..cls.len())
-        .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .map(|k| {
-            if tris[k / 3].flags & DEGENERATE == 0 {
-                Some(values[place[k] as usize])
-            } else {
-                // Degenerate faces copy the first good corner of the same welded vertex.
-                let c = cls[k] as usize;
-                (start[c] < start[c + 1]).then(|| values[start[c] as usize])
-            }
-        })
-        .collect()
+    // Degenerate faces copy the first good corner of the same welded vertex.
+    for f in (0..tris.len()).filter(|&f| tris[f].flags & DEGENERATE != 0) {
+        for k in 3 * f..3 * f + 3 {
+            let c = cls[k] as usize;
+            place[k] = if start[c] < start[c + 1] { start[c] } else { NONE };
+        }
+    }
+    Corners { values, place }
 }
 
 /// Union-find root of `x`, halving the path on the way.
