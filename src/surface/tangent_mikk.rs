@@ -14,11 +14,16 @@
 //! - **Neighbours**: bevy sorts all edges (its "pricy one"); here each edge is looked up in the
 //!   corner lists of its first vertex (one flat counting sort by welded vertex, each entry
 //!   carrying its face's other two welded vertices), every edge on its own, in parallel.
-//! - **Groups** are walked in bevy's order, on one thread (a group-with-anything face takes the
-//!   orientation of the first group that reaches it); **subgroups** are then evaluated in
-//!   parallel blocks of whole groups, with the projected frames and angle weights computed once
-//!   per member instead of once per pair, and the pairwise test skipped where all of a group's
-//!   frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - **Groups**: where every good face has a usable uv frame (the common case), no face takes
+//!   its orientation from another group, so a welded vertex's groups are the connected
+//!   components of its fan; they are found and evaluated per welded vertex, in parallel.
+//!   Otherwise groups are walked in bevy's order, on one thread (a group-with-anything face
+//!   takes the orientation of the first group that reaches it), and evaluated in parallel
+//!   blocks of whole groups. Either way the projected frames and angle weights are computed once
+//!   per member instead of once per pair, and the pairwise subgroup test is skipped where all of
+//!   a group's frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - Results come back as the distinct values plus each corner's place among them ([`Corners`]),
+//!   not as one option per corner.
 //! - Faces keep their index-buffer numbers (degenerate ones are skipped, not compacted), every
 //!   per-face and per-corner quantity is one flat array, and the per-face frames are computed
 //!   in parallel (rayon; serial below a few thousand items).
