@@ -14,11 +14,16 @@
 //! - **Neighbours**: bevy sorts all edges (its "pricy one"); here each edge is looked up in the
 //!   corner lists of its first vertex (one flat counting sort by welded vertex, each entry
 //!   carrying its face's other two welded vertices), every edge on its own, in parallel.
-//! - **Groups** are walked in bevy's order, on one thread (a group-with-anything face takes the
-//!   orientation of the first group that reaches it); **subgroups** are then evaluated in
-//!   parallel blocks of whole groups, with the projected frames and angle weights computed once
-//!   per member instead of once per pair, and the pairwise test skipped where all of a group's
-//!   frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - **Groups**: where every good face has a usable uv frame (the common case), no face takes
+//!   its orientation from another group, so a welded vertex's groups are the connected
+//!   components of its fan; they are found and evaluated per welded vertex, in parallel.
+//!   Otherwise groups are walked in bevy's order, on one thread (a group-with-anything face
+//!   takes the orientation of the first group that reaches it), and evaluated in parallel
+//!   blocks of whole groups. Either way the projected frames and angle weights are computed once
+//!   per member instead of once per pair, and the pairwise subgroup test is skipped where all of
+//!   a group's frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - Results come back as the distinct values plus each corner's place among them ([`Corners`]),
+//!   not as one option per corner.
 //! - Faces keep their index-buffer numbers (degenerate ones are skipped, not compacted), every
 //!   per-face and per-corner quantity is one flat array, and the per-face frames are computed
 //!   in parallel (rayon; serial below a few thousand items).
@@ -235,13 +240,30 @@ fn face_frame(input: &Input, f: usize) -> Face {
     face
 }
 
+/// Per-corner MikkTSpace results, kept as the distinct values and each corner's place among
+/// them (one corner list of 20-byte options would be the largest array of the run).
+pub(super) struct Corners {
+    values: Vec<[f32; 4]>,
+    /// Per corner, the index of its value, or [`NONE`] where MikkTSpace gives none.
+    place: Vec<u32>,
+}
+
+impl Corners {
+    /// Corner `k`'s `tangent_encoded`, or `None` where MikkTSpace gives none.
+    #[inline(always)]
+    pub(super) fn get(&self, k: usize) -> Option<[f32; 4]> {
+        let m = self.place[k];
+        (m != NONE).then(|| self.values[m as usize])
+    }
+}
+
 /// Per-corner MikkTSpace results (`tangent_encoded`, or `None` where MikkTSpace gives none),
 /// identical to `bevy_mikktspace::generate_tangents` on the same faces; `None` for an input
 /// with one of the quirks of the module doc.
 ///
 /// Corners are numbered `3 * face + i` throughout; degenerate faces keep their numbers and are
 /// skipped, which visits the good ones in bevy's order.
-pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
+pub(super) fn generate(input: &Input) -> Option<Corners> {
     let Input {
         positions,
         normals,
@@ -285,11 +307,14 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
     }
     // Each entry: the corner, and the welded vertices after and before it in its face.
     let mut corners_of = vec![[0u32; 3]; start[n] as usize];
+    // Where each good corner went in `corners_of` (its value's place on the fused path).
+    let mut place = vec![NONE; 3 * faces];
     for f in (0..faces).filter(|&f| is_good(f)) {
         let c = &cls[3 * f..3 * f + 3];
         for i in 0..3 {
             let s = &mut start[c[i] as usize];
             corners_of[*s as usize] = [(3 * f + i) as u32, c[(i + 1) % 3], c[(i + 2) % 3]];
+            place[3 * f + i] = *s;
             *s += 1;
         }
     }
@@ -331,7 +356,6 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
             }
             true
         });
-    drop((start, corners_of));
     if !manifold {
         return None;
     }
@@ -340,6 +364,14 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
         return None;
     }
     drop(good_faces);
+    if !tris
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .any(|t| t.flags & GROUP_WITH_ANY != 0)
+    {
+        return Some(fused_groups(input, &tris, &cls, &start, &corners_of, place, &neighbors));
+    }
+    drop((start, corners_of));
 
     // Groups (bevy's build_4_rule_groups): the corners of each group, in the order bevy adds
     // them, as runs of `members`; `assigned` holds each corner's place in `members`.
@@ -452,13 +484,107 @@ pub(super) fn generate(input: &Input) -> Option<Vec<Option<[f32; 4]>>> {
         }
     }
     drop(tris);
-    Some(
-        assigned
-            .par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|&m| (m != NONE).then(|| values[m as usize]))
-            .collect(),
-    )
+    Some(Corners {
+        values,
+        place: assigned,
+    })
+}
+
+/// Groups and their tangent spaces for an input where every good face has a usable uv frame,
+/// per welded vertex in parallel. Then no face's orientation depends on which group reaches it
+/// first, so bevy's groups at a welded vertex are the connected components of its fan: its good
+/// corners, joined across each shared edge (the neighbours are symmetric) between faces of one
+/// orientation. Which group finds a component first changes nothing: each group is summed in
+/// face order, and `corners_of` lists a vertex's corners in that order already.
+fn fused_groups(
+    input: &Input,
+    tris: &[Face],
+    cls: &[u32],
+    start: &[u32],
+    corners_of: &[[u32; 3]],
+    mut place: Vec<u32>,
+    neighbors: &[[u32; 3]],
+) -> Corners {
+    let n = start.len() - 1;
+    // Values in `corners_of` order, in blocks of whole welded vertices.
+    let mut values = vec![[0f32; 4]; corners_of.len()];
+    const BLOCK: usize = 2048;
+    let mut blocks: Vec<(std::ops::Range<usize>, &mut [[f32; 4]])> = Vec::with_capacity(n / BLOCK + 1);
+    {
+        let mut rest = &mut values[..];
+        for v in (0..n).step_by(BLOCK) {
+            let w = (v + BLOCK).min(n);
+            let (block, tail) = std::mem::take(&mut rest).split_at_mut((start[w] - start[v]) as usize);
+            blocks.push((v..w, block));
+            rest = tail;
+        }
+    }
+    let preserving = |f: usize| tris[f].flags & ORIENTATION_PRESERVING != 0;
+    blocks.into_par_iter().for_each(|(vertices, out)| {
+        let base = start[vertices.start] as usize;
+        let (mut scratch, mut root) = (Vec::new(), Vec::<u32>::new());
+        let (mut group, mut corners) = (Vec::<u32>::new(), Vec::<u32>::new());
+        for v in vertices {
+            let (a, b) = (start[v] as usize, start[v + 1] as usize);
+            let fan = &corners_of[a..b];
+            // Union-find over the fan's corners.
+            root.clear();
+            root.extend(0..fan.len() as u32);
+            for (x, entry) in fan.iter().enumerate() {
+                let (f, i) = (entry[0] as usize / 3, entry[0] as usize % 3);
+                // The two edges at the corner: i (v -> next) and (i + 2) % 3 (previous -> v).
+                for e in [i, (i + 2) % 3] {
+                    let t = neighbors[f][e];
+                    if t == NONE || t as usize <= f || preserving(t as usize) != preserving(f) {
+                        continue;
+                    }
+                    let t = t as usize;
+                    let j = (0..3)
+                        .find(|&j| cls[3 * t + j] as usize == v)
+                        .expect("a neighbour across an edge at v has a corner at v");
+                    let y = place[3 * t + j] as usize - a;
+                    let (rx, ry) = (find(&mut root, x as u32), find(&mut root, y as u32));
+                    root[rx.max(ry) as usize] = rx.min(ry);
+                }
+            }
+            let normal = V3::new(input.normals[v]);
+            for x in 0..fan.len() {
+                if find(&mut root, x as u32) != x as u32 {
+                    continue;
+                }
+                // x is the first corner of its component: gather the component in fan order.
+                group.clear();
+                corners.clear();
+                for y in x..fan.len() {
+                    if find(&mut root, y as u32) == x as u32 {
+                        group.push(y as u32);
+                        corners.push(fan[y][0]);
+                    }
+                }
+                let w = if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
+                group_tangents(input, tris, &corners, normal, &mut scratch, &mut |slot, t| {
+                    out[a - base + group[slot] as usize] = [t.x, t.y, t.z, w];
+                });
+            }
+        }
+    });
+    // Degenerate faces copy the first good corner of the same welded vertex.
+    for f in (0..tris.len()).filter(|&f| tris[f].flags & DEGENERATE != 0) {
+        for k in 3 * f..3 * f + 3 {
+            let c = cls[k] as usize;
+            place[k] = if start[c] < start[c + 1] { start[c] } else { NONE };
+        }
+    }
+    Corners { values, place }
+}
+
+/// Union-find root of `x`, halving the path on the way.
+fn find(root: &mut [u32], mut x: u32) -> u32 {
+    while root[x as usize] != x {
+        root[x as usize] = root[root[x as usize] as usize];
+        x = root[x as usize];
+    }
+    x
 }
 
 /// One group member, as bevy's subgroup test and evaluate_tangent_space read it.
