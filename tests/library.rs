@@ -158,10 +158,6 @@ const SIZE: u32 = 96;
 /// (`saturate(4 cos)`) is 1, so with no specular it is the host's Lambert.
 const LIGHT: [f32; 3] = [0.6, 0.5, 0.6];
 
-fn view() -> View {
-    view_toward(LIGHT)
-}
-
 fn view_toward(light: [f32; 3]) -> View {
     let camera = Camera::tilted(55.0, 3.0, Projection::Perspective { fov_y_deg: 45.0 });
     let lights = vec![render::Light::directional(Vec3::from_array(light), Vec3::ONE)];
@@ -272,6 +268,25 @@ fn render_relief_toward(compiled: &Compiled, light: [f32; 3]) -> Frame {
 
 /// Pixels both cover, and the fraction of them whose largest channel difference exceeds
 /// `threshold`, and the largest difference.
+/// The host's frame covers a quarter of the frame or more and matches relief's: at most
+/// `MAX_FRACTION` of the covered pixels differ by more than `THRESHOLD`.
+fn assert_host_matches(label: &str, relief_frame: &Frame, host_frame: &Frame) {
+    let (covered, fraction, largest) = compare(relief_frame, host_frame, THRESHOLD);
+    eprintln!(
+        "{label}: {covered} pixels, {:.3}% over {THRESHOLD}, largest {largest:.2e}",
+        100.0 * fraction
+    );
+    assert!(
+        covered > (SIZE * SIZE / 4) as usize,
+        "{label}: {covered} pixels covered"
+    );
+    assert!(
+        fraction <= MAX_FRACTION,
+        "{label}: {:.2}% of pixels differ by more than {THRESHOLD}",
+        100.0 * fraction
+    );
+}
+
 fn compare(a: &Frame, b: &Frame, threshold: f32) -> (usize, f32, f32) {
     let mut covered = 0;
     let mut over = 0;
@@ -313,20 +328,7 @@ fn check_host(importer: &str, module: &naga::Module) {
         assert_eq!(compiled.key().lighting, relief::plan::Space::Tangent);
         let relief_frame = render_relief(&compiled);
         let host_frame = render_host(module, entry, &lit, 1.0);
-        let (covered, fraction, largest) = compare(&relief_frame, &host_frame, THRESHOLD);
-        eprintln!(
-            "{importer} {entry}: {covered} pixels, {:.3}% over {THRESHOLD}, largest {largest:.2e}",
-            100.0 * fraction
-        );
-        assert!(
-            covered > (SIZE * SIZE / 4) as usize,
-            "{importer} {entry}: {covered} pixels covered"
-        );
-        assert!(
-            fraction <= MAX_FRACTION,
-            "{importer} {entry}: {:.2}% of pixels differ by more than {THRESHOLD}",
-            100.0 * fraction
-        );
+        assert_host_matches(&format!("{importer} {entry}"), &relief_frame, &host_frame);
         // The check bites: the host with half the height scale is another surface.
         let wrong = render_host(module, entry, &lit, 0.5);
         let (_, wrong_fraction, _) = compare(&relief_frame, &wrong, THRESHOLD);
@@ -389,20 +391,7 @@ fn check_shadow_host(importer: &str, module: &naga::Module) {
             &roles,
         )
     };
-    let (covered, fraction, largest) = compare(&relief_frame, &host(SHADOW_LIGHT), THRESHOLD);
-    eprintln!(
-        "{importer} fs_shadowed: {covered} pixels, {:.3}% over {THRESHOLD}, largest {largest:.2e}",
-        100.0 * fraction
-    );
-    assert!(
-        covered > (SIZE * SIZE / 4) as usize,
-        "{importer}: {covered} pixels covered"
-    );
-    assert!(
-        fraction <= MAX_FRACTION,
-        "{importer} fs_shadowed: {:.2}% of pixels differ by more than {THRESHOLD}",
-        100.0 * fraction
-    );
+    assert_host_matches(&format!("{importer} fs_shadowed"), &relief_frame, &host(SHADOW_LIGHT));
     // The shadows are there to compare: without them (all light through) pixels change.
     let unshadowed = variant_edited(SHADOW_MATERIAL, "", |t| t.replace("shadows: (samples: 16),", ""));
     assert!(unshadowed.key().shadows.is_none(), "{}", unshadowed.key());

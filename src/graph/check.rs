@@ -3,57 +3,10 @@
 
 use std::collections::BTreeMap;
 
-use super::{Node, ParamDefault, Ty};
+use super::{Node, Outputs, ParamDefault, Ty};
 use crate::material::{
     Channel, ErrorKind, HeightSource, MAX_GRAPH_DEPTH, MAX_GRAPH_NODES, Material, MaterialError, locate,
 };
-
-/// How a material's slots use graph nodes: the node each slot names, if it names one.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct SlotUse<'a> {
-    /// `albedo`, when it names a node.
-    pub albedo: Option<&'a str>,
-    /// `height.source.texture`, when it names a node.
-    pub height: Option<&'a str>,
-    /// `normal_map.texture`, when it names a node.
-    pub normal: Option<&'a str>,
-    /// `lighting.metallic_roughness`, when it names a node.
-    pub metallic_roughness: Option<&'a str>,
-    /// `lighting.occlusion.texture`, when it names a node.
-    pub occlusion: Option<&'a str>,
-    /// `lighting.emissive_texture`, when it names a node.
-    pub emissive: Option<&'a str>,
-}
-
-impl<'a> SlotUse<'a> {
-    /// The slots of `m` that name nodes of its graph.
-    pub fn of(m: &'a Material) -> SlotUse<'a> {
-        let node = |name: &'a str| m.graph.contains_key(name).then_some(name);
-        SlotUse {
-            albedo: m.albedo.as_deref().and_then(node),
-            height: match m.height.as_ref().map(|h| &h.source) {
-                Some(HeightSource::Texture(tc)) => node(&tc.texture),
-                _ => None,
-            },
-            normal: m.normal_map.as_ref().and_then(|n| node(&n.texture)),
-            metallic_roughness: m.lighting.metallic_roughness.as_deref().and_then(node),
-            occlusion: m.lighting.occlusion.as_ref().and_then(|o| node(&o.texture)),
-            emissive: m.lighting.emissive_texture.as_deref().and_then(node),
-        }
-    }
-
-    /// Every slot's node, in build order.
-    pub fn all(&self) -> [Option<&'a str>; 6] {
-        [
-            self.albedo,
-            self.height,
-            self.normal,
-            self.metallic_roughness,
-            self.occlusion,
-            self.emissive,
-        ]
-    }
-}
 
 struct Checker<'a> {
     source: &'a str,
@@ -389,7 +342,7 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
     }
 
     // The slots that name nodes: their types, and what a slot's own fields cannot say of one.
-    let slots = SlotUse::of(m);
+    let slots = Outputs::of(m);
     let mut slot_type = |field: &str, node: &str, want: &[Ty], help: &str| {
         let ty = types[node];
         if !want.contains(&ty) {
@@ -540,7 +493,7 @@ pub fn check(m: &Material, source: &str, channels: &BTreeMap<String, u8>) -> (Ve
     if let Some(node) = slots.height
         && c.errors.is_empty()
     {
-        let outputs = super::Outputs {
+        let outputs = Outputs {
             height: Some(node),
             ..Default::default()
         };

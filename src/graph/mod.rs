@@ -31,8 +31,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::material::{Channel, GreenAxis, NormalFormat};
 
+pub use check::check;
 pub(crate) use check::textures as node_textures;
-pub use check::{SlotUse, check};
 pub use eval::eval;
 
 /// One node of a material graph, as the RON file writes it. Inputs name other nodes.
@@ -574,7 +574,8 @@ pub fn uv_rows(scale: [f32; 2], offset: [f32; 2], rotation: f32) -> [[f32; 4]; 2
     ]
 }
 
-/// Which slots of a material graph are active in one permutation.
+/// The node each graph slot reads: every slot that names one (`Outputs::of`), or the ones a
+/// permutation reads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Outputs<'a> {
     /// The albedo's node, when the albedo is read.
@@ -589,6 +590,36 @@ pub struct Outputs<'a> {
     pub occlusion: Option<&'a str>,
     /// The emissive node, when metallic-roughness lighting reads it.
     pub emissive: Option<&'a str>,
+}
+
+impl<'a> Outputs<'a> {
+    /// Every slot of `m` that names a node of its graph (a permutation keeps those it reads).
+    pub fn of(m: &'a crate::material::Material) -> Outputs<'a> {
+        let node = |name: &'a str| m.graph.contains_key(name).then_some(name);
+        Outputs {
+            albedo: m.albedo.as_deref().and_then(node),
+            height: match m.height.as_ref().map(|h| &h.source) {
+                Some(crate::material::HeightSource::Texture(tc)) => node(&tc.texture),
+                _ => None,
+            },
+            normal: m.normal_map.as_ref().and_then(|n| node(&n.texture)),
+            metallic_roughness: m.lighting.metallic_roughness.as_deref().and_then(node),
+            occlusion: m.lighting.occlusion.as_ref().and_then(|o| node(&o.texture)),
+            emissive: m.lighting.emissive_texture.as_deref().and_then(node),
+        }
+    }
+
+    /// Every slot's node, in build order.
+    pub fn all(&self) -> [Option<&'a str>; 6] {
+        [
+            self.albedo,
+            self.height,
+            self.normal,
+            self.metallic_roughness,
+            self.occlusion,
+            self.emissive,
+        ]
+    }
 }
 
 /// Lowers the nodes `outputs` read (a graph [`check`] accepted) into a [`Graph`]: post order

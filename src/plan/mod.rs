@@ -233,7 +233,7 @@ pub fn plan<'m>(checked: &'m CheckedMaterial, needs: SceneNeeds) -> Result<Plan,
     let pbr = model == LightingModel::MetallicRoughness;
 
     // The material graph: the nodes the slots this permutation reads name (crate::graph).
-    let nodes = crate::graph::SlotUse::of(m);
+    let nodes = crate::graph::Outputs::of(m);
     let outputs = crate::graph::Outputs {
         albedo: nodes.albedo.filter(|_| lit),
         height: nodes.height.filter(|_| needs_height),
