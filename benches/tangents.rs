@@ -5,7 +5,9 @@
 //! (`tests/reference/mikktspace_bevy.rs`).
 //!
 //! `lengyel_plain_f32` (`tests/reference/lengyel_plain_f32.rs`) is the floor: the textbook
-//! per-triangle solve in f32 on one thread, with none of the safeguards.
+//! per-triangle solve in f32 on one thread, with none of the safeguards, returning only the
+//! tangents. `lengyel_owned` is the call that compares with it: the mesh is handed over by value
+//! and extended in place, where `lengyel` (`generate_tangents(&mesh)`) copies it first.
 //!
 //! `RELIEF_BENCH_SIZES=100k,1M` picks sizes (default all three); `RELIEF_BENCH_LENGYEL_ONLY=1`
 //! skips the MikkTSpace rows; `bevy_mikktspace` at 4M is
@@ -18,8 +20,8 @@ mod reference_mikk;
 #[path = "../tests/reference/lengyel_plain_f32.rs"]
 mod reference_plain;
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use relief::surface::{TangentMethod, displaced_grid, generate_tangents, procedural};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use relief::surface::{TangentMethod, displaced_grid, ensure_tangents, generate_tangents, procedural};
 
 fn bench(c: &mut Criterion) {
     // Displaced (not flat) grids so normals vary and MikkTSpace's grouping has work to do:
@@ -40,6 +42,22 @@ fn bench(c: &mut Criterion) {
         });
         group.bench_function("lengyel_1t", |b| {
             b.iter(|| one.install(|| generate_tangents(&mesh, TangentMethod::Lengyel).unwrap()))
+        });
+        // The owned call (`ensure_tangents(mesh, Some(..))`, what an importer that owns the mesh
+        // makes) extends the mesh's arrays in place; the clone it is handed is made untimed.
+        group.bench_function("lengyel_owned", |b| {
+            b.iter_batched(
+                || mesh.clone(),
+                |m| ensure_tangents(m, Some(TangentMethod::Lengyel)).unwrap(),
+                BatchSize::LargeInput,
+            )
+        });
+        group.bench_function("lengyel_owned_1t", |b| {
+            b.iter_batched(
+                || mesh.clone(),
+                |m| one.install(|| ensure_tangents(m, Some(TangentMethod::Lengyel)).unwrap()),
+                BatchSize::LargeInput,
+            )
         });
         group.bench_function("lengyel_v1", |b| b.iter(|| reference::lengyel(&mesh)));
         group.bench_function("lengyel_plain_f32", |b| {

@@ -1,4 +1,5 @@
-//! Tangent generation: the hard cases one by one, built-in meshes against their analytic frames, and `ensure_tangents`.
+//! Tangent generation: the hard cases one by one, built-in meshes against their analytic frames, and `ensure_tangents`
+//! (which, given a method, must give `generate_tangents`' output from the mesh taken by value).
 
 use glam::{Vec2, Vec3, Vec4};
 use relief::surface::{
@@ -12,6 +13,12 @@ const METHODS: [TangentMethod; 2] = [TangentMethod::Lengyel, TangentMethod::Mikk
 /// consistent with the split vertices.
 fn check(mesh: &Mesh, method: TangentMethod) -> TangentOutput {
     let out = generate_tangents(mesh, method).unwrap_or_else(|e| panic!("{method:?}: {e}"));
+    // The owned call extends the mesh's arrays in place: the same output.
+    let owned = ensure_tangents(mesh.clone(), Some(method)).unwrap();
+    assert!(
+        owned == out,
+        "{method:?}: the owned call differs from generate_tangents"
+    );
     let m = &out.mesh;
     let t = m.tangents.as_ref().expect("tangents");
     assert_eq!(t.len(), m.positions.len());

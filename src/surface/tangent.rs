@@ -132,11 +132,37 @@ pub enum TangentError {
 }
 
 /// Generates tangents with `method`, replacing any the mesh has.
+/// The mesh is copied into the output; [`ensure_tangents`] with `Some(method)` takes the mesh by
+/// value and extends its arrays in place instead (what an importer that owns the mesh calls).
 pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOutput, TangentError> {
     validate(mesh)?;
+    Ok(generate_validated(clone_mesh(mesh), method))
+}
+
+/// `mesh.clone()`, its four arrays copied in parallel when the mesh is large (a 1M-triangle
+/// grid is about 30 MB, whose copy and fresh pages cost about as much as half the generation).
+fn clone_mesh(mesh: &Mesh) -> Mesh {
+    if mesh.indices.len() < 3 * PARALLEL_MIN_TRIANGLES || rayon::current_num_threads() == 1 {
+        return mesh.clone();
+    }
+    let ((positions, normals), (uvs, indices)) = rayon::join(
+        || rayon::join(|| mesh.positions.clone(), || mesh.normals.clone()),
+        || rayon::join(|| mesh.uvs.clone(), || mesh.indices.clone()),
+    );
+    Mesh {
+        positions,
+        normals,
+        uvs,
+        tangents: mesh.tangents.clone(),
+        indices,
+    }
+}
+
+/// [`generate_tangents`] on a mesh [`validate`] accepted, taken by value.
+fn generate_validated(mesh: Mesh, method: TangentMethod) -> TangentOutput {
     match method {
-        TangentMethod::Lengyel => Ok(lengyel(mesh, batch)),
-        TangentMethod::MikkTSpace => Ok(mikktspace(mesh)),
+        TangentMethod::Lengyel => lengyel(mesh, batch),
+        TangentMethod::MikkTSpace => mikktspace(mesh),
     }
 }
 
@@ -171,7 +197,10 @@ pub fn ensure_tangents(mesh: Mesh, method: Option<TangentMethod>) -> Result<Tang
                 degenerate_triangles,
             })
         }
-        (method, _) => generate_tangents(&mesh, method.unwrap_or(TangentMethod::MikkTSpace)),
+        (method, _) => {
+            validate(&mesh)?;
+            Ok(generate_validated(mesh, method.unwrap_or(TangentMethod::MikkTSpace)))
+        }
     }
 }
 
@@ -645,7 +674,7 @@ fn scalar_lane(
 #[doc(hidden)]
 pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
     validate(mesh)?;
-    Ok(lengyel(mesh, batch_scalar))
+    Ok(lengyel(clone_mesh(mesh), batch_scalar))
 }
 
 /// Triangles per pipeline block: one block's contributions (about 0.6 MiB) stay in cache while
@@ -727,7 +756,7 @@ impl Accumulator {
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[DVec3], &[u32], &mut [Batch]);
 
-fn lengyel(mesh: &Mesh, kernel: Kernel) -> TangentOutput {
+fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
@@ -814,26 +843,18 @@ fn lengyel(mesh: &Mesh, kernel: Kernel) -> TangentOutput {
     for (rank, &(v, _)) in others.iter().enumerate() {
         copy_of[v as usize] = (n + rank) as u32;
     }
-    fn copies<T: Copy>(src: &[T], others: &[(u32, Sum)]) -> Vec<T> {
-        let mut out = Vec::with_capacity(src.len() + others.len());
-        out.extend_from_slice(src);
-        out.extend(others.iter().map(|&(v, _)| src[v as usize]));
-        out
-    }
-    let (positions, normals, uvs, mut indices) = if parallel {
-        let ((positions, normals), (uvs, indices)) = rayon::join(
-            || rayon::join(|| copies(&mesh.positions, &others), || copies(&mesh.normals, &others)),
-            || rayon::join(|| copies(&mesh.uvs, &others), || mesh.indices.clone()),
-        );
-        (positions, normals, uvs, indices)
-    } else {
-        (
-            copies(&mesh.positions, &others),
-            copies(&mesh.normals, &others),
-            copies(&mesh.uvs, &others),
-            mesh.indices.clone(),
-        )
-    };
+    // The split copies are appended to the mesh's own arrays (no copy of the rest).
+    let Mesh {
+        mut positions,
+        mut normals,
+        mut uvs,
+        mut indices,
+        ..
+    } = mesh;
+    let split: Vec<u32> = others.iter().map(|&(v, _)| v).collect();
+    append_copies(&mut positions, &split);
+    append_copies(&mut normals, &split);
+    append_copies(&mut uvs, &split);
     for corner in mirrored_corners {
         let index = &mut indices[corner as usize];
         *index = copy_of[*index as usize];
@@ -848,6 +869,14 @@ fn lengyel(mesh: &Mesh, kernel: Kernel) -> TangentOutput {
         },
         split_vertices: total - n,
         degenerate_triangles,
+    }
+}
+
+/// Appends a copy of vertex `v`'s attribute for each `v` of `split`, in order.
+fn append_copies<T: Copy>(attribute: &mut Vec<T>, split: &[u32]) {
+    attribute.reserve_exact(split.len());
+    for &v in split {
+        attribute.push(attribute[v as usize]);
     }
 }
 
@@ -1068,14 +1097,15 @@ fn mikktspace_bevy(input: &MikkInput, indices: &[u32]) -> Vec<Option<[f32; 4]>> 
 
 /// Runs MikkTSpace on the corners (relief's port, [`mikk`], or `bevy_mikktspace` for the inputs
 /// the port hands back; both give the same results) and welds identical results back per vertex.
-fn mikktspace(mesh: &Mesh) -> TangentOutput {
-    let input = MikkInput::new(mesh);
-    match mikk::generate(&mikk::Input {
+fn mikktspace(mesh: Mesh) -> TangentOutput {
+    let input = MikkInput::new(&mesh);
+    let generated = mikk::generate(&mikk::Input {
         positions: &input.positions,
         normals: &input.normals,
         uvs: &input.uvs,
         indices: &mesh.indices,
-    }) {
+    });
+    match generated {
         Some(corners) => weld_corners(mesh, |k| corners.get(k)),
         None => {
             let corners = mikktspace_bevy(&input, &mesh.indices);
@@ -1097,13 +1127,13 @@ pub fn mikktspace_port(mesh: &Mesh) -> Result<Option<TangentOutput>, TangentErro
         uvs: &input.uvs,
         indices: &mesh.indices,
     })
-    .map(|corners| weld_corners(mesh, |k| corners.get(k))))
+    .map(|corners| weld_corners(mesh.clone(), |k| corners.get(k))))
 }
 
 /// Per-corner MikkTSpace results (`corner(k)` for corner `k`) welded back per vertex: corners of one vertex with the same
 /// result share it, the first distinct result keeps the vertex's index and each further one
 /// gets a copy appended after all original vertices (in the order corners meet them).
-fn weld_corners(mesh: &Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> TangentOutput {
+fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> TangentOutput {
     let n = mesh.positions.len();
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     let is_degenerate = |t: &[u32]| {
@@ -1119,7 +1149,13 @@ fn weld_corners(mesh: &Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tang
     } else {
         mesh.indices.chunks_exact(3).filter(|t| is_degenerate(t)).count()
     };
-    let mut indices = mesh.indices.clone();
+    let Mesh {
+        mut positions,
+        mut normals,
+        mut uvs,
+        mut indices,
+        ..
+    } = mesh;
     // The first distinct result at each vertex, and the rare further ones per vertex (output
     // index, tangent) in the order they were met.
     let mut tangents: Vec<Option<Vec4>> = vec![None; n];
@@ -1146,12 +1182,6 @@ fn weld_corners(mesh: &Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tang
         }
     }
     let total = n + copies.len();
-    fn with_copies<T: Copy>(src: &[T], copies: &[(u32, Vec4)]) -> Vec<T> {
-        let mut out = Vec::with_capacity(src.len() + copies.len());
-        out.extend_from_slice(src);
-        out.extend(copies.iter().map(|&(v, _)| src[v as usize]));
-        out
-    }
     let finish_vertex = |(t, normal): (Option<Vec4>, glam::Vec3)| {
         let nd = normal.as_dvec3().normalize();
         match t {
@@ -1161,19 +1191,23 @@ fn weld_corners(mesh: &Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tang
     };
     let all: Vec<(Option<Vec4>, glam::Vec3)> = tangents
         .into_iter()
-        .zip(mesh.normals.iter().copied())
-        .chain(copies.iter().map(|&(v, t)| (Some(t), mesh.normals[v as usize])))
+        .zip(normals.iter().copied())
+        .chain(copies.iter().map(|&(v, t)| (Some(t), normals[v as usize])))
         .collect();
     let tangents: Vec<Vec4> = if parallel {
         all.into_par_iter().map(finish_vertex).collect()
     } else {
         all.into_iter().map(finish_vertex).collect()
     };
+    let split: Vec<u32> = copies.iter().map(|&(v, _)| v).collect();
+    append_copies(&mut positions, &split);
+    append_copies(&mut normals, &split);
+    append_copies(&mut uvs, &split);
     TangentOutput {
         mesh: Mesh {
-            positions: with_copies(&mesh.positions, &copies),
-            normals: with_copies(&mesh.normals, &copies),
-            uvs: with_copies(&mesh.uvs, &copies),
+            positions,
+            normals,
+            uvs,
             tangents: Some(tangents),
             indices,
         },
