@@ -5,9 +5,10 @@
 //! (`tests/reference/mikktspace_bevy.rs`).
 //!
 //! `lengyel_plain_f32` (`tests/reference/lengyel_plain_f32.rs`) is the floor: the textbook
-//! per-triangle solve in f32 on one thread, with none of the safeguards, returning only the
-//! tangents. `lengyel_owned` is the call that compares with it: the mesh is handed over by value
-//! and extended in place, where `lengyel` (`generate_tangents(&mesh)`) copies it first.
+//! per-triangle solve in f32 on one thread, with none of the safeguards; like `lengyel`
+//! (`generate_tangents(&mesh)`) it copies the mesh into its output. `lengyel_owned` and
+//! `lengyel_plain_f32_owned` are the same two taking the mesh by value (as an importer that owns
+//! it calls `ensure_tangents`) and copying nothing; the clone they are handed is made untimed.
 //!
 //! `RELIEF_BENCH_SIZES=100k,1M` picks sizes (default all three); `RELIEF_BENCH_LENGYEL_ONLY=1`
 //! skips the MikkTSpace rows; `bevy_mikktspace` at 4M is
@@ -43,8 +44,7 @@ fn bench(c: &mut Criterion) {
         group.bench_function("lengyel_1t", |b| {
             b.iter(|| one.install(|| generate_tangents(&mesh, TangentMethod::Lengyel).unwrap()))
         });
-        // The owned call (`ensure_tangents(mesh, Some(..))`, what an importer that owns the mesh
-        // makes) extends the mesh's arrays in place; the clone it is handed is made untimed.
+        // The owned call (`ensure_tangents(mesh, Some(..))`) extends the mesh's arrays in place.
         group.bench_function("lengyel_owned", |b| {
             b.iter_batched(
                 || mesh.clone(),
@@ -62,6 +62,13 @@ fn bench(c: &mut Criterion) {
         group.bench_function("lengyel_v1", |b| b.iter(|| reference::lengyel(&mesh)));
         group.bench_function("lengyel_plain_f32", |b| {
             b.iter(|| reference_plain::lengyel_plain_f32(&mesh))
+        });
+        group.bench_function("lengyel_plain_f32_owned", |b| {
+            b.iter_batched(
+                || mesh.clone(),
+                reference_plain::lengyel_plain_f32_owned,
+                BatchSize::LargeInput,
+            )
         });
         if std::env::var_os("RELIEF_BENCH_LENGYEL_ONLY").is_some() {
             group.finish();

@@ -3,13 +3,33 @@
 //! `T = r (t2 Q1 - t1 Q2)`, `B = r (s1 Q2 - s2 Q1)` summed unweighted into its vertices; per
 //! vertex Gram-Schmidt and `w = sign((N x T) . B)`. No degenerate test (a zero determinant gives
 //! infinities), no angle weights, no f64, no split vertices. It returns the same kind of output
-//! as relief's generator (the mesh copied, tangents added), so the comparison is the same work.
+//! as relief's generator (the mesh copied, tangents added), so the comparison is the same work;
+//! `lengyel_plain_f32_owned` takes the mesh by value, as `ensure_tangents` does, and copies nothing.
 #![allow(dead_code)]
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use relief::surface::{Mesh, TangentOutput};
 
 pub fn lengyel_plain_f32(mesh: &Mesh) -> TangentOutput {
+    let mut out = mesh.clone();
+    out.tangents = Some(plain_tangents(mesh));
+    TangentOutput {
+        mesh: out,
+        split_vertices: 0,
+        degenerate_triangles: 0,
+    }
+}
+
+pub fn lengyel_plain_f32_owned(mut mesh: Mesh) -> TangentOutput {
+    mesh.tangents = Some(plain_tangents(&mesh));
+    TangentOutput {
+        mesh,
+        split_vertices: 0,
+        degenerate_triangles: 0,
+    }
+}
+
+fn plain_tangents(mesh: &Mesh) -> Vec<Vec4> {
     let n = mesh.positions.len();
     let mut sums = vec![(Vec3::ZERO, Vec3::ZERO); n];
     for tri in mesh.indices.chunks_exact(3) {
@@ -28,20 +48,12 @@ pub fn lengyel_plain_f32(mesh: &Mesh) -> TangentOutput {
             sums[i].1 += b;
         }
     }
-    let tangents = sums
-        .iter()
+    sums.iter()
         .zip(&mesh.normals)
         .map(|(&(t, b), &n)| {
             let n = n.normalize();
             let t = (t - n * n.dot(t)).normalize_or_zero();
             t.extend(if n.cross(t).dot(b) < 0.0 { -1.0 } else { 1.0 })
         })
-        .collect();
-    let mut out = mesh.clone();
-    out.tangents = Some(tangents);
-    TangentOutput {
-        mesh: out,
-        split_vertices: 0,
-        degenerate_triangles: 0,
-    }
+        .collect()
 }
