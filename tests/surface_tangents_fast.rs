@@ -33,19 +33,20 @@ fn compare(name: &str, mesh: &Mesh) -> f32 {
     v1.max(v2)
 }
 
-/// The vectorised kernel's output is the scalar path's, bit for bit.
+/// Two outputs are the same bits (the vectorised kernel against the scalar path; one thread
+/// count against another).
 fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
     assert_eq!(
         fast.split_vertices, scalar.split_vertices,
-        "{name}: split vertices (scalar path)"
+        "{name}: split vertices"
     );
     assert_eq!(
         fast.degenerate_triangles, scalar.degenerate_triangles,
-        "{name}: degenerate triangles (scalar path)"
+        "{name}: degenerate triangles"
     );
     assert!(
         fast.mesh.indices == scalar.mesh.indices,
-        "{name}: indices (scalar path)"
+        "{name}: indices"
     );
     let (a, b) = (
         fast.mesh.tangents.as_ref().unwrap(),
@@ -54,7 +55,7 @@ fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
     assert_eq!(a.len(), b.len(), "{name}");
     for (v, (a, b)) in a.iter().zip(b).enumerate() {
         let bits = |t: &glam::Vec4| t.to_array().map(f32::to_bits);
-        assert_eq!(bits(a), bits(b), "{name} vertex {v}: {a} vs {b} (scalar path)");
+        assert_eq!(bits(a), bits(b), "{name} vertex {v}: {a} vs {b}");
     }
 }
 
@@ -143,4 +144,63 @@ fn random_hard_case_meshes_match_the_reference() {
         splits > 100 && degenerate > 100,
         "splits {splits}, degenerate {degenerate}"
     );
+}
+
+/// Many random hard-case meshes joined into one of more than `PARALLEL_MIN_TRIANGLES`
+/// triangles, with its triangles shuffled so that every block touches vertices all over the
+/// mesh (the scatter's vertex-range pieces then interleave).
+fn joined_hard_meshes(rng: &mut Rng) -> Mesh {
+    let mut mesh = Mesh {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        uvs: Vec::new(),
+        tangents: None,
+        indices: Vec::new(),
+    };
+    while mesh.indices.len() < 3 * 40_000 {
+        let part = hard_mesh(rng);
+        let base = mesh.positions.len() as u32;
+        mesh.indices.extend(part.indices.iter().map(|i| i + base));
+        mesh.positions.extend(part.positions);
+        mesh.normals.extend(part.normals);
+        mesh.uvs.extend(part.uvs);
+    }
+    let mut triangles: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    for k in (1..triangles.len()).rev() {
+        triangles.swap(k, rng.pick(k + 1));
+    }
+    mesh.indices = triangles.concat();
+    mesh
+}
+
+/// The parallel path's result does not depend on the number of threads: 1 (the serial path),
+/// 2, 3, 4 and 7 threads give the same bits, on the mirrored grid (in index order) and on the
+/// joined, shuffled hard cases; both also match the references.
+#[test]
+fn any_thread_count_gives_the_same_bits() {
+    let field = procedural::heightfield(Pattern::Cobbles, 64);
+    let mut grid = displaced_grid(200, &field, 0.1, 0.0);
+    for uv in grid.uvs.iter_mut() {
+        if uv.x > 0.5 {
+            uv.x = 1.0 - uv.x;
+        }
+    }
+    let joined = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d));
+    for (name, mesh) in [("mirrored 200 x 200 grid", &grid), ("joined hard cases", &joined)] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| generate_tangents(mesh, TangentMethod::Lengyel).unwrap())
+        };
+        let serial = run(1);
+        assert!(
+            serial.split_vertices > 100 && (name == "mirrored 200 x 200 grid" || serial.degenerate_triangles > 100),
+            "{name}: splits {}, degenerate {}",
+            serial.split_vertices,
+            serial.degenerate_triangles
+        );
+        for threads in [2, 3, 4, 7] {
+            same_bits(&format!("{name}, {threads} threads"), &run(threads), &serial);
+        }
+    }
+    compare("joined hard cases", &joined);
 }

@@ -619,8 +619,34 @@ fn batch_kernel_avx2(
     batch_kernel(positions, uvs, unit_normals, tris, out)
 }
 
+/// [`batch_kernel`] compiled for AVX-512 (8 f64 lanes; FMA is enabled but Rust never contracts
+/// `a * b + c` into it, so the results are the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+fn batch_kernel_avx512(
+    positions: &[glam::Vec3],
+    uvs: &[glam::Vec2],
+    unit_normals: &[DVec3],
+    tris: &[u32],
+    out: &mut Batch,
+) {
+    batch_kernel(positions, uvs, unit_normals, tris, out)
+}
+
 /// Computes the batches of the triangles `tris` (a whole number of triangles, `LANES` per batch).
 fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+    {
+        for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
+            // SAFETY: the AVX-512 features were detected at run time.
+            unsafe { batch_kernel_avx512(positions, uvs, unit_normals, tris, out) };
+        }
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
@@ -684,75 +710,121 @@ const BLOCK: usize = 8 * 1024;
 /// would cost more than they save.
 const PARALLEL_MIN_TRIANGLES: usize = 2 * BLOCK;
 
-/// The running per-vertex sums of the triangle pass, filled in index-buffer order.
-struct Accumulator {
-    sums: Vec<Sum>,
-    /// +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness (and adds
-    /// to `sums`); 0 while the vertex is unused.
-    own: Vec<i8>,
-    /// Per vertex: 1 + the index into `others` of its other-handedness sum, or 0 (so the array
-    /// starts as a zeroed allocation).
-    other_of: Vec<u32>,
-    others: Vec<(u32, Sum)>,
-    /// Corners re-indexed to the other-handedness copy.
-    mirrored_corners: Vec<u32>,
-    degenerate_triangles: usize,
+/// A corner whose handedness is not its vertex's own: its weighted contribution, kept aside
+/// until the triangle pass ends, then summed per vertex in index-buffer order into the vertex's
+/// split copy.
+#[derive(Clone, Copy)]
+struct Mirrored {
+    vertex: u32,
+    corner: u32,
+    /// `T * weight` (`[0..3]`) and `B * weight` (`[3..6]`), as the sums add them.
+    weighted: Sum,
 }
 
-impl Accumulator {
-    /// Adds one block of triangles (starting at triangle `first`), in order.
-    fn scatter(&mut self, indices: &[u32], first: usize, block: &[Batch]) {
-        for (i, (tris, batch)) in indices.chunks(3 * LANES).zip(block).enumerate() {
-            for (j, tri) in tris.chunks_exact(3).enumerate() {
-                let flags = batch.flags[j];
-                if flags & DEGENERATE != 0 {
-                    self.degenerate_triangles += 1;
+/// Adds one block of triangles (starting at triangle `first`) into the sums of the vertices
+/// `base..base + sums.len()`, in index-buffer order; corners of other vertices are skipped, so
+/// disjoint vertex ranges of one block can be scattered by different threads and each vertex
+/// still sees exactly the serial sequence of additions. Mirrored corners go to `mirrored`.
+/// Returns the block's degenerate triangles when `count_degenerate` (one range counts them).
+#[allow(clippy::too_many_arguments)]
+fn scatter(
+    sums: &mut [Sum],
+    own: &mut [i8],
+    base: usize,
+    indices: &[u32],
+    first: usize,
+    block: &[Batch],
+    mirrored: &mut Vec<Mirrored>,
+    count_degenerate: bool,
+) -> usize {
+    let len = sums.len();
+    let mut degenerate = 0;
+    for (i, (tris, batch)) in indices.chunks(3 * LANES).zip(block).enumerate() {
+        for (j, tri) in tris.chunks_exact(3).enumerate() {
+            let flags = batch.flags[j];
+            if flags & DEGENERATE != 0 {
+                degenerate += count_degenerate as usize;
+                continue;
+            }
+            for corner in 0..3 {
+                let local = (tri[corner] as usize).wrapping_sub(base);
+                if local >= len {
                     continue;
                 }
+                let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
+                if own[local] == 0 {
+                    own[local] = h;
+                }
+                let weight = batch.angles[corner][j];
                 let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
                 let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
-                for corner in 0..3 {
-                    let v = tri[corner] as usize;
-                    let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
-                    if self.own[v] == 0 {
-                        self.own[v] = h;
-                    }
-                    let weight = batch.angles[corner][j];
-                    let s = if h == self.own[v] {
-                        &mut self.sums[v]
-                    } else {
-                        self.mirrored_corners
-                            .push((3 * (first + i * LANES + j) + corner) as u32);
-                        if self.other_of[v] == 0 {
-                            self.others.push((v as u32, [0.0; 6]));
-                            self.other_of[v] = self.others.len() as u32;
-                        }
-                        &mut self.others[self.other_of[v] as usize - 1].1
-                    };
-                    // Component by component, as `DVec3 += DVec3 * f64` does.
-                    let (tw, bw) = (t * weight, b * weight);
+                // Component by component, as `DVec3 += DVec3 * f64` does.
+                let (tw, bw) = (t * weight, b * weight);
+                if h == own[local] {
+                    let s = &mut sums[local];
                     s[0] += tw.x;
                     s[1] += tw.y;
                     s[2] += tw.z;
                     s[3] += bw.x;
                     s[4] += bw.y;
                     s[5] += bw.z;
+                } else {
+                    mirrored.push(Mirrored {
+                        vertex: (base + local) as u32,
+                        corner: (3 * (first + i * LANES + j) + corner) as u32,
+                        weighted: [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z],
+                    });
                 }
             }
         }
     }
+    degenerate
+}
+
+/// Scatters one block into the sums, split by vertex range into `mirrored.len()` pieces run in
+/// parallel (one piece: serially). The split only decides which thread adds to a vertex, never
+/// the order of its additions, so the sums are the same bits for any number of pieces.
+fn scatter_block(
+    sums: &mut [Sum],
+    own: &mut [i8],
+    indices: &[u32],
+    first: usize,
+    block: &[Batch],
+    mirrored: &mut [Vec<Mirrored>],
+) -> usize {
+    if mirrored.len() == 1 {
+        return scatter(sums, own, 0, indices, first, block, &mut mirrored[0], true);
+    }
+    let (lo, hi) = indices
+        .iter()
+        .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if lo > hi {
+        return 0;
+    }
+    let (lo, hi) = (lo as usize, hi as usize + 1);
+    let piece = (hi - lo).div_ceil(mirrored.len());
+    sums[lo..hi]
+        .par_chunks_mut(piece)
+        .zip(own[lo..hi].par_chunks_mut(piece))
+        .zip(mirrored.par_iter_mut())
+        .enumerate()
+        .map(|(k, ((sums, own), mirrored))| {
+            scatter(sums, own, lo + k * piece, indices, first, block, mirrored, k == 0)
+        })
+        .sum()
 }
 
 /// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
 /// triangle's frame and angles computed once (not per corner) by a vectorised kernel, the
-/// handedness the vertex keeps summed in a dense array and the rare other handedness in a side
-/// list.
+/// handedness the vertex keeps summed in a dense array and the rare other handedness kept per
+/// corner and summed at the end.
 ///
-/// In parallel (rayon) the triangle pass is a two-stage pipeline over blocks of [`BLOCK`]
-/// triangles: while one thread adds block `i` into the sums, in index-buffer order exactly as the
-/// serial pass does, the others compute block `i + 1`'s contributions. The sums are therefore made
-/// in the same order with the same arithmetic as serially: the parallel result is bit for bit the
-/// serial one. The per-vertex Gram-Schmidt and the output copy are parallel maps.
+/// The triangle pass is a two-stage pipeline over blocks of [`BLOCK`] triangles: block `i` is
+/// added into the sums (in index-buffer order per vertex, split by vertex range across the
+/// threads, see [`scatter_block`]) while block `i + 1`'s contributions are computed (rayon, with
+/// work stealing). Every vertex's sum is therefore made in the serial order with the same
+/// arithmetic on any number of threads: the parallel result is bit for bit the serial one.
+/// The per-vertex Gram-Schmidt and the output copy are parallel maps.
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[DVec3], &[u32], &mut [Batch]);
 
@@ -766,14 +838,14 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     } else {
         mesh.normals.iter().map(unit_normal).collect()
     };
-    let mut acc = Accumulator {
-        sums: vec![[0.0; 6]; n],
-        own: vec![0i8; n],
-        other_of: vec![0u32; n],
-        others: Vec::new(),
-        mirrored_corners: Vec::new(),
-        degenerate_triangles: 0,
-    };
+    let mut sums: Vec<Sum> = vec![[0.0; 6]; n];
+    // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
+    // the vertex is unused.
+    let mut own = vec![0i8; n];
+    // One list of mirrored corners per scatter piece.
+    let pieces = if parallel { rayon::current_num_threads().min(8) } else { 1 };
+    let mut mirrored: Vec<Vec<Mirrored>> = (0..pieces).map(|_| Vec::new()).collect();
+    let mut degenerate_triangles = 0;
     let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &unit_normals[..]);
     let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
     let batches = BLOCK.min(triangles).div_ceil(LANES);
@@ -784,38 +856,47 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     }
     for (i, block) in blocks.iter().enumerate() {
         let len = (block.len() / 3).div_ceil(LANES);
-        let following = blocks.get(i + 1);
-        match following {
+        let mut scatter = || scatter_block(&mut sums, &mut own, block, i * BLOCK, &current[..len], &mut mirrored);
+        match blocks.get(i + 1) {
             Some(f) if parallel => {
-                rayon::join(
-                    || acc.scatter(block, i * BLOCK, &current[..len]),
-                    || {
-                        next[..(f.len() / 3).div_ceil(LANES)]
-                            .par_chunks_mut(16)
-                            .zip(f.par_chunks(3 * 16 * LANES))
-                            .for_each(|(out, tris)| kernel(positions, uvs, normals, tris, out))
-                    },
-                );
+                let (degenerate, ()) = rayon::join(scatter, || {
+                    next[..(f.len() / 3).div_ceil(LANES)]
+                        .par_chunks_mut(16)
+                        .zip(f.par_chunks(3 * 16 * LANES))
+                        .for_each(|(out, tris)| kernel(positions, uvs, normals, tris, out))
+                });
+                degenerate_triangles += degenerate;
             }
             Some(f) => {
-                acc.scatter(block, i * BLOCK, &current[..len]);
+                degenerate_triangles += scatter();
                 kernel(positions, uvs, normals, f, &mut next[..(f.len() / 3).div_ceil(LANES)]);
             }
-            None => acc.scatter(block, i * BLOCK, &current[..len]),
+            None => degenerate_triangles += scatter(),
         }
         std::mem::swap(&mut current, &mut next);
     }
-    let Accumulator {
-        sums,
-        own,
-        other_of,
-        mut others,
-        mirrored_corners,
-        degenerate_triangles,
-    } = acc;
+    drop((current, next));
 
-    // Copies in vertex order, appended after all original vertices.
-    others.sort_unstable_by_key(|&(v, _)| v);
+    // The mirrored corners by vertex, each vertex's in index-buffer order (corners are unique,
+    // so the order is the same however the pieces split them): summed in that order, as the
+    // serial pass adds them, into the vertex's copy, appended after all original vertices in
+    // vertex order.
+    let mut mirrored: Vec<Mirrored> = mirrored.concat();
+    if parallel {
+        mirrored.par_sort_unstable_by_key(|m| (m.vertex, m.corner));
+    } else {
+        mirrored.sort_unstable_by_key(|m| (m.vertex, m.corner));
+    }
+    let mut others: Vec<(u32, Sum)> = Vec::new();
+    for m in &mirrored {
+        if others.last().is_none_or(|&(v, _)| v != m.vertex) {
+            others.push((m.vertex, [0.0; 6]));
+        }
+        let s = &mut others.last_mut().expect("pushed").1;
+        for (s, w) in s.iter_mut().zip(m.weighted) {
+            *s += w;
+        }
+    }
     let total = n + others.len();
     let mut tangents: Vec<Vec4> = Vec::with_capacity(total);
     {
@@ -837,12 +918,6 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
             .iter()
             .map(|&(v, sum)| finish(sum, -own[v as usize] as f64, unit_normals[v as usize])),
     );
-    // Sorted by vertex, the copy of vertex `v` is its rank among the split vertices, after n;
-    // `other_of` (ranks in the unsorted list) is reused for it.
-    let mut copy_of = other_of;
-    for (rank, &(v, _)) in others.iter().enumerate() {
-        copy_of[v as usize] = (n + rank) as u32;
-    }
     // The split copies are appended to the mesh's own arrays (no copy of the rest).
     let Mesh {
         mut positions,
@@ -855,9 +930,13 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     append_copies(&mut positions, &split);
     append_copies(&mut normals, &split);
     append_copies(&mut uvs, &split);
-    for corner in mirrored_corners {
-        let index = &mut indices[corner as usize];
-        *index = copy_of[*index as usize];
+    // The copy of a vertex is its rank among the split vertices, after n.
+    let mut rank = 0;
+    for (k, m) in mirrored.iter().enumerate() {
+        if k > 0 && mirrored[k - 1].vertex != m.vertex {
+            rank += 1;
+        }
+        indices[m.corner as usize] = (n + rank) as u32;
     }
     TangentOutput {
         mesh: Mesh {
@@ -933,6 +1012,13 @@ fn finish_kernel_avx2(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &
     finish_kernel(sums, handedness, normals, out)
 }
 
+/// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+fn finish_kernel_avx512(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+    finish_kernel(sums, handedness, normals, out)
+}
+
 /// Finishes the vertices of `sums` (with their own handedness and unit normals) into `out`,
 /// writing every element.
 fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
@@ -941,6 +1027,18 @@ fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut
         .zip(handedness.chunks(LANES))
         .zip(normals.chunks(LANES))
         .zip(out.chunks_mut(LANES));
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+    {
+        for (((s, h), n), o) in chunks {
+            // SAFETY: the AVX-512 features were detected at run time.
+            unsafe { finish_kernel_avx512(s, h, n, o) };
+        }
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         for (((s, h), n), o) in chunks {
