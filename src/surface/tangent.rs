@@ -314,55 +314,54 @@ fn sqrt_le(a2: f64, b2: f64, a: impl FnOnce() -> f64, b: impl FnOnce() -> f64) -
     }
 }
 
-/// fdlibm's pi/2 split in two: `ACOS_PIO2_HI` (the f64 nearest pi/2) + `ACOS_PIO2_LO`.
-const ACOS_PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
-const ACOS_PIO2_LO: f64 = 6.123_233_995_736_766e-17;
-
-/// fdlibm's rational approximation `R(z)` of `(asin(sqrt z) - sqrt z) / sqrt z^3` (`e_acos.c`),
-/// shared by [`acos`] and [`acos_select`].
+/// `z R(z)`, with `R(z)` a degree-10 polynomial fit of `(asin(sqrt z) - sqrt z) / sqrt z^3`
+/// on `[0, 1/4]` (Chebyshev interpolation in 50-digit arithmetic, mpmath `chebyfit`; its
+/// contribution to `asin` is within 5e-16 of the true value there, coefficients rounded to f64
+/// included). A polynomial instead of fdlibm's rational `p / q` (`e_acos.c`): no division, the
+/// costliest operation of the vectorised triangle kernel. Shared by [`acos`] and [`acos_select`].
 #[inline(always)]
 #[allow(clippy::excessive_precision)]
-fn acos_rational(z: f64) -> f64 {
-    let p = z
-        * (1.666_666_666_666_666_574e-1
-            + z * (-3.255_658_186_224_009_154e-1
-                + z * (2.012_125_321_348_629_259e-1
-                    + z * (-4.005_553_450_067_941_140e-2
-                        + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
-    let q = 1.0
-        + z * (-2.403_394_911_734_414_219e0
-            + z * (2.020_945_760_233_505_695e0
-                + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
-    p / q
+fn asin_tail(z: f64) -> f64 {
+    const C: [f64; 11] = [
+        0.027871289137110143,
+        -0.006822043980671263,
+        0.015445133336819308,
+        0.0102896411236249,
+        0.014140941807431192,
+        0.017337192543712077,
+        0.022373010066676288,
+        0.030381917485400308,
+        0.044642857578717755,
+        0.07499999999726302,
+        0.1666666666666695,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p * z + c;
+    }
+    z * p
 }
 
-/// `acos` in f64 to within an ulp or so of libm's: fdlibm's `e_acos.c` (Sun Microsystems, 1993),
-/// its rational approximation of `asin` around 0 and the half-angle identities beyond 0.5. About
-/// half the cost of glibc's `acos` here, and far inside the 1e-6 the Lengyel weights tolerate.
+/// `acos` in f64 within about 2e-15 of libm's (tested): `asin` around 0 through [`asin_tail`]
+/// and the half-angle identity beyond 0.5, as in fdlibm's `e_acos.c` (Sun Microsystems, 1993),
+/// without its extra-precision terms, which the Lengyel weights (1e-6 tolerated) do not need.
 #[inline(always)]
 fn acos(x: f64) -> f64 {
     const PI: f64 = std::f64::consts::PI;
-    let r = acos_rational;
-    if x.abs() < 0.5 {
-        ACOS_PIO2_HI - (x - (ACOS_PIO2_LO - x * r(x * x)))
-    } else if x < 0.0 {
-        if x <= -1.0 {
-            return PI;
-        }
-        let z = (1.0 + x) * 0.5;
-        let s = z.sqrt();
-        let w = r(z) * s - ACOS_PIO2_LO;
-        PI - 2.0 * (s + w)
-    } else {
-        if x >= 1.0 {
-            return 0.0;
-        }
-        let z = (1.0 - x) * 0.5;
-        let s = z.sqrt();
-        let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
-        let c = (z - df * df) / (s + df);
-        2.0 * (df + (r(z) * s + c))
+    if x <= -1.0 {
+        return PI;
     }
+    if x >= 1.0 {
+        return 0.0;
+    }
+    if x.abs() < 0.5 {
+        return std::f64::consts::FRAC_PI_2 - (x + x * asin_tail(x * x));
+    }
+    // (1 + x) for x < 0 and (1 - x) for x > 0 are both 1 - |x|, exactly.
+    let z = (1.0 - x.abs()) * 0.5;
+    let s = z.sqrt();
+    let half = 2.0 * (s + s * asin_tail(z));
+    if x < 0.0 { PI - half } else { half }
 }
 
 /// [`triangle_frame`] on a triangle's f64 corners, with the same outcome: unit T and B, the uv
@@ -489,27 +488,23 @@ impl Default for Batch {
     }
 }
 
-/// [`acos`] with the branches turned into selects (all three of fdlibm's formulas evaluated,
-/// one kept), so that a loop of it vectorises; bit for bit [`acos`] on `[-1, 1]`.
+/// [`acos`] with the branches turned into selects (both formulas evaluated, one kept), so that
+/// a loop of it vectorises; bit for bit [`acos`].
 #[inline(always)]
 fn acos_select(x: f64) -> f64 {
     const PI: f64 = std::f64::consts::PI;
     let small = x.abs() < 0.5;
-    // (1 + x) for x < 0 and (1 - x) for x > 0 are both 1 - |x|, exactly.
     let z = if small { x * x } else { (1.0 - x.abs()) * 0.5 };
-    let r = acos_rational(z);
+    let tail = asin_tail(z);
     let s = z.sqrt();
-    let near_zero = ACOS_PIO2_HI - (x - (ACOS_PIO2_LO - x * r));
-    let negative = PI - 2.0 * (s + (r * s - ACOS_PIO2_LO));
-    let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
-    let c = (z - df * df) / (s + df);
-    let positive = 2.0 * (df + (r * s + c));
+    let near_zero = std::f64::consts::FRAC_PI_2 - (x + x * tail);
+    let half = 2.0 * (s + s * tail);
     let a = if small {
         near_zero
     } else if x < 0.0 {
-        negative
+        PI - half
     } else {
-        positive
+        half
     };
     if x <= -1.0 {
         PI
@@ -1318,4 +1313,26 @@ fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tange
 /// that differ only by rounding.
 fn same_tangent(a: Vec4, b: Vec4) -> bool {
     a.w == b.w && (a.truncate() - b.truncate()).abs().max_element() <= 1e-6
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{acos, acos_select};
+
+    /// The polynomial `acos` is within 4e-15 of libm's on all of `[-1, 1]` (dense samples, the
+    /// branch points 0.5 and -0.5 and the ends included), and the select form is its bits.
+    #[test]
+    fn acos_matches_libm() {
+        let n = 400_000;
+        let mut worst = 0.0f64;
+        let samples = (0..=n)
+            .map(|i| -1.0 + 2.0 * i as f64 / n as f64)
+            .chain([-1.0, -0.5, 0.5, 1.0, f64::from_bits(0.5f64.to_bits() - 1), -1.0 + f64::EPSILON]);
+        for x in samples {
+            let (a, b) = (acos(x), acos_select(x));
+            assert_eq!(a.to_bits(), b.to_bits(), "acos_select({x})");
+            worst = worst.max((a - x.acos()).abs());
+        }
+        assert!(worst <= 4e-15, "acos off by {worst:e}");
+    }
 }
