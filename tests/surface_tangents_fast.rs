@@ -147,9 +147,10 @@ fn random_hard_case_meshes_match_the_reference() {
 }
 
 /// Many random hard-case meshes joined into one of more than `PARALLEL_MIN_TRIANGLES`
-/// triangles, with its triangles shuffled so that every block touches vertices all over the
-/// mesh (the scatter's vertex-range pieces then interleave).
-fn joined_hard_meshes(rng: &mut Rng) -> Mesh {
+/// triangles. In order, each chunk of triangles touches a narrow range of vertices (the banded
+/// pass, with vertices shared by two chunks at their boundaries); shuffled, every block touches
+/// vertices all over the mesh (the pipeline, whose scatter's vertex-range pieces interleave).
+fn joined_hard_meshes(rng: &mut Rng, shuffle: bool) -> Mesh {
     let mut mesh = Mesh {
         positions: Vec::new(),
         normals: Vec::new(),
@@ -166,7 +167,7 @@ fn joined_hard_meshes(rng: &mut Rng) -> Mesh {
         mesh.uvs.extend(part.uvs);
     }
     let mut triangles: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    for k in (1..triangles.len()).rev() {
+    for k in (1..triangles.len()).rev().filter(|_| shuffle) {
         triangles.swap(k, rng.pick(k + 1));
     }
     mesh.indices = triangles.concat();
@@ -175,7 +176,7 @@ fn joined_hard_meshes(rng: &mut Rng) -> Mesh {
 
 /// The parallel path's result does not depend on the number of threads: 1 (the serial path),
 /// 2, 3, 4 and 7 threads give the same bits, on the mirrored grid (in index order) and on the
-/// joined, shuffled hard cases; both also match the references.
+/// joined hard cases in order and shuffled (both triangle passes); all match the references.
 #[test]
 fn any_thread_count_gives_the_same_bits() {
     let field = procedural::heightfield(Pattern::Cobbles, 64);
@@ -185,8 +186,13 @@ fn any_thread_count_gives_the_same_bits() {
             uv.x = 1.0 - uv.x;
         }
     }
-    let joined = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d));
-    for (name, mesh) in [("mirrored 200 x 200 grid", &grid), ("joined hard cases", &joined)] {
+    let joined = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d), false);
+    let shuffled = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d), true);
+    for (name, mesh) in [
+        ("mirrored 200 x 200 grid", &grid),
+        ("joined hard cases", &joined),
+        ("shuffled hard cases", &shuffled),
+    ] {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| generate_tangents(mesh, TangentMethod::Lengyel).unwrap())
@@ -203,4 +209,5 @@ fn any_thread_count_gives_the_same_bits() {
         }
     }
     compare("joined hard cases", &joined);
+    compare("shuffled hard cases", &shuffled);
 }

@@ -716,23 +716,50 @@ struct Mirrored {
     weighted: Sum,
 }
 
-/// Adds one block of triangles (starting at triangle `first`) into the sums of the vertices
-/// `base..base + sums.len()`, in index-buffer order; corners of other vertices are skipped, so
-/// disjoint vertex ranges of one block can be scattered by different threads and each vertex
-/// still sees exactly the serial sequence of additions. Mirrored corners go to `mirrored`.
-/// Returns the block's degenerate triangles when `count_degenerate` (one range counts them).
+/// A corner of a vertex that several chunks of the banded pass may touch: its contribution,
+/// kept until all chunks are done and then added in index-buffer order (see [`banded_pass`]).
+#[derive(Clone, Copy)]
+struct Shared {
+    corner: u32,
+    negative: bool,
+    /// As [`Mirrored::weighted`].
+    weighted: Sum,
+}
+
+/// The per-vertex sums and handedness, written through raw pointers by threads that own
+/// disjoint sets of vertices (each caller of [`scatter`] states which).
+#[derive(Clone, Copy)]
+struct Sink {
+    sums: *mut Sum,
+    own: *mut i8,
+}
+// SAFETY: a `Sink` is only dereferenced by `scatter`, whose callers give each thread a
+// disjoint set of vertices.
+unsafe impl Send for Sink {}
+unsafe impl Sync for Sink {}
+
+/// Adds one block of triangles (starting at triangle `first`) into the sums of the vertices in
+/// `range`, in index-buffer order; corners of other vertices are skipped, so disjoint vertex
+/// sets can be scattered by different threads and each vertex still sees exactly the serial
+/// sequence of additions. Corners of vertices marked in `shared` (when not empty) go to
+/// `shared_corners` instead, mirrored corners to `mirrored`. Returns the block's degenerate
+/// triangles when `count_degenerate` (one caller per block counts them).
+///
+/// # Safety
+/// `sink` points to `n` sums and handedness values (every index of `indices` below `n`), and no
+/// other thread accesses those of the vertices in `range` that `shared` does not mark.
 #[allow(clippy::too_many_arguments)]
-fn scatter(
-    sums: &mut [Sum],
-    own: &mut [i8],
-    base: usize,
+unsafe fn scatter(
+    sink: Sink,
+    range: std::ops::Range<usize>,
+    shared: &[bool],
     indices: &[u32],
     first: usize,
     block: &[Batch],
-    mirrored: &mut Vec<Mirrored>,
+    out: (&mut Vec<Mirrored>, &mut Vec<Shared>),
     count_degenerate: bool,
 ) -> usize {
-    let len = sums.len();
+    let (mirrored, shared_corners) = out;
     let mut degenerate = 0;
     for (i, (tris, batch)) in indices.chunks(3 * LANES).zip(block).enumerate() {
         for (j, tri) in tris.chunks_exact(3).enumerate() {
@@ -742,38 +769,53 @@ fn scatter(
                 continue;
             }
             for corner in 0..3 {
-                let local = (tri[corner] as usize).wrapping_sub(base);
-                if local >= len {
+                let v = tri[corner] as usize;
+                if !range.contains(&v) {
                     continue;
                 }
                 let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
-                if own[local] == 0 {
-                    own[local] = h;
-                }
                 let weight = batch.angles[corner][j];
                 let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
                 let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
                 // Component by component, as `DVec3 += DVec3 * f64` does.
                 let (tw, bw) = (t * weight, b * weight);
-                if h == own[local] {
-                    let s = &mut sums[local];
-                    s[0] += tw.x;
-                    s[1] += tw.y;
-                    s[2] += tw.z;
-                    s[3] += bw.x;
-                    s[4] += bw.y;
-                    s[5] += bw.z;
-                } else {
-                    mirrored.push(Mirrored {
-                        vertex: (base + local) as u32,
-                        corner: (3 * (first + i * LANES + j) + corner) as u32,
-                        weighted: [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z],
+                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z];
+                let corner = (3 * (first + i * LANES + j) + corner) as u32;
+                if !shared.is_empty() && shared[v] {
+                    shared_corners.push(Shared {
+                        corner,
+                        negative: h < 0,
+                        weighted,
                     });
+                    continue;
                 }
+                // SAFETY: `v < n`, and this thread alone touches vertex `v` (the contract).
+                let (s, own) = unsafe { (&mut *sink.sums.add(v), &mut *sink.own.add(v)) };
+                add_corner(s, own, v, corner, h, weighted, mirrored);
             }
         }
     }
     degenerate
+}
+
+/// Adds one corner's weighted contribution to its vertex: the first corner fixes the vertex's
+/// own handedness; a corner of the other handedness goes to `mirrored`.
+#[inline(always)]
+fn add_corner(s: &mut Sum, own: &mut i8, v: usize, corner: u32, h: i8, weighted: Sum, mirrored: &mut Vec<Mirrored>) {
+    if *own == 0 {
+        *own = h;
+    }
+    if h == *own {
+        for (s, w) in s.iter_mut().zip(weighted) {
+            *s += w;
+        }
+    } else {
+        mirrored.push(Mirrored {
+            vertex: v as u32,
+            corner,
+            weighted,
+        });
+    }
 }
 
 /// Scatters one block into the sums, split by vertex range into `mirrored.len()` pieces run in
@@ -787,8 +829,16 @@ fn scatter_block(
     block: &[Batch],
     mirrored: &mut [Vec<Mirrored>],
 ) -> usize {
+    let sink = Sink {
+        sums: sums.as_mut_ptr(),
+        own: own.as_mut_ptr(),
+    };
+    let run = |range, mirrored: &mut Vec<Mirrored>, count| {
+        // SAFETY: the indices were validated below `n`; the pieces' ranges are disjoint.
+        unsafe { scatter(sink, range, &[], indices, first, block, (mirrored, &mut Vec::new()), count) }
+    };
     if mirrored.len() == 1 {
-        return scatter(sums, own, 0, indices, first, block, &mut mirrored[0], true);
+        return run(0..sums.len(), &mut mirrored[0], true);
     }
     let (lo, hi) = indices
         .iter()
@@ -798,15 +848,103 @@ fn scatter_block(
     }
     let (lo, hi) = (lo as usize, hi as usize + 1);
     let piece = (hi - lo).div_ceil(mirrored.len());
-    sums[lo..hi]
-        .par_chunks_mut(piece)
-        .zip(own[lo..hi].par_chunks_mut(piece))
-        .zip(mirrored.par_iter_mut())
+    mirrored
+        .par_iter_mut()
         .enumerate()
-        .map(|(k, ((sums, own), mirrored))| {
-            scatter(sums, own, lo + k * piece, indices, first, block, mirrored, k == 0)
+        .map(|(k, mirrored)| {
+            let start = (lo + k * piece).min(hi);
+            run(start..(start + piece).min(hi), mirrored, k == 0)
         })
         .sum()
+}
+
+/// Triangles per chunk of [`banded_pass`].
+const CHUNK_TRIANGLES: usize = 32 * 1024;
+
+/// Where each vertex of the mesh may be touched by several chunks of [`CHUNK_TRIANGLES`]
+/// (it lies in the index ranges of two or more), or `None` when that holds for more than an
+/// eighth of the vertices (the mesh is not in a banded order and [`banded_pass`] would not pay).
+fn shared_vertices(indices: &[u32], n: usize, parallel: bool) -> Option<Vec<bool>> {
+    let range = |tris: &[u32]| tris.iter().fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let ranges: Vec<(u32, u32)> = if parallel {
+        indices.par_chunks(3 * CHUNK_TRIANGLES).map(range).collect()
+    } else {
+        indices.chunks(3 * CHUNK_TRIANGLES).map(range).collect()
+    };
+    // Coverage counts as a difference array.
+    let mut diff = vec![0i32; n + 1];
+    for &(lo, hi) in &ranges {
+        diff[lo as usize] += 1;
+        diff[hi as usize + 1] -= 1;
+    }
+    let mut count = 0;
+    let shared: Vec<bool> = diff[..n]
+        .iter()
+        .map(|d| {
+            count += d;
+            count >= 2
+        })
+        .collect();
+    (shared.iter().filter(|&&s| s).count() <= n / 8).then_some(shared)
+}
+
+/// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed and scattered
+/// by one task (in parallel, with work stealing, or serially in order): a vertex that only one
+/// chunk touches is summed there, in index-buffer order; the corners of vertices that several
+/// may touch are kept per chunk and added afterwards, chunk after chunk, so again in
+/// index-buffer order. Each vertex's sum is therefore the serial one, bit for bit, on any number
+/// of threads, with a single synchronisation (against one per block for the pipeline).
+/// Returns the degenerate triangles.
+#[allow(clippy::too_many_arguments)]
+fn banded_pass(
+    mesh: &Mesh,
+    normals: &[DVec3],
+    shared: &[bool],
+    kernel: Kernel,
+    sums: &mut [Sum],
+    own: &mut [i8],
+    mirrored: &mut Vec<Vec<Mirrored>>,
+    parallel: bool,
+) -> usize {
+    let n = sums.len();
+    let sink = Sink {
+        sums: sums.as_mut_ptr(),
+        own: own.as_mut_ptr(),
+    };
+    let chunk = |(c, indices): (usize, &[u32])| {
+        let mut batches = vec![Batch::default(); 16];
+        let (mut mine, mut kept, mut degenerate) = (Vec::new(), Vec::new(), 0);
+        for (k, tris) in indices.chunks(3 * 16 * LANES).enumerate() {
+            let len = (tris.len() / 3).div_ceil(LANES);
+            kernel(&mesh.positions, &mesh.uvs, normals, tris, &mut batches[..len]);
+            let first = c * CHUNK_TRIANGLES + k * 16 * LANES;
+            // SAFETY: the indices were validated below `n`; a vertex not marked shared lies in
+            // this chunk's index range alone, so no other task touches it.
+            degenerate += unsafe {
+                scatter(sink, 0..n, shared, tris, first, &batches[..len], (&mut mine, &mut kept), true)
+            };
+        }
+        (mine, kept, degenerate)
+    };
+    let chunks = mesh.indices.chunks(3 * CHUNK_TRIANGLES).enumerate();
+    let results: Vec<(Vec<Mirrored>, Vec<Shared>, usize)> = if parallel {
+        chunks.collect::<Vec<_>>().into_par_iter().map(chunk).collect()
+    } else {
+        chunks.map(chunk).collect()
+    };
+    let mut degenerate = 0;
+    let mut late = Vec::new();
+    for (mine, kept, d) in results {
+        degenerate += d;
+        mirrored.push(mine);
+        for s in kept {
+            let v = mesh.indices[s.corner as usize] as usize;
+            let h = if s.negative { -1 } else { 1 };
+            add_corner(&mut sums[v], &mut own[v], v, s.corner, h, s.weighted, &mut late);
+        }
+    }
+    mirrored.push(late);
+    degenerate
 }
 
 /// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
@@ -814,10 +952,11 @@ fn scatter_block(
 /// handedness the vertex keeps summed in a dense array and the rare other handedness kept per
 /// corner and summed at the end.
 ///
-/// The triangle pass is a two-stage pipeline over blocks of [`BLOCK`] triangles: block `i` is
-/// added into the sums (in index-buffer order per vertex, split by vertex range across the
-/// threads, see [`scatter_block`]) while block `i + 1`'s contributions are computed (rayon, with
-/// work stealing). Every vertex's sum is therefore made in the serial order with the same
+/// Meshes whose triangles come in a banded vertex order (grids, most exported meshes) take
+/// [`banded_pass`]. Others take a two-stage pipeline over blocks of [`BLOCK`] triangles: block
+/// `i` is added into the sums (in index-buffer order per vertex, split by vertex range across
+/// the threads, see [`scatter_block`]) while block `i + 1`'s contributions are computed (rayon,
+/// with work stealing). Either way every vertex's sum is made in the serial order with the same
 /// arithmetic on any number of threads: the parallel result is bit for bit the serial one.
 /// The per-vertex Gram-Schmidt and the output copy are parallel maps.
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
@@ -837,40 +976,57 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
     // the vertex is unused.
     let mut own = vec![0i8; n];
-    // One list of mirrored corners per scatter piece.
-    let pieces = if parallel { rayon::current_num_threads().min(8) } else { 1 };
-    let mut mirrored: Vec<Vec<Mirrored>> = (0..pieces).map(|_| Vec::new()).collect();
+    // Lists of mirrored corners (one per scatter piece or chunk).
+    let mut mirrored: Vec<Vec<Mirrored>>;
     let mut degenerate_triangles = 0;
-    let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &unit_normals[..]);
-    let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
-    let batches = BLOCK.min(triangles).div_ceil(LANES);
-    let mut current = vec![Batch::default(); batches];
-    let mut next = vec![Batch::default(); batches];
-    if let Some(first) = blocks.first() {
-        kernel(positions, uvs, normals, first, &mut current);
-    }
-    for (i, block) in blocks.iter().enumerate() {
-        let len = (block.len() / 3).div_ceil(LANES);
-        let mut scatter = || scatter_block(&mut sums, &mut own, block, i * BLOCK, &current[..len], &mut mirrored);
-        match blocks.get(i + 1) {
-            Some(f) if parallel => {
-                let (degenerate, ()) = rayon::join(scatter, || {
-                    next[..(f.len() / 3).div_ceil(LANES)]
-                        .par_chunks_mut(16)
-                        .zip(f.par_chunks(3 * 16 * LANES))
-                        .for_each(|(out, tris)| kernel(positions, uvs, normals, tris, out))
-                });
-                degenerate_triangles += degenerate;
-            }
-            Some(f) => {
-                degenerate_triangles += scatter();
-                kernel(positions, uvs, normals, f, &mut next[..(f.len() / 3).div_ceil(LANES)]);
-            }
-            None => degenerate_triangles += scatter(),
+    let shared = (triangles >= PARALLEL_MIN_TRIANGLES)
+        .then(|| shared_vertices(&mesh.indices, n, parallel))
+        .flatten();
+    if let Some(shared) = shared {
+        mirrored = Vec::new();
+        degenerate_triangles = banded_pass(
+            &mesh,
+            &unit_normals,
+            &shared,
+            kernel,
+            &mut sums,
+            &mut own,
+            &mut mirrored,
+            parallel,
+        );
+    } else {
+        let pieces = if parallel { rayon::current_num_threads().min(8) } else { 1 };
+        mirrored = (0..pieces).map(|_| Vec::new()).collect();
+        let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &unit_normals[..]);
+        let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
+        let batches = BLOCK.min(triangles).div_ceil(LANES);
+        let mut current = vec![Batch::default(); batches];
+        let mut next = vec![Batch::default(); batches];
+        if let Some(first) = blocks.first() {
+            kernel(positions, uvs, normals, first, &mut current);
         }
-        std::mem::swap(&mut current, &mut next);
+        for (i, block) in blocks.iter().enumerate() {
+            let len = (block.len() / 3).div_ceil(LANES);
+            let mut scatter = || scatter_block(&mut sums, &mut own, block, i * BLOCK, &current[..len], &mut mirrored);
+            match blocks.get(i + 1) {
+                Some(f) if parallel => {
+                    let (degenerate, ()) = rayon::join(scatter, || {
+                        next[..(f.len() / 3).div_ceil(LANES)]
+                            .par_chunks_mut(16)
+                            .zip(f.par_chunks(3 * 16 * LANES))
+                            .for_each(|(out, tris)| kernel(positions, uvs, normals, tris, out))
+                    });
+                    degenerate_triangles += degenerate;
+                }
+                Some(f) => {
+                    degenerate_triangles += scatter();
+                    kernel(positions, uvs, normals, f, &mut next[..(f.len() / 3).div_ceil(LANES)]);
+                }
+                None => degenerate_triangles += scatter(),
+            }
+            std::mem::swap(&mut current, &mut next);
+        }
     }
-    drop((current, next));
 
     // The mirrored corners by vertex, each vertex's in index-buffer order (corners are unique,
     // so the order is the same however the pieces split them): summed in that order, as the
