@@ -522,7 +522,7 @@ fn acos_select(x: f64) -> f64 {
 /// redone by the scalar path, so every decision is the scalar one. `tris` holds at most
 /// [`LANES`] triangles; lanes past them are left degenerate.
 #[inline(always)]
-fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut Batch) {
+fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut Batch) {
     let count = tris.len() / 3;
     debug_assert!(count <= LANES);
     // Gathered corners, [corner][axis][lane]; unused lanes stay zero (degenerate).
@@ -532,10 +532,10 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
     for (j, tri) in tris.chunks_exact(3).enumerate() {
         for c in 0..3 {
             let v = tri[c] as usize;
-            let (pos, uv, n) = (positions[v], uvs[v], unit_normals[v]);
+            let (pos, uv, n) = (positions[v], uvs[v], normals[v]);
             (p[c][0][j], p[c][1][j], p[c][2][j]) = (pos.x as f64, pos.y as f64, pos.z as f64);
             (w[c][0][j], w[c][1][j]) = (uv.x as f64, uv.y as f64);
-            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x, n.y, n.z);
+            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x as f64, n.y as f64, n.z as f64);
         }
     }
     let mut redo = [false; LANES];
@@ -577,14 +577,26 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         let a1 = acos_select(d12.dot(-d01).clamp(-1.0, 1.0));
         let a_2 = (std::f64::consts::PI - a0 - a1).max(0.0);
         let txb = t.cross(b);
+        // The corner handedness of `corner_negative` against the unit normal `m / |m|`, decided
+        // from the vertex's own (f32) normal `m`: with `d = (T x B) . m / |m|` (|T x B| <= 1),
+        // `|d| > 1e-9` is `dr^2 > 1e-18 |m|^2` for `dr = (T x B) . m`, whose rounding (and that of
+        // normalising m) moves `d` by under 1e-14; outside a 1e-13 band around the threshold
+        // the decision and `sign(d) = sign(dr)` are therefore the unit normal's. Inside it, the
+        // scalar path decides.
         let mut flags = 0u8;
-        for (c, n) in nrm.iter().enumerate() {
-            flags |= (corner_negative(txb, det, DVec3::new(n[0][j], n[1][j], n[2][j])) as u8) << c;
+        let mut near_threshold = false;
+        for (c, m) in nrm.iter().enumerate() {
+            let m = DVec3::new(m[0][j], m[1][j], m[2][j]);
+            let (dr, mm) = (txb.dot(m), m.length_squared());
+            let (above, below) = (dr * dr > 1.0002e-18 * mm, dr * dr < 0.9998e-18 * mm);
+            near_threshold |= !above && !below;
+            let negative = if above { !(dr > 0.0) } else { !(det > 0.0) };
+            flags |= (negative as u8) << c;
         }
         let ok = pos_ok && uv_ok && t_ok && b_ok;
         flags |= (!ok as u8) * DEGENERATE;
         // Within a margin of a threshold that mattered: decided by the scalar path.
-        redo[j] = (!pos_degenerate && !pos_ok) || (pos_ok && !uv_degenerate && !uv_ok);
+        redo[j] = (!pos_degenerate && !pos_ok) || (pos_ok && !uv_degenerate && !uv_ok) || (ok && near_threshold);
         (out.t[0][j], out.t[1][j], out.t[2][j]) = (t.x, t.y, t.z);
         (out.b[0][j], out.b[1][j], out.b[2][j]) = (b.x, b.y, b.z);
         (out.angles[0][j], out.angles[1][j], out.angles[2][j]) = (a0, a1, a_2);
@@ -594,7 +606,7 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         if !redo[j] {
             continue;
         }
-        scalar_lane(positions, uvs, unit_normals, tri, out, j);
+        scalar_lane(positions, uvs, normals, tri, out, j);
     }
     for j in count..LANES {
         out.flags[j] = DEGENERATE;
@@ -607,11 +619,11 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
 fn batch_kernel_avx2(
     positions: &[glam::Vec3],
     uvs: &[glam::Vec2],
-    unit_normals: &[DVec3],
+    normals: &[glam::Vec3],
     tris: &[u32],
     out: &mut Batch,
 ) {
-    batch_kernel(positions, uvs, unit_normals, tris, out)
+    batch_kernel(positions, uvs, normals, tris, out)
 }
 
 /// [`batch_kernel`] compiled for AVX-512 (8 f64 lanes; FMA is enabled but Rust never contracts
@@ -621,15 +633,15 @@ fn batch_kernel_avx2(
 fn batch_kernel_avx512(
     positions: &[glam::Vec3],
     uvs: &[glam::Vec2],
-    unit_normals: &[DVec3],
+    normals: &[glam::Vec3],
     tris: &[u32],
     out: &mut Batch,
 ) {
-    batch_kernel(positions, uvs, unit_normals, tris, out)
+    batch_kernel(positions, uvs, normals, tris, out)
 }
 
 /// Computes the batches of the triangles `tris` (a whole number of triangles, `LANES` per batch).
-fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut [Batch]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f")
         && std::arch::is_x86_feature_detected!("avx512dq")
@@ -638,7 +650,7 @@ fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], t
     {
         for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
             // SAFETY: the AVX-512 features were detected at run time.
-            unsafe { batch_kernel_avx512(positions, uvs, unit_normals, tris, out) };
+            unsafe { batch_kernel_avx512(positions, uvs, normals, tris, out) };
         }
         return;
     }
@@ -646,22 +658,22 @@ fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], t
     if std::arch::is_x86_feature_detected!("avx2") {
         for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
             // SAFETY: AVX2 was detected at run time.
-            unsafe { batch_kernel_avx2(positions, uvs, unit_normals, tris, out) };
+            unsafe { batch_kernel_avx2(positions, uvs, normals, tris, out) };
         }
         return;
     }
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
-        batch_kernel(positions, uvs, unit_normals, tris, out);
+        batch_kernel(positions, uvs, normals, tris, out);
     }
 }
 
 /// The scalar equivalent of [`batch`], one [`triangle_contribution`] per triangle: what
 /// [`lengyel_scalar`] runs, so the tests can hold the vectorised kernel to it bit for bit.
-fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut [Batch]) {
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
         *out = Batch::default();
         for (j, tri) in tris.chunks_exact(3).enumerate() {
-            scalar_lane(positions, uvs, unit_normals, tri, out, j);
+            scalar_lane(positions, uvs, normals, tri, out, j);
         }
     }
 }
@@ -670,7 +682,7 @@ fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
 fn scalar_lane(
     positions: &[glam::Vec3],
     uvs: &[glam::Vec2],
-    unit_normals: &[DVec3],
+    normals: &[glam::Vec3],
     tri: &[u32],
     out: &mut Batch,
     j: usize,
@@ -684,7 +696,7 @@ fn scalar_lane(
                 (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
             }
             (0..3).fold(0, |f, k| {
-                f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k
+                f | (corner_negative(c.txb, c.det, normals[tri[k]].as_dvec3().normalize()) as u8) << k
             })
         }
     };
@@ -898,7 +910,6 @@ fn shared_vertices(indices: &[u32], n: usize, parallel: bool) -> Option<Vec<bool
 #[allow(clippy::too_many_arguments)]
 fn banded_pass(
     mesh: &Mesh,
-    normals: &[DVec3],
     shared: &[bool],
     kernel: Kernel,
     sums: &mut [Sum],
@@ -916,7 +927,7 @@ fn banded_pass(
         let (mut mine, mut kept, mut degenerate) = (Vec::new(), Vec::new(), 0);
         for (k, tris) in indices.chunks(3 * 16 * LANES).enumerate() {
             let len = (tris.len() / 3).div_ceil(LANES);
-            kernel(&mesh.positions, &mesh.uvs, normals, tris, &mut batches[..len]);
+            kernel(&mesh.positions, &mesh.uvs, &mesh.normals, tris, &mut batches[..len]);
             let first = c * CHUNK_TRIANGLES + k * 16 * LANES;
             // SAFETY: the indices were validated below `n`; a vertex not marked shared lies in
             // this chunk's index range alone, so no other task touches it.
@@ -960,18 +971,12 @@ fn banded_pass(
 /// arithmetic on any number of threads: the parallel result is bit for bit the serial one.
 /// The per-vertex Gram-Schmidt and the output copy are parallel maps.
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
-type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[DVec3], &[u32], &mut [Batch]);
+type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
 fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    let unit_normal = |v: &glam::Vec3| v.as_dvec3().normalize();
-    let unit_normals: Vec<DVec3> = if parallel {
-        mesh.normals.par_iter().map(unit_normal).collect()
-    } else {
-        mesh.normals.iter().map(unit_normal).collect()
-    };
     let mut sums: Vec<Sum> = vec![[0.0; 6]; n];
     // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
     // the vertex is unused.
@@ -986,7 +991,6 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
         mirrored = Vec::new();
         degenerate_triangles = banded_pass(
             &mesh,
-            &unit_normals,
             &shared,
             kernel,
             &mut sums,
@@ -997,7 +1001,7 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     } else {
         let pieces = if parallel { rayon::current_num_threads().min(8) } else { 1 };
         mirrored = (0..pieces).map(|_| Vec::new()).collect();
-        let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &unit_normals[..]);
+        let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &mesh.normals[..]);
         let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
         let batches = BLOCK.min(triangles).div_ceil(LANES);
         let mut current = vec![Batch::default(); batches];
@@ -1056,10 +1060,10 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
         if parallel {
             out.par_chunks_mut(CHUNK).enumerate().for_each(|(i, out)| {
                 let r = i * CHUNK..i * CHUNK + out.len();
-                finish_vertices(&sums[r.clone()], &own[r.clone()], &unit_normals[r], out)
+                finish_vertices(&sums[r.clone()], &own[r.clone()], &mesh.normals[r], out)
             });
         } else {
-            finish_vertices(&sums, &own, &unit_normals, out);
+            finish_vertices(&sums, &own, &mesh.normals, out);
         }
     }
     // SAFETY: `finish_vertices` wrote all of the first n elements.
@@ -1067,7 +1071,7 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     tangents.extend(
         others
             .iter()
-            .map(|&(v, sum)| finish(sum, -own[v as usize] as f64, unit_normals[v as usize])),
+            .map(|&(v, sum)| finish(sum, -own[v as usize] as f64, mesh.normals[v as usize].as_dvec3().normalize())),
     );
     // The split copies are appended to the mesh's own arrays (no copy of the rest).
     let Mesh {
@@ -1115,7 +1119,7 @@ fn append_copies<T: Copy>(attribute: &mut Vec<T>, split: &[u32]) {
 /// loop vectorises, with the same f64 arithmetic in the same order; every other vertex goes
 /// through [`finish`] itself. `handedness[j]` is vertex `j`'s own handedness (as in [`finish`]).
 #[inline(always)]
-fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     let count = sums.len();
     debug_assert!(count <= LANES && handedness.len() == count && normals.len() == count && out.len() == count);
     // Gathered into structure of arrays (unused lanes stay zero, and are not written out).
@@ -1124,7 +1128,7 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     for (j, ((s, n), &h)) in sums.iter().zip(normals).zip(handedness).enumerate() {
         (st[0][j], st[1][j], st[2][j]) = (s[0], s[1], s[2]);
         (sb[0][j], sb[1][j], sb[2][j]) = (s[3], s[4], s[5]);
-        (nn[0][j], nn[1][j], nn[2][j]) = (n.x, n.y, n.z);
+        (nn[0][j], nn[1][j], nn[2][j]) = (n.x as f64, n.y as f64, n.z as f64);
         used[j] = h != 0;
     }
     let mut scalar = [false; LANES];
@@ -1132,6 +1136,8 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
         let (s_t, s_b, n) = (v(&st), v(&sb), v(&nn));
+        // = n.normalize() (the unit normal, same bits).
+        let n = n * (1.0 / n.length());
         let t = s_t - n * n.dot(s_t);
         let b = s_b - n * n.dot(s_b);
         let tiny = 1e-9 * (s_t.length() + s_b.length());
@@ -1151,7 +1157,7 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     }
     for j in 0..count {
         if scalar[j] {
-            out[j].write(finish(sums[j], handedness[j] as f64, normals[j]));
+            out[j].write(finish(sums[j], handedness[j] as f64, normals[j].as_dvec3().normalize()));
         }
     }
 }
@@ -1159,20 +1165,20 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
 /// [`finish_kernel`] compiled for AVX2 (no FMA: the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn finish_kernel_avx2(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel_avx2(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     finish_kernel(sums, handedness, normals, out)
 }
 
 /// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
-fn finish_kernel_avx512(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel_avx512(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     finish_kernel(sums, handedness, normals, out)
 }
 
 /// Finishes the vertices of `sums` (with their own handedness and unit normals) into `out`,
 /// writing every element.
-fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     let chunks = sums
         .chunks(LANES)
         .zip(handedness.chunks(LANES))
