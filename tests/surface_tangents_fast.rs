@@ -4,7 +4,8 @@
 //! count, tangents within 1e-6, on every built-in, displaced grids (one large enough for the
 //! parallel pipeline), the Khronos models and random hard-case meshes. On the same meshes the
 //! vectorised per-triangle kernel is held bit for bit to the scalar per-triangle path
-//! (`lengyel_scalar`), which decides every degenerate and handedness test the same way.
+//! (`lengyel_scalar`), which decides every degenerate and handedness test the same way, and
+//! the parallel passes to the serial one (1 to 7 threads, the same bits).
 
 #[path = "reference/hard_mesh.rs"]
 mod hard_mesh;
@@ -36,18 +37,12 @@ fn compare(name: &str, mesh: &Mesh) -> f32 {
 /// Two outputs are the same bits (the vectorised kernel against the scalar path; one thread
 /// count against another).
 fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
-    assert_eq!(
-        fast.split_vertices, scalar.split_vertices,
-        "{name}: split vertices"
-    );
+    assert_eq!(fast.split_vertices, scalar.split_vertices, "{name}: split vertices");
     assert_eq!(
         fast.degenerate_triangles, scalar.degenerate_triangles,
         "{name}: degenerate triangles"
     );
-    assert!(
-        fast.mesh.indices == scalar.mesh.indices,
-        "{name}: indices"
-    );
+    assert!(fast.mesh.indices == scalar.mesh.indices, "{name}: indices");
     let (a, b) = (
         fast.mesh.tangents.as_ref().unwrap(),
         scalar.mesh.tangents.as_ref().unwrap(),

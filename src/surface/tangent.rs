@@ -31,10 +31,13 @@
 //! - **Speed without changing a bit** (figures in docs/tangents.md): the per-triangle solve and
 //!   the per-vertex finish run over batches of 64 triangles (vertices) gathered into structure
 //!   of arrays, every branch written as a select, so LLVM vectorises them; they are compiled for
-//!   AVX2 where the CPU has it (detected at run time; no FMA, so the results are the scalar
-//!   code's bits). The few triangles within rounding of a degeneracy threshold, and vertices
-//!   near a "vanishes" threshold, are redone by the scalar code, so every decision is the
-//!   scalar one. The triangle pass is pipelined with rayon (see [`lengyel`]).
+//!   AVX-512 or AVX2 where the CPU has it (detected at run time; Rust never contracts `a * b + c`
+//!   into an FMA, so the results are the scalar code's bits). The few triangles within rounding
+//!   of a degeneracy or handedness threshold, and vertices near a "vanishes" threshold, are
+//!   redone by the scalar code, so every decision is the scalar one. The corner angles use an
+//!   `acos` without division (a polynomial fit, within 1.3e-15 of libm's). The triangle pass
+//!   runs in parallel (rayon) with each vertex's sum made in index-buffer order, so the result
+//!   is the same bits on any number of threads (see [`lengyel`]).
 //!
 //! # MikkTSpace
 //! Through `bevy_mikktspace`, a byte-compatible port of Mikkelsen's reference code. It reads
@@ -516,10 +519,11 @@ fn acos_select(x: f64) -> f64 {
 }
 
 /// The batched [`triangle_contribution`]: the same f64 arithmetic in the same order, with every
-/// branch a select, over [`LANES`] triangles at a time so LLVM vectorises it (4 f64 lanes with
-/// AVX2, see [`batch`]). The degeneracy tests use the squared forms of [`sqrt_le`]; a triangle
-/// within its 1e-9 margin (rare: exactly degenerate or within rounding of the threshold) is
-/// redone by the scalar path, so every decision is the scalar one. `tris` holds at most
+/// branch a select, over [`LANES`] triangles at a time so LLVM vectorises it (8 f64 lanes with
+/// AVX-512, 4 with AVX2, see [`batch`]). The degeneracy tests use the squared forms of
+/// [`sqrt_le`], the corner handedness the vertices' f32 normals; a triangle within a margin of
+/// either threshold (rare: exactly degenerate or within rounding of it) is redone by the scalar
+/// path, so every decision is the scalar one. `tris` holds at most
 /// [`LANES`] triangles; lanes past them are left degenerate.
 #[inline(always)]
 fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut Batch) {
@@ -847,7 +851,18 @@ fn scatter_block(
     };
     let run = |range, mirrored: &mut Vec<Mirrored>, count| {
         // SAFETY: the indices were validated below `n`; the pieces' ranges are disjoint.
-        unsafe { scatter(sink, range, &[], indices, first, block, (mirrored, &mut Vec::new()), count) }
+        unsafe {
+            scatter(
+                sink,
+                range,
+                &[],
+                indices,
+                first,
+                block,
+                (mirrored, &mut Vec::new()),
+                count,
+            )
+        }
     };
     if mirrored.len() == 1 {
         return run(0..sums.len(), &mut mirrored[0], true);
@@ -877,7 +892,10 @@ const CHUNK_TRIANGLES: usize = 32 * 1024;
 /// (it lies in the index ranges of two or more), or `None` when that holds for more than an
 /// eighth of the vertices (the mesh is not in a banded order and [`banded_pass`] would not pay).
 fn shared_vertices(indices: &[u32], n: usize, parallel: bool) -> Option<Vec<bool>> {
-    let range = |tris: &[u32]| tris.iter().fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let range = |tris: &[u32]| {
+        tris.iter()
+            .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+    };
     let ranges: Vec<(u32, u32)> = if parallel {
         indices.par_chunks(3 * CHUNK_TRIANGLES).map(range).collect()
     } else {
@@ -932,7 +950,16 @@ fn banded_pass(
             // SAFETY: the indices were validated below `n`; a vertex not marked shared lies in
             // this chunk's index range alone, so no other task touches it.
             degenerate += unsafe {
-                scatter(sink, 0..n, shared, tris, first, &batches[..len], (&mut mine, &mut kept), true)
+                scatter(
+                    sink,
+                    0..n,
+                    shared,
+                    tris,
+                    first,
+                    &batches[..len],
+                    (&mut mine, &mut kept),
+                    true,
+                )
             };
         }
         (mine, kept, degenerate)
@@ -958,7 +985,7 @@ fn banded_pass(
     degenerate
 }
 
-/// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
+/// Lengyel's method in one pass over the triangles: each
 /// triangle's frame and angles computed once (not per corner) by a vectorised kernel, the
 /// handedness the vertex keeps summed in a dense array and the rare other handedness kept per
 /// corner and summed at the end.
@@ -989,17 +1016,13 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
         .flatten();
     if let Some(shared) = shared {
         mirrored = Vec::new();
-        degenerate_triangles = banded_pass(
-            &mesh,
-            &shared,
-            kernel,
-            &mut sums,
-            &mut own,
-            &mut mirrored,
-            parallel,
-        );
+        degenerate_triangles = banded_pass(&mesh, &shared, kernel, &mut sums, &mut own, &mut mirrored, parallel);
     } else {
-        let pieces = if parallel { rayon::current_num_threads().min(8) } else { 1 };
+        let pieces = if parallel {
+            rayon::current_num_threads().min(8)
+        } else {
+            1
+        };
         mirrored = (0..pieces).map(|_| Vec::new()).collect();
         let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &mesh.normals[..]);
         let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
@@ -1068,11 +1091,13 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     }
     // SAFETY: `finish_vertices` wrote all of the first n elements.
     unsafe { tangents.set_len(n) };
-    tangents.extend(
-        others
-            .iter()
-            .map(|&(v, sum)| finish(sum, -own[v as usize] as f64, mesh.normals[v as usize].as_dvec3().normalize())),
-    );
+    tangents.extend(others.iter().map(|&(v, sum)| {
+        finish(
+            sum,
+            -own[v as usize] as f64,
+            mesh.normals[v as usize].as_dvec3().normalize(),
+        )
+    }));
     // The split copies are appended to the mesh's own arrays (no copy of the rest).
     let Mesh {
         mut positions,
@@ -1165,18 +1190,28 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &
 /// [`finish_kernel`] compiled for AVX2 (no FMA: the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn finish_kernel_avx2(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel_avx2(
+    sums: &[Sum],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [std::mem::MaybeUninit<Vec4>],
+) {
     finish_kernel(sums, handedness, normals, out)
 }
 
 /// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
-fn finish_kernel_avx512(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel_avx512(
+    sums: &[Sum],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [std::mem::MaybeUninit<Vec4>],
+) {
     finish_kernel(sums, handedness, normals, out)
 }
 
-/// Finishes the vertices of `sums` (with their own handedness and unit normals) into `out`,
+/// Finishes the vertices of `sums` (with their own handedness and their normals, normalised here) into `out`,
 /// writing every element.
 fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     let chunks = sums
@@ -1487,9 +1522,14 @@ mod tests {
     fn acos_matches_libm() {
         let n = 400_000;
         let mut worst = 0.0f64;
-        let samples = (0..=n)
-            .map(|i| -1.0 + 2.0 * i as f64 / n as f64)
-            .chain([-1.0, -0.5, 0.5, 1.0, f64::from_bits(0.5f64.to_bits() - 1), -1.0 + f64::EPSILON]);
+        let samples = (0..=n).map(|i| -1.0 + 2.0 * i as f64 / n as f64).chain([
+            -1.0,
+            -0.5,
+            0.5,
+            1.0,
+            f64::from_bits(0.5f64.to_bits() - 1),
+            -1.0 + f64::EPSILON,
+        ]);
         for x in samples {
             let (a, b) = (acos(x), acos_select(x));
             assert_eq!(a.to_bits(), b.to_bits(), "acos_select({x})");
