@@ -31,10 +31,13 @@
 //! - **Speed without changing a bit** (figures in docs/tangents.md): the per-triangle solve and
 //!   the per-vertex finish run over batches of 64 triangles (vertices) gathered into structure
 //!   of arrays, every branch written as a select, so LLVM vectorises them; they are compiled for
-//!   AVX2 where the CPU has it (detected at run time; no FMA, so the results are the scalar
-//!   code's bits). The few triangles within rounding of a degeneracy threshold, and vertices
-//!   near a "vanishes" threshold, are redone by the scalar code, so every decision is the
-//!   scalar one. The triangle pass is pipelined with rayon (see [`lengyel`]).
+//!   AVX-512 or AVX2 where the CPU has it (detected at run time; Rust never contracts `a * b + c`
+//!   into an FMA, so the results are the scalar code's bits). The few triangles within rounding
+//!   of a degeneracy or handedness threshold, and vertices near a "vanishes" threshold, are
+//!   redone by the scalar code, so every decision is the scalar one. The corner angles use an
+//!   `acos` without division (a polynomial fit, within 1.3e-15 of libm's). The triangle pass
+//!   runs in parallel (rayon) with each vertex's sum made in index-buffer order, so the result
+//!   is the same bits on any number of threads (see [`lengyel`]).
 //!
 //! # MikkTSpace
 //! Through `bevy_mikktspace`, a byte-compatible port of Mikkelsen's reference code. It reads
@@ -314,55 +317,54 @@ fn sqrt_le(a2: f64, b2: f64, a: impl FnOnce() -> f64, b: impl FnOnce() -> f64) -
     }
 }
 
-/// fdlibm's pi/2 split in two: `ACOS_PIO2_HI` (the f64 nearest pi/2) + `ACOS_PIO2_LO`.
-const ACOS_PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
-const ACOS_PIO2_LO: f64 = 6.123_233_995_736_766e-17;
-
-/// fdlibm's rational approximation `R(z)` of `(asin(sqrt z) - sqrt z) / sqrt z^3` (`e_acos.c`),
-/// shared by [`acos`] and [`acos_select`].
+/// `z R(z)`, with `R(z)` a degree-10 polynomial fit of `(asin(sqrt z) - sqrt z) / sqrt z^3`
+/// on `[0, 1/4]` (Chebyshev interpolation in 50-digit arithmetic, mpmath `chebyfit`; its
+/// contribution to `asin` is within 5e-16 of the true value there, coefficients rounded to f64
+/// included). A polynomial instead of fdlibm's rational `p / q` (`e_acos.c`): no division, the
+/// costliest operation of the vectorised triangle kernel. Shared by [`acos`] and [`acos_select`].
 #[inline(always)]
 #[allow(clippy::excessive_precision)]
-fn acos_rational(z: f64) -> f64 {
-    let p = z
-        * (1.666_666_666_666_666_574e-1
-            + z * (-3.255_658_186_224_009_154e-1
-                + z * (2.012_125_321_348_629_259e-1
-                    + z * (-4.005_553_450_067_941_140e-2
-                        + z * (7.915_349_942_898_145_322e-4 + z * 3.479_331_075_960_211_676e-5)))));
-    let q = 1.0
-        + z * (-2.403_394_911_734_414_219e0
-            + z * (2.020_945_760_233_505_695e0
-                + z * (-6.882_839_716_054_532_930e-1 + z * 7.703_815_055_590_193_528e-2)));
-    p / q
+fn asin_tail(z: f64) -> f64 {
+    const C: [f64; 11] = [
+        0.027871289137110143,
+        -0.006822043980671263,
+        0.015445133336819308,
+        0.0102896411236249,
+        0.014140941807431192,
+        0.017337192543712077,
+        0.022373010066676288,
+        0.030381917485400308,
+        0.044642857578717755,
+        0.07499999999726302,
+        0.1666666666666695,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p * z + c;
+    }
+    z * p
 }
 
-/// `acos` in f64 to within an ulp or so of libm's: fdlibm's `e_acos.c` (Sun Microsystems, 1993),
-/// its rational approximation of `asin` around 0 and the half-angle identities beyond 0.5. About
-/// half the cost of glibc's `acos` here, and far inside the 1e-6 the Lengyel weights tolerate.
+/// `acos` in f64 within about 2e-15 of libm's (tested): `asin` around 0 through [`asin_tail`]
+/// and the half-angle identity beyond 0.5, as in fdlibm's `e_acos.c` (Sun Microsystems, 1993),
+/// without its extra-precision terms, which the Lengyel weights (1e-6 tolerated) do not need.
 #[inline(always)]
 fn acos(x: f64) -> f64 {
     const PI: f64 = std::f64::consts::PI;
-    let r = acos_rational;
-    if x.abs() < 0.5 {
-        ACOS_PIO2_HI - (x - (ACOS_PIO2_LO - x * r(x * x)))
-    } else if x < 0.0 {
-        if x <= -1.0 {
-            return PI;
-        }
-        let z = (1.0 + x) * 0.5;
-        let s = z.sqrt();
-        let w = r(z) * s - ACOS_PIO2_LO;
-        PI - 2.0 * (s + w)
-    } else {
-        if x >= 1.0 {
-            return 0.0;
-        }
-        let z = (1.0 - x) * 0.5;
-        let s = z.sqrt();
-        let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
-        let c = (z - df * df) / (s + df);
-        2.0 * (df + (r(z) * s + c))
+    if x <= -1.0 {
+        return PI;
     }
+    if x >= 1.0 {
+        return 0.0;
+    }
+    if x.abs() < 0.5 {
+        return std::f64::consts::FRAC_PI_2 - (x + x * asin_tail(x * x));
+    }
+    // (1 + x) for x < 0 and (1 - x) for x > 0 are both 1 - |x|, exactly.
+    let z = (1.0 - x.abs()) * 0.5;
+    let s = z.sqrt();
+    let half = 2.0 * (s + s * asin_tail(z));
+    if x < 0.0 { PI - half } else { half }
 }
 
 /// [`triangle_frame`] on a triangle's f64 corners, with the same outcome: unit T and B, the uv
@@ -489,27 +491,23 @@ impl Default for Batch {
     }
 }
 
-/// [`acos`] with the branches turned into selects (all three of fdlibm's formulas evaluated,
-/// one kept), so that a loop of it vectorises; bit for bit [`acos`] on `[-1, 1]`.
+/// [`acos`] with the branches turned into selects (both formulas evaluated, one kept), so that
+/// a loop of it vectorises; bit for bit [`acos`].
 #[inline(always)]
 fn acos_select(x: f64) -> f64 {
     const PI: f64 = std::f64::consts::PI;
     let small = x.abs() < 0.5;
-    // (1 + x) for x < 0 and (1 - x) for x > 0 are both 1 - |x|, exactly.
     let z = if small { x * x } else { (1.0 - x.abs()) * 0.5 };
-    let r = acos_rational(z);
+    let tail = asin_tail(z);
     let s = z.sqrt();
-    let near_zero = ACOS_PIO2_HI - (x - (ACOS_PIO2_LO - x * r));
-    let negative = PI - 2.0 * (s + (r * s - ACOS_PIO2_LO));
-    let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
-    let c = (z - df * df) / (s + df);
-    let positive = 2.0 * (df + (r * s + c));
+    let near_zero = std::f64::consts::FRAC_PI_2 - (x + x * tail);
+    let half = 2.0 * (s + s * tail);
     let a = if small {
         near_zero
     } else if x < 0.0 {
-        negative
+        PI - half
     } else {
-        positive
+        half
     };
     if x <= -1.0 {
         PI
@@ -521,13 +519,14 @@ fn acos_select(x: f64) -> f64 {
 }
 
 /// The batched [`triangle_contribution`]: the same f64 arithmetic in the same order, with every
-/// branch a select, over [`LANES`] triangles at a time so LLVM vectorises it (4 f64 lanes with
-/// AVX2, see [`batch`]). The degeneracy tests use the squared forms of [`sqrt_le`]; a triangle
-/// within its 1e-9 margin (rare: exactly degenerate or within rounding of the threshold) is
-/// redone by the scalar path, so every decision is the scalar one. `tris` holds at most
+/// branch a select, over [`LANES`] triangles at a time so LLVM vectorises it (8 f64 lanes with
+/// AVX-512, 4 with AVX2, see [`batch`]). The degeneracy tests use the squared forms of
+/// [`sqrt_le`], the corner handedness the vertices' f32 normals; a triangle within a margin of
+/// either threshold (rare: exactly degenerate or within rounding of it) is redone by the scalar
+/// path, so every decision is the scalar one. `tris` holds at most
 /// [`LANES`] triangles; lanes past them are left degenerate.
 #[inline(always)]
-fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut Batch) {
+fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut Batch) {
     let count = tris.len() / 3;
     debug_assert!(count <= LANES);
     // Gathered corners, [corner][axis][lane]; unused lanes stay zero (degenerate).
@@ -537,10 +536,10 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
     for (j, tri) in tris.chunks_exact(3).enumerate() {
         for c in 0..3 {
             let v = tri[c] as usize;
-            let (pos, uv, n) = (positions[v], uvs[v], unit_normals[v]);
+            let (pos, uv, n) = (positions[v], uvs[v], normals[v]);
             (p[c][0][j], p[c][1][j], p[c][2][j]) = (pos.x as f64, pos.y as f64, pos.z as f64);
             (w[c][0][j], w[c][1][j]) = (uv.x as f64, uv.y as f64);
-            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x, n.y, n.z);
+            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x as f64, n.y as f64, n.z as f64);
         }
     }
     let mut redo = [false; LANES];
@@ -582,14 +581,26 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         let a1 = acos_select(d12.dot(-d01).clamp(-1.0, 1.0));
         let a_2 = (std::f64::consts::PI - a0 - a1).max(0.0);
         let txb = t.cross(b);
+        // The corner handedness of `corner_negative` against the unit normal `m / |m|`, decided
+        // from the vertex's own (f32) normal `m`: with `d = (T x B) . m / |m|` (|T x B| <= 1),
+        // `|d| > 1e-9` is `dr^2 > 1e-18 |m|^2` for `dr = (T x B) . m`, whose rounding (and that of
+        // normalising m) moves `d` by under 1e-14; outside a 1e-13 band around the threshold
+        // the decision and `sign(d) = sign(dr)` are therefore the unit normal's. Inside it, the
+        // scalar path decides.
         let mut flags = 0u8;
-        for (c, n) in nrm.iter().enumerate() {
-            flags |= (corner_negative(txb, det, DVec3::new(n[0][j], n[1][j], n[2][j])) as u8) << c;
+        let mut near_threshold = false;
+        for (c, m) in nrm.iter().enumerate() {
+            let m = DVec3::new(m[0][j], m[1][j], m[2][j]);
+            let (dr, mm) = (txb.dot(m), m.length_squared());
+            let (above, below) = (dr * dr > 1.0002e-18 * mm, dr * dr < 0.9998e-18 * mm);
+            near_threshold |= !above && !below;
+            let negative = if above { !(dr > 0.0) } else { !(det > 0.0) };
+            flags |= (negative as u8) << c;
         }
         let ok = pos_ok && uv_ok && t_ok && b_ok;
         flags |= (!ok as u8) * DEGENERATE;
         // Within a margin of a threshold that mattered: decided by the scalar path.
-        redo[j] = (!pos_degenerate && !pos_ok) || (pos_ok && !uv_degenerate && !uv_ok);
+        redo[j] = (!pos_degenerate && !pos_ok) || (pos_ok && !uv_degenerate && !uv_ok) || (ok && near_threshold);
         (out.t[0][j], out.t[1][j], out.t[2][j]) = (t.x, t.y, t.z);
         (out.b[0][j], out.b[1][j], out.b[2][j]) = (b.x, b.y, b.z);
         (out.angles[0][j], out.angles[1][j], out.angles[2][j]) = (a0, a1, a_2);
@@ -599,7 +610,7 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
         if !redo[j] {
             continue;
         }
-        scalar_lane(positions, uvs, unit_normals, tri, out, j);
+        scalar_lane(positions, uvs, normals, tri, out, j);
     }
     for j in count..LANES {
         out.flags[j] = DEGENERATE;
@@ -612,35 +623,61 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
 fn batch_kernel_avx2(
     positions: &[glam::Vec3],
     uvs: &[glam::Vec2],
-    unit_normals: &[DVec3],
+    normals: &[glam::Vec3],
     tris: &[u32],
     out: &mut Batch,
 ) {
-    batch_kernel(positions, uvs, unit_normals, tris, out)
+    batch_kernel(positions, uvs, normals, tris, out)
+}
+
+/// [`batch_kernel`] compiled for AVX-512 (8 f64 lanes; FMA is enabled but Rust never contracts
+/// `a * b + c` into it, so the results are the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+fn batch_kernel_avx512(
+    positions: &[glam::Vec3],
+    uvs: &[glam::Vec2],
+    normals: &[glam::Vec3],
+    tris: &[u32],
+    out: &mut Batch,
+) {
+    batch_kernel(positions, uvs, normals, tris, out)
 }
 
 /// Computes the batches of the triangles `tris` (a whole number of triangles, `LANES` per batch).
-fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut [Batch]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+    {
+        for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
+            // SAFETY: the AVX-512 features were detected at run time.
+            unsafe { batch_kernel_avx512(positions, uvs, normals, tris, out) };
+        }
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
             // SAFETY: AVX2 was detected at run time.
-            unsafe { batch_kernel_avx2(positions, uvs, unit_normals, tris, out) };
+            unsafe { batch_kernel_avx2(positions, uvs, normals, tris, out) };
         }
         return;
     }
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
-        batch_kernel(positions, uvs, unit_normals, tris, out);
+        batch_kernel(positions, uvs, normals, tris, out);
     }
 }
 
 /// The scalar equivalent of [`batch`], one [`triangle_contribution`] per triangle: what
 /// [`lengyel_scalar`] runs, so the tests can hold the vectorised kernel to it bit for bit.
-fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DVec3], tris: &[u32], out: &mut [Batch]) {
+fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut [Batch]) {
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
         *out = Batch::default();
         for (j, tri) in tris.chunks_exact(3).enumerate() {
-            scalar_lane(positions, uvs, unit_normals, tri, out, j);
+            scalar_lane(positions, uvs, normals, tri, out, j);
         }
     }
 }
@@ -649,7 +686,7 @@ fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], unit_normals: &[DV
 fn scalar_lane(
     positions: &[glam::Vec3],
     uvs: &[glam::Vec2],
-    unit_normals: &[DVec3],
+    normals: &[glam::Vec3],
     tri: &[u32],
     out: &mut Batch,
     j: usize,
@@ -663,7 +700,7 @@ fn scalar_lane(
                 (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
             }
             (0..3).fold(0, |f, k| {
-                f | (corner_negative(c.txb, c.det, unit_normals[tri[k]]) as u8) << k
+                f | (corner_negative(c.txb, c.det, normals[tri[k]].as_dvec3().normalize()) as u8) << k
             })
         }
     };
@@ -684,138 +721,360 @@ const BLOCK: usize = 8 * 1024;
 /// would cost more than they save.
 const PARALLEL_MIN_TRIANGLES: usize = 2 * BLOCK;
 
-/// The running per-vertex sums of the triangle pass, filled in index-buffer order.
-struct Accumulator {
-    sums: Vec<Sum>,
-    /// +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness (and adds
-    /// to `sums`); 0 while the vertex is unused.
-    own: Vec<i8>,
-    /// Per vertex: 1 + the index into `others` of its other-handedness sum, or 0 (so the array
-    /// starts as a zeroed allocation).
-    other_of: Vec<u32>,
-    others: Vec<(u32, Sum)>,
-    /// Corners re-indexed to the other-handedness copy.
-    mirrored_corners: Vec<u32>,
-    degenerate_triangles: usize,
+/// A corner whose handedness is not its vertex's own: its weighted contribution, kept aside
+/// until the triangle pass ends, then summed per vertex in index-buffer order into the vertex's
+/// split copy.
+#[derive(Clone, Copy)]
+struct Mirrored {
+    vertex: u32,
+    corner: u32,
+    /// `T * weight` (`[0..3]`) and `B * weight` (`[3..6]`), as the sums add them.
+    weighted: Sum,
 }
 
-impl Accumulator {
-    /// Adds one block of triangles (starting at triangle `first`), in order.
-    fn scatter(&mut self, indices: &[u32], first: usize, block: &[Batch]) {
-        for (i, (tris, batch)) in indices.chunks(3 * LANES).zip(block).enumerate() {
-            for (j, tri) in tris.chunks_exact(3).enumerate() {
-                let flags = batch.flags[j];
-                if flags & DEGENERATE != 0 {
-                    self.degenerate_triangles += 1;
+/// A corner of a vertex that several chunks of the banded pass may touch: its contribution,
+/// kept until all chunks are done and then added in index-buffer order (see [`banded_pass`]).
+#[derive(Clone, Copy)]
+struct Shared {
+    corner: u32,
+    negative: bool,
+    /// As [`Mirrored::weighted`].
+    weighted: Sum,
+}
+
+/// The per-vertex sums and handedness, written through raw pointers by threads that own
+/// disjoint sets of vertices (each caller of [`scatter`] states which).
+#[derive(Clone, Copy)]
+struct Sink {
+    sums: *mut Sum,
+    own: *mut i8,
+}
+// SAFETY: a `Sink` is only dereferenced by `scatter`, whose callers give each thread a
+// disjoint set of vertices.
+unsafe impl Send for Sink {}
+unsafe impl Sync for Sink {}
+
+/// Adds one block of triangles (starting at triangle `first`) into the sums of the vertices in
+/// `range`, in index-buffer order; corners of other vertices are skipped, so disjoint vertex
+/// sets can be scattered by different threads and each vertex still sees exactly the serial
+/// sequence of additions. Corners of vertices marked in `shared` (when not empty) go to
+/// `shared_corners` instead, mirrored corners to `mirrored`. Returns the block's degenerate
+/// triangles when `count_degenerate` (one caller per block counts them).
+///
+/// # Safety
+/// `sink` points to `n` sums and handedness values (every index of `indices` below `n`), and no
+/// other thread accesses those of the vertices in `range` that `shared` does not mark.
+#[allow(clippy::too_many_arguments)]
+unsafe fn scatter(
+    sink: Sink,
+    range: std::ops::Range<usize>,
+    shared: &[bool],
+    indices: &[u32],
+    first: usize,
+    block: &[Batch],
+    out: (&mut Vec<Mirrored>, &mut Vec<Shared>),
+    count_degenerate: bool,
+) -> usize {
+    let (mirrored, shared_corners) = out;
+    let mut degenerate = 0;
+    for (i, (tris, batch)) in indices.chunks(3 * LANES).zip(block).enumerate() {
+        for (j, tri) in tris.chunks_exact(3).enumerate() {
+            let flags = batch.flags[j];
+            if flags & DEGENERATE != 0 {
+                degenerate += count_degenerate as usize;
+                continue;
+            }
+            for corner in 0..3 {
+                let v = tri[corner] as usize;
+                if !range.contains(&v) {
                     continue;
                 }
+                let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
+                let weight = batch.angles[corner][j];
                 let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
                 let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
-                for corner in 0..3 {
-                    let v = tri[corner] as usize;
-                    let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
-                    if self.own[v] == 0 {
-                        self.own[v] = h;
-                    }
-                    let weight = batch.angles[corner][j];
-                    let s = if h == self.own[v] {
-                        &mut self.sums[v]
-                    } else {
-                        self.mirrored_corners
-                            .push((3 * (first + i * LANES + j) + corner) as u32);
-                        if self.other_of[v] == 0 {
-                            self.others.push((v as u32, [0.0; 6]));
-                            self.other_of[v] = self.others.len() as u32;
-                        }
-                        &mut self.others[self.other_of[v] as usize - 1].1
-                    };
-                    // Component by component, as `DVec3 += DVec3 * f64` does.
-                    let (tw, bw) = (t * weight, b * weight);
-                    s[0] += tw.x;
-                    s[1] += tw.y;
-                    s[2] += tw.z;
-                    s[3] += bw.x;
-                    s[4] += bw.y;
-                    s[5] += bw.z;
+                // Component by component, as `DVec3 += DVec3 * f64` does.
+                let (tw, bw) = (t * weight, b * weight);
+                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z];
+                let corner = (3 * (first + i * LANES + j) + corner) as u32;
+                if !shared.is_empty() && shared[v] {
+                    shared_corners.push(Shared {
+                        corner,
+                        negative: h < 0,
+                        weighted,
+                    });
+                    continue;
                 }
+                // SAFETY: `v < n`, and this thread alone touches vertex `v` (the contract).
+                let (s, own) = unsafe { (&mut *sink.sums.add(v), &mut *sink.own.add(v)) };
+                add_corner(s, own, v, corner, h, weighted, mirrored);
             }
         }
     }
+    degenerate
 }
 
-/// Lengyel's method in one pass over the triangles: per-vertex unit normals computed once, each
+/// Adds one corner's weighted contribution to its vertex: the first corner fixes the vertex's
+/// own handedness; a corner of the other handedness goes to `mirrored`.
+#[inline(always)]
+fn add_corner(s: &mut Sum, own: &mut i8, v: usize, corner: u32, h: i8, weighted: Sum, mirrored: &mut Vec<Mirrored>) {
+    if *own == 0 {
+        *own = h;
+    }
+    if h == *own {
+        for (s, w) in s.iter_mut().zip(weighted) {
+            *s += w;
+        }
+    } else {
+        mirrored.push(Mirrored {
+            vertex: v as u32,
+            corner,
+            weighted,
+        });
+    }
+}
+
+/// Scatters one block into the sums, split by vertex range into `mirrored.len()` pieces run in
+/// parallel (one piece: serially). The split only decides which thread adds to a vertex, never
+/// the order of its additions, so the sums are the same bits for any number of pieces.
+fn scatter_block(
+    sums: &mut [Sum],
+    own: &mut [i8],
+    indices: &[u32],
+    first: usize,
+    block: &[Batch],
+    mirrored: &mut [Vec<Mirrored>],
+) -> usize {
+    let sink = Sink {
+        sums: sums.as_mut_ptr(),
+        own: own.as_mut_ptr(),
+    };
+    let run = |range, mirrored: &mut Vec<Mirrored>, count| {
+        // SAFETY: the indices were validated below `n`; the pieces' ranges are disjoint.
+        unsafe {
+            scatter(
+                sink,
+                range,
+                &[],
+                indices,
+                first,
+                block,
+                (mirrored, &mut Vec::new()),
+                count,
+            )
+        }
+    };
+    if mirrored.len() == 1 {
+        return run(0..sums.len(), &mut mirrored[0], true);
+    }
+    let (lo, hi) = indices
+        .iter()
+        .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if lo > hi {
+        return 0;
+    }
+    let (lo, hi) = (lo as usize, hi as usize + 1);
+    let piece = (hi - lo).div_ceil(mirrored.len());
+    mirrored
+        .par_iter_mut()
+        .enumerate()
+        .map(|(k, mirrored)| {
+            let start = (lo + k * piece).min(hi);
+            run(start..(start + piece).min(hi), mirrored, k == 0)
+        })
+        .sum()
+}
+
+/// Triangles per chunk of [`banded_pass`].
+const CHUNK_TRIANGLES: usize = 32 * 1024;
+
+/// Where each vertex of the mesh may be touched by several chunks of [`CHUNK_TRIANGLES`]
+/// (it lies in the index ranges of two or more), or `None` when that holds for more than an
+/// eighth of the vertices (the mesh is not in a banded order and [`banded_pass`] would not pay).
+fn shared_vertices(indices: &[u32], n: usize, parallel: bool) -> Option<Vec<bool>> {
+    let range = |tris: &[u32]| {
+        tris.iter()
+            .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+    };
+    let ranges: Vec<(u32, u32)> = if parallel {
+        indices.par_chunks(3 * CHUNK_TRIANGLES).map(range).collect()
+    } else {
+        indices.chunks(3 * CHUNK_TRIANGLES).map(range).collect()
+    };
+    // Coverage counts as a difference array.
+    let mut diff = vec![0i32; n + 1];
+    for &(lo, hi) in &ranges {
+        diff[lo as usize] += 1;
+        diff[hi as usize + 1] -= 1;
+    }
+    let mut count = 0;
+    let shared: Vec<bool> = diff[..n]
+        .iter()
+        .map(|d| {
+            count += d;
+            count >= 2
+        })
+        .collect();
+    (shared.iter().filter(|&&s| s).count() <= n / 8).then_some(shared)
+}
+
+/// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed and scattered
+/// by one task (in parallel, with work stealing, or serially in order): a vertex that only one
+/// chunk touches is summed there, in index-buffer order; the corners of vertices that several
+/// may touch are kept per chunk and added afterwards, chunk after chunk, so again in
+/// index-buffer order. Each vertex's sum is therefore the serial one, bit for bit, on any number
+/// of threads, with a single synchronisation (against one per block for the pipeline).
+/// Returns the degenerate triangles.
+#[allow(clippy::too_many_arguments)]
+fn banded_pass(
+    mesh: &Mesh,
+    shared: &[bool],
+    kernel: Kernel,
+    sums: &mut [Sum],
+    own: &mut [i8],
+    mirrored: &mut Vec<Vec<Mirrored>>,
+    parallel: bool,
+) -> usize {
+    let n = sums.len();
+    let sink = Sink {
+        sums: sums.as_mut_ptr(),
+        own: own.as_mut_ptr(),
+    };
+    let chunk = |(c, indices): (usize, &[u32])| {
+        let mut batches = vec![Batch::default(); 16];
+        let (mut mine, mut kept, mut degenerate) = (Vec::new(), Vec::new(), 0);
+        for (k, tris) in indices.chunks(3 * 16 * LANES).enumerate() {
+            let len = (tris.len() / 3).div_ceil(LANES);
+            kernel(&mesh.positions, &mesh.uvs, &mesh.normals, tris, &mut batches[..len]);
+            let first = c * CHUNK_TRIANGLES + k * 16 * LANES;
+            // SAFETY: the indices were validated below `n`; a vertex not marked shared lies in
+            // this chunk's index range alone, so no other task touches it.
+            degenerate += unsafe {
+                scatter(
+                    sink,
+                    0..n,
+                    shared,
+                    tris,
+                    first,
+                    &batches[..len],
+                    (&mut mine, &mut kept),
+                    true,
+                )
+            };
+        }
+        (mine, kept, degenerate)
+    };
+    let chunks = mesh.indices.chunks(3 * CHUNK_TRIANGLES).enumerate();
+    let results: Vec<(Vec<Mirrored>, Vec<Shared>, usize)> = if parallel {
+        chunks.collect::<Vec<_>>().into_par_iter().map(chunk).collect()
+    } else {
+        chunks.map(chunk).collect()
+    };
+    let mut degenerate = 0;
+    let mut late = Vec::new();
+    for (mine, kept, d) in results {
+        degenerate += d;
+        mirrored.push(mine);
+        for s in kept {
+            let v = mesh.indices[s.corner as usize] as usize;
+            let h = if s.negative { -1 } else { 1 };
+            add_corner(&mut sums[v], &mut own[v], v, s.corner, h, s.weighted, &mut late);
+        }
+    }
+    mirrored.push(late);
+    degenerate
+}
+
+/// Lengyel's method in one pass over the triangles: each
 /// triangle's frame and angles computed once (not per corner) by a vectorised kernel, the
-/// handedness the vertex keeps summed in a dense array and the rare other handedness in a side
-/// list.
+/// handedness the vertex keeps summed in a dense array and the rare other handedness kept per
+/// corner and summed at the end.
 ///
-/// In parallel (rayon) the triangle pass is a two-stage pipeline over blocks of [`BLOCK`]
-/// triangles: while one thread adds block `i` into the sums, in index-buffer order exactly as the
-/// serial pass does, the others compute block `i + 1`'s contributions. The sums are therefore made
-/// in the same order with the same arithmetic as serially: the parallel result is bit for bit the
-/// serial one. The per-vertex Gram-Schmidt and the output copy are parallel maps.
+/// Meshes whose triangles come in a banded vertex order (grids, most exported meshes) take
+/// [`banded_pass`]. Others take a two-stage pipeline over blocks of [`BLOCK`] triangles: block
+/// `i` is added into the sums (in index-buffer order per vertex, split by vertex range across
+/// the threads, see [`scatter_block`]) while block `i + 1`'s contributions are computed (rayon,
+/// with work stealing). Either way every vertex's sum is made in the serial order with the same
+/// arithmetic on any number of threads: the parallel result is bit for bit the serial one.
+/// The per-vertex Gram-Schmidt and the output copy are parallel maps.
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
-type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[DVec3], &[u32], &mut [Batch]);
+type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
 fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    let unit_normal = |v: &glam::Vec3| v.as_dvec3().normalize();
-    let unit_normals: Vec<DVec3> = if parallel {
-        mesh.normals.par_iter().map(unit_normal).collect()
+    let mut sums: Vec<Sum> = vec![[0.0; 6]; n];
+    // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
+    // the vertex is unused.
+    let mut own = vec![0i8; n];
+    // Lists of mirrored corners (one per scatter piece or chunk).
+    let mut mirrored: Vec<Vec<Mirrored>>;
+    let mut degenerate_triangles = 0;
+    let shared = (triangles >= PARALLEL_MIN_TRIANGLES)
+        .then(|| shared_vertices(&mesh.indices, n, parallel))
+        .flatten();
+    if let Some(shared) = shared {
+        mirrored = Vec::new();
+        degenerate_triangles = banded_pass(&mesh, &shared, kernel, &mut sums, &mut own, &mut mirrored, parallel);
     } else {
-        mesh.normals.iter().map(unit_normal).collect()
-    };
-    let mut acc = Accumulator {
-        sums: vec![[0.0; 6]; n],
-        own: vec![0i8; n],
-        other_of: vec![0u32; n],
-        others: Vec::new(),
-        mirrored_corners: Vec::new(),
-        degenerate_triangles: 0,
-    };
-    let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &unit_normals[..]);
-    let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
-    let batches = BLOCK.min(triangles).div_ceil(LANES);
-    let mut current = vec![Batch::default(); batches];
-    let mut next = vec![Batch::default(); batches];
-    if let Some(first) = blocks.first() {
-        kernel(positions, uvs, normals, first, &mut current);
-    }
-    for (i, block) in blocks.iter().enumerate() {
-        let len = (block.len() / 3).div_ceil(LANES);
-        let following = blocks.get(i + 1);
-        match following {
-            Some(f) if parallel => {
-                rayon::join(
-                    || acc.scatter(block, i * BLOCK, &current[..len]),
-                    || {
+        let pieces = if parallel {
+            rayon::current_num_threads().min(8)
+        } else {
+            1
+        };
+        mirrored = (0..pieces).map(|_| Vec::new()).collect();
+        let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &mesh.normals[..]);
+        let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
+        let batches = BLOCK.min(triangles).div_ceil(LANES);
+        let mut current = vec![Batch::default(); batches];
+        let mut next = vec![Batch::default(); batches];
+        if let Some(first) = blocks.first() {
+            kernel(positions, uvs, normals, first, &mut current);
+        }
+        for (i, block) in blocks.iter().enumerate() {
+            let len = (block.len() / 3).div_ceil(LANES);
+            let mut scatter = || scatter_block(&mut sums, &mut own, block, i * BLOCK, &current[..len], &mut mirrored);
+            match blocks.get(i + 1) {
+                Some(f) if parallel => {
+                    let (degenerate, ()) = rayon::join(scatter, || {
                         next[..(f.len() / 3).div_ceil(LANES)]
                             .par_chunks_mut(16)
                             .zip(f.par_chunks(3 * 16 * LANES))
                             .for_each(|(out, tris)| kernel(positions, uvs, normals, tris, out))
-                    },
-                );
+                    });
+                    degenerate_triangles += degenerate;
+                }
+                Some(f) => {
+                    degenerate_triangles += scatter();
+                    kernel(positions, uvs, normals, f, &mut next[..(f.len() / 3).div_ceil(LANES)]);
+                }
+                None => degenerate_triangles += scatter(),
             }
-            Some(f) => {
-                acc.scatter(block, i * BLOCK, &current[..len]);
-                kernel(positions, uvs, normals, f, &mut next[..(f.len() / 3).div_ceil(LANES)]);
-            }
-            None => acc.scatter(block, i * BLOCK, &current[..len]),
+            std::mem::swap(&mut current, &mut next);
         }
-        std::mem::swap(&mut current, &mut next);
     }
-    let Accumulator {
-        sums,
-        own,
-        other_of,
-        mut others,
-        mirrored_corners,
-        degenerate_triangles,
-    } = acc;
 
-    // Copies in vertex order, appended after all original vertices.
-    others.sort_unstable_by_key(|&(v, _)| v);
+    // The mirrored corners by vertex, each vertex's in index-buffer order (corners are unique,
+    // so the order is the same however the pieces split them): summed in that order, as the
+    // serial pass adds them, into the vertex's copy, appended after all original vertices in
+    // vertex order.
+    let mut mirrored: Vec<Mirrored> = mirrored.concat();
+    if parallel {
+        mirrored.par_sort_unstable_by_key(|m| (m.vertex, m.corner));
+    } else {
+        mirrored.sort_unstable_by_key(|m| (m.vertex, m.corner));
+    }
+    let mut others: Vec<(u32, Sum)> = Vec::new();
+    for m in &mirrored {
+        if others.last().is_none_or(|&(v, _)| v != m.vertex) {
+            others.push((m.vertex, [0.0; 6]));
+        }
+        let s = &mut others.last_mut().expect("pushed").1;
+        for (s, w) in s.iter_mut().zip(m.weighted) {
+            *s += w;
+        }
+    }
     let total = n + others.len();
     let mut tangents: Vec<Vec4> = Vec::with_capacity(total);
     {
@@ -824,25 +1083,21 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
         if parallel {
             out.par_chunks_mut(CHUNK).enumerate().for_each(|(i, out)| {
                 let r = i * CHUNK..i * CHUNK + out.len();
-                finish_vertices(&sums[r.clone()], &own[r.clone()], &unit_normals[r], out)
+                finish_vertices(&sums[r.clone()], &own[r.clone()], &mesh.normals[r], out)
             });
         } else {
-            finish_vertices(&sums, &own, &unit_normals, out);
+            finish_vertices(&sums, &own, &mesh.normals, out);
         }
     }
     // SAFETY: `finish_vertices` wrote all of the first n elements.
     unsafe { tangents.set_len(n) };
-    tangents.extend(
-        others
-            .iter()
-            .map(|&(v, sum)| finish(sum, -own[v as usize] as f64, unit_normals[v as usize])),
-    );
-    // Sorted by vertex, the copy of vertex `v` is its rank among the split vertices, after n;
-    // `other_of` (ranks in the unsorted list) is reused for it.
-    let mut copy_of = other_of;
-    for (rank, &(v, _)) in others.iter().enumerate() {
-        copy_of[v as usize] = (n + rank) as u32;
-    }
+    tangents.extend(others.iter().map(|&(v, sum)| {
+        finish(
+            sum,
+            -own[v as usize] as f64,
+            mesh.normals[v as usize].as_dvec3().normalize(),
+        )
+    }));
     // The split copies are appended to the mesh's own arrays (no copy of the rest).
     let Mesh {
         mut positions,
@@ -855,9 +1110,13 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     append_copies(&mut positions, &split);
     append_copies(&mut normals, &split);
     append_copies(&mut uvs, &split);
-    for corner in mirrored_corners {
-        let index = &mut indices[corner as usize];
-        *index = copy_of[*index as usize];
+    // The copy of a vertex is its rank among the split vertices, after n.
+    let mut rank = 0;
+    for (k, m) in mirrored.iter().enumerate() {
+        if k > 0 && mirrored[k - 1].vertex != m.vertex {
+            rank += 1;
+        }
+        indices[m.corner as usize] = (n + rank) as u32;
     }
     TangentOutput {
         mesh: Mesh {
@@ -885,7 +1144,7 @@ fn append_copies<T: Copy>(attribute: &mut Vec<T>, split: &[u32]) {
 /// loop vectorises, with the same f64 arithmetic in the same order; every other vertex goes
 /// through [`finish`] itself. `handedness[j]` is vertex `j`'s own handedness (as in [`finish`]).
 #[inline(always)]
-fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     let count = sums.len();
     debug_assert!(count <= LANES && handedness.len() == count && normals.len() == count && out.len() == count);
     // Gathered into structure of arrays (unused lanes stay zero, and are not written out).
@@ -894,7 +1153,7 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     for (j, ((s, n), &h)) in sums.iter().zip(normals).zip(handedness).enumerate() {
         (st[0][j], st[1][j], st[2][j]) = (s[0], s[1], s[2]);
         (sb[0][j], sb[1][j], sb[2][j]) = (s[3], s[4], s[5]);
-        (nn[0][j], nn[1][j], nn[2][j]) = (n.x, n.y, n.z);
+        (nn[0][j], nn[1][j], nn[2][j]) = (n.x as f64, n.y as f64, n.z as f64);
         used[j] = h != 0;
     }
     let mut scalar = [false; LANES];
@@ -902,6 +1161,8 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
         let (s_t, s_b, n) = (v(&st), v(&sb), v(&nn));
+        // = n.normalize() (the unit normal, same bits).
+        let n = n * (1.0 / n.length());
         let t = s_t - n * n.dot(s_t);
         let b = s_b - n * n.dot(s_b);
         let tiny = 1e-9 * (s_t.length() + s_b.length());
@@ -921,7 +1182,7 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
     }
     for j in 0..count {
         if scalar[j] {
-            out[j].write(finish(sums[j], handedness[j] as f64, normals[j]));
+            out[j].write(finish(sums[j], handedness[j] as f64, normals[j].as_dvec3().normalize()));
         }
     }
 }
@@ -929,18 +1190,47 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [
 /// [`finish_kernel`] compiled for AVX2 (no FMA: the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn finish_kernel_avx2(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel_avx2(
+    sums: &[Sum],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [std::mem::MaybeUninit<Vec4>],
+) {
     finish_kernel(sums, handedness, normals, out)
 }
 
-/// Finishes the vertices of `sums` (with their own handedness and unit normals) into `out`,
+/// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+fn finish_kernel_avx512(
+    sums: &[Sum],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [std::mem::MaybeUninit<Vec4>],
+) {
+    finish_kernel(sums, handedness, normals, out)
+}
+
+/// Finishes the vertices of `sums` (with their own handedness and their normals, normalised here) into `out`,
 /// writing every element.
-fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[DVec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
     let chunks = sums
         .chunks(LANES)
         .zip(handedness.chunks(LANES))
         .zip(normals.chunks(LANES))
         .zip(out.chunks_mut(LANES));
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+    {
+        for (((s, h), n), o) in chunks {
+            // SAFETY: the AVX-512 features were detected at run time.
+            unsafe { finish_kernel_avx512(s, h, n, o) };
+        }
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         for (((s, h), n), o) in chunks {
@@ -1220,4 +1510,31 @@ fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tange
 /// that differ only by rounding.
 fn same_tangent(a: Vec4, b: Vec4) -> bool {
     a.w == b.w && (a.truncate() - b.truncate()).abs().max_element() <= 1e-6
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{acos, acos_select};
+
+    /// The polynomial `acos` is within 4e-15 of libm's on all of `[-1, 1]` (dense samples, the
+    /// branch points 0.5 and -0.5 and the ends included), and the select form is its bits.
+    #[test]
+    fn acos_matches_libm() {
+        let n = 400_000;
+        let mut worst = 0.0f64;
+        let samples = (0..=n).map(|i| -1.0 + 2.0 * i as f64 / n as f64).chain([
+            -1.0,
+            -0.5,
+            0.5,
+            1.0,
+            f64::from_bits(0.5f64.to_bits() - 1),
+            -1.0 + f64::EPSILON,
+        ]);
+        for x in samples {
+            let (a, b) = (acos(x), acos_select(x));
+            assert_eq!(a.to_bits(), b.to_bits(), "acos_select({x})");
+            worst = worst.max((a - x.acos()).abs());
+        }
+        assert!(worst <= 4e-15, "acos off by {worst:e}");
+    }
 }
