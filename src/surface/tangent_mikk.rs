@@ -522,14 +522,33 @@ fn fused_groups(
     let preserving = |f: usize| tris[f].flags & ORIENTATION_PRESERVING != 0;
     blocks.into_par_iter().for_each(|(vertices, out)| {
         let base = start[vertices.start] as usize;
-        let (mut scratch, mut root) = (Vec::new(), Vec::<u32>::new());
-        let (mut group, mut corners) = (Vec::<u32>::new(), Vec::<u32>::new());
+        let end = start[vertices.end] as usize;
+        // Every corner's member, computed in batches before the groups are known (a member
+        // depends only on its corner and its welded vertex's normal).
+        let mut welded = Vec::with_capacity(end - base);
+        for v in vertices.clone() {
+            welded.extend(std::iter::repeat_n(v as u32, (start[v + 1] - start[v]) as usize));
+        }
+        let mut all = vec![
+            Member {
+                corner: 0,
+                slot: 0,
+                s: V3::ZERO,
+                t: V3::ZERO,
+                angle: 0.0,
+                group_with_any: false,
+            };
+            end - base
+        ];
+        members_of(input, tris, &corners_of[base..end], &welded, &mut all);
+        let (mut scratch, mut root) = (Vec::<Member>::new(), Vec::<u32>::new());
         for v in vertices {
             let (a, b) = (start[v] as usize, start[v + 1] as usize);
             let fan = &corners_of[a..b];
             // Union-find over the fan's corners.
             root.clear();
             root.extend(0..fan.len() as u32);
+            let mut joined = false;
             for (x, entry) in fan.iter().enumerate() {
                 let (f, i) = (entry[0] as usize / 3, entry[0] as usize % 3);
                 // The two edges at the corner: i (v -> next) and (i + 2) % 3 (previous -> v).
@@ -545,25 +564,41 @@ fn fused_groups(
                     let y = place[3 * t + j] as usize - a;
                     let (rx, ry) = (find(&mut root, x as u32), find(&mut root, y as u32));
                     root[rx.max(ry) as usize] = rx.min(ry);
+                    joined = true;
                 }
             }
-            let normal = V3::new(input.normals[v]);
+            let fan_members = &all[a - base..b - base];
+            let w = |x: usize| if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
+            // The common case, one component: the fan in order (already sorted by corner).
+            if joined && (1..fan.len()).all(|y| find(&mut root, y as u32) == 0) {
+                scratch.clear();
+                scratch.extend(fan_members.iter().enumerate().map(|(y, m)| Member {
+                    slot: y as u32,
+                    ..*m
+                }));
+                let w = w(0);
+                subgroup_tangents(&scratch, &mut |slot, t| {
+                    out[a - base + slot] = [t.x, t.y, t.z, w];
+                });
+                continue;
+            }
             for x in 0..fan.len() {
                 if find(&mut root, x as u32) != x as u32 {
                     continue;
                 }
                 // x is the first corner of its component: gather the component in fan order.
-                group.clear();
-                corners.clear();
+                scratch.clear();
                 for y in x..fan.len() {
                     if find(&mut root, y as u32) == x as u32 {
-                        group.push(y as u32);
-                        corners.push(fan[y][0]);
+                        scratch.push(Member {
+                            slot: y as u32,
+                            ..fan_members[y]
+                        });
                     }
                 }
-                let w = if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
-                group_tangents(input, tris, &corners, normal, &mut scratch, &mut |slot, t| {
-                    out[a - base + group[slot] as usize] = [t.x, t.y, t.z, w];
+                let w = w(x);
+                subgroup_tangents(&scratch, &mut |slot, t| {
+                    out[a - base + slot] = [t.x, t.y, t.z, w];
                 });
             }
         }
@@ -602,6 +637,168 @@ struct Member {
     group_with_any: bool,
 }
 
+/// bevy's angle at a corner, `(cos as f64).acos() as f32`, bit for bit: fdlibm's `acos` as
+/// selects ([`super::acos_select`], within an ulp of libm's and vectorisable), kept where its
+/// f64 result lies more than [`ACOS_MARGIN`] ulps from a midpoint between two f32 values, so that
+/// libm's result (also within an ulp of the true value) rounds to the same f32. Returns the angle
+/// and whether it must be redone with libm's `acos` instead (about 6 in 10^8 inputs, and NaN).
+#[inline(always)]
+fn corner_angle(cos: f32) -> (f32, bool) {
+    let r = super::acos_select(cos as f64);
+    // The low 29 bits of an f64 are those an f32 drops; 1 << 28 is the rounding midpoint.
+    let low = r.to_bits() & ((1 << 29) - 1);
+    (r as f32, !(low.abs_diff(1 << 28) > ACOS_MARGIN && cos.abs() <= 1.0))
+}
+
+/// How many f64 ulps [`corner_angle`]'s result must keep from an f32 rounding midpoint: fdlibm
+/// and libm are each within an ulp of the true value, so 2 would do; 16 leaves room.
+const ACOS_MARGIN: u64 = 16;
+
+/// The angle with libm's `acos`, exactly as bevy computes it.
+#[inline(never)]
+fn corner_angle_libm(cos: f32) -> f32 {
+    (cos as f64).acos() as f32
+}
+
+/// [`V3::normalized_or_zero`] with its branch as a select (the same operations), for kernels.
+#[inline(always)]
+fn normalized_or_zero_select(v: V3) -> V3 {
+    let scaled = v.scale(v.length().recip());
+    if not_zero(v.x) | not_zero(v.y) | not_zero(v.z) { scaled } else { v }
+}
+
+/// Member `k` of a group with normal `n`, as bevy's evaluate_tangent_space reads it: the face's
+/// s and t projected into the normal's plane and normalised, and the face's angle at the corner
+/// in that plane (0 for group-with-anything faces). `slot` is left 0.
+#[inline(always)]
+fn member(input: &Input, tris: &[Face], k: u32, n: V3) -> Member {
+    let (f, i) = (k as usize / 3, k as usize % 3);
+    let face = &tris[f];
+    let group_with_any = face.flags & GROUP_WITH_ANY != 0;
+    let angle = if group_with_any {
+        0.0
+    } else {
+        let corner = |j: usize| V3::new(input.positions[input.indices[3 * f + (i + j) % 3] as usize]);
+        let p = [corner(1), corner(0), corner(2)];
+        let v = [p[0].sub(p[1]), p[2].sub(p[1])].map(|v| v.project(n).normalized_or_zero());
+        let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
+        match corner_angle(cos) {
+            (angle, false) => angle,
+            (_, true) => corner_angle_libm(cos),
+        }
+    };
+    Member {
+        corner: k,
+        slot: 0,
+        s: face.s.project(n).normalized_or_zero(),
+        t: face.t.project(n).normalized_or_zero(),
+        angle,
+        group_with_any,
+    }
+}
+
+/// How many corners [`member_kernel`] takes at once.
+const KERNEL_LANES: usize = 32;
+
+/// [`member`] for up to [`KERNEL_LANES`] corners (`corners[j][0]`) at once, corner `j` with the
+/// normal of welded vertex `vertices[j]`, into `out` (slots left 0): the same f32 operations in
+/// the same order, gathered into structure of arrays with every branch a select, so that the
+/// loop vectorises; the rare angles [`corner_angle`] cannot vouch for are redone with libm.
+#[inline(always)]
+fn member_kernel(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    const L: usize = KERNEL_LANES;
+    let count = corners.len();
+    debug_assert!(count <= L && vertices.len() == count && out.len() == count);
+    // Per lane: s, t, the normal, the corner and its next and previous corner's positions.
+    let mut g = [[[0f32; L]; 3]; 6];
+    let mut gwa = [false; L];
+    for (j, (entry, &v)) in corners.iter().zip(vertices).enumerate() {
+        let k = entry[0] as usize;
+        let (f, i) = (k / 3, k % 3);
+        let face = &tris[f];
+        gwa[j] = face.flags & GROUP_WITH_ANY != 0;
+        let corner = |d: usize| input.positions[input.indices[3 * f + (i + d) % 3] as usize];
+        let n = input.normals[v as usize];
+        let rows = [
+            [face.s.x, face.s.y, face.s.z],
+            [face.t.x, face.t.y, face.t.z],
+            n,
+            corner(0),
+            corner(1),
+            corner(2),
+        ];
+        for (r, row) in rows.iter().enumerate() {
+            for c in 0..3 {
+                g[r][c][j] = row[c];
+            }
+        }
+    }
+    let mut res = [[[0f32; L]; 3]; 2];
+    let mut angles = [0f32; L];
+    let mut redo = [false; L];
+    let mut cosines = [0f32; L];
+    for j in 0..L {
+        let v = |r: usize| V3 {
+            x: g[r][0][j],
+            y: g[r][1][j],
+            z: g[r][2][j],
+        };
+        let n = v(2);
+        let project = |x: V3| normalized_or_zero_select(x.project(n));
+        let (s, t) = (project(v(0)), project(v(1)));
+        let (p1, p0, p2) = (v(4), v(3), v(5));
+        let e = [project(p1.sub(p0)), project(p2.sub(p0))];
+        let cos = e[0].dot(e[1]).clamp(-1.0, 1.0);
+        let (angle, again) = corner_angle(cos);
+        (res[0][0][j], res[0][1][j], res[0][2][j]) = (s.x, s.y, s.z);
+        (res[1][0][j], res[1][1][j], res[1][2][j]) = (t.x, t.y, t.z);
+        angles[j] = if gwa[j] { 0.0 } else { angle };
+        redo[j] = again & !gwa[j];
+        cosines[j] = cos;
+    }
+    for (j, (o, entry)) in out.iter_mut().zip(corners).enumerate() {
+        let v = |r: usize| V3 {
+            x: res[r][0][j],
+            y: res[r][1][j],
+            z: res[r][2][j],
+        };
+        *o = Member {
+            corner: entry[0],
+            slot: 0,
+            s: v(0),
+            t: v(1),
+            angle: if redo[j] { corner_angle_libm(cosines[j]) } else { angles[j] },
+            group_with_any: gwa[j],
+        };
+    }
+}
+
+/// [`member_kernel`] compiled for AVX2 (no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn member_kernel_avx2(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    member_kernel(input, tris, corners, vertices, out)
+}
+
+/// [`member`] for every corner of `corners` (`vertices[j]` the welded vertex of corner `j`).
+fn members_of(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    let chunks = corners
+        .chunks(KERNEL_LANES)
+        .zip(vertices.chunks(KERNEL_LANES))
+        .zip(out.chunks_mut(KERNEL_LANES));
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        for ((c, v), o) in chunks {
+            // SAFETY: AVX2 was detected at run time.
+            unsafe { member_kernel_avx2(input, tris, c, v, o) };
+        }
+        return;
+    }
+    for ((c, v), o) in chunks {
+        member_kernel(input, tris, c, v, o);
+    }
+}
+
 /// bevy's generate_tangent_spaces for one group (linear threshold -1) with normal `n`: each
 /// member's subgroup (the members whose projected frames are not opposite to its own, plus the
 /// group-with-anything ones) averaged by evaluate_tangent_space, passed to `put` with the
@@ -615,31 +812,17 @@ fn group_tangents(
     put: &mut impl FnMut(usize, V3),
 ) {
     scratch.clear();
-    scratch.extend(members.iter().enumerate().map(|(slot, &k)| {
-        let (f, i) = (k as usize / 3, k as usize % 3);
-        let face = &tris[f];
-        let group_with_any = face.flags & GROUP_WITH_ANY != 0;
-        let angle = if group_with_any {
-            0.0
-        } else {
-            let corner = |j: usize| V3::new(input.positions[input.indices[3 * f + (i + j) % 3] as usize]);
-            let p = [corner(1), corner(0), corner(2)];
-            let v = [p[0].sub(p[1]), p[2].sub(p[1])].map(|v| v.project(n).normalized_or_zero());
-            let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
-            (cos as f64).acos() as f32
-        };
-        Member {
-            corner: k,
-            slot: slot as u32,
-            s: face.s.project(n).normalized_or_zero(),
-            t: face.t.project(n).normalized_or_zero(),
-            angle,
-            group_with_any,
-        }
+    scratch.extend(members.iter().enumerate().map(|(slot, &k)| Member {
+        slot: slot as u32,
+        ..member(input, tris, k, n)
     }));
     // bevy sums each subgroup in face order.
     scratch.sort_unstable_by_key(|m| m.corner);
-    let members = &scratch[..];
+    subgroup_tangents(scratch, put);
+}
+
+/// [`group_tangents`] on its members, sorted by corner (face order).
+fn subgroup_tangents(members: &[Member], put: &mut impl FnMut(usize, V3)) {
     let sum = |include: &dyn Fn(&Member) -> bool| {
         members
             .iter()
@@ -885,4 +1068,45 @@ fn merge_verts(buffer: &mut [WeldEntry], leaf: &mut impl FnMut(&[WeldEntry])) {
     let (lesser, greater) = buffer.split_at_mut(partition);
     merge_verts(lesser, leaf);
     merge_verts(greater, leaf);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{corner_angle, corner_angle_libm};
+
+    /// bevy's angle with its fallback taken where [`corner_angle`] asks for it.
+    fn angle(cos: f32) -> f32 {
+        match corner_angle(cos) {
+            (a, false) => a,
+            (_, true) => corner_angle_libm(cos),
+        }
+    }
+
+    /// Every f32 in [-1, 1] was checked once (2,130,706,434 values: 22 redone with libm, none
+    /// different); here a stride through all of them, the ends and the cut at 0.5 of fdlibm's
+    /// formulas, and those 22, which lie within the margin of an f32 rounding midpoint.
+    #[test]
+    fn corner_angle_is_libm_acos_bit_for_bit() {
+        let near_midpoint: [u32; 22] = [
+            0xbf006330, 0xbe75ceee, 0xbe6dff37, 0xbe668cd1, 0xbd56bd25, 0xbc406ccd, 0xba9d5f75, 0xba66deed,
+            0xb3ddde97, 0x328885a1, 0x328885a2, 0x328885a3, 0x328885a4, 0x328885a5, 0x39826222, 0x3a6a490f,
+            0x3a9e4c86, 0x3b7d281b, 0x3bc1dfd8, 0x3c8a2f9b, 0x3db6ec75, 0x3e0b7255,
+        ];
+        for bits in near_midpoint {
+            let cos = f32::from_bits(bits);
+            assert!(corner_angle(cos).1, "{cos:e} is near a midpoint: it must be redone");
+            assert_eq!(angle(cos).to_bits(), corner_angle_libm(cos).to_bits(), "{cos:e}");
+        }
+        let ends = [-1.0f32, -0.5, 0.0, 0.5, 1.0].into_iter().flat_map(|x| {
+            (-2000i32..=2000).map(move |d| f32::from_bits((x.to_bits() as i32 + d) as u32))
+        });
+        // Positive floats 0..=1 have bits 0..=0x3f80_0000, negative ones the same with the sign bit.
+        let stride = (0..=0x3f80_0000u32).step_by(997).flat_map(|b| [b, b | 0x8000_0000]);
+        let mut checked = 0;
+        for cos in ends.chain(stride.map(f32::from_bits)).filter(|c| c.abs() <= 1.0) {
+            assert_eq!(angle(cos).to_bits(), corner_angle_libm(cos).to_bits(), "{cos:e}");
+            checked += 1;
+        }
+        assert!(checked > 2_000_000);
+    }
 }
