@@ -1182,23 +1182,27 @@ fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tange
         }
     }
     let total = n + copies.len();
-    let finish_vertex = |(t, normal): (Option<Vec4>, glam::Vec3)| {
+    let finish_vertex = |t: Option<Vec4>, normal: glam::Vec3| {
         let nd = normal.as_dvec3().normalize();
         match t {
             Some(t) => polish(t.truncate().as_dvec3(), t.w as f64, nd),
             None => fallback(nd),
         }
     };
-    let all: Vec<(Option<Vec4>, glam::Vec3)> = tangents
-        .into_iter()
-        .zip(normals.iter().copied())
-        .chain(copies.iter().map(|&(v, t)| (Some(t), normals[v as usize])))
-        .collect();
-    let tangents: Vec<Vec4> = if parallel {
-        all.into_par_iter().map(finish_vertex).collect()
+    // Straight into the output (no intermediate list of pairs: that would be another ~18 MB of
+    // fresh pages at 1M triangles).
+    let mut out: Vec<Vec4> = Vec::with_capacity(total);
+    if parallel {
+        tangents
+            .par_iter()
+            .zip(normals.par_iter())
+            .map(|(&t, &normal)| finish_vertex(t, normal))
+            .collect_into_vec(&mut out);
     } else {
-        all.into_iter().map(finish_vertex).collect()
-    };
+        out.extend(tangents.iter().zip(&normals).map(|(&t, &normal)| finish_vertex(t, normal)));
+    }
+    out.extend(copies.iter().map(|&(v, t)| finish_vertex(Some(t), normals[v as usize])));
+    let tangents = out;
     let split: Vec<u32> = copies.iter().map(|&(v, _)| v).collect();
     append_copies(&mut positions, &split);
     append_copies(&mut normals, &split);

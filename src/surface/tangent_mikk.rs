@@ -520,28 +520,21 @@ fn fused_groups(
         }
     }
     let preserving = |f: usize| tris[f].flags & ORIENTATION_PRESERVING != 0;
-    blocks.into_par_iter().for_each(|(vertices, out)| {
+    // Each worker's buffers, reused from block to block (a fresh one per block would cost a
+    // mapping and its page faults: they are a few hundred kB).
+    let buffers = || (Vec::<u32>::new(), Vec::<Member>::new(), Vec::<Member>::new(), Vec::<u32>::new());
+    blocks.into_par_iter().for_each_init(buffers, |(welded, all, scratch, root), (vertices, out)| {
         let base = start[vertices.start] as usize;
         let end = start[vertices.end] as usize;
         // Every corner's member, computed in batches before the groups are known (a member
         // depends only on its corner and its welded vertex's normal).
-        let mut welded = Vec::with_capacity(end - base);
+        welded.clear();
         for v in vertices.clone() {
             welded.extend(std::iter::repeat_n(v as u32, (start[v + 1] - start[v]) as usize));
         }
-        let mut all = vec![
-            Member {
-                corner: 0,
-                slot: 0,
-                s: V3::ZERO,
-                t: V3::ZERO,
-                angle: 0.0,
-                group_with_any: false,
-            };
-            end - base
-        ];
-        members_of(input, tris, &corners_of[base..end], &welded, &mut all);
-        let (mut scratch, mut root) = (Vec::<Member>::new(), Vec::<u32>::new());
+        all.clear();
+        all.resize(end - base, Member::default());
+        members_of(input, tris, &corners_of[base..end], welded, all);
         for v in vertices {
             let (a, b) = (start[v] as usize, start[v + 1] as usize);
             let fan = &corners_of[a..b];
@@ -562,7 +555,7 @@ fn fused_groups(
                         .find(|&j| cls[3 * t + j] as usize == v)
                         .expect("a neighbour across an edge at v has a corner at v");
                     let y = place[3 * t + j] as usize - a;
-                    let (rx, ry) = (find(&mut root, x as u32), find(&mut root, y as u32));
+                    let (rx, ry) = (find(root, x as u32), find(root, y as u32));
                     root[rx.max(ry) as usize] = rx.min(ry);
                     joined = true;
                 }
@@ -570,34 +563,31 @@ fn fused_groups(
             let fan_members = &all[a - base..b - base];
             let w = |x: usize| if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
             // The common case, one component: the fan in order (already sorted by corner).
-            if joined && (1..fan.len()).all(|y| find(&mut root, y as u32) == 0) {
+            if joined && (1..fan.len()).all(|y| find(root, y as u32) == 0) {
                 scratch.clear();
                 scratch.extend(fan_members.iter().enumerate().map(|(y, m)| Member {
                     slot: y as u32,
                     ..*m
                 }));
                 let w = w(0);
-                subgroup_tangents(&scratch, &mut |slot, t| {
+                subgroup_tangents(scratch, &mut |slot, t| {
                     out[a - base + slot] = [t.x, t.y, t.z, w];
                 });
                 continue;
             }
             for x in 0..fan.len() {
-                if find(&mut root, x as u32) != x as u32 {
+                if find(root, x as u32) != x as u32 {
                     continue;
                 }
                 // x is the first corner of its component: gather the component in fan order.
                 scratch.clear();
-                for y in x..fan.len() {
-                    if find(&mut root, y as u32) == x as u32 {
-                        scratch.push(Member {
-                            slot: y as u32,
-                            ..fan_members[y]
-                        });
+                for (y, m) in fan_members.iter().enumerate().skip(x) {
+                    if find(root, y as u32) == x as u32 {
+                        scratch.push(Member { slot: y as u32, ..*m });
                     }
                 }
                 let w = w(x);
-                subgroup_tangents(&scratch, &mut |slot, t| {
+                subgroup_tangents(scratch, &mut |slot, t| {
                     out[a - base + slot] = [t.x, t.y, t.z, w];
                 });
             }
@@ -623,7 +613,7 @@ fn find(root: &mut [u32], mut x: u32) -> u32 {
 }
 
 /// One group member, as bevy's subgroup test and evaluate_tangent_space read it.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct Member {
     /// The member's corner (`3 * face + i`): bevy sorts subgroups by face.
     corner: u32,
@@ -883,20 +873,18 @@ fn edge_sort_quirk_is_harmless(
         }
         hi[c] = k as u32;
     }
-    let m_lo = good_faces
-        .par_iter()
-        .with_min_len(MIN_LEN)
-        .map(|&f| {
-            (0..3)
-                .map(|e| {
-                    let (a, b) = edge(f, e);
-                    lo[a as usize].min(lo[b as usize])
-                })
-                .max()
-                .unwrap_or(0)
-        })
-        .max()
-        .unwrap_or(0);
+    // Walked from the last face back: a face's edges have min(lo) <= lo of its last corner <=
+    // its own last corner, so once that falls below the best found no earlier face can beat it.
+    let mut m_lo = 0;
+    for &f in good_faces.iter().rev() {
+        if 3 * f + 2 < m_lo {
+            break;
+        }
+        for e in 0..3 {
+            let (a, b) = edge(f, e);
+            m_lo = m_lo.max(lo[a as usize].min(lo[b as usize]));
+        }
+    }
     // Only welded vertices that can reach m_lo can end the chunk.
     let candidate = |c: usize| lo[c] != NONE && hi[c] >= m_lo;
     // Replay bevy's welding for the slabs holding candidates, to get their exact numbers. The
