@@ -204,7 +204,9 @@ fn weld(input: &Input) -> Vec<u32> {
     class
 }
 
-/// bevy's per-triangle frame (generate_triangle_info_list), operation for operation.
+/// bevy's per-triangle frame (generate_triangle_info_list), operation for operation: the
+/// scalar form of [`frame_kernel`], which the tests hold it to.
+#[cfg(test)]
 fn face_frame(input: &Input, f: usize) -> Face {
     let idx = [0, 1, 2].map(|i| input.indices[3 * f + i] as usize);
     let p = idx.map(|i| input.positions[i]);
@@ -238,6 +240,101 @@ fn face_frame(input: &Input, f: usize) -> Face {
         }
     }
     face
+}
+
+/// How many faces [`frame_kernel`] takes at once.
+const FRAME_LANES: usize = 32;
+
+/// [`face_frame`] for the faces `first..first + out.len()` (at most [`FRAME_LANES`]): the same
+/// f32 operations in the same order, gathered into structure of arrays with every branch a
+/// select, so that the loop vectorises.
+#[inline(always)]
+fn frame_kernel(input: &Input, first: usize, out: &mut [std::mem::MaybeUninit<Face>]) {
+    const L: usize = FRAME_LANES;
+    debug_assert!(out.len() <= L);
+    // Per lane: the three corners' positions, then their uvs.
+    let (mut p, mut w) = ([[[0f32; L]; 3]; 3], [[[0f32; L]; 2]; 3]);
+    for j in 0..out.len() {
+        for c in 0..3 {
+            let v = input.indices[3 * (first + j) + c] as usize;
+            let (q, uv) = (input.positions[v], input.uvs[v]);
+            (p[c][0][j], p[c][1][j], p[c][2][j]) = (q[0], q[1], q[2]);
+            (w[c][0][j], w[c][1][j]) = (uv[0], uv[1]);
+        }
+    }
+    let mut res = [[[0f32; L]; 3]; 2];
+    let mut flags = [0u8; L];
+    for j in 0..L {
+        let v = |c: usize| V3 {
+            x: p[c][0][j],
+            y: p[c][1][j],
+            z: p[c][2][j],
+        };
+        let (v0, v1, v2) = (v(0), v(1), v(2));
+        let degenerate = v0 == v1 || v1 == v2 || v2 == v0;
+        let d_tx = [1, 2].map(|t| [0, 1].map(|i| w[t][i][j] - w[0][i][j]));
+        let d_v = [v1.sub(v0), v2.sub(v0)];
+        let signed_area_double = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
+        let area_double = signed_area_double.abs();
+        let s = d_v[0].scale(d_tx[1][1]).sub(d_v[1].scale(d_tx[0][1]));
+        let t = d_v[0].scale(-d_tx[1][0]).add(d_v[1].scale(d_tx[0][0]));
+        let preserving = signed_area_double > 0.0;
+        let sign = if preserving { 1.0f32 } else { -1.0 };
+        let (s_unit, t_unit) = (
+            normalized_or_zero_select(s).scale(sign),
+            normalized_or_zero_select(t).scale(sign),
+        );
+        let usable = not_zero(area_double);
+        let frame = usable & not_zero(s.length() / area_double) & not_zero(t.length() / area_double);
+        let (s, t) = if usable { (s_unit, t_unit) } else { (V3::ZERO, V3::ZERO) };
+        (res[0][0][j], res[0][1][j], res[0][2][j]) = if degenerate { (0.0, 0.0, 0.0) } else { (s.x, s.y, s.z) };
+        (res[1][0][j], res[1][1][j], res[1][2][j]) = if degenerate { (0.0, 0.0, 0.0) } else { (t.x, t.y, t.z) };
+        let good = (if frame { 0 } else { GROUP_WITH_ANY }) | if preserving { ORIENTATION_PRESERVING } else { 0 };
+        flags[j] = if degenerate { DEGENERATE } else { good };
+    }
+    for (j, o) in out.iter_mut().enumerate() {
+        let v = |r: usize| V3 {
+            x: res[r][0][j],
+            y: res[r][1][j],
+            z: res[r][2][j],
+        };
+        o.write(Face {
+            s: v(0),
+            t: v(1),
+            flags: flags[j],
+        });
+    }
+}
+
+/// [`frame_kernel`] compiled for AVX2 (no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn frame_kernel_avx2(input: &Input, first: usize, out: &mut [std::mem::MaybeUninit<Face>]) {
+    frame_kernel(input, first, out)
+}
+
+/// Every face's [`face_frame`], in parallel blocks of batches.
+fn face_frames(input: &Input) -> Vec<Face> {
+    let faces = input.indices.len() / 3;
+    let mut tris = Vec::with_capacity(faces);
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    tris.spare_capacity_mut()[..faces]
+        .par_chunks_mut(FRAME_LANES)
+        .enumerate()
+        .with_min_len(MIN_LEN / FRAME_LANES)
+        .for_each(|(b, out)| {
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: AVX2 was detected at run time.
+                unsafe { frame_kernel_avx2(input, b * FRAME_LANES, out) };
+                return;
+            }
+            frame_kernel(input, b * FRAME_LANES, out)
+        });
+    // SAFETY: every element of the first `faces` was written above.
+    unsafe { tris.set_len(faces) };
+    tris
 }
 
 /// Per-corner MikkTSpace results, kept as the distinct values and each corner's place among
@@ -281,11 +378,7 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
         return None;
     }
     let class = weld(input);
-    let mut tris: Vec<Face> = (0..faces)
-        .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .map(|f| face_frame(input, f))
-        .collect();
+    let mut tris = face_frames(input);
     // Welded vertex of each corner.
     let cls: Vec<u32> = indices
         .par_iter()
@@ -1060,7 +1153,67 @@ fn merge_verts(buffer: &mut [WeldEntry], leaf: &mut impl FnMut(&[WeldEntry])) {
 
 #[cfg(test)]
 mod tests {
-    use super::{corner_angle, corner_angle_libm};
+    use super::*;
+
+    /// Random f32 positions and uvs from a small set of values (so that corners coincide, uv
+    /// areas vanish and edges are tiny or huge), every face's corners drawn from them; positions
+    /// scaled by a per-seed factor.
+    fn random_input(seed: u64, vertices: usize, faces: usize) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u32>) {
+        let mut state = seed;
+        let mut next = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let values = [0.0f32, -0.0, 1.0, -1.0, 0.5, 1e-20, -3e-39, 0.1, 0.3, 1e7, 0.70710677];
+        let value = |next: &mut dyn FnMut() -> u32| {
+            let r = next();
+            if r % 3 == 0 { values[(r / 3) as usize % values.len()] } else { (r % 2001) as f32 / 1000.0 - 1.0 }
+        };
+        // Some meshes at tiny scales, down to subnormals (where a uv frame's `|s| / area` vanishes).
+        let scale = [1.0, 1e-30, 1e-39][seed as usize % 3];
+        let positions = (0..vertices).map(|_| [0; 3].map(|_| scale * value(&mut next))).collect();
+        let normals = (0..vertices)
+            .map(|_| {
+                let n = [0; 3].map(|_| value(&mut next));
+                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                if l > 0.0 && l.is_finite() { n.map(|x| x / l) } else { [0.0, 0.0, 1.0] }
+            })
+            .collect();
+        let uvs = (0..vertices).map(|_| [0; 2].map(|_| value(&mut next))).collect();
+        let indices = (0..3 * faces).map(|_| next() % vertices as u32).collect();
+        (positions, normals, uvs, indices)
+    }
+
+    /// The batched kernels give the scalar code's bits, face by face and corner by corner.
+    #[test]
+    fn kernels_match_the_scalar_code_bit_for_bit() {
+        let bits = |v: V3| [v.x, v.y, v.z].map(f32::to_bits);
+        for seed in 0..40 {
+            let (positions, normals, uvs, indices) = random_input(seed, 12, 200);
+            let input = Input {
+                positions: &positions,
+                normals: &normals,
+                uvs: &uvs,
+                indices: &indices,
+            };
+            let tris = face_frames(&input);
+            for (f, face) in tris.iter().enumerate() {
+                let scalar = face_frame(&input, f);
+                assert_eq!(face.flags, scalar.flags, "seed {seed} face {f}");
+                assert_eq!((bits(face.s), bits(face.t)), (bits(scalar.s), bits(scalar.t)), "seed {seed} face {f}");
+            }
+            let corners: Vec<[u32; 3]> = (0..indices.len() as u32).map(|k| [k, 0, 0]).collect();
+            let welded: Vec<u32> = indices.clone();
+            let mut out = vec![Member::default(); corners.len()];
+            members_of(&input, &tris, &corners, &welded, &mut out);
+            for (k, m) in out.iter().enumerate() {
+                let scalar = member(&input, &tris, k as u32, V3::new(normals[welded[k] as usize]));
+                assert_eq!(m.group_with_any, scalar.group_with_any, "seed {seed} corner {k}");
+                assert_eq!(m.angle.to_bits(), scalar.angle.to_bits(), "seed {seed} corner {k}");
+                assert_eq!((bits(m.s), bits(m.t)), (bits(scalar.s), bits(scalar.t)), "seed {seed} corner {k}");
+            }
+        }
+    }
 
     /// bevy's angle with its fallback taken where [`corner_angle`] asks for it.
     fn angle(cos: f32) -> f32 {
