@@ -414,6 +414,21 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
     start.copy_within(0..n, 1);
     start[0] = 0;
 
+    let (good_faces, degenerate): (Vec<u32>, Vec<u32>) = (0..faces as u32).partition(|&f| is_good(f as usize));
+    if !edge_sort_quirk_is_harmless(input, &good_faces, &cls, &class, &degenerate) {
+        return None;
+    }
+    drop(good_faces);
+    if !tris
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .any(|t| t.flags & GROUP_WITH_ANY != 0)
+    {
+        // Neighbours and the manifold test are found inside each fan there.
+        return fused_groups(input, &tris, &start, &corners_of, place, &cls);
+    }
+    drop(place);
+
     // Neighbours: the other good face holding both ends of an edge, if it runs the other way.
     // An edge in three or more good faces is one of the order-dependent cases. Each edge finds
     // its own neighbour, so both halves of a pair agree.
@@ -451,18 +466,6 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
         });
     if !manifold {
         return None;
-    }
-    let (good_faces, degenerate): (Vec<u32>, Vec<u32>) = (0..faces as u32).partition(|&f| is_good(f as usize));
-    if !edge_sort_quirk_is_harmless(input, &good_faces, &cls, &class, &degenerate) {
-        return None;
-    }
-    drop(good_faces);
-    if !tris
-        .par_iter()
-        .with_min_len(MIN_LEN)
-        .any(|t| t.flags & GROUP_WITH_ANY != 0)
-    {
-        return Some(fused_groups(input, &tris, &cls, &start, &corners_of, place, &neighbors));
     }
     drop((start, corners_of));
 
@@ -592,12 +595,11 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
 fn fused_groups(
     input: &Input,
     tris: &[Face],
-    cls: &[u32],
     start: &[u32],
     corners_of: &[[u32; 3]],
     mut place: Vec<u32>,
-    neighbors: &[[u32; 3]],
-) -> Corners {
+    cls: &[u32],
+) -> Option<Corners> {
     let n = start.len() - 1;
     // Values in `corners_of` order, in blocks of whole welded vertices.
     let mut values = vec![[0f32; 4]; corners_of.len()];
@@ -615,8 +617,16 @@ fn fused_groups(
     let preserving = |f: usize| tris[f].flags & ORIENTATION_PRESERVING != 0;
     // Each worker's buffers, reused from block to block (a fresh one per block would cost a
     // mapping and its page faults: they are a few hundred kB).
-    let buffers = || (Vec::<u32>::new(), Vec::<Member>::new(), Vec::<Member>::new(), Vec::<u32>::new());
-    blocks.into_par_iter().for_each_init(buffers, |(welded, all, scratch, root), (vertices, out)| {
+    let buffers = || {
+        (
+            Vec::<u32>::new(),
+            Vec::<Member>::new(),
+            Vec::<Member>::new(),
+            Vec::<u32>::new(),
+            Vec::<(u32, u32)>::new(),
+        )
+    };
+    let manifold = blocks.into_par_iter().try_for_each_init(buffers, |(welded, all, scratch, root, keys), (vertices, out)| {
         let base = start[vertices.start] as usize;
         let end = start[vertices.end] as usize;
         // Every corner's member, computed in batches before the groups are known (a member
@@ -631,24 +641,48 @@ fn fused_groups(
         for v in vertices {
             let (a, b) = (start[v] as usize, start[v + 1] as usize);
             let fan = &corners_of[a..b];
-            // Union-find over the fan's corners.
+            // Neighbours, the manifold test and union-find, all within the fan: the face of
+            // corner y is the neighbour across x's edge v -> next_x (bevy's neighbour, the one
+            // `generate` finds for the serial path) iff y's edge into v comes from there
+            // (previous_y == next_x); the edge is in three or more good faces iff two or more
+            // other corners of the fan have next_x next or previous. Every edge of a good face
+            // is tested once, at the fan of its first end.
             root.clear();
             root.extend(0..fan.len() as u32);
+            // Large fans look their keys up in a sorted list instead of comparing all pairs.
+            let large = fan.len() > 24;
+            if large {
+                keys.clear();
+                keys.extend(fan.iter().enumerate().flat_map(|(y, e)| [(e[2], y as u32), (e[1], y as u32)]));
+                keys.sort_unstable();
+            }
             let mut joined = false;
             for (x, entry) in fan.iter().enumerate() {
-                let (f, i) = (entry[0] as usize / 3, entry[0] as usize % 3);
-                // The two edges at the corner: i (v -> next) and (i + 2) % 3 (previous -> v).
-                for e in [i, (i + 2) % 3] {
-                    let t = neighbors[f][e];
-                    if t == NONE || t as usize <= f || preserving(t as usize) != preserving(f) {
-                        continue;
+                let next = entry[1];
+                let (mut count, mut found) = (1, NONE);
+                let mut meet = |y: usize, e: &[u32; 3]| {
+                    if y != x && (e[2] == next || e[1] == next) {
+                        count += 1;
+                        if e[2] == next {
+                            found = y as u32;
+                        }
                     }
-                    let t = t as usize;
-                    let j = (0..3)
-                        .find(|&j| cls[3 * t + j] as usize == v)
-                        .expect("a neighbour across an edge at v has a corner at v");
-                    let y = place[3 * t + j] as usize - a;
-                    let (rx, ry) = (find(root, x as u32), find(root, y as u32));
+                };
+                if large {
+                    let from = keys.partition_point(|&(k, _)| k < next);
+                    for &(_, y) in keys[from..].iter().take_while(|&&(k, _)| k == next) {
+                        meet(y as usize, &fan[y as usize]);
+                    }
+                } else {
+                    for (y, e) in fan.iter().enumerate() {
+                        meet(y, e);
+                    }
+                }
+                if count > 2 {
+                    return Err(());
+                }
+                if found != NONE && preserving(fan[found as usize][0] as usize / 3) == preserving(entry[0] as usize / 3) {
+                    let (rx, ry) = (find(root, x as u32), find(root, found));
                     root[rx.max(ry) as usize] = rx.min(ry);
                     joined = true;
                 }
@@ -685,7 +719,11 @@ fn fused_groups(
                 });
             }
         }
+        Ok(())
     });
+    if manifold.is_err() {
+        return None;
+    }
     // Degenerate faces copy the first good corner of the same welded vertex.
     for f in (0..tris.len()).filter(|&f| tris[f].flags & DEGENERATE != 0) {
         for k in 3 * f..3 * f + 3 {
@@ -693,7 +731,7 @@ fn fused_groups(
             place[k] = if start[c] < start[c + 1] { start[c] } else { NONE };
         }
     }
-    Corners { values, place }
+    Some(Corners { values, place })
 }
 
 /// Union-find root of `x`, halving the path on the way.
