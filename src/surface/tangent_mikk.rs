@@ -271,8 +271,13 @@ fn frame_kernel(input: &Input, first: usize, out: &mut [std::mem::MaybeUninit<Fa
             z: p[c][2][j],
         };
         let (v0, v1, v2) = (v(0), v(1), v(2));
-        let degenerate = v0 == v1 || v1 == v2 || v2 == v0;
-        let d_tx = [1, 2].map(|t| [0, 1].map(|i| w[t][i][j] - w[0][i][j]));
+        // `==` on each pair, without short-circuits (so that the loop vectorises).
+        let same = |a: V3, b: V3| (a.x == b.x) & (a.y == b.y) & (a.z == b.z);
+        let degenerate = same(v0, v1) | same(v1, v2) | same(v2, v0);
+        let d_tx = [
+            [w[1][0][j] - w[0][0][j], w[1][1][j] - w[0][1][j]],
+            [w[2][0][j] - w[0][0][j], w[2][1][j] - w[0][1][j]],
+        ];
         let d_v = [v1.sub(v0), v2.sub(v0)];
         let signed_area_double = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
         let area_double = signed_area_double.abs();
