@@ -12,8 +12,11 @@
 //!   corners into 2048 slabs and splits them recursively; here the vertices go once each through
 //!   an open-addressing table keyed on their bits (`-0.0` as `0.0`, which `==` also equates).
 //! - **Neighbours**: bevy sorts all edges (its "pricy one"); here each edge is looked up in the
-//!   corner lists of its first vertex (one flat counting sort by welded vertex, each entry
-//!   carrying its face's other two welded vertices), every edge on its own, in parallel.
+//!   corner list of its first vertex (one flat counting sort by welded vertex, each entry
+//!   carrying its face's other two welded vertices). On the fused path below this happens inside
+//!   each fan (the neighbour across v -> b is the fan's corner whose previous vertex is b), with
+//!   the manifold test, and no per-face neighbour array is built; otherwise every edge is looked
+//!   up on its own, in parallel.
 //! - **Groups**: where every good face has a usable uv frame (the common case), no face takes
 //!   its orientation from another group, so a welded vertex's groups are the connected
 //!   components of its fan; they are found and evaluated per welded vertex, in parallel.
@@ -22,6 +25,16 @@
 //!   blocks of whole groups. Either way the projected frames and angle weights are computed once
 //!   per member instead of once per pair, and the pairwise subgroup test is skipped where all of
 //!   a group's frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - **Batched kernels**: the per-face frames and, on the fused path, every corner's projected
+//!   frame and angle are computed 32 at a time, gathered into structure of arrays with every
+//!   branch a select so that the loops vectorise (compiled for AVX2 where the CPU has it; no FMA,
+//!   so the bits are the scalar code's, which a unit test checks).
+//! - **The angle's `acos`**: bevy takes `(cos as f64).acos() as f32` (libm). Here it is fdlibm's
+//!   `acos` as selects (the Lengyel kernel's, within an ulp of libm's), and its f32 rounding is
+//!   kept only where the f64 result lies more than 16 ulps from a midpoint between two f32
+//!   values; there both round alike, and elsewhere libm is called. Checked once over every f32
+//!   in [-1, 1] (2,130,706,434 values: 22 go to libm, none differs); the unit test replays a
+//!   stride of them and those 22. So the port stays bit-identical to bevy.
 //! - Results come back as the distinct values plus each corner's place among them ([`Corners`]),
 //!   not as one option per corner.
 //! - Faces keep their index-buffer numbers (degenerate ones are skipped, not compacted), every
@@ -692,17 +705,16 @@ fn fused_groups(
                     joined = true;
                 }
             }
-            let fan_members = &all[a - base..b - base];
+            let fan_members = &mut all[a - base..b - base];
+            for (y, m) in fan_members.iter_mut().enumerate() {
+                m.slot = y as u32;
+            }
+            let fan_members = &*fan_members;
             let w = |x: usize| if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
             // The common case, one component: the fan in order (already sorted by corner).
             if joined && (1..fan.len()).all(|y| find(root, y as u32) == 0) {
-                scratch.clear();
-                scratch.extend(fan_members.iter().enumerate().map(|(y, m)| Member {
-                    slot: y as u32,
-                    ..*m
-                }));
                 let w = w(0);
-                subgroup_tangents(scratch, &mut |slot, t| {
+                subgroup_tangents(fan_members, &mut |slot, t| {
                     out[a - base + slot] = [t.x, t.y, t.z, w];
                 });
                 continue;
@@ -715,7 +727,7 @@ fn fused_groups(
                 scratch.clear();
                 for (y, m) in fan_members.iter().enumerate().skip(x) {
                     if find(root, y as u32) == x as u32 {
-                        scratch.push(Member { slot: y as u32, ..*m });
+                        scratch.push(*m);
                     }
                 }
                 let w = w(x);
@@ -1201,7 +1213,10 @@ mod tests {
     /// Random f32 positions and uvs from a small set of values (so that corners coincide, uv
     /// areas vanish and edges are tiny or huge), every face's corners drawn from them; positions
     /// scaled by a per-seed factor.
-    fn random_input(seed: u64, vertices: usize, faces: usize) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u32>) {
+    /// Positions, normals, uvs and indices.
+    type Arrays = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u32>);
+
+    fn random_input(seed: u64, vertices: usize, faces: usize) -> Arrays {
         let mut state = seed;
         let mut next = move || {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -1210,7 +1225,7 @@ mod tests {
         let values = [0.0f32, -0.0, 1.0, -1.0, 0.5, 1e-20, -3e-39, 0.1, 0.3, 1e7, 0.70710677];
         let value = |next: &mut dyn FnMut() -> u32| {
             let r = next();
-            if r % 3 == 0 { values[(r / 3) as usize % values.len()] } else { (r % 2001) as f32 / 1000.0 - 1.0 }
+            if r.is_multiple_of(3) { values[(r / 3) as usize % values.len()] } else { (r % 2001) as f32 / 1000.0 - 1.0 }
         };
         // Some meshes at tiny scales, down to subnormals (where a uv frame's `|s| / area` vanishes).
         let scale = [1.0, 1e-30, 1e-39][seed as usize % 3];
