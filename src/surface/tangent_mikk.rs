@@ -918,12 +918,27 @@ fn member_kernel_avx2(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertic
     member_kernel(input, tris, corners, vertices, out)
 }
 
+/// [`member_kernel`] compiled for AVX-512 (16 f32 and 8 f64 lanes; no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f")]
+fn member_kernel_avx512(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    member_kernel(input, tris, corners, vertices, out)
+}
+
 /// [`member`] for every corner of `corners` (`vertices[j]` the welded vertex of corner `j`).
 fn members_of(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
     let chunks = corners
         .chunks(KERNEL_LANES)
         .zip(vertices.chunks(KERNEL_LANES))
         .zip(out.chunks_mut(KERNEL_LANES));
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        for ((c, v), o) in chunks {
+            // SAFETY: AVX-512 (and with it AVX2) was detected at run time.
+            unsafe { member_kernel_avx512(input, tris, c, v, o) };
+        }
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         for ((c, v), o) in chunks {
