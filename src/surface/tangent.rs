@@ -1099,17 +1099,24 @@ fn mikktspace_bevy(input: &MikkInput, indices: &[u32]) -> Vec<Option<[f32; 4]>> 
 /// the port hands back; both give the same results) and welds identical results back per vertex.
 fn mikktspace(mesh: Mesh) -> TangentOutput {
     let input = MikkInput::new(&mesh);
-    let generated = mikk::generate(&mikk::Input {
-        positions: &input.positions,
-        normals: &input.normals,
-        uvs: &input.uvs,
-        indices: &mesh.indices,
-    });
+    // The degenerate count reads only the mesh: it fills the other thread's gaps in the port's
+    // serial stages.
+    let (generated, degenerate) = rayon::join(
+        || {
+            mikk::generate(&mikk::Input {
+                positions: &input.positions,
+                normals: &input.normals,
+                uvs: &input.uvs,
+                indices: &mesh.indices,
+            })
+        },
+        || degenerate_count(&mesh),
+    );
     match generated {
-        Some(corners) => weld_corners(mesh, |k| corners.get(k)),
+        Some(corners) => weld_corners(mesh, |k| corners.get(k), degenerate),
         None => {
             let corners = mikktspace_bevy(&input, &mesh.indices);
-            weld_corners(mesh, |k| corners[k])
+            weld_corners(mesh, |k| corners[k], degenerate)
         }
     }
 }
@@ -1127,14 +1134,12 @@ pub fn mikktspace_port(mesh: &Mesh) -> Result<Option<TangentOutput>, TangentErro
         uvs: &input.uvs,
         indices: &mesh.indices,
     })
-    .map(|corners| weld_corners(mesh.clone(), |k| corners.get(k))))
+    .map(|corners| weld_corners(mesh.clone(), |k| corners.get(k), degenerate_count(mesh))))
 }
 
-/// Per-corner MikkTSpace results (`corner(k)` for corner `k`) welded back per vertex: corners of one vertex with the same
-/// result share it, the first distinct result keeps the vertex's index and each further one
-/// gets a copy appended after all original vertices (in the order corners meet them).
-fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> TangentOutput {
-    let n = mesh.positions.len();
+/// How many of the mesh's triangles are degenerate by relief's rule (Lengyel's, see the module
+/// doc): what [`TangentOutput::degenerate_triangles`] reports for either method.
+fn degenerate_count(mesh: &Mesh) -> usize {
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     let is_degenerate = |t: &[u32]| {
         let tri = [t[0], t[1], t[2]].map(|i| i as usize);
@@ -1144,11 +1149,24 @@ fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>) -> Tange
         )
         .is_none()
     };
-    let degenerate_triangles = if parallel {
+    if parallel {
         mesh.indices.par_chunks_exact(3).filter(|t| is_degenerate(t)).count()
     } else {
         mesh.indices.chunks_exact(3).filter(|t| is_degenerate(t)).count()
-    };
+    }
+}
+
+/// Per-corner MikkTSpace results (`corner(k)` for corner `k`) welded back per vertex: corners of one vertex with the same
+/// result share it, the first distinct result keeps the vertex's index and each further one
+/// gets a copy appended after all original vertices (in the order corners meet them).
+/// `degenerate_triangles` is the mesh's [`degenerate_count`].
+fn weld_corners(
+    mesh: Mesh,
+    corner: impl Fn(usize) -> Option<[f32; 4]>,
+    degenerate_triangles: usize,
+) -> TangentOutput {
+    let n = mesh.positions.len();
+    let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     let Mesh {
         mut positions,
         mut normals,
