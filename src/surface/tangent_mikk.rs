@@ -12,8 +12,11 @@
 //!   corners into 2048 slabs and splits them recursively; here the vertices go once each through
 //!   an open-addressing table keyed on their bits (`-0.0` as `0.0`, which `==` also equates).
 //! - **Neighbours**: bevy sorts all edges (its "pricy one"); here each edge is looked up in the
-//!   corner lists of its first vertex (one flat counting sort by welded vertex, each entry
-//!   carrying its face's other two welded vertices), every edge on its own, in parallel.
+//!   corner list of its first vertex (one flat counting sort by welded vertex, each entry
+//!   carrying its face's other two welded vertices). On the fused path below this happens inside
+//!   each fan (the neighbour across v -> b is the fan's corner whose previous vertex is b), with
+//!   the manifold test, and no per-face neighbour array is built; otherwise every edge is looked
+//!   up on its own, in parallel.
 //! - **Groups**: where every good face has a usable uv frame (the common case), no face takes
 //!   its orientation from another group, so a welded vertex's groups are the connected
 //!   components of its fan; they are found and evaluated per welded vertex, in parallel.
@@ -22,6 +25,16 @@
 //!   blocks of whole groups. Either way the projected frames and angle weights are computed once
 //!   per member instead of once per pair, and the pairwise subgroup test is skipped where all of
 //!   a group's frames lie within 84 degrees of one (then every subgroup is the whole group).
+//! - **Batched kernels**: the per-face frames and, on the fused path, every corner's projected
+//!   frame and angle are computed 32 at a time, gathered into structure of arrays with every
+//!   branch a select so that the loops vectorise (compiled for AVX2 where the CPU has it; no FMA,
+//!   so the bits are the scalar code's, which a unit test checks).
+//! - **The angle's `acos`**: bevy takes `(cos as f64).acos() as f32` (libm). Here it is fdlibm's
+//!   `acos` as selects (the Lengyel kernel's, within an ulp of libm's), and its f32 rounding is
+//!   kept only where the f64 result lies more than 16 ulps from a midpoint between two f32
+//!   values; there both round alike, and elsewhere libm is called. Checked once over every f32
+//!   in [-1, 1] (2,130,706,434 values: 22 go to libm, none differs); the unit test replays a
+//!   stride of them and those 22. So the port stays bit-identical to bevy.
 //! - Results come back as the distinct values plus each corner's place among them ([`Corners`]),
 //!   not as one option per corner.
 //! - Faces keep their index-buffer numbers (degenerate ones are skipped, not compacted), every
@@ -204,7 +217,9 @@ fn weld(input: &Input) -> Vec<u32> {
     class
 }
 
-/// bevy's per-triangle frame (generate_triangle_info_list), operation for operation.
+/// bevy's per-triangle frame (generate_triangle_info_list), operation for operation: the
+/// scalar form of [`frame_kernel`], which the tests hold it to.
+#[cfg(test)]
 fn face_frame(input: &Input, f: usize) -> Face {
     let idx = [0, 1, 2].map(|i| input.indices[3 * f + i] as usize);
     let p = idx.map(|i| input.positions[i]);
@@ -238,6 +253,106 @@ fn face_frame(input: &Input, f: usize) -> Face {
         }
     }
     face
+}
+
+/// How many faces [`frame_kernel`] takes at once.
+const FRAME_LANES: usize = 32;
+
+/// [`face_frame`] for the faces `first..first + out.len()` (at most [`FRAME_LANES`]): the same
+/// f32 operations in the same order, gathered into structure of arrays with every branch a
+/// select, so that the loop vectorises.
+#[inline(always)]
+fn frame_kernel(input: &Input, first: usize, out: &mut [std::mem::MaybeUninit<Face>]) {
+    const L: usize = FRAME_LANES;
+    debug_assert!(out.len() <= L);
+    // Per lane: the three corners' positions, then their uvs.
+    let (mut p, mut w) = ([[[0f32; L]; 3]; 3], [[[0f32; L]; 2]; 3]);
+    for j in 0..out.len() {
+        for c in 0..3 {
+            let v = input.indices[3 * (first + j) + c] as usize;
+            let (q, uv) = (input.positions[v], input.uvs[v]);
+            (p[c][0][j], p[c][1][j], p[c][2][j]) = (q[0], q[1], q[2]);
+            (w[c][0][j], w[c][1][j]) = (uv[0], uv[1]);
+        }
+    }
+    let mut res = [[[0f32; L]; 3]; 2];
+    let mut flags = [0u8; L];
+    for j in 0..L {
+        let v = |c: usize| V3 {
+            x: p[c][0][j],
+            y: p[c][1][j],
+            z: p[c][2][j],
+        };
+        let (v0, v1, v2) = (v(0), v(1), v(2));
+        // `==` on each pair, without short-circuits (so that the loop vectorises).
+        let same = |a: V3, b: V3| (a.x == b.x) & (a.y == b.y) & (a.z == b.z);
+        let degenerate = same(v0, v1) | same(v1, v2) | same(v2, v0);
+        let d_tx = [
+            [w[1][0][j] - w[0][0][j], w[1][1][j] - w[0][1][j]],
+            [w[2][0][j] - w[0][0][j], w[2][1][j] - w[0][1][j]],
+        ];
+        let d_v = [v1.sub(v0), v2.sub(v0)];
+        let signed_area_double = d_tx[0][0] * d_tx[1][1] - d_tx[0][1] * d_tx[1][0];
+        let area_double = signed_area_double.abs();
+        let s = d_v[0].scale(d_tx[1][1]).sub(d_v[1].scale(d_tx[0][1]));
+        let t = d_v[0].scale(-d_tx[1][0]).add(d_v[1].scale(d_tx[0][0]));
+        let preserving = signed_area_double > 0.0;
+        let sign = if preserving { 1.0f32 } else { -1.0 };
+        let (s_unit, t_unit) = (
+            normalized_or_zero_select(s).scale(sign),
+            normalized_or_zero_select(t).scale(sign),
+        );
+        let usable = not_zero(area_double);
+        let frame = usable & not_zero(s.length() / area_double) & not_zero(t.length() / area_double);
+        let (s, t) = if usable { (s_unit, t_unit) } else { (V3::ZERO, V3::ZERO) };
+        (res[0][0][j], res[0][1][j], res[0][2][j]) = if degenerate { (0.0, 0.0, 0.0) } else { (s.x, s.y, s.z) };
+        (res[1][0][j], res[1][1][j], res[1][2][j]) = if degenerate { (0.0, 0.0, 0.0) } else { (t.x, t.y, t.z) };
+        let good = (if frame { 0 } else { GROUP_WITH_ANY }) | if preserving { ORIENTATION_PRESERVING } else { 0 };
+        flags[j] = if degenerate { DEGENERATE } else { good };
+    }
+    for (j, o) in out.iter_mut().enumerate() {
+        let v = |r: usize| V3 {
+            x: res[r][0][j],
+            y: res[r][1][j],
+            z: res[r][2][j],
+        };
+        o.write(Face {
+            s: v(0),
+            t: v(1),
+            flags: flags[j],
+        });
+    }
+}
+
+/// [`frame_kernel`] compiled for AVX2 (no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn frame_kernel_avx2(input: &Input, first: usize, out: &mut [std::mem::MaybeUninit<Face>]) {
+    frame_kernel(input, first, out)
+}
+
+/// Every face's [`face_frame`], in parallel blocks of batches.
+fn face_frames(input: &Input) -> Vec<Face> {
+    let faces = input.indices.len() / 3;
+    let mut tris = Vec::with_capacity(faces);
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    tris.spare_capacity_mut()[..faces]
+        .par_chunks_mut(FRAME_LANES)
+        .enumerate()
+        .with_min_len(MIN_LEN / FRAME_LANES)
+        .for_each(|(b, out)| {
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: AVX2 was detected at run time.
+                unsafe { frame_kernel_avx2(input, b * FRAME_LANES, out) };
+                return;
+            }
+            frame_kernel(input, b * FRAME_LANES, out)
+        });
+    // SAFETY: every element of the first `faces` was written above.
+    unsafe { tris.set_len(faces) };
+    tris
 }
 
 /// Per-corner MikkTSpace results, kept as the distinct values and each corner's place among
@@ -281,11 +396,7 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
         return None;
     }
     let class = weld(input);
-    let mut tris: Vec<Face> = (0..faces)
-        .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .map(|f| face_frame(input, f))
-        .collect();
+    let mut tris = face_frames(input);
     // Welded vertex of each corner.
     let cls: Vec<u32> = indices
         .par_iter()
@@ -320,6 +431,21 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
     }
     start.copy_within(0..n, 1);
     start[0] = 0;
+
+    let (good_faces, degenerate): (Vec<u32>, Vec<u32>) = (0..faces as u32).partition(|&f| is_good(f as usize));
+    if !edge_sort_quirk_is_harmless(input, &good_faces, &cls, &class, &degenerate) {
+        return None;
+    }
+    drop(good_faces);
+    if !tris
+        .par_iter()
+        .with_min_len(MIN_LEN)
+        .any(|t| t.flags & GROUP_WITH_ANY != 0)
+    {
+        // Neighbours and the manifold test are found inside each fan there.
+        return fused_groups(input, &tris, &start, &corners_of, place, &cls);
+    }
+    drop(place);
 
     // Neighbours: the other good face holding both ends of an edge, if it runs the other way.
     // An edge in three or more good faces is one of the order-dependent cases. Each edge finds
@@ -358,18 +484,6 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
         });
     if !manifold {
         return None;
-    }
-    let (good_faces, degenerate): (Vec<u32>, Vec<u32>) = (0..faces as u32).partition(|&f| is_good(f as usize));
-    if !edge_sort_quirk_is_harmless(input, &good_faces, &cls, &class, &degenerate) {
-        return None;
-    }
-    drop(good_faces);
-    if !tris
-        .par_iter()
-        .with_min_len(MIN_LEN)
-        .any(|t| t.flags & GROUP_WITH_ANY != 0)
-    {
-        return Some(fused_groups(input, &tris, &cls, &start, &corners_of, place, &neighbors));
     }
     drop((start, corners_of));
 
@@ -499,12 +613,11 @@ pub(super) fn generate(input: &Input) -> Option<Corners> {
 fn fused_groups(
     input: &Input,
     tris: &[Face],
-    cls: &[u32],
     start: &[u32],
     corners_of: &[[u32; 3]],
     mut place: Vec<u32>,
-    neighbors: &[[u32; 3]],
-) -> Corners {
+    cls: &[u32],
+) -> Option<Corners> {
     let n = start.len() - 1;
     // Values in `corners_of` order, in blocks of whole welded vertices.
     let mut values = vec![[0f32; 4]; corners_of.len()];
@@ -520,54 +633,114 @@ fn fused_groups(
         }
     }
     let preserving = |f: usize| tris[f].flags & ORIENTATION_PRESERVING != 0;
-    blocks.into_par_iter().for_each(|(vertices, out)| {
+    // Each worker's buffers, reused from block to block (a fresh one per block would cost a
+    // mapping and its page faults: they are a few hundred kB).
+    let buffers = || {
+        (
+            Vec::<u32>::new(),
+            Vec::<Member>::new(),
+            Vec::<Member>::new(),
+            Vec::<u32>::new(),
+            Vec::<(u32, u32)>::new(),
+        )
+    };
+    let manifold = blocks.into_par_iter().try_for_each_init(buffers, |(welded, all, scratch, root, keys), (vertices, out)| {
         let base = start[vertices.start] as usize;
-        let (mut scratch, mut root) = (Vec::new(), Vec::<u32>::new());
-        let (mut group, mut corners) = (Vec::<u32>::new(), Vec::<u32>::new());
+        let end = start[vertices.end] as usize;
+        // Every corner's member, computed in batches before the groups are known (a member
+        // depends only on its corner and its welded vertex's normal).
+        welded.clear();
+        for v in vertices.clone() {
+            welded.extend(std::iter::repeat_n(v as u32, (start[v + 1] - start[v]) as usize));
+        }
+        all.clear();
+        all.resize(end - base, Member::default());
+        members_of(input, tris, &corners_of[base..end], welded, all);
         for v in vertices {
             let (a, b) = (start[v] as usize, start[v + 1] as usize);
             let fan = &corners_of[a..b];
-            // Union-find over the fan's corners.
+            // Neighbours, the manifold test and union-find, all within the fan: the face of
+            // corner y is the neighbour across x's edge v -> next_x (bevy's neighbour, the one
+            // `generate` finds for the serial path) iff y's edge into v comes from there
+            // (previous_y == next_x); the edge is in three or more good faces iff two or more
+            // other corners of the fan have next_x next or previous. Every edge of a good face
+            // is tested once, at the fan of its first end.
             root.clear();
             root.extend(0..fan.len() as u32);
+            // Large fans look their keys up in a sorted list instead of comparing all pairs.
+            let large = fan.len() > 24;
+            if large {
+                keys.clear();
+                keys.extend(fan.iter().enumerate().flat_map(|(y, e)| [(e[2], y as u32), (e[1], y as u32)]));
+                keys.sort_unstable();
+            }
+            let mut joined = false;
             for (x, entry) in fan.iter().enumerate() {
-                let (f, i) = (entry[0] as usize / 3, entry[0] as usize % 3);
-                // The two edges at the corner: i (v -> next) and (i + 2) % 3 (previous -> v).
-                for e in [i, (i + 2) % 3] {
-                    let t = neighbors[f][e];
-                    if t == NONE || t as usize <= f || preserving(t as usize) != preserving(f) {
-                        continue;
+                let next = entry[1];
+                let (mut count, mut found) = (1, NONE);
+                let mut meet = |y: usize, e: &[u32; 3]| {
+                    if y != x && (e[2] == next || e[1] == next) {
+                        count += 1;
+                        if e[2] == next {
+                            found = y as u32;
+                        }
                     }
-                    let t = t as usize;
-                    let j = (0..3)
-                        .find(|&j| cls[3 * t + j] as usize == v)
-                        .expect("a neighbour across an edge at v has a corner at v");
-                    let y = place[3 * t + j] as usize - a;
-                    let (rx, ry) = (find(&mut root, x as u32), find(&mut root, y as u32));
+                };
+                if large {
+                    let from = keys.partition_point(|&(k, _)| k < next);
+                    for &(_, y) in keys[from..].iter().take_while(|&&(k, _)| k == next) {
+                        meet(y as usize, &fan[y as usize]);
+                    }
+                } else {
+                    for (y, e) in fan.iter().enumerate() {
+                        meet(y, e);
+                    }
+                }
+                if count > 2 {
+                    return Err(());
+                }
+                if found != NONE && preserving(fan[found as usize][0] as usize / 3) == preserving(entry[0] as usize / 3) {
+                    let (rx, ry) = (find(root, x as u32), find(root, found));
                     root[rx.max(ry) as usize] = rx.min(ry);
+                    joined = true;
                 }
             }
-            let normal = V3::new(input.normals[v]);
+            let fan_members = &mut all[a - base..b - base];
+            for (y, m) in fan_members.iter_mut().enumerate() {
+                m.slot = y as u32;
+            }
+            let fan_members = &*fan_members;
+            let w = |x: usize| if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
+            // The common case, one component: the fan in order (already sorted by corner).
+            if joined && (1..fan.len()).all(|y| find(root, y as u32) == 0) {
+                let w = w(0);
+                subgroup_tangents(fan_members, &mut |slot, t| {
+                    out[a - base + slot] = [t.x, t.y, t.z, w];
+                });
+                continue;
+            }
             for x in 0..fan.len() {
-                if find(&mut root, x as u32) != x as u32 {
+                if find(root, x as u32) != x as u32 {
                     continue;
                 }
                 // x is the first corner of its component: gather the component in fan order.
-                group.clear();
-                corners.clear();
-                for y in x..fan.len() {
-                    if find(&mut root, y as u32) == x as u32 {
-                        group.push(y as u32);
-                        corners.push(fan[y][0]);
+                scratch.clear();
+                for (y, m) in fan_members.iter().enumerate().skip(x) {
+                    if find(root, y as u32) == x as u32 {
+                        scratch.push(*m);
                     }
                 }
-                let w = if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
-                group_tangents(input, tris, &corners, normal, &mut scratch, &mut |slot, t| {
-                    out[a - base + group[slot] as usize] = [t.x, t.y, t.z, w];
+                let w = w(x);
+                subgroup_tangents(scratch, &mut |slot, t| {
+                    out[a - base + slot] = [t.x, t.y, t.z, w];
                 });
             }
         }
+        Ok(())
     });
+    if manifold.is_err() {
+        return None;
+    }
     // Degenerate faces copy the first good corner of the same welded vertex.
     for f in (0..tris.len()).filter(|&f| tris[f].flags & DEGENERATE != 0) {
         for k in 3 * f..3 * f + 3 {
@@ -575,7 +748,7 @@ fn fused_groups(
             place[k] = if start[c] < start[c + 1] { start[c] } else { NONE };
         }
     }
-    Corners { values, place }
+    Some(Corners { values, place })
 }
 
 /// Union-find root of `x`, halving the path on the way.
@@ -588,7 +761,7 @@ fn find(root: &mut [u32], mut x: u32) -> u32 {
 }
 
 /// One group member, as bevy's subgroup test and evaluate_tangent_space read it.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct Member {
     /// The member's corner (`3 * face + i`): bevy sorts subgroups by face.
     corner: u32,
@@ -600,6 +773,183 @@ struct Member {
     /// The face's angle at the corner, in the same plane (0 for group-with-anything faces).
     angle: f32,
     group_with_any: bool,
+}
+
+/// bevy's angle at a corner, `(cos as f64).acos() as f32`, bit for bit: fdlibm's `acos` as
+/// selects ([`super::acos_select`], within an ulp of libm's and vectorisable), kept where its
+/// f64 result lies more than [`ACOS_MARGIN`] ulps from a midpoint between two f32 values, so that
+/// libm's result (also within an ulp of the true value) rounds to the same f32. Returns the angle
+/// and whether it must be redone with libm's `acos` instead (about 6 in 10^8 inputs, and NaN).
+#[inline(always)]
+fn corner_angle(cos: f32) -> (f32, bool) {
+    let r = super::acos_select(cos as f64);
+    // The low 29 bits of an f64 are those an f32 drops; 1 << 28 is the rounding midpoint.
+    let low = r.to_bits() & ((1 << 29) - 1);
+    (r as f32, !(low.abs_diff(1 << 28) > ACOS_MARGIN && cos.abs() <= 1.0))
+}
+
+/// How many f64 ulps [`corner_angle`]'s result must keep from an f32 rounding midpoint: fdlibm
+/// and libm are each within an ulp of the true value, so 2 would do; 16 leaves room.
+const ACOS_MARGIN: u64 = 16;
+
+/// The angle with libm's `acos`, exactly as bevy computes it.
+#[inline(never)]
+fn corner_angle_libm(cos: f32) -> f32 {
+    (cos as f64).acos() as f32
+}
+
+/// [`V3::normalized_or_zero`] with its branch as a select (the same operations), for kernels.
+#[inline(always)]
+fn normalized_or_zero_select(v: V3) -> V3 {
+    let scaled = v.scale(v.length().recip());
+    if not_zero(v.x) | not_zero(v.y) | not_zero(v.z) { scaled } else { v }
+}
+
+/// Member `k` of a group with normal `n`, as bevy's evaluate_tangent_space reads it: the face's
+/// s and t projected into the normal's plane and normalised, and the face's angle at the corner
+/// in that plane (0 for group-with-anything faces). `slot` is left 0.
+#[inline(always)]
+fn member(input: &Input, tris: &[Face], k: u32, n: V3) -> Member {
+    let (f, i) = (k as usize / 3, k as usize % 3);
+    let face = &tris[f];
+    let group_with_any = face.flags & GROUP_WITH_ANY != 0;
+    let angle = if group_with_any {
+        0.0
+    } else {
+        let corner = |j: usize| V3::new(input.positions[input.indices[3 * f + (i + j) % 3] as usize]);
+        let p = [corner(1), corner(0), corner(2)];
+        let v = [p[0].sub(p[1]), p[2].sub(p[1])].map(|v| v.project(n).normalized_or_zero());
+        let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
+        match corner_angle(cos) {
+            (angle, false) => angle,
+            (_, true) => corner_angle_libm(cos),
+        }
+    };
+    Member {
+        corner: k,
+        slot: 0,
+        s: face.s.project(n).normalized_or_zero(),
+        t: face.t.project(n).normalized_or_zero(),
+        angle,
+        group_with_any,
+    }
+}
+
+/// How many corners [`member_kernel`] takes at once.
+const KERNEL_LANES: usize = 32;
+
+/// [`member`] for up to [`KERNEL_LANES`] corners (`corners[j][0]`) at once, corner `j` with the
+/// normal of welded vertex `vertices[j]`, into `out` (slots left 0): the same f32 operations in
+/// the same order, gathered into structure of arrays with every branch a select, so that the
+/// loop vectorises; the rare angles [`corner_angle`] cannot vouch for are redone with libm.
+#[inline(always)]
+fn member_kernel(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    const L: usize = KERNEL_LANES;
+    let count = corners.len();
+    debug_assert!(count <= L && vertices.len() == count && out.len() == count);
+    // Per lane: s, t, the normal, the corner and its next and previous corner's positions.
+    let mut g = [[[0f32; L]; 3]; 6];
+    let mut gwa = [false; L];
+    for (j, (entry, &v)) in corners.iter().zip(vertices).enumerate() {
+        let k = entry[0] as usize;
+        let (f, i) = (k / 3, k % 3);
+        let face = &tris[f];
+        gwa[j] = face.flags & GROUP_WITH_ANY != 0;
+        let corner = |d: usize| input.positions[input.indices[3 * f + (i + d) % 3] as usize];
+        let n = input.normals[v as usize];
+        let rows = [
+            [face.s.x, face.s.y, face.s.z],
+            [face.t.x, face.t.y, face.t.z],
+            n,
+            corner(0),
+            corner(1),
+            corner(2),
+        ];
+        for (r, row) in rows.iter().enumerate() {
+            for c in 0..3 {
+                g[r][c][j] = row[c];
+            }
+        }
+    }
+    let mut res = [[[0f32; L]; 3]; 2];
+    let mut angles = [0f32; L];
+    let mut redo = [false; L];
+    let mut cosines = [0f32; L];
+    for j in 0..L {
+        let v = |r: usize| V3 {
+            x: g[r][0][j],
+            y: g[r][1][j],
+            z: g[r][2][j],
+        };
+        let n = v(2);
+        let project = |x: V3| normalized_or_zero_select(x.project(n));
+        let (s, t) = (project(v(0)), project(v(1)));
+        let (p1, p0, p2) = (v(4), v(3), v(5));
+        let e = [project(p1.sub(p0)), project(p2.sub(p0))];
+        let cos = e[0].dot(e[1]).clamp(-1.0, 1.0);
+        let (angle, again) = corner_angle(cos);
+        (res[0][0][j], res[0][1][j], res[0][2][j]) = (s.x, s.y, s.z);
+        (res[1][0][j], res[1][1][j], res[1][2][j]) = (t.x, t.y, t.z);
+        angles[j] = if gwa[j] { 0.0 } else { angle };
+        redo[j] = again & !gwa[j];
+        cosines[j] = cos;
+    }
+    for (j, (o, entry)) in out.iter_mut().zip(corners).enumerate() {
+        let v = |r: usize| V3 {
+            x: res[r][0][j],
+            y: res[r][1][j],
+            z: res[r][2][j],
+        };
+        *o = Member {
+            corner: entry[0],
+            slot: 0,
+            s: v(0),
+            t: v(1),
+            angle: if redo[j] { corner_angle_libm(cosines[j]) } else { angles[j] },
+            group_with_any: gwa[j],
+        };
+    }
+}
+
+/// [`member_kernel`] compiled for AVX2 (no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn member_kernel_avx2(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    member_kernel(input, tris, corners, vertices, out)
+}
+
+/// [`member_kernel`] compiled for AVX-512 (16 f32 and 8 f64 lanes; no FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f")]
+fn member_kernel_avx512(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    member_kernel(input, tris, corners, vertices, out)
+}
+
+/// [`member`] for every corner of `corners` (`vertices[j]` the welded vertex of corner `j`).
+fn members_of(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    let chunks = corners
+        .chunks(KERNEL_LANES)
+        .zip(vertices.chunks(KERNEL_LANES))
+        .zip(out.chunks_mut(KERNEL_LANES));
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        for ((c, v), o) in chunks {
+            // SAFETY: AVX-512 (and with it AVX2) was detected at run time.
+            unsafe { member_kernel_avx512(input, tris, c, v, o) };
+        }
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        for ((c, v), o) in chunks {
+            // SAFETY: AVX2 was detected at run time.
+            unsafe { member_kernel_avx2(input, tris, c, v, o) };
+        }
+        return;
+    }
+    for ((c, v), o) in chunks {
+        member_kernel(input, tris, c, v, o);
+    }
 }
 
 /// bevy's generate_tangent_spaces for one group (linear threshold -1) with normal `n`: each
@@ -615,31 +965,17 @@ fn group_tangents(
     put: &mut impl FnMut(usize, V3),
 ) {
     scratch.clear();
-    scratch.extend(members.iter().enumerate().map(|(slot, &k)| {
-        let (f, i) = (k as usize / 3, k as usize % 3);
-        let face = &tris[f];
-        let group_with_any = face.flags & GROUP_WITH_ANY != 0;
-        let angle = if group_with_any {
-            0.0
-        } else {
-            let corner = |j: usize| V3::new(input.positions[input.indices[3 * f + (i + j) % 3] as usize]);
-            let p = [corner(1), corner(0), corner(2)];
-            let v = [p[0].sub(p[1]), p[2].sub(p[1])].map(|v| v.project(n).normalized_or_zero());
-            let cos = v[0].dot(v[1]).clamp(-1.0, 1.0);
-            (cos as f64).acos() as f32
-        };
-        Member {
-            corner: k,
-            slot: slot as u32,
-            s: face.s.project(n).normalized_or_zero(),
-            t: face.t.project(n).normalized_or_zero(),
-            angle,
-            group_with_any,
-        }
+    scratch.extend(members.iter().enumerate().map(|(slot, &k)| Member {
+        slot: slot as u32,
+        ..member(input, tris, k, n)
     }));
     // bevy sums each subgroup in face order.
     scratch.sort_unstable_by_key(|m| m.corner);
-    let members = &scratch[..];
+    subgroup_tangents(scratch, put);
+}
+
+/// [`group_tangents`] on its members, sorted by corner (face order).
+fn subgroup_tangents(members: &[Member], put: &mut impl FnMut(usize, V3)) {
     let sum = |include: &dyn Fn(&Member) -> bool| {
         members
             .iter()
@@ -700,20 +1036,18 @@ fn edge_sort_quirk_is_harmless(
         }
         hi[c] = k as u32;
     }
-    let m_lo = good_faces
-        .par_iter()
-        .with_min_len(MIN_LEN)
-        .map(|&f| {
-            (0..3)
-                .map(|e| {
-                    let (a, b) = edge(f, e);
-                    lo[a as usize].min(lo[b as usize])
-                })
-                .max()
-                .unwrap_or(0)
-        })
-        .max()
-        .unwrap_or(0);
+    // Walked from the last face back: a face's edges have min(lo) <= lo of its last corner <=
+    // its own last corner, so once that falls below the best found no earlier face can beat it.
+    let mut m_lo = 0;
+    for &f in good_faces.iter().rev() {
+        if 3 * f + 2 < m_lo {
+            break;
+        }
+        for e in 0..3 {
+            let (a, b) = edge(f, e);
+            m_lo = m_lo.max(lo[a as usize].min(lo[b as usize]));
+        }
+    }
     // Only welded vertices that can reach m_lo can end the chunk.
     let candidate = |c: usize| lo[c] != NONE && hi[c] >= m_lo;
     // Replay bevy's welding for the slabs holding candidates, to get their exact numbers. The
@@ -885,4 +1219,108 @@ fn merge_verts(buffer: &mut [WeldEntry], leaf: &mut impl FnMut(&[WeldEntry])) {
     let (lesser, greater) = buffer.split_at_mut(partition);
     merge_verts(lesser, leaf);
     merge_verts(greater, leaf);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Random f32 positions and uvs from a small set of values (so that corners coincide, uv
+    /// areas vanish and edges are tiny or huge), every face's corners drawn from them; positions
+    /// scaled by a per-seed factor.
+    /// Positions, normals, uvs and indices.
+    type Arrays = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[f32; 2]>, Vec<u32>);
+
+    fn random_input(seed: u64, vertices: usize, faces: usize) -> Arrays {
+        let mut state = seed;
+        let mut next = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let values = [0.0f32, -0.0, 1.0, -1.0, 0.5, 1e-20, -3e-39, 0.1, 0.3, 1e7, 0.70710677];
+        let value = |next: &mut dyn FnMut() -> u32| {
+            let r = next();
+            if r.is_multiple_of(3) { values[(r / 3) as usize % values.len()] } else { (r % 2001) as f32 / 1000.0 - 1.0 }
+        };
+        // Some meshes at tiny scales, down to subnormals (where a uv frame's `|s| / area` vanishes).
+        let scale = [1.0, 1e-30, 1e-39][seed as usize % 3];
+        let positions = (0..vertices).map(|_| [0; 3].map(|_| scale * value(&mut next))).collect();
+        let normals = (0..vertices)
+            .map(|_| {
+                let n = [0; 3].map(|_| value(&mut next));
+                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                if l > 0.0 && l.is_finite() { n.map(|x| x / l) } else { [0.0, 0.0, 1.0] }
+            })
+            .collect();
+        let uvs = (0..vertices).map(|_| [0; 2].map(|_| value(&mut next))).collect();
+        let indices = (0..3 * faces).map(|_| next() % vertices as u32).collect();
+        (positions, normals, uvs, indices)
+    }
+
+    /// The batched kernels give the scalar code's bits, face by face and corner by corner.
+    #[test]
+    fn kernels_match_the_scalar_code_bit_for_bit() {
+        let bits = |v: V3| [v.x, v.y, v.z].map(f32::to_bits);
+        for seed in 0..40 {
+            let (positions, normals, uvs, indices) = random_input(seed, 12, 200);
+            let input = Input {
+                positions: &positions,
+                normals: &normals,
+                uvs: &uvs,
+                indices: &indices,
+            };
+            let tris = face_frames(&input);
+            for (f, face) in tris.iter().enumerate() {
+                let scalar = face_frame(&input, f);
+                assert_eq!(face.flags, scalar.flags, "seed {seed} face {f}");
+                assert_eq!((bits(face.s), bits(face.t)), (bits(scalar.s), bits(scalar.t)), "seed {seed} face {f}");
+            }
+            let corners: Vec<[u32; 3]> = (0..indices.len() as u32).map(|k| [k, 0, 0]).collect();
+            let welded: Vec<u32> = indices.clone();
+            let mut out = vec![Member::default(); corners.len()];
+            members_of(&input, &tris, &corners, &welded, &mut out);
+            for (k, m) in out.iter().enumerate() {
+                let scalar = member(&input, &tris, k as u32, V3::new(normals[welded[k] as usize]));
+                assert_eq!(m.group_with_any, scalar.group_with_any, "seed {seed} corner {k}");
+                assert_eq!(m.angle.to_bits(), scalar.angle.to_bits(), "seed {seed} corner {k}");
+                assert_eq!((bits(m.s), bits(m.t)), (bits(scalar.s), bits(scalar.t)), "seed {seed} corner {k}");
+            }
+        }
+    }
+
+    /// bevy's angle with its fallback taken where [`corner_angle`] asks for it.
+    fn angle(cos: f32) -> f32 {
+        match corner_angle(cos) {
+            (a, false) => a,
+            (_, true) => corner_angle_libm(cos),
+        }
+    }
+
+    /// Every f32 in [-1, 1] was checked once (2,130,706,434 values: 22 redone with libm, none
+    /// different); here a stride through all of them, the ends and the cut at 0.5 of fdlibm's
+    /// formulas, and those 22, which lie within the margin of an f32 rounding midpoint.
+    #[test]
+    fn corner_angle_is_libm_acos_bit_for_bit() {
+        let near_midpoint: [u32; 22] = [
+            0xbf006330, 0xbe75ceee, 0xbe6dff37, 0xbe668cd1, 0xbd56bd25, 0xbc406ccd, 0xba9d5f75, 0xba66deed,
+            0xb3ddde97, 0x328885a1, 0x328885a2, 0x328885a3, 0x328885a4, 0x328885a5, 0x39826222, 0x3a6a490f,
+            0x3a9e4c86, 0x3b7d281b, 0x3bc1dfd8, 0x3c8a2f9b, 0x3db6ec75, 0x3e0b7255,
+        ];
+        for bits in near_midpoint {
+            let cos = f32::from_bits(bits);
+            assert!(corner_angle(cos).1, "{cos:e} is near a midpoint: it must be redone");
+            assert_eq!(angle(cos).to_bits(), corner_angle_libm(cos).to_bits(), "{cos:e}");
+        }
+        let ends = [-1.0f32, -0.5, 0.0, 0.5, 1.0].into_iter().flat_map(|x| {
+            (-2000i32..=2000).map(move |d| f32::from_bits((x.to_bits() as i32 + d) as u32))
+        });
+        // Positive floats 0..=1 have bits 0..=0x3f80_0000, negative ones the same with the sign bit.
+        let stride = (0..=0x3f80_0000u32).step_by(997).flat_map(|b| [b, b | 0x8000_0000]);
+        let mut checked = 0;
+        for cos in ends.chain(stride.map(f32::from_bits)).filter(|c| c.abs() <= 1.0) {
+            assert_eq!(angle(cos).to_bits(), corner_angle_libm(cos).to_bits(), "{cos:e}");
+            checked += 1;
+        }
+        assert!(checked > 2_000_000);
+    }
 }
