@@ -1450,11 +1450,7 @@ fn degenerate_count(mesh: &Mesh) -> usize {
 /// result share it, the first distinct result keeps the vertex's index and each further one
 /// gets a copy appended after all original vertices (in the order corners meet them).
 /// `degenerate_triangles` is the mesh's [`degenerate_count`].
-fn weld_corners(
-    mesh: Mesh,
-    corner: impl Fn(usize) -> Option<[f32; 4]>,
-    degenerate_triangles: usize,
-) -> TangentOutput {
+fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>, degenerate_triangles: usize) -> TangentOutput {
     let n = mesh.positions.len();
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     let Mesh {
@@ -1507,7 +1503,12 @@ fn weld_corners(
             .map(|(&t, &normal)| finish_vertex(t, normal))
             .collect_into_vec(&mut out);
     } else {
-        out.extend(tangents.iter().zip(&normals).map(|(&t, &normal)| finish_vertex(t, normal)));
+        out.extend(
+            tangents
+                .iter()
+                .zip(&normals)
+                .map(|(&t, &normal)| finish_vertex(t, normal)),
+        );
     }
     out.extend(copies.iter().map(|&(v, t)| finish_vertex(Some(t), normals[v as usize])));
     let tangents = out;

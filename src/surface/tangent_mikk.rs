@@ -29,12 +29,13 @@
 //!   frame and angle are computed 32 at a time, gathered into structure of arrays with every
 //!   branch a select so that the loops vectorise (compiled for AVX2 where the CPU has it; no FMA,
 //!   so the bits are the scalar code's, which a unit test checks).
-//! - **The angle's `acos`**: bevy takes `(cos as f64).acos() as f32` (libm). Here it is fdlibm's
-//!   `acos` as selects (the Lengyel kernel's, within an ulp of libm's), and its f32 rounding is
-//!   kept only where the f64 result lies more than 16 ulps from a midpoint between two f32
-//!   values; there both round alike, and elsewhere libm is called. Checked once over every f32
-//!   in [-1, 1] (2,130,706,434 values: 22 go to libm, none differs); the unit test replays a
-//!   stride of them and those 22. So the port stays bit-identical to bevy.
+//! - **The angle's `acos`**: bevy takes `(cos as f64).acos() as f32` (libm). Here it is the
+//!   Lengyel kernel's `acos` as selects (a division-free polynomial, at most 8 f64 ulps from
+//!   libm's), and its f32 rounding is kept only where the f64 result lies more than 16 ulps from
+//!   a midpoint between two f32 values; there both round alike, and elsewhere libm is called.
+//!   Checked once over every f32 in [-1, 1] (2,130,706,434 values: 23 go to libm, none
+//!   differs); the unit test replays a stride of them and those 23. So the port stays
+//!   bit-identical to bevy.
 //! - Results come back as the distinct values plus each corner's place among them ([`Corners`]),
 //!   not as one option per corner.
 //! - Faces keep their index-buffer numbers (degenerate ones are skipped, not compacted), every
@@ -644,100 +645,109 @@ fn fused_groups(
             Vec::<(u32, u32)>::new(),
         )
     };
-    let manifold = blocks.into_par_iter().try_for_each_init(buffers, |(welded, all, scratch, root, keys), (vertices, out)| {
-        let base = start[vertices.start] as usize;
-        let end = start[vertices.end] as usize;
-        // Every corner's member, computed in batches before the groups are known (a member
-        // depends only on its corner and its welded vertex's normal).
-        welded.clear();
-        for v in vertices.clone() {
-            welded.extend(std::iter::repeat_n(v as u32, (start[v + 1] - start[v]) as usize));
-        }
-        all.clear();
-        all.resize(end - base, Member::default());
-        members_of(input, tris, &corners_of[base..end], welded, all);
-        for v in vertices {
-            let (a, b) = (start[v] as usize, start[v + 1] as usize);
-            let fan = &corners_of[a..b];
-            // Neighbours, the manifold test and union-find, all within the fan: the face of
-            // corner y is the neighbour across x's edge v -> next_x (bevy's neighbour, the one
-            // `generate` finds for the serial path) iff y's edge into v comes from there
-            // (previous_y == next_x); the edge is in three or more good faces iff two or more
-            // other corners of the fan have next_x next or previous. Every edge of a good face
-            // is tested once, at the fan of its first end.
-            root.clear();
-            root.extend(0..fan.len() as u32);
-            // Large fans look their keys up in a sorted list instead of comparing all pairs.
-            let large = fan.len() > 24;
-            if large {
-                keys.clear();
-                keys.extend(fan.iter().enumerate().flat_map(|(y, e)| [(e[2], y as u32), (e[1], y as u32)]));
-                keys.sort_unstable();
-            }
-            let mut joined = false;
-            for (x, entry) in fan.iter().enumerate() {
-                let next = entry[1];
-                let (mut count, mut found) = (1, NONE);
-                let mut meet = |y: usize, e: &[u32; 3]| {
-                    if y != x && (e[2] == next || e[1] == next) {
-                        count += 1;
-                        if e[2] == next {
-                            found = y as u32;
+    let manifold =
+        blocks
+            .into_par_iter()
+            .try_for_each_init(buffers, |(welded, all, scratch, root, keys), (vertices, out)| {
+                let base = start[vertices.start] as usize;
+                let end = start[vertices.end] as usize;
+                // Every corner's member, computed in batches before the groups are known (a member
+                // depends only on its corner and its welded vertex's normal).
+                welded.clear();
+                for v in vertices.clone() {
+                    welded.extend(std::iter::repeat_n(v as u32, (start[v + 1] - start[v]) as usize));
+                }
+                all.clear();
+                all.resize(end - base, Member::default());
+                members_of(input, tris, &corners_of[base..end], welded, all);
+                for v in vertices {
+                    let (a, b) = (start[v] as usize, start[v + 1] as usize);
+                    let fan = &corners_of[a..b];
+                    // Neighbours, the manifold test and union-find, all within the fan: the face of
+                    // corner y is the neighbour across x's edge v -> next_x (bevy's neighbour, the one
+                    // `generate` finds for the serial path) iff y's edge into v comes from there
+                    // (previous_y == next_x); the edge is in three or more good faces iff two or more
+                    // other corners of the fan have next_x next or previous. Every edge of a good face
+                    // is tested once, at the fan of its first end.
+                    root.clear();
+                    root.extend(0..fan.len() as u32);
+                    // Large fans look their keys up in a sorted list instead of comparing all pairs.
+                    let large = fan.len() > 24;
+                    if large {
+                        keys.clear();
+                        keys.extend(
+                            fan.iter()
+                                .enumerate()
+                                .flat_map(|(y, e)| [(e[2], y as u32), (e[1], y as u32)]),
+                        );
+                        keys.sort_unstable();
+                    }
+                    let mut joined = false;
+                    for (x, entry) in fan.iter().enumerate() {
+                        let next = entry[1];
+                        let (mut count, mut found) = (1, NONE);
+                        let mut meet = |y: usize, e: &[u32; 3]| {
+                            if y != x && (e[2] == next || e[1] == next) {
+                                count += 1;
+                                if e[2] == next {
+                                    found = y as u32;
+                                }
+                            }
+                        };
+                        if large {
+                            let from = keys.partition_point(|&(k, _)| k < next);
+                            for &(_, y) in keys[from..].iter().take_while(|&&(k, _)| k == next) {
+                                meet(y as usize, &fan[y as usize]);
+                            }
+                        } else {
+                            for (y, e) in fan.iter().enumerate() {
+                                meet(y, e);
+                            }
+                        }
+                        if count > 2 {
+                            return Err(());
+                        }
+                        if found != NONE
+                            && preserving(fan[found as usize][0] as usize / 3) == preserving(entry[0] as usize / 3)
+                        {
+                            let (rx, ry) = (find(root, x as u32), find(root, found));
+                            root[rx.max(ry) as usize] = rx.min(ry);
+                            joined = true;
                         }
                     }
-                };
-                if large {
-                    let from = keys.partition_point(|&(k, _)| k < next);
-                    for &(_, y) in keys[from..].iter().take_while(|&&(k, _)| k == next) {
-                        meet(y as usize, &fan[y as usize]);
+                    let fan_members = &mut all[a - base..b - base];
+                    for (y, m) in fan_members.iter_mut().enumerate() {
+                        m.slot = y as u32;
                     }
-                } else {
-                    for (y, e) in fan.iter().enumerate() {
-                        meet(y, e);
+                    let fan_members = &*fan_members;
+                    let w = |x: usize| if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
+                    // The common case, one component: the fan in order (already sorted by corner).
+                    if joined && (1..fan.len()).all(|y| find(root, y as u32) == 0) {
+                        let w = w(0);
+                        subgroup_tangents(fan_members, &mut |slot, t| {
+                            out[a - base + slot] = [t.x, t.y, t.z, w];
+                        });
+                        continue;
                     }
-                }
-                if count > 2 {
-                    return Err(());
-                }
-                if found != NONE && preserving(fan[found as usize][0] as usize / 3) == preserving(entry[0] as usize / 3) {
-                    let (rx, ry) = (find(root, x as u32), find(root, found));
-                    root[rx.max(ry) as usize] = rx.min(ry);
-                    joined = true;
-                }
-            }
-            let fan_members = &mut all[a - base..b - base];
-            for (y, m) in fan_members.iter_mut().enumerate() {
-                m.slot = y as u32;
-            }
-            let fan_members = &*fan_members;
-            let w = |x: usize| if preserving(fan[x][0] as usize / 3) { 1.0 } else { -1.0 };
-            // The common case, one component: the fan in order (already sorted by corner).
-            if joined && (1..fan.len()).all(|y| find(root, y as u32) == 0) {
-                let w = w(0);
-                subgroup_tangents(fan_members, &mut |slot, t| {
-                    out[a - base + slot] = [t.x, t.y, t.z, w];
-                });
-                continue;
-            }
-            for x in 0..fan.len() {
-                if find(root, x as u32) != x as u32 {
-                    continue;
-                }
-                // x is the first corner of its component: gather the component in fan order.
-                scratch.clear();
-                for (y, m) in fan_members.iter().enumerate().skip(x) {
-                    if find(root, y as u32) == x as u32 {
-                        scratch.push(*m);
+                    for x in 0..fan.len() {
+                        if find(root, x as u32) != x as u32 {
+                            continue;
+                        }
+                        // x is the first corner of its component: gather the component in fan order.
+                        scratch.clear();
+                        for (y, m) in fan_members.iter().enumerate().skip(x) {
+                            if find(root, y as u32) == x as u32 {
+                                scratch.push(*m);
+                            }
+                        }
+                        let w = w(x);
+                        subgroup_tangents(scratch, &mut |slot, t| {
+                            out[a - base + slot] = [t.x, t.y, t.z, w];
+                        });
                     }
                 }
-                let w = w(x);
-                subgroup_tangents(scratch, &mut |slot, t| {
-                    out[a - base + slot] = [t.x, t.y, t.z, w];
-                });
-            }
-        }
-        Ok(())
-    });
+                Ok(())
+            });
     if manifold.is_err() {
         return None;
     }
@@ -775,11 +785,12 @@ struct Member {
     group_with_any: bool,
 }
 
-/// bevy's angle at a corner, `(cos as f64).acos() as f32`, bit for bit: fdlibm's `acos` as
-/// selects ([`super::acos_select`], within an ulp of libm's and vectorisable), kept where its
-/// f64 result lies more than [`ACOS_MARGIN`] ulps from a midpoint between two f32 values, so that
-/// libm's result (also within an ulp of the true value) rounds to the same f32. Returns the angle
-/// and whether it must be redone with libm's `acos` instead (about 6 in 10^8 inputs, and NaN).
+/// bevy's angle at a corner, `(cos as f64).acos() as f32`, bit for bit: the Lengyel kernel's
+/// `acos` as selects ([`super::acos_select`], a polynomial without division, vectorisable, at
+/// most 8 f64 ulps from libm's over every f32 input), kept where its f64 result lies more than
+/// [`ACOS_MARGIN`] ulps from a midpoint between two f32 values, so that libm's result rounds to
+/// the same f32. Returns the angle and whether it must be redone with libm's `acos` instead
+/// (about 1 in 10^8 inputs, and NaN).
 #[inline(always)]
 fn corner_angle(cos: f32) -> (f32, bool) {
     let r = super::acos_select(cos as f64);
@@ -788,8 +799,9 @@ fn corner_angle(cos: f32) -> (f32, bool) {
     (r as f32, !(low.abs_diff(1 << 28) > ACOS_MARGIN && cos.abs() <= 1.0))
 }
 
-/// How many f64 ulps [`corner_angle`]'s result must keep from an f32 rounding midpoint: fdlibm
-/// and libm are each within an ulp of the true value, so 2 would do; 16 leaves room.
+/// How many f64 ulps [`corner_angle`]'s result must keep from an f32 rounding midpoint: it is
+/// at most 8 ulps from libm's (measured over all f32 inputs), so 16 leaves room. If
+/// [`super::acos_select`] changes, that measurement must be redone.
 const ACOS_MARGIN: u64 = 16;
 
 /// The angle with libm's `acos`, exactly as bevy computes it.
@@ -802,7 +814,11 @@ fn corner_angle_libm(cos: f32) -> f32 {
 #[inline(always)]
 fn normalized_or_zero_select(v: V3) -> V3 {
     let scaled = v.scale(v.length().recip());
-    if not_zero(v.x) | not_zero(v.y) | not_zero(v.z) { scaled } else { v }
+    if not_zero(v.x) | not_zero(v.y) | not_zero(v.z) {
+        scaled
+    } else {
+        v
+    }
 }
 
 /// Member `k` of a group with normal `n`, as bevy's evaluate_tangent_space reads it: the face's
@@ -905,7 +921,11 @@ fn member_kernel(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &
             slot: 0,
             s: v(0),
             t: v(1),
-            angle: if redo[j] { corner_angle_libm(cosines[j]) } else { angles[j] },
+            angle: if redo[j] {
+                corner_angle_libm(cosines[j])
+            } else {
+                angles[j]
+            },
             group_with_any: gwa[j],
         };
     }
@@ -1234,22 +1254,34 @@ mod tests {
     fn random_input(seed: u64, vertices: usize, faces: usize) -> Arrays {
         let mut state = seed;
         let mut next = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 33) as u32
         };
         let values = [0.0f32, -0.0, 1.0, -1.0, 0.5, 1e-20, -3e-39, 0.1, 0.3, 1e7, 0.70710677];
         let value = |next: &mut dyn FnMut() -> u32| {
             let r = next();
-            if r.is_multiple_of(3) { values[(r / 3) as usize % values.len()] } else { (r % 2001) as f32 / 1000.0 - 1.0 }
+            if r.is_multiple_of(3) {
+                values[(r / 3) as usize % values.len()]
+            } else {
+                (r % 2001) as f32 / 1000.0 - 1.0
+            }
         };
         // Some meshes at tiny scales, down to subnormals (where a uv frame's `|s| / area` vanishes).
         let scale = [1.0, 1e-30, 1e-39][seed as usize % 3];
-        let positions = (0..vertices).map(|_| [0; 3].map(|_| scale * value(&mut next))).collect();
+        let positions = (0..vertices)
+            .map(|_| [0; 3].map(|_| scale * value(&mut next)))
+            .collect();
         let normals = (0..vertices)
             .map(|_| {
                 let n = [0; 3].map(|_| value(&mut next));
                 let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                if l > 0.0 && l.is_finite() { n.map(|x| x / l) } else { [0.0, 0.0, 1.0] }
+                if l > 0.0 && l.is_finite() {
+                    n.map(|x| x / l)
+                } else {
+                    [0.0, 0.0, 1.0]
+                }
             })
             .collect();
         let uvs = (0..vertices).map(|_| [0; 2].map(|_| value(&mut next))).collect();
@@ -1273,7 +1305,11 @@ mod tests {
             for (f, face) in tris.iter().enumerate() {
                 let scalar = face_frame(&input, f);
                 assert_eq!(face.flags, scalar.flags, "seed {seed} face {f}");
-                assert_eq!((bits(face.s), bits(face.t)), (bits(scalar.s), bits(scalar.t)), "seed {seed} face {f}");
+                assert_eq!(
+                    (bits(face.s), bits(face.t)),
+                    (bits(scalar.s), bits(scalar.t)),
+                    "seed {seed} face {f}"
+                );
             }
             let corners: Vec<[u32; 3]> = (0..indices.len() as u32).map(|k| [k, 0, 0]).collect();
             let welded: Vec<u32> = indices.clone();
@@ -1283,7 +1319,11 @@ mod tests {
                 let scalar = member(&input, &tris, k as u32, V3::new(normals[welded[k] as usize]));
                 assert_eq!(m.group_with_any, scalar.group_with_any, "seed {seed} corner {k}");
                 assert_eq!(m.angle.to_bits(), scalar.angle.to_bits(), "seed {seed} corner {k}");
-                assert_eq!((bits(m.s), bits(m.t)), (bits(scalar.s), bits(scalar.t)), "seed {seed} corner {k}");
+                assert_eq!(
+                    (bits(m.s), bits(m.t)),
+                    (bits(scalar.s), bits(scalar.t)),
+                    "seed {seed} corner {k}"
+                );
             }
         }
     }
@@ -1296,24 +1336,25 @@ mod tests {
         }
     }
 
-    /// Every f32 in [-1, 1] was checked once (2,130,706,434 values: 22 redone with libm, none
-    /// different); here a stride through all of them, the ends and the cut at 0.5 of fdlibm's
-    /// formulas, and those 22, which lie within the margin of an f32 rounding midpoint.
+    /// Every f32 in [-1, 1] was checked once (2,130,706,434 values; with the polynomial `acos`
+    /// at most 8 f64 ulps from libm's, 23 redone with libm, none different); here a stride
+    /// through all of them, the ends and the cut at 0.5 of the two formulas, and those 23, which
+    /// lie within the margin of an f32 rounding midpoint.
     #[test]
     fn corner_angle_is_libm_acos_bit_for_bit() {
-        let near_midpoint: [u32; 22] = [
-            0xbf006330, 0xbe75ceee, 0xbe6dff37, 0xbe668cd1, 0xbd56bd25, 0xbc406ccd, 0xba9d5f75, 0xba66deed,
-            0xb3ddde97, 0x328885a1, 0x328885a2, 0x328885a3, 0x328885a4, 0x328885a5, 0x39826222, 0x3a6a490f,
-            0x3a9e4c86, 0x3b7d281b, 0x3bc1dfd8, 0x3c8a2f9b, 0x3db6ec75, 0x3e0b7255,
+        let near_midpoint: [u32; 23] = [
+            0xbf006330, 0xbe75ceee, 0xbe6dff37, 0xbe668cd1, 0xbd56bd25, 0xbc406ccd, 0xba9d5f75, 0xba66deed, 0xb3ddde97,
+            0x328885a1, 0x328885a2, 0x328885a3, 0x328885a4, 0x328885a5, 0x39825222, 0x39826222, 0x3a6a490f, 0x3a9e4c86,
+            0x3b7d281b, 0x3bc1dfd8, 0x3c8a2f9b, 0x3db6ec75, 0x3e0b7255,
         ];
         for bits in near_midpoint {
             let cos = f32::from_bits(bits);
             assert!(corner_angle(cos).1, "{cos:e} is near a midpoint: it must be redone");
             assert_eq!(angle(cos).to_bits(), corner_angle_libm(cos).to_bits(), "{cos:e}");
         }
-        let ends = [-1.0f32, -0.5, 0.0, 0.5, 1.0].into_iter().flat_map(|x| {
-            (-2000i32..=2000).map(move |d| f32::from_bits((x.to_bits() as i32 + d) as u32))
-        });
+        let ends = [-1.0f32, -0.5, 0.0, 0.5, 1.0]
+            .into_iter()
+            .flat_map(|x| (-2000i32..=2000).map(move |d| f32::from_bits((x.to_bits() as i32 + d) as u32)));
         // Positive floats 0..=1 have bits 0..=0x3f80_0000, negative ones the same with the sign bit.
         let stride = (0..=0x3f80_0000u32).step_by(997).flat_map(|b| [b, b | 0x8000_0000]);
         let mut checked = 0;
