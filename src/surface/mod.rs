@@ -17,6 +17,7 @@ pub mod gltf_check;
 pub mod gltf_load;
 /// Heightfields: bilinear sampling, Blinn normals and offsets, the ray-intersection ground truth.
 pub mod heightfield;
+mod huge;
 /// Meshes by name (built-in or glTF) for drawing, and tangent frames as CSV.
 mod load;
 /// Triangle meshes and the built-in test meshes.

@@ -57,6 +57,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::huge;
 use super::mesh::Mesh;
 
 #[path = "tangent_mikk.rs"]
@@ -142,16 +143,17 @@ pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOu
     Ok(generate_validated(clone_mesh(mesh), method))
 }
 
-/// `mesh.clone()`, its four arrays copied in parallel when the mesh is large (a 1M-triangle
-/// grid is about 30 MB, whose copy and fresh pages cost about as much as half the generation).
+/// `mesh.clone()`, its four arrays copied in parallel when the mesh is large, into huge pages
+/// (a 1M-triangle grid is about 30 MB, whose copy and fresh pages cost about as much as half
+/// the generation).
 fn clone_mesh(mesh: &Mesh) -> Mesh {
-    if mesh.indices.len() < 3 * PARALLEL_MIN_TRIANGLES || rayon::current_num_threads() == 1 {
-        return mesh.clone();
-    }
-    let ((positions, normals), (uvs, indices)) = rayon::join(
-        || rayon::join(|| mesh.positions.clone(), || mesh.normals.clone()),
-        || rayon::join(|| mesh.uvs.clone(), || mesh.indices.clone()),
+    let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
+    // Each copy is itself parallel: one array after the other.
+    let (positions, normals) = (
+        huge::copy(&mesh.positions, parallel),
+        huge::copy(&mesh.normals, parallel),
     );
+    let (uvs, indices) = (huge::copy(&mesh.uvs, parallel), huge::copy(&mesh.indices, parallel));
     Mesh {
         positions,
         normals,
@@ -1004,7 +1006,7 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    let mut sums: Vec<Sum> = vec![[0.0; 6]; n];
+    let mut sums: Vec<Sum> = huge::zeroed(n, parallel);
     // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
     // the vertex is unused.
     let mut own = vec![0i8; n];
@@ -1076,7 +1078,7 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
         }
     }
     let total = n + others.len();
-    let mut tangents: Vec<Vec4> = Vec::with_capacity(total);
+    let mut tangents: Vec<Vec4> = huge::with_capacity(total);
     {
         let out = &mut tangents.spare_capacity_mut()[..n];
         const CHUNK: usize = 64 * LANES;
