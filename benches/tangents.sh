@@ -35,6 +35,6 @@ for size in ${sizes//,/ }; do
     [[ $row == lengyel* ]] && only=(RELIEF_BENCH_LENGYEL_ONLY=1)
     env GLIBC_TUNABLES=$tunables "${only[@]}" RELIEF_BENCH_SIZES=$size \
       "$bin" --bench "^tangents_$size/$row\$" --warm-up-time 1 --measurement-time 3 2>&1 |
-      grep -A1 -E "^tangents_$size/$row( |$)" | grep -o '\[.*\]' | sed "s|^|$size $row |"
+      grep -A1 -E "^tangents_$size/$row( |$)" | grep 'time:' | grep -o '\[.*\]' | sed "s|^|$size $row |"
   done
 done
