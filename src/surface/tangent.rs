@@ -622,6 +622,34 @@ fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::V
     }
 }
 
+/// The widest vector extension both generators' kernels are compiled for that this CPU has
+/// (detected at run time; `std` caches the answer).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Simd {
+    /// AVX-512 F, DQ, VL and BW, with AVX2.
+    Avx512,
+    /// AVX2.
+    Avx2,
+    /// Neither (or not x86-64): the portable build of each kernel.
+    Portable,
+}
+
+/// See [`Simd`].
+pub(super) fn simd() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx2") {
+            return if has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx512bw") {
+                Simd::Avx512
+            } else {
+                Simd::Avx2
+            };
+        }
+    }
+    Simd::Portable
+}
+
 /// [`batch_kernel`] compiled for AVX2 (wider vectors, no FMA: the results are the same bits).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -651,28 +679,17 @@ fn batch_kernel_avx512(
 
 /// Computes the batches of the triangles `tris` (a whole number of triangles, `LANES` per batch).
 fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut [Batch]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512dq")
-        && std::arch::is_x86_feature_detected!("avx512vl")
-        && std::arch::is_x86_feature_detected!("avx512bw")
-    {
-        for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
-            // SAFETY: the AVX-512 features were detected at run time.
-            unsafe { batch_kernel_avx512(positions, uvs, normals, tris, out) };
-        }
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
-            // SAFETY: AVX2 was detected at run time.
-            unsafe { batch_kernel_avx2(positions, uvs, normals, tris, out) };
-        }
-        return;
-    }
+    type One = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut Batch);
+    let kernel: One = match simd() {
+        // SAFETY (both): `simd` detected the features at run time.
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => |p, u, n, t, o| unsafe { batch_kernel_avx512(p, u, n, t, o) },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => |p, u, n, t, o| unsafe { batch_kernel_avx2(p, u, n, t, o) },
+        _ => batch_kernel,
+    };
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
-        batch_kernel(positions, uvs, normals, tris, out);
+        kernel(positions, uvs, normals, tris, out);
     }
 }
 
@@ -1219,33 +1236,22 @@ fn finish_kernel_avx512(
 /// Finishes the vertices of `sums` (with their own handedness and their normals, normalised here) into `out`,
 /// writing every element.
 fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+    type One = fn(&[Sum], &[i8], &[glam::Vec3], &mut [std::mem::MaybeUninit<Vec4>]);
+    let kernel: One = match simd() {
+        // SAFETY (both): `simd` detected the features at run time.
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => |s, h, n, o| unsafe { finish_kernel_avx512(s, h, n, o) },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => |s, h, n, o| unsafe { finish_kernel_avx2(s, h, n, o) },
+        _ => finish_kernel,
+    };
     let chunks = sums
         .chunks(LANES)
         .zip(handedness.chunks(LANES))
         .zip(normals.chunks(LANES))
         .zip(out.chunks_mut(LANES));
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512dq")
-        && std::arch::is_x86_feature_detected!("avx512vl")
-        && std::arch::is_x86_feature_detected!("avx512bw")
-    {
-        for (((s, h), n), o) in chunks {
-            // SAFETY: the AVX-512 features were detected at run time.
-            unsafe { finish_kernel_avx512(s, h, n, o) };
-        }
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        for (((s, h), n), o) in chunks {
-            // SAFETY: AVX2 was detected at run time.
-            unsafe { finish_kernel_avx2(s, h, n, o) };
-        }
-        return;
-    }
     for (((s, h), n), o) in chunks {
-        finish_kernel(s, h, n, o);
+        kernel(s, h, n, o);
     }
 }
 

@@ -336,21 +336,18 @@ fn frame_kernel_avx2(input: &Input, first: usize, out: &mut [std::mem::MaybeUnin
 fn face_frames(input: &Input) -> Vec<Face> {
     let faces = input.indices.len() / 3;
     let mut tris = Vec::with_capacity(faces);
-    #[cfg(target_arch = "x86_64")]
-    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    type One = fn(&Input, usize, &mut [std::mem::MaybeUninit<Face>]);
+    let kernel: One = match super::simd() {
+        // SAFETY: `simd` detected AVX2 (which AVX-512 implies there) at run time.
+        #[cfg(target_arch = "x86_64")]
+        super::Simd::Avx512 | super::Simd::Avx2 => |i, f, o| unsafe { frame_kernel_avx2(i, f, o) },
+        _ => frame_kernel,
+    };
     tris.spare_capacity_mut()[..faces]
         .par_chunks_mut(FRAME_LANES)
         .enumerate()
         .with_min_len(MIN_LEN / FRAME_LANES)
-        .for_each(|(b, out)| {
-            #[cfg(target_arch = "x86_64")]
-            if avx2 {
-                // SAFETY: AVX2 was detected at run time.
-                unsafe { frame_kernel_avx2(input, b * FRAME_LANES, out) };
-                return;
-            }
-            frame_kernel(input, b * FRAME_LANES, out)
-        });
+        .for_each(|(b, out)| kernel(input, b * FRAME_LANES, out));
     // SAFETY: every element of the first `faces` was written above.
     unsafe { tris.set_len(faces) };
     tris
@@ -947,28 +944,21 @@ fn member_kernel_avx512(input: &Input, tris: &[Face], corners: &[[u32; 3]], vert
 
 /// [`member`] for every corner of `corners` (`vertices[j]` the welded vertex of corner `j`).
 fn members_of(input: &Input, tris: &[Face], corners: &[[u32; 3]], vertices: &[u32], out: &mut [Member]) {
+    type One = fn(&Input, &[Face], &[[u32; 3]], &[u32], &mut [Member]);
+    let kernel: One = match super::simd() {
+        // SAFETY (both): `simd` detected the features at run time (AVX-512 with AVX2).
+        #[cfg(target_arch = "x86_64")]
+        super::Simd::Avx512 => |i, t, c, v, o| unsafe { member_kernel_avx512(i, t, c, v, o) },
+        #[cfg(target_arch = "x86_64")]
+        super::Simd::Avx2 => |i, t, c, v, o| unsafe { member_kernel_avx2(i, t, c, v, o) },
+        _ => member_kernel,
+    };
     let chunks = corners
         .chunks(KERNEL_LANES)
         .zip(vertices.chunks(KERNEL_LANES))
         .zip(out.chunks_mut(KERNEL_LANES));
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        for ((c, v), o) in chunks {
-            // SAFETY: AVX-512 (and with it AVX2) was detected at run time.
-            unsafe { member_kernel_avx512(input, tris, c, v, o) };
-        }
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        for ((c, v), o) in chunks {
-            // SAFETY: AVX2 was detected at run time.
-            unsafe { member_kernel_avx2(input, tris, c, v, o) };
-        }
-        return;
-    }
     for ((c, v), o) in chunks {
-        member_kernel(input, tris, c, v, o);
+        kernel(input, tris, c, v, o);
     }
 }
 
