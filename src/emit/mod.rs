@@ -11,7 +11,10 @@ pub mod targets;
 
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 
-pub use layout::{Field, Layout, SamplerBinding, TextureBinding, UniformBlock, VertexAttribute, reflect};
+pub use layout::{
+    Field, Layout, SamplerBinding, TextureBinding, UniformBlock, VERTEX_STRIDE, VERTEX_STRIDE_WITH_CURVATURE,
+    VertexAttribute, reflect,
+};
 pub use layout_file::{LayoutFormat, layout_text};
 pub use library::build_library;
 pub use targets::{Target, write_target};

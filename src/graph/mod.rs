@@ -19,7 +19,7 @@
 //!   `MaterialParams` fields `g0, g1, ...` (so changing a constant never makes a permutation).
 //!   Nodes that read the same texture through the same uv node share one [`Expr::Fetch`].
 //! - [`lower::body`] writes the graph's functions' bodies as lists of calls of the operations
-//!   in `templates/graph.wgsl`; [`eval`] is the CPU interpreter `render::reference` runs.
+//!   in `templates/graph.wgsl`; [`eval`](mod@eval) is the CPU interpreter `render::reference` runs.
 
 mod check;
 pub mod eval;

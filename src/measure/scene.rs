@@ -6,7 +6,7 @@
 //!   the quad at every azimuth, so the starting texture coordinates cover the whole tile evenly
 //!   at every view and from every direction (the sampler repeats).
 //! - image error and timing: the built-in quad filling the frame, tilted toward +Y ([`view`]),
-//!   and the displaced-geometry reference ([`reference_mesh`]).
+//!   and the displaced-geometry reference (`reference_mesh`).
 
 use glam::{Mat4, Vec2, Vec3};
 

@@ -213,7 +213,7 @@ pub struct Row {
 pub struct SweepResult {
     /// Every row, in sweep order.
     pub rows: Vec<Row>,
-    /// Each surface's name and the unit its uv errors are in ([`Height::unit_note`]).
+    /// Each surface's name and the unit its uv errors are in ([`crate::measure::Height::unit_note`]).
     pub units: Vec<(String, String)>,
     /// `name (backend, device type, driver)`.
     pub adapter: String,

@@ -8,8 +8,9 @@ use super::target::{DEPTH_FORMAT, Frame, TargetFormat, Targets};
 use super::texture::{GpuImage, upload_texture};
 use super::{Gpu, RenderError};
 
-/// Bytes per vertex of the interleaved buffer (ARCHITECTURE.md, "Vertex layout").
-pub const VERTEX_STRIDE: u64 = 48;
+/// Bytes per vertex of the interleaved buffer (ARCHITECTURE.md, "Vertex layout"): the one
+/// constant the emitted layout reports.
+pub use crate::emit::VERTEX_STRIDE;
 
 /// Position, normal, uv at locations 0, 1, 2 (ARCHITECTURE.md, "Vertex layout").
 pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
@@ -21,7 +22,7 @@ pub const VERTEX_ATTRIBUTES_WITH_TANGENT: [wgpu::VertexAttribute; 4] = wgpu::ver
 ];
 
 /// [`VERTEX_ATTRIBUTES_WITH_TANGENT`] plus the curvature of curved silhouettes (a, b) at
-/// location 4, offset 48 (stride [`crate::emit::layout::VERTEX_STRIDE_WITH_CURVATURE`]).
+/// location 4, offset 48 (stride [`crate::emit::VERTEX_STRIDE_WITH_CURVATURE`]).
 pub const VERTEX_ATTRIBUTES_WITH_CURVATURE: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
     0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2
 ];

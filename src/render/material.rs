@@ -230,7 +230,7 @@ pub fn derive_slot_textures(key: &crate::plan::Key, textures: &mut [Texture]) ->
 
 /// The normalised heights a shader reads from `texture`: channel `channel` of the expanded RGBA
 /// texel (textures.wgsl `height_at`), `1 - d` for a depth map. A deeper-than-8-bit image is
-/// read as the half floats [`gpu_image`] uploads it as, not as k / 65535.
+/// read as the half floats `gpu_image` uploads it as, not as k / 65535.
 pub fn height_field(
     texture: &Texture,
     channel: crate::material::Channel,
@@ -282,7 +282,7 @@ pub(crate) fn gpu_image(texture: &Texture) -> GpuImage {
     }
 }
 
-/// The image of one material slot as the GPU takes it: [`gpu_image`], uploaded in an sRGB
+/// The image of one material slot as the GPU takes it: `gpu_image`, uploaded in an sRGB
 /// format when the slot's colour space is sRGB, with its mip chain under
 /// [`Sampling::Mipmapped`] (not for derived slots, read texel by texel, nor for slots read only
 /// for heights, which are read at level 0).
@@ -352,7 +352,7 @@ pub fn vertex_bytes(mesh: &Mesh, with_tangent: bool) -> Result<(Vec<u8>, Vec<u32
 }
 
 /// [`vertex_bytes`] with tangents and, after each tangent, the vertex's curvature `(a, b)`
-/// (location 4; stride [`crate::emit::layout::VERTEX_STRIDE_WITH_CURVATURE`]): `curvatures`
+/// (location 4; stride [`crate::emit::VERTEX_STRIDE_WITH_CURVATURE`]): `curvatures`
 /// per vertex, or fitted from the mesh ([`crate::surface::curvature::fit_curvature`]). Tangents
 /// are generated first where the mesh has none (which may split vertices at mirrored uvs), so
 /// the fit and the given curvatures are per vertex of the mesh that is drawn.

@@ -7,7 +7,7 @@
 //! `v = 0`). wgpu's validation errors come back as [`RenderError::Wgpu`], never as a panic.
 //!
 //! [`time_draws`] measures GPU time with timestamp queries, [`compare`] checks frames against
-//! reference PNGs, [`label`] captions figures, [`reference`] shades the built-in quad on the
+//! reference PNGs, [`label`] captions figures, [`reference`](mod@reference) shades the built-in quad on the
 //! CPU with the templates' equations. [`scene`] draws whole scenes into one depth buffer, and
 //! [`figure`] draws single materials and the comparison grid.
 //!

@@ -604,7 +604,7 @@ impl<'a> Shader<'a> {
 pub use cpu::layer_count;
 
 /// `textureSampleLevel(cube, linear sampler, direction, 0.0).rgb` on a cube map of six faces
-/// (+X, -X, +Y, -Y, +Z, -Z, rows top to bottom, as [`super::sky::cube_direction`] lays them
+/// (+X, -X, +Y, -Y, +Z, -Z, rows top to bottom, as `sky::cube_direction` lays them
 /// out). The face and its (s, t) follow the Vulkan / WebGPU cube-map table; filtering is
 /// bilinear at texel centres, and a texel beyond a face's edge is read from the neighbouring
 /// face (seamless filtering, which Vulkan requires): the one its centre's direction falls in.

@@ -12,7 +12,7 @@ use super::{Gpu, RenderError};
 pub enum Texels {
     /// `Rgba8Unorm`, 4 bytes per texel.
     Rgba8(Vec<u8>),
-    /// `Rgba16Float`, 4 f16 bit patterns per texel (see [`f32_to_f16`]).
+    /// `Rgba16Float`, 4 f16 bit patterns per texel (see `f32_to_f16`).
     Rgba16Float(Vec<u16>),
 }
 

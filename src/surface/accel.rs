@@ -251,7 +251,7 @@ impl ConeMap {
         }
     }
 
-    /// Builds the relaxed cone map (see [`relaxed_cones`] for the property it guarantees):
+    /// Builds the relaxed cone map (see `relaxed_cones` for the property it guarantees):
     /// what cone_step.wgsl reads.
     pub fn build_relaxed(field: &Heightfield, pyramid: &MaxPyramid) -> ConeMap {
         relaxed_cones(field, pyramid)

@@ -7,8 +7,9 @@
 //! readers only ever see ranges that exist and item types they expect, and each failure names
 //! the buffer, buffer view, accessor, mesh primitive or node and what would be right.
 //!
-//! **Allocation cap:** a file (JSON or GLB) and each buffer may be at most [`MAX_FILE_BYTES`],
-//! and an accessor at most [`MAX_ACCESSOR_COUNT`] elements; both are checked before anything of
+//! **Allocation cap:** a file (JSON or GLB) and each buffer may be at most [`MAX_FILE_BYTES`](crate::surface::gltf_check::MAX_FILE_BYTES),
+//! and an accessor at most
+//! [`MAX_ACCESSOR_COUNT`](crate::surface::gltf_check::MAX_ACCESSOR_COUNT) elements; both are checked before anything of
 //! that size is allocated (file sizes from metadata, buffer sizes from `byteLength`).
 
 use std::path::Path;

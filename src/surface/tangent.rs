@@ -37,7 +37,7 @@
 //!   redone by the scalar code, so every decision is the scalar one. The corner angles use an
 //!   `acos` without division (a polynomial fit, within 1.3e-15 of libm's). The triangle pass
 //!   runs in parallel (rayon) with each vertex's sum made in index-buffer order, so the result
-//!   is the same bits on any number of threads (see [`lengyel`]). The per-vertex sums, the
+//!   is the same bits on any number of threads (see `lengyel`). The per-vertex sums, the
 //!   output and the mesh copy are asked for transparent huge pages (`surface/huge.rs`): where
 //!   the allocator hands out fresh memory, 4 KiB first-touch faults cost more than the maths.
 //!   [`ensure_tangents`] with a method extends the mesh it is given instead of copying it.

@@ -3,7 +3,7 @@
 //! chosen views), and the check of those files against references written earlier.
 //!
 //! [`collect`] builds the snapshots, [`run`] writes or checks them (what `relief snapshot` does)
-//! and, with the `testing` cargo feature, [`assert_snapshots`] hands them to insta from a
+//! and, with the `testing` cargo feature, `assert_snapshots` hands them to insta from a
 //! downstream crate's test. Renders are judged by [`crate::render::diff_covered`] under
 //! [`crate::render::tolerance::tolerance`]: the comparator and bounds relief's own render tests
 //! use. What is written depends only on the files' paths relative to the folder (never the
