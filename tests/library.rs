@@ -266,8 +266,6 @@ fn render_relief_toward(compiled: &Compiled, light: [f32; 3]) -> Frame {
     render::render_material(gpu, compiled, &quad, Mat4::IDENTITY, &view_toward(light)).unwrap()
 }
 
-/// Pixels both cover, and the fraction of them whose largest channel difference exceeds
-/// `threshold`, and the largest difference.
 /// The host's frame covers a quarter of the frame or more and matches relief's: at most
 /// `MAX_FRACTION` of the covered pixels differ by more than `THRESHOLD`.
 fn assert_host_matches(label: &str, relief_frame: &Frame, host_frame: &Frame) {
@@ -287,6 +285,8 @@ fn assert_host_matches(label: &str, relief_frame: &Frame, host_frame: &Frame) {
     );
 }
 
+/// Pixels both cover, and the fraction of them whose largest channel difference exceeds
+/// `threshold`, and the largest difference.
 fn compare(a: &Frame, b: &Frame, threshold: f32) -> (usize, f32, f32) {
     let mut covered = 0;
     let mut over = 0;

@@ -96,10 +96,8 @@ fn displaced_grids_match_the_reference() {
     }
 }
 
-/// 2 x 200^2 = 80,000 triangles: past `PARALLEL_MIN_TRIANGLES`, so the pipelined path runs
-/// (where the machine has two threads), with mirrored uvs on one half so it splits vertices.
-#[test]
-fn large_grid_takes_the_parallel_path_and_matches_the_reference() {
+/// A displaced 200 x 200 grid whose uvs are mirrored at u = 0.5, so it splits vertices.
+fn mirrored_grid() -> Mesh {
     let field = procedural::heightfield(Pattern::Cobbles, 64);
     let mut mesh = displaced_grid(200, &field, 0.1, 0.0);
     for uv in mesh.uvs.iter_mut() {
@@ -107,6 +105,14 @@ fn large_grid_takes_the_parallel_path_and_matches_the_reference() {
             uv.x = 1.0 - uv.x;
         }
     }
+    mesh
+}
+
+/// 2 x 200^2 = 80,000 triangles: past `PARALLEL_MIN_TRIANGLES`, so the pipelined path runs
+/// (where the machine has two threads), with mirrored uvs on one half so it splits vertices.
+#[test]
+fn large_grid_takes_the_parallel_path_and_matches_the_reference() {
+    let mesh = mirrored_grid();
     let out = generate_tangents(&mesh, TangentMethod::Lengyel).unwrap();
     assert!(out.split_vertices > 100, "splits {}", out.split_vertices);
     compare("mirrored 200 x 200 grid", &mesh);
@@ -174,13 +180,7 @@ fn joined_hard_meshes(rng: &mut Rng, shuffle: bool) -> Mesh {
 /// joined hard cases in order and shuffled (both triangle passes); all match the references.
 #[test]
 fn any_thread_count_gives_the_same_bits() {
-    let field = procedural::heightfield(Pattern::Cobbles, 64);
-    let mut grid = displaced_grid(200, &field, 0.1, 0.0);
-    for uv in grid.uvs.iter_mut() {
-        if uv.x > 0.5 {
-            uv.x = 1.0 - uv.x;
-        }
-    }
+    let grid = mirrored_grid();
     let joined = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d), false);
     let shuffled = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d), true);
     for (name, mesh) in [

@@ -146,9 +146,9 @@ pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOu
     Ok(generate_validated(clone_mesh(mesh), method))
 }
 
-/// `mesh.clone()`, its four arrays copied in parallel when the mesh is large, into huge pages
-/// (a 1M-triangle grid is about 30 MB, whose copy and fresh pages cost about as much as half
-/// the generation).
+/// `mesh.clone()` less its tangents (the generators replace them), its four arrays copied in
+/// parallel when the mesh is large, into huge pages (a 1M-triangle grid is about 30 MB, whose
+/// copy and fresh pages cost about as much as half the generation).
 fn clone_mesh(mesh: &Mesh) -> Mesh {
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     // Each copy is itself parallel: one array after the other.
@@ -161,7 +161,8 @@ fn clone_mesh(mesh: &Mesh) -> Mesh {
         positions,
         normals,
         uvs,
-        tangents: mesh.tangents.clone(),
+        // Replaced by the generated ones: not worth copying.
+        tangents: None,
         indices,
     }
 }
@@ -1022,7 +1023,7 @@ fn banded_pass(
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
-fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
+fn lengyel(mut mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
@@ -1120,44 +1121,37 @@ fn lengyel(mesh: Mesh, kernel: Kernel) -> TangentOutput {
             mesh.normals[v as usize].as_dvec3().normalize(),
         )
     }));
-    // The split copies are appended to the mesh's own arrays (no copy of the rest).
-    let Mesh {
-        mut positions,
-        mut normals,
-        mut uvs,
-        mut indices,
-        ..
-    } = mesh;
-    let split: Vec<u32> = others.iter().map(|&(v, _)| v).collect();
-    append_copies(&mut positions, &split);
-    append_copies(&mut normals, &split);
-    append_copies(&mut uvs, &split);
     // The copy of a vertex is its rank among the split vertices, after n.
     let mut rank = 0;
     for (k, m) in mirrored.iter().enumerate() {
         if k > 0 && mirrored[k - 1].vertex != m.vertex {
             rank += 1;
         }
-        indices[m.corner as usize] = (n + rank) as u32;
+        mesh.indices[m.corner as usize] = (n + rank) as u32;
     }
-    TangentOutput {
-        mesh: Mesh {
-            positions,
-            normals,
-            uvs,
-            tangents: Some(tangents),
-            indices,
-        },
-        split_vertices: total - n,
-        degenerate_triangles,
-    }
+    let split: Vec<u32> = others.iter().map(|&(v, _)| v).collect();
+    with_split_copies(mesh, &split, tangents, degenerate_triangles)
 }
 
-/// Appends a copy of vertex `v`'s attribute for each `v` of `split`, in order.
-fn append_copies<T: Copy>(attribute: &mut Vec<T>, split: &[u32]) {
-    attribute.reserve_exact(split.len());
-    for &v in split {
-        attribute.push(attribute[v as usize]);
+/// Either generator's output: `mesh` (indices already pointing at the copies) with a copy of
+/// vertex `v`'s position, normal and uv appended for each `v` of `split`, in order, extending
+/// the mesh's own arrays (no copy of the rest), and `tangents`, one per vertex of the result.
+fn with_split_copies(mut mesh: Mesh, split: &[u32], tangents: Vec<Vec4>, degenerate_triangles: usize) -> TangentOutput {
+    fn append<T: Copy>(attribute: &mut Vec<T>, split: &[u32]) {
+        attribute.reserve_exact(split.len());
+        for &v in split {
+            attribute.push(attribute[v as usize]);
+        }
+    }
+    append(&mut mesh.positions, split);
+    append(&mut mesh.normals, split);
+    append(&mut mesh.uvs, split);
+    debug_assert_eq!(tangents.len(), mesh.positions.len());
+    mesh.tangents = Some(tangents);
+    TangentOutput {
+        mesh,
+        split_vertices: split.len(),
+        degenerate_triangles,
     }
 }
 
@@ -1461,22 +1455,19 @@ fn degenerate_count(mesh: &Mesh) -> usize {
 /// result share it, the first distinct result keeps the vertex's index and each further one
 /// gets a copy appended after all original vertices (in the order corners meet them).
 /// `degenerate_triangles` is the mesh's [`degenerate_count`].
-fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>, degenerate_triangles: usize) -> TangentOutput {
+fn weld_corners(
+    mut mesh: Mesh,
+    corner: impl Fn(usize) -> Option<[f32; 4]>,
+    degenerate_triangles: usize,
+) -> TangentOutput {
     let n = mesh.positions.len();
     let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    let Mesh {
-        mut positions,
-        mut normals,
-        mut uvs,
-        mut indices,
-        ..
-    } = mesh;
     // The first distinct result at each vertex, and the rare further ones per vertex (output
     // index, tangent) in the order they were met.
     let mut tangents: Vec<Option<Vec4>> = vec![None; n];
     let mut further: std::collections::HashMap<u32, Vec<(u32, Vec4)>> = Default::default();
     let mut copies: Vec<(u32, Vec4)> = Vec::new();
-    for (k, index) in indices.iter_mut().enumerate() {
+    for (k, index) in mesh.indices.iter_mut().enumerate() {
         let v = *index as usize;
         let Some(t) = corner(k) else { continue };
         let t = Vec4::from_array(t);
@@ -1510,34 +1501,24 @@ fn weld_corners(mesh: Mesh, corner: impl Fn(usize) -> Option<[f32; 4]>, degenera
     if parallel {
         tangents
             .par_iter()
-            .zip(normals.par_iter())
+            .zip(mesh.normals.par_iter())
             .map(|(&t, &normal)| finish_vertex(t, normal))
             .collect_into_vec(&mut out);
     } else {
         out.extend(
             tangents
                 .iter()
-                .zip(&normals)
+                .zip(&mesh.normals)
                 .map(|(&t, &normal)| finish_vertex(t, normal)),
         );
     }
-    out.extend(copies.iter().map(|&(v, t)| finish_vertex(Some(t), normals[v as usize])));
-    let tangents = out;
+    out.extend(
+        copies
+            .iter()
+            .map(|&(v, t)| finish_vertex(Some(t), mesh.normals[v as usize])),
+    );
     let split: Vec<u32> = copies.iter().map(|&(v, _)| v).collect();
-    append_copies(&mut positions, &split);
-    append_copies(&mut normals, &split);
-    append_copies(&mut uvs, &split);
-    TangentOutput {
-        mesh: Mesh {
-            positions,
-            normals,
-            uvs,
-            tangents: Some(tangents),
-            indices,
-        },
-        split_vertices: total - n,
-        degenerate_triangles,
-    }
+    with_split_copies(mesh, &split, out, degenerate_triangles)
 }
 
 /// MikkTSpace gives bit-identical results to corners it welded; a tolerance covers corners
