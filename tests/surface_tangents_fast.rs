@@ -3,9 +3,10 @@
 //! `tests/reference/lengyel_v2.rs` (the single-pass one): same indices, splits and degenerate
 //! count, tangents within 1e-6, on every built-in, displaced grids (one large enough for the
 //! parallel pipeline), the Khronos models and random hard-case meshes. On the same meshes the
-//! vectorised per-triangle kernel is held bit for bit to the scalar per-triangle path
-//! (`lengyel_scalar`), which decides every degenerate and handedness test the same way, and
-//! the parallel passes to the serial one (1 to 7 threads, the same bits).
+//! f32 vectorised kernel is held to the all-f64 scalar per-triangle path (`lengyel_scalar`):
+//! the same decisions (indices, splits, degenerate count, every w) and tangents within 5e-7
+//! (3.7e-7 measured), half the references' 1e-6; and the parallel passes to the serial one
+//! (1 to 7 threads, the same bits).
 
 #[path = "reference/hard_mesh.rs"]
 mod hard_mesh;
@@ -30,12 +31,12 @@ fn compare(name: &str, mesh: &Mesh) -> f32 {
     let fast = generate_tangents(mesh, TangentMethod::Lengyel).unwrap_or_else(|e| panic!("{name}: {e}"));
     let v1 = compare_with(name, &fast, reference::lengyel(mesh));
     let v2 = compare_with(&format!("{name} (v2)"), &fast, reference_v2::lengyel(mesh));
-    same_bits(name, &fast, &lengyel_scalar(mesh).unwrap());
+    let f64_path = compare_with(&format!("{name} (all f64)"), &fast, lengyel_scalar(mesh).unwrap());
+    assert!(f64_path <= 5e-7, "{name}: {f64_path:e} from the all-f64 path");
     v1.max(v2)
 }
 
-/// Two outputs are the same bits (the vectorised kernel against the scalar path; one thread
-/// count against another).
+/// Two outputs are the same bits (one thread count against another).
 fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
     assert_eq!(fast.split_vertices, scalar.split_vertices, "{name}: split vertices");
     assert_eq!(

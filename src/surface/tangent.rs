@@ -28,19 +28,30 @@
 //! - **Fallbacks**, deterministic and orthogonal to N: if `T'` vanishes (T parallel to N) but
 //!   B survives, `T' = h * cross(B', N)`; with no usable contribution at all (unused vertex, only
 //!   degenerate triangles), T is the coordinate axis least aligned with N, projected, w = +1.
-//! - **Speed without changing a bit** (figures in docs/tangents.md): the per-triangle solve and
-//!   the per-vertex finish run over batches of 64 triangles (vertices) gathered into structure
-//!   of arrays, every branch written as a select, so LLVM vectorises them; they are compiled for
-//!   AVX-512 or AVX2 where the CPU has it (detected at run time; Rust never contracts `a * b + c`
-//!   into an FMA, so the results are the scalar code's bits). The few triangles within rounding
-//!   of a degeneracy or handedness threshold, and vertices near a "vanishes" threshold, are
-//!   redone by the scalar code, so every decision is the scalar one. The corner angles use an
-//!   `acos` without division (a polynomial fit, within 1.3e-15 of libm's). The triangle pass
-//!   runs in parallel (rayon) with each vertex's sum made in index-buffer order, so the result
-//!   is the same bits on any number of threads (see `lengyel`). The per-vertex sums, the
-//!   output and the mesh copy are asked for transparent huge pages (`surface/huge.rs`): where
-//!   the allocator hands out fresh memory, 4 KiB first-touch faults cost more than the maths.
-//!   [`ensure_tangents`] with a method extends the mesh it is given instead of copying it.
+//! - **Speed: f32 where it is safe, f64 where it matters** (figures in docs/tangents.md). The
+//!   per-triangle solve runs in f32 over batches of 64 triangles gathered into structure of
+//!   arrays, every branch a select, so LLVM vectorises it (16 lanes with AVX-512, compiled for
+//!   AVX-512 or AVX2 where the CPU has it, detected at run time); the sums and the per-vertex
+//!   finish stay f64. Every decision is the f64 scalar code's: a triangle within a margin of
+//!   a degeneracy or handedness threshold (margins far wider than the f32 error), or whose T
+//!   is ill-conditioned (T's condition number above [`F32_MAX_CONDITION`] from the better of
+//!   two corners), or with edges outside 1e-6..1e6, is redone by the f64 scalar code. The
+//!   corner angles are `atan2(|Q1 x Q2|, e1 . e2)` (within 2.7e-7 absolute, slivers included).
+//!   A vertex whose sum could amplify the f32 error (total corner angle above
+//!   [`MAX_AMPLIFICATION`] times its projected T, or a handedness test near its threshold) is
+//!   redone from f64 contributions in index-buffer order, so it gets the scalar code's bits.
+//!   This bound on the kept f32 results is measured, not proven: over every test mesh (the
+//!   built-ins, 16 displaced grids, the Khronos models, 2000 random hard cases and 40k-triangle
+//!   joins of them) they are within 3.7e-7 of the all-f64 path (`lengyel_scalar`), where the
+//!   issue allows 1e-6. The error grows with the amplification: with a limit of 2 it reached
+//!   6.9e-7, with 3 (and a condition limit of 4) 1.8e-6, so the limit is 1.5.
+//!   The finish computes its square roots and divisions as an f32 guess refined by one Newton
+//!   step in f64 (2e-14 relative). The triangle pass runs in parallel (rayon) with each
+//!   vertex's sum made in index-buffer order, so the result is the same bits on any number of
+//!   threads (see `lengyel`). The per-vertex sums, the output and the mesh copy are asked for
+//!   transparent huge pages (`surface/huge.rs`): where the allocator hands out fresh memory,
+//!   4 KiB first-touch faults cost more than the maths. [`ensure_tangents`] with a method
+//!   extends the mesh it is given instead of copying it.
 //!
 //! # MikkTSpace
 //! Through `bevy_mikktspace`, a byte-compatible port of Mikkelsen's reference code. It reads
@@ -297,9 +308,9 @@ fn triangle_frame(mesh: &Mesh, tri: [u32; 3]) -> Option<(DVec3, DVec3, f64)> {
 }
 
 /// Per-vertex accumulator for one handedness: the weighted sums of T (`[0..3]`) and B
-/// (`[3..6]`). A plain array so that `vec![[0.0; 6]; n]` is a zeroed allocation (fresh zero
+/// (`[3..6]`), and the sum of the weights (`[6]`, see [`amplifies`]). A plain array so that `vec![[0.0; 7]; n]` is a zeroed allocation (fresh zero
 /// pages, no fill pass). Whether a vertex's sum was used is its handedness being set (non-zero).
-type Sum = [f64; 6];
+type Sum = [f64; 7];
 
 /// The T and B of a [`Sum`].
 #[inline(always)]
@@ -524,92 +535,158 @@ fn acos_select(x: f64) -> f64 {
     }
 }
 
-/// The batched [`triangle_contribution`]: the same f64 arithmetic in the same order, with every
-/// branch a select, over [`LANES`] triangles at a time so LLVM vectorises it (8 f64 lanes with
-/// AVX-512, 4 with AVX2, see [`batch`]). The degeneracy tests use the squared forms of
-/// [`sqrt_le`], the corner handedness the vertices' f32 normals; a triangle within a margin of
-/// either threshold (rare: exactly degenerate or within rounding of it) is redone by the scalar
-/// path, so every decision is the scalar one. `tris` holds at most
-/// [`LANES`] triangles; lanes past them are left degenerate.
+/// `atan2(y, x)` for `y >= 0` and `max(y, |x|) > 0`, in f32: `atan` of the ratio of the smaller
+/// to the larger on `[0, 1]` from a degree-8 polynomial in its square (Chebyshev fit of
+/// `atan(sqrt s) / sqrt s` on `[0, 1]` in 40-digit arithmetic, mpmath `chebyfit`, within 1.8e-8
+/// of it), then the octant. Branch-free, so a loop of it vectorises; within 2.7e-7 absolute of
+/// the f64 `atan2` (measured in the unit tests).
+#[inline(always)]
+#[allow(clippy::excessive_precision)]
+fn atan2_pos(y: f32, x: f32) -> f32 {
+    const C: [f32; 9] = [
+        0.002766283501762026,
+        -0.01573124912218365,
+        0.04213762358919304,
+        -0.07456854826004547,
+        0.10618370636953849,
+        -0.14197797794085124,
+        0.19991872029109073,
+        -0.33333036709286273,
+        0.9999999817886557,
+    ];
+    let ax = x.abs();
+    let (lo, hi) = (y.min(ax), y.max(ax));
+    let z = lo / hi;
+    let s = z * z;
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p * s + c;
+    }
+    let a = z * p;
+    let a = if y > ax { std::f32::consts::FRAC_PI_2 - a } else { a };
+    if x < 0.0 { std::f32::consts::PI - a } else { a }
+}
+
+/// Squared lengths (of edges and uv edges) the f32 kernel takes: `[2^-40, 2^40]`, lengths from
+/// about 1e-6 to 1e6, so that products of two stay normal f32 with the degeneracy threshold's
+/// `1e-12` applied. Triangles outside are redone in f64.
+const F32_MIN_SQUARED: f32 = 1.0 / (1u64 << 40) as f32;
+const F32_MAX_SQUARED: f32 = (1u64 << 40) as f32;
+/// The largest condition number `(|t2| |Q1| + |t1| |Q2|) / |t2 Q1 - t1 Q2|` of T (B may have 16
+/// times it) a triangle may have for the f32 kernel; with [`MAX_AMPLIFICATION`] it bounds how
+/// far the kept f32 results can be from the f64 ones (see the module doc).
+const F32_MAX_CONDITION: f32 = 2.0;
+
+/// The batched per-triangle solve, in f32 (16 lanes with AVX-512, 8 with AVX2, see [`batch`]),
+/// every branch a select so LLVM vectorises it, over [`LANES`] triangles at a time; results
+/// widened into the f64 [`Batch`]. It gives [`triangle_contribution`]'s T, B and corner angles
+/// to a few f32 ulps where that is certain, and every decision exactly:
+/// - a triangle is degenerate (or not) when its f32 sines are outside `[1/3, 3]` times the
+///   threshold, whose error (below 0.42 of the threshold: 7 ulps of `|Q1| |Q2|` against
+///   the threshold's 16.8) cannot move them across it;
+/// - a corner's handedness when `|(T x B) . N| > 1e-4`, far above its f32 error (~3e-6);
+/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within ~1e-6 absolute even for slivers (acos of
+///   a dot product would lose `1 / sin` of them);
+/// - T and B from whichever of corners 0 and 1 cancels less, kept where T's condition number
+///   is at most [`F32_MAX_CONDITION`] (B's 16 times that).
+///
+/// Every other triangle (lengths outside [`F32_MIN_SQUARED`]..[`F32_MAX_SQUARED`], within the
+/// margins of a threshold, or ill-conditioned) is redone by the f64 scalar path. The vertices
+/// whose sums could amplify the f32 error (see [`finish_kernel`]) are redone in f64 afterwards.
+/// `tris` holds at most [`LANES`] triangles; lanes past them are left degenerate.
 #[inline(always)]
 fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut Batch) {
+    use glam::Vec3;
     let count = tris.len() / 3;
     debug_assert!(count <= LANES);
-    // Gathered corners, [corner][axis][lane]; unused lanes stay zero (degenerate).
-    let mut p = [[[0.0f64; LANES]; 3]; 3];
-    let mut w = [[[0.0f64; LANES]; 2]; 3];
-    let mut nrm = [[[0.0f64; LANES]; 3]; 3];
+    // Gathered corners, [corner][axis][lane]; unused lanes stay zero (and are not used).
+    let mut p = [[[0.0f32; LANES]; 3]; 3];
+    let mut w = [[[0.0f32; LANES]; 2]; 3];
+    let mut nrm = [[[0.0f32; LANES]; 3]; 3];
     for (j, tri) in tris.chunks_exact(3).enumerate() {
         for c in 0..3 {
             let v = tri[c] as usize;
             let (pos, uv, n) = (positions[v], uvs[v], normals[v]);
-            (p[c][0][j], p[c][1][j], p[c][2][j]) = (pos.x as f64, pos.y as f64, pos.z as f64);
-            (w[c][0][j], w[c][1][j]) = (uv.x as f64, uv.y as f64);
-            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x as f64, n.y as f64, n.z as f64);
+            (p[c][0][j], p[c][1][j], p[c][2][j]) = (pos.x, pos.y, pos.z);
+            (w[c][0][j], w[c][1][j]) = (uv.x, uv.y);
+            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x, n.y, n.z);
         }
     }
     let mut redo = [false; LANES];
-    let eps2 = DEGENERATE_SINE * DEGENERATE_SINE;
+    let eps2 = (DEGENERATE_SINE * DEGENERATE_SINE) as f32;
+    let in_range = |x: f32| (F32_MIN_SQUARED..=F32_MAX_SQUARED).contains(&x);
     for j in 0..LANES {
-        let corner = |c: usize| DVec3::new(p[c][0][j], p[c][1][j], p[c][2][j]);
+        let corner = |c: usize| Vec3::new(p[c][0][j], p[c][1][j], p[c][2][j]);
         let (p0, p1, p2) = (corner(0), corner(1), corner(2));
-        let (q1, q2) = (p1 - p0, p2 - p0);
-        let (l1s, l2s) = (q1.length_squared(), q2.length_squared());
-        // Position test of `triangle_frame_fast`: degenerate when |Q1 x Q2|^2 <= eps^2 l1^2 l2^2.
-        let (a2, b2) = (q1.cross(q2).length_squared(), eps2 * l1s * l2s);
-        let (pos_degenerate, pos_ok) = (a2 < b2 - 1e-9 * b2, a2 > b2 + 1e-9 * b2);
-        let (s1, t1) = (w[1][0][j] - w[0][0][j], -(w[1][1][j] - w[0][1][j]));
-        let (s2, t2) = (w[2][0][j] - w[0][0][j], -(w[2][1][j] - w[0][1][j]));
+        let (q1, q2, q12) = (p1 - p0, p2 - p0, p2 - p1);
+        let (l1s, l2s, l12s) = (q1.length_squared(), q2.length_squared(), q12.length_squared());
+        let cross = q1.cross(q2);
+        let c2 = cross.length_squared();
+        let sin2 = c2 / (l1s * l2s);
+        let uv = |c: usize, k: usize| w[c][k][j];
+        let (s1, t1) = (uv(1, 0) - uv(0, 0), -(uv(1, 1) - uv(0, 1)));
+        let (s2, t2) = (uv(2, 0) - uv(0, 0), -(uv(2, 1) - uv(0, 1)));
         let det = s1 * t2 - s2 * t1;
         let (u1s, u2s) = (s1 * s1 + t1 * t1, s2 * s2 + t2 * t2);
-        let (c2, d2) = (det * det, eps2 * u1s * u2s);
-        let (uv_degenerate, uv_ok) = (c2 < d2 - 1e-9 * d2, c2 > d2 + 1e-9 * d2);
-        let r = 1.0 / det;
-        let tv = (q1 * t2 - q2 * t1) * r;
-        let bv = (q2 * s1 - q1 * s2) * r;
-        // try_normalize, as selects.
-        let (t_rcp, b_rcp) = (1.0 / tv.length(), 1.0 / bv.length());
-        let (t_ok, b_ok) = (t_rcp.is_finite() && t_rcp > 0.0, b_rcp.is_finite() && b_rcp > 0.0);
-        let (t, b) = (tv * t_rcp, bv * b_rcp);
-        let unit = |e: DVec3, len: f64| {
-            let rcp = 1.0 / len;
-            if rcp.is_finite() && rcp > 0.0 {
-                e * rcp
+        let sin2_uv = det * det / (u1s * u2s);
+        let ranged = in_range(l1s) && in_range(l2s) && in_range(l12s) && in_range(u1s) && in_range(u2s);
+        let (pos_degenerate, pos_ok) = (sin2 < eps2 / 9.0, sin2 > 9.0 * eps2);
+        let (uv_degenerate, uv_ok) = (sin2_uv < eps2 / 9.0, sin2_uv > 9.0 * eps2);
+        // T = r (t2 Q1 - t1 Q2) and B = r (s1 Q2 - s2 Q1) with r = 1 / det, normalised: the
+        // normalised raw vectors times sign(det). The raw vectors are the same from corner 1's
+        // edges (`t12 Q1 - t1 Q12`, `s1 Q12 - s12 Q1`, with `(s12, t12) = uv2 - uv1` taken from
+        // the uvs directly); each is taken from the corner where it cancels less. On a steep
+        // grid the edges from one corner nearly cancel in T or B, and from the other not.
+        let (s12, t12) = (uv(2, 0) - uv(1, 0), -(uv(2, 1) - uv(1, 1)));
+        let (l1, l2, l12) = (l1s.sqrt(), l2s.sqrt(), l12s.sqrt());
+        let pick = |a: Vec3, a_bound: f32, b: Vec3, b_bound: f32| {
+            let (al, bl) = (a.length(), b.length());
+            // Condition numbers a_bound / al and b_bound / bl, compared without dividing.
+            if a_bound * bl <= b_bound * al {
+                (a, al, a_bound)
             } else {
-                DVec3::ZERO
+                (b, bl, b_bound)
             }
         };
-        let d01 = unit(q1, l1s.sqrt());
-        let d02 = unit(q2, l2s.sqrt());
-        let q12 = p2 - p1;
-        let d12 = unit(q12, q12.length());
-        let a0 = acos_select(d01.dot(d02).clamp(-1.0, 1.0));
-        let a1 = acos_select(d12.dot(-d01).clamp(-1.0, 1.0));
-        let a_2 = (std::f64::consts::PI - a0 - a1).max(0.0);
+        let (tr, tl, t_bound) = pick(
+            q1 * t2 - q2 * t1,
+            t2.abs() * l1 + t1.abs() * l2,
+            q1 * t12 - q12 * t1,
+            t12.abs() * l1 + t1.abs() * l12,
+        );
+        let (br, bl, b_bound) = pick(
+            q2 * s1 - q1 * s2,
+            s1.abs() * l2 + s2.abs() * l1,
+            q12 * s1 - q1 * s12,
+            s1.abs() * l12 + s12.abs() * l1,
+        );
+        // T's error enters the tangent; B's only the handedness tests, whose margins are far
+        // wider than its error even at 16 times T's condition.
+        let conditioned = t_bound <= F32_MAX_CONDITION * tl && b_bound <= 16.0 * F32_MAX_CONDITION * bl;
+        let sign = if det < 0.0 { -1.0 } else { 1.0 };
+        let (t, b) = (tr * (sign / tl), br * (sign / bl));
+        let y = c2.sqrt();
+        let a0 = atan2_pos(y, q1.dot(q2));
+        let a1 = atan2_pos(y, -q1.dot(q12));
+        let a_2 = (std::f32::consts::PI - a0 - a1).max(0.0);
         let txb = t.cross(b);
-        // The corner handedness of `corner_negative` against the unit normal `m / |m|`, decided
-        // from the vertex's own (f32) normal `m`: with `d = (T x B) . m / |m|` (|T x B| <= 1),
-        // `|d| > 1e-9` is `dr^2 > 1e-18 |m|^2` for `dr = (T x B) . m`, whose rounding (and that of
-        // normalising m) moves `d` by under 1e-14; outside a 1e-13 band around the threshold
-        // the decision and `sign(d) = sign(dr)` are therefore the unit normal's. Inside it, the
-        // scalar path decides.
         let mut flags = 0u8;
-        let mut near_threshold = false;
+        let mut certain = true;
         for (c, m) in nrm.iter().enumerate() {
-            let m = DVec3::new(m[0][j], m[1][j], m[2][j]);
-            let (dr, mm) = (txb.dot(m), m.length_squared());
-            let (above, below) = (dr * dr > 1.0002e-18 * mm, dr * dr < 0.9998e-18 * mm);
-            near_threshold |= !above && !below;
-            let negative = if above { !(dr > 0.0) } else { !(det > 0.0) };
-            flags |= (negative as u8) << c;
+            let m = Vec3::new(m[0][j], m[1][j], m[2][j]);
+            let d = txb.dot(m);
+            certain &= d * d > 1e-8 * m.length_squared();
+            flags |= ((d < 0.0) as u8) << c;
         }
-        let ok = pos_ok && uv_ok && t_ok && b_ok;
+        let ok = ranged && pos_ok && uv_ok;
         flags |= (!ok as u8) * DEGENERATE;
-        // Within a margin of a threshold that mattered: decided by the scalar path.
-        redo[j] = (!pos_degenerate && !pos_ok) || (pos_ok && !uv_degenerate && !uv_ok) || (ok && near_threshold);
-        (out.t[0][j], out.t[1][j], out.t[2][j]) = (t.x, t.y, t.z);
-        (out.b[0][j], out.b[1][j], out.b[2][j]) = (b.x, b.y, b.z);
-        (out.angles[0][j], out.angles[1][j], out.angles[2][j]) = (a0, a1, a_2);
+        // Decided exactly here: degenerate for certain, or non-degenerate, well-conditioned and
+        // every handedness certain. The rest goes to the f64 scalar path.
+        let decided = ranged && (pos_degenerate || (pos_ok && (uv_degenerate || (uv_ok && conditioned && certain))));
+        redo[j] = !decided;
+        (out.t[0][j], out.t[1][j], out.t[2][j]) = (t.x as f64, t.y as f64, t.z as f64);
+        (out.b[0][j], out.b[1][j], out.b[2][j]) = (b.x as f64, b.y as f64, b.z as f64);
+        (out.angles[0][j], out.angles[1][j], out.angles[2][j]) = (a0 as f64, a1 as f64, a_2 as f64);
         out.flags[j] = flags;
     }
     for (j, tri) in tris.chunks_exact(3).enumerate() {
@@ -651,7 +728,7 @@ pub(super) fn simd() -> Simd {
     Simd::Portable
 }
 
-/// [`batch_kernel`] compiled for AVX2 (wider vectors, no FMA: the results are the same bits).
+/// [`batch_kernel`] compiled for AVX2 (wider vectors, no FMA: the portable build's results).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn batch_kernel_avx2(
@@ -665,7 +742,7 @@ fn batch_kernel_avx2(
 }
 
 /// [`batch_kernel`] compiled for AVX-512 (8 f64 lanes; FMA is enabled but Rust never contracts
-/// `a * b + c` into it, so the results are the same bits).
+/// `a * b + c` into it, so the results are the portable build's).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
 fn batch_kernel_avx512(
@@ -695,7 +772,7 @@ fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], t
 }
 
 /// The scalar equivalent of [`batch`], one [`triangle_contribution`] per triangle: what
-/// [`lengyel_scalar`] runs, so the tests can hold the vectorised kernel to it bit for bit.
+/// [`lengyel_scalar`] runs, so the tests can hold the f32 kernel to the all-f64 path.
 fn batch_scalar(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut [Batch]) {
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
         *out = Batch::default();
@@ -730,7 +807,8 @@ fn scalar_lane(
 }
 
 /// Lengyel tangents with the per-triangle solve done triangle by triangle (no vectorised
-/// kernel), otherwise as [`generate_tangents`]: the tests compare the two bit for bit.
+/// f32 kernel: every triangle in f64), otherwise as [`generate_tangents`]: the tests hold the
+/// two to the same decisions and tangents within 5e-7.
 #[doc(hidden)]
 pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
     validate(mesh)?;
@@ -818,7 +896,7 @@ unsafe fn scatter(
                 let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
                 // Component by component, as `DVec3 += DVec3 * f64` does.
                 let (tw, bw) = (t * weight, b * weight);
-                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z];
+                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z, weight];
                 let corner = (3 * (first + i * LANES + j) + corner) as u32;
                 if !shared.is_empty() && shared[v] {
                     shared_corners.push(Shared {
@@ -1091,7 +1169,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let mut others: Vec<(u32, Sum)> = Vec::new();
     for m in &mirrored {
         if others.last().is_none_or(|&(v, _)| v != m.vertex) {
-            others.push((m.vertex, [0.0; 6]));
+            others.push((m.vertex, [0.0; 7]));
         }
         let s = &mut others.last_mut().expect("pushed").1;
         for (s, w) in s.iter_mut().zip(m.weighted) {
@@ -1100,27 +1178,38 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel) -> TangentOutput {
     }
     let total = n + others.len();
     let mut tangents: Vec<Vec4> = huge::with_capacity(total);
-    {
+    let mut redo = {
         let out = &mut tangents.spare_capacity_mut()[..n];
         const CHUNK: usize = 64 * LANES;
         if parallel {
-            out.par_chunks_mut(CHUNK).enumerate().for_each(|(i, out)| {
-                let r = i * CHUNK..i * CHUNK + out.len();
-                finish_vertices(&sums[r.clone()], &own[r.clone()], &mesh.normals[r], out)
-            });
+            let redo: Vec<Vec<u32>> = out
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .map(|(i, out)| {
+                    let r = i * CHUNK..i * CHUNK + out.len();
+                    finish_vertices(&sums[r.clone()], &own[r.clone()], &mesh.normals[r], out, i * CHUNK)
+                })
+                .collect();
+            redo.concat()
         } else {
-            finish_vertices(&sums, &own, &mesh.normals, out);
+            finish_vertices(&sums, &own, &mesh.normals, out, 0)
         }
-    }
+    };
     // SAFETY: `finish_vertices` wrote all of the first n elements.
     unsafe { tangents.set_len(n) };
-    tangents.extend(others.iter().map(|&(v, sum)| {
-        finish(
-            sum,
-            -own[v as usize] as f64,
-            mesh.normals[v as usize].as_dvec3().normalize(),
-        )
+    let mut redo_copies = Vec::new();
+    tangents.extend(others.iter().enumerate().map(|(k, &(v, sum))| {
+        let n = mesh.normals[v as usize].as_dvec3().normalize();
+        if sum_amplifies(&sum, n) {
+            redo_copies.push(k);
+        }
+        finish(sum, -own[v as usize] as f64, n)
     }));
+    let split: Vec<u32> = others.iter().map(|&(v, _)| v).collect();
+    if !redo.is_empty() || !redo_copies.is_empty() {
+        redo.sort_unstable();
+        redo_in_f64(&mesh, &own, &redo, &redo_copies, &split, &mut tangents);
+    }
     // The copy of a vertex is its rank among the split vertices, after n.
     let mut rank = 0;
     for (k, m) in mirrored.iter().enumerate() {
@@ -1129,8 +1218,79 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel) -> TangentOutput {
         }
         mesh.indices[m.corner as usize] = (n + rank) as u32;
     }
-    let split: Vec<u32> = others.iter().map(|&(v, _)| v).collect();
     with_split_copies(mesh, &split, tangents, degenerate_triangles)
+}
+
+/// [`amplifies`] for one sum, as [`finish`] would compute its projected T and handedness test.
+fn sum_amplifies(sum: &Sum, n: DVec3) -> bool {
+    let (sum_t, sum_b) = sum_tb(sum);
+    let t = sum_t - n * n.dot(sum_t);
+    let b = sum_b - n * n.dot(sum_b);
+    let t_length = t.length();
+    amplifies(sum[6], t_length, (t * (1.0 / t_length)).cross(b).dot(n))
+}
+
+/// Recomputes the tangents of the vertices `vertices` (their own handedness) and of the split
+/// copies `copies` (positions in `split`; copy `k` is vertex `n + k`) from the f64 scalar
+/// contributions, summed in index-buffer order as the scalar path sums them: those vertices
+/// get the scalar path's bits. One pass over the triangles, for the few vertices [`amplifies`]
+/// picked out; `mesh.indices` are not yet pointed at the copies.
+fn redo_in_f64(mesh: &Mesh, own: &[i8], vertices: &[u32], copies: &[usize], split: &[u32], tangents: &mut [Vec4]) {
+    let n = mesh.positions.len();
+    // Per vertex: its slot in `sums` (u32::MAX: not redone); per slot the own and copy sums
+    // and whether each is wanted.
+    let mut slot = vec![u32::MAX; n];
+    let mut sums: Vec<([Sum; 2], [bool; 2], u32)> = Vec::new();
+    let mut want = |v: u32, which: usize| {
+        if slot[v as usize] == u32::MAX {
+            slot[v as usize] = sums.len() as u32;
+            sums.push(([[0.0; 7]; 2], [false; 2], v));
+        }
+        sums[slot[v as usize] as usize].1[which] = true;
+    };
+    for &v in vertices {
+        want(v, 0);
+    }
+    for &k in copies {
+        want(split[k], 1);
+    }
+    for tri in mesh.indices.chunks_exact(3) {
+        if tri.iter().all(|&v| slot[v as usize] == u32::MAX) {
+            continue;
+        }
+        let tri = [tri[0], tri[1], tri[2]].map(|i| i as usize);
+        let Some(c) = triangle_contribution(
+            tri.map(|i| mesh.positions[i].as_dvec3()),
+            tri.map(|i| mesh.uvs[i].as_dvec2()),
+        ) else {
+            continue;
+        };
+        for (k, &v) in tri.iter().enumerate() {
+            let Some(entry) = sums.get_mut(slot[v] as usize) else {
+                continue;
+            };
+            let negative = corner_negative(c.txb, c.det, mesh.normals[v].as_dvec3().normalize());
+            let which = usize::from(negative != (own[v] < 0));
+            if entry.1[which] {
+                let (tw, bw) = (c.t * c.angles[k], c.b * c.angles[k]);
+                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z, c.angles[k]];
+                for (s, w) in entry.0[which].iter_mut().zip(weighted) {
+                    *s += w;
+                }
+            }
+        }
+    }
+    for &k in copies {
+        let v = split[k] as usize;
+        let normal = mesh.normals[v].as_dvec3().normalize();
+        tangents[n + k] = finish(sums[slot[v] as usize].0[1], -own[v] as f64, normal);
+    }
+    for (sums, wanted, v) in &sums {
+        if wanted[0] {
+            let v = *v as usize;
+            tangents[v] = finish(sums[0], own[v] as f64, mesh.normals[v].as_dvec3().normalize());
+        }
+    }
 }
 
 /// Either generator's output: `mesh` (indices already pointing at the copies) with a copy of
@@ -1155,40 +1315,67 @@ fn with_split_copies(mut mesh: Mesh, split: &[u32], tangents: Vec<Vec4>, degener
     }
 }
 
-/// [`finish`] over up to [`LANES`] consecutive vertices: the common case (a used sum whose
-/// projected T and handedness are well clear of the "vanishes" thresholds) as selects, so the
-/// loop vectorises, with the same f64 arithmetic in the same order; every other vertex goes
+/// Where [`rsqrt`] holds: its f32 first guess is a normal f32.
+const RSQRT_RANGE: std::ops::RangeInclusive<f64> = 1e-30..=1e30;
+
+/// `1 / sqrt(x)` for `x` in [`RSQRT_RANGE`], to about 2e-14 relative: the f32 reciprocal square
+/// root (about 1.5 f32 ulps) refined by one Newton step in f64, which squares its error. Half
+/// the cost of an f64 square root and division, which dominate the per-vertex finish.
+#[inline(always)]
+fn rsqrt(x: f64) -> f64 {
+    let y = (1.0 / (x as f32).sqrt()) as f64;
+    y * (1.5 - 0.5 * x * y * y)
+}
+
+/// [`finish`] over up to [`LANES`] consecutive vertices, as selects so that the loop
+/// vectorises, with the square roots and divisions as [`rsqrt`] (within about 1e-13 of
+/// [`finish`]'s); a vertex whose projected T or handedness test is near a "vanishes" threshold
+/// [`amplifies`] and is redone in f64, and one outside [`rsqrt`]'s range (or unused) goes
 /// through [`finish`] itself. `handedness[j]` is vertex `j`'s own handedness (as in [`finish`]).
 #[inline(always)]
-fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
+fn finish_kernel(
+    sums: &[Sum],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [std::mem::MaybeUninit<Vec4>],
+    first: u32,
+    redo: &mut Vec<u32>,
+) {
     let count = sums.len();
     debug_assert!(count <= LANES && handedness.len() == count && normals.len() == count && out.len() == count);
     // Gathered into structure of arrays (unused lanes stay zero, and are not written out).
     let (mut st, mut sb, mut nn) = ([[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3]);
+    let mut weight = [0.0f64; LANES];
     let mut used = [false; LANES];
     for (j, ((s, n), &h)) in sums.iter().zip(normals).zip(handedness).enumerate() {
         (st[0][j], st[1][j], st[2][j]) = (s[0], s[1], s[2]);
         (sb[0][j], sb[1][j], sb[2][j]) = (s[3], s[4], s[5]);
+        weight[j] = s[6];
         (nn[0][j], nn[1][j], nn[2][j]) = (n.x as f64, n.y as f64, n.z as f64);
         used[j] = h != 0;
     }
     let mut scalar = [false; LANES];
+    let mut amplified = [false; LANES];
     let mut result = [[0.0f32; LANES]; 4];
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
         let (s_t, s_b, n) = (v(&st), v(&sb), v(&nn));
-        // = n.normalize() (the unit normal, same bits).
-        let n = n * (1.0 / n.length());
+        let nl2 = n.length_squared();
+        let n = n * rsqrt(nl2);
         let t = s_t - n * n.dot(s_t);
         let b = s_b - n * n.dot(s_b);
-        let tiny = 1e-9 * (s_t.length() + s_b.length());
-        let t_length = t.length();
-        let t = t * (1.0 / t_length);
+        let tl2 = t.length_squared();
+        let rcp = rsqrt(tl2);
+        let t_length = tl2 * rcp;
+        let t = t * rcp;
         let d = t.cross(b).dot(n);
         // polish(t, sign(d), n)
         let t = t - n * n.dot(t);
-        let rcp = 1.0 / t.length();
-        scalar[j] = !(used[j] && t_length > tiny && d.abs() > tiny && rcp.is_finite() && rcp > 0.0);
+        let rcp = rsqrt(t.length_squared());
+        // Where `t` (nearly) vanishes or `d` is small, `amplifies` holds and the vertex is
+        // redone in f64; outside the range of `rsqrt`, `finish` computes it.
+        scalar[j] = !(used[j] && RSQRT_RANGE.contains(&nl2) && RSQRT_RANGE.contains(&tl2));
+        amplified[j] = used[j] && amplifies(weight[j], t_length, d);
         let t = (t * rcp).as_vec3();
         (result[0][j], result[1][j], result[2][j]) = (t.x, t.y, t.z);
         result[3][j] = if d < 0.0 { -1.0 } else { 1.0 };
@@ -1200,10 +1387,13 @@ fn finish_kernel(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &
         if scalar[j] {
             out[j].write(finish(sums[j], handedness[j] as f64, normals[j].as_dvec3().normalize()));
         }
+        if amplified[j] {
+            redo.push(first + j as u32);
+        }
     }
 }
 
-/// [`finish_kernel`] compiled for AVX2 (no FMA: the same bits).
+/// [`finish_kernel`] compiled for AVX2 (no FMA: the portable build's results).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn finish_kernel_avx2(
@@ -1211,11 +1401,13 @@ fn finish_kernel_avx2(
     handedness: &[i8],
     normals: &[glam::Vec3],
     out: &mut [std::mem::MaybeUninit<Vec4>],
+    first: u32,
+    redo: &mut Vec<u32>,
 ) {
-    finish_kernel(sums, handedness, normals, out)
+    finish_kernel(sums, handedness, normals, out, first, redo)
 }
 
-/// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the same bits).
+/// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the portable build's results).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
 fn finish_kernel_avx512(
@@ -1223,20 +1415,29 @@ fn finish_kernel_avx512(
     handedness: &[i8],
     normals: &[glam::Vec3],
     out: &mut [std::mem::MaybeUninit<Vec4>],
+    first: u32,
+    redo: &mut Vec<u32>,
 ) {
-    finish_kernel(sums, handedness, normals, out)
+    finish_kernel(sums, handedness, normals, out, first, redo)
 }
 
-/// Finishes the vertices of `sums` (with their own handedness and their normals, normalised here) into `out`,
-/// writing every element.
-fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out: &mut [std::mem::MaybeUninit<Vec4>]) {
-    type One = fn(&[Sum], &[i8], &[glam::Vec3], &mut [std::mem::MaybeUninit<Vec4>]);
+/// Finishes the vertices of `sums` (with their own handedness and their normals, normalised
+/// here) into `out`, writing every element; returns the vertices (numbered from `first`) that
+/// must be redone in f64 ([`amplifies`]).
+fn finish_vertices(
+    sums: &[Sum],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [std::mem::MaybeUninit<Vec4>],
+    first: usize,
+) -> Vec<u32> {
+    type One = fn(&[Sum], &[i8], &[glam::Vec3], &mut [std::mem::MaybeUninit<Vec4>], u32, &mut Vec<u32>);
     let kernel: One = match simd() {
         // SAFETY (both): `simd` detected the features at run time.
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx512 => |s, h, n, o| unsafe { finish_kernel_avx512(s, h, n, o) },
+        Simd::Avx512 => |s, h, n, o, f, r| unsafe { finish_kernel_avx512(s, h, n, o, f, r) },
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => |s, h, n, o| unsafe { finish_kernel_avx2(s, h, n, o) },
+        Simd::Avx2 => |s, h, n, o, f, r| unsafe { finish_kernel_avx2(s, h, n, o, f, r) },
         _ => finish_kernel,
     };
     let chunks = sums
@@ -1244,9 +1445,24 @@ fn finish_vertices(sums: &[Sum], handedness: &[i8], normals: &[glam::Vec3], out:
         .zip(handedness.chunks(LANES))
         .zip(normals.chunks(LANES))
         .zip(out.chunks_mut(LANES));
-    for (((s, h), n), o) in chunks {
-        kernel(s, h, n, o);
+    let mut redo = Vec::new();
+    for (k, (((s, h), n), o)) in chunks.enumerate() {
+        kernel(s, h, n, o, (first + k * LANES) as u32, &mut redo);
     }
+    redo
+}
+
+/// Largest amplification `W / |T'|` of a vertex's sum (`W` its total corner angle, `T'` its
+/// projected T sum) at which the f32 kernel's contributions are kept: where the corners' T
+/// nearly cancel, their few-ulp errors grow by that factor, and the vertex is redone in f64.
+const MAX_AMPLIFICATION: f64 = 1.5;
+
+/// The vertex must be redone from f64 contributions: its sum amplifies the f32 kernel's error
+/// past [`MAX_AMPLIFICATION`], or its handedness test `d = (T x B') . N` is within a margin of
+/// the f32 error (relative to `W`) of deciding otherwise.
+#[inline(always)]
+fn amplifies(weight: f64, t_length: f64, d: f64) -> bool {
+    !(weight <= MAX_AMPLIFICATION * t_length && d.abs() > 1e-4 * weight)
 }
 
 /// Gram-Schmidt against the unit normal, handedness, and the fallbacks of the module doc.
@@ -1529,7 +1745,43 @@ fn same_tangent(a: Vec4, b: Vec4) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{acos, acos_select};
+    use super::{RSQRT_RANGE, acos, acos_select, atan2_pos, rsqrt};
+
+    /// The f32 kernel's `atan2` is within 4 f32 ulps of 1 (4.8e-7; 2.7e-7 measured) of the f64
+    /// one over the half circle: dense angles at radii from 1e-6 to 1e6, and the axes exact.
+    #[test]
+    fn atan2_pos_is_within_a_few_ulps() {
+        let mut worst = 0.0f64;
+        for k in 0..=200_000 {
+            let phi = std::f64::consts::PI * k as f64 / 200_000.0;
+            for r in [1e-6, 0.37, 1.0, 3.0e4, 1e6] {
+                let (y, x) = ((r * phi.sin()).max(0.0) as f32, (r * phi.cos()) as f32);
+                if y == 0.0 && x == 0.0 {
+                    continue;
+                }
+                let exact = (y as f64).atan2(x as f64);
+                worst = worst.max((atan2_pos(y, x) as f64 - exact).abs());
+            }
+        }
+        assert!(worst <= 4.0 * f32::EPSILON as f64, "atan2_pos off by {worst:e}");
+        assert_eq!(atan2_pos(0.0, 1.0), 0.0);
+        assert_eq!(atan2_pos(1.0, 0.0), std::f32::consts::FRAC_PI_2);
+        assert_eq!(atan2_pos(0.0, -1.0), std::f32::consts::PI);
+    }
+
+    /// `rsqrt` is within 3e-14 relative of `1 / sqrt` over its whole range (2.0e-14 measured).
+    #[test]
+    fn rsqrt_is_within_1e14() {
+        let (lo, hi) = (RSQRT_RANGE.start().log2(), RSQRT_RANGE.end().log2());
+        let mut worst = 0.0f64;
+        for k in 0..=100_000 {
+            let x = (lo + (hi - lo) * k as f64 / 100_000.0).exp2() * (1.0 + 0.3 * ((k * 7919) % 1000) as f64 / 1000.0);
+            let x = x.clamp(*RSQRT_RANGE.start(), *RSQRT_RANGE.end());
+            let exact = 1.0 / x.sqrt();
+            worst = worst.max(((rsqrt(x) - exact) / exact).abs());
+        }
+        assert!(worst <= 3e-14, "rsqrt off by {worst:e}");
+    }
 
     /// The polynomial `acos` is within 4e-15 of libm's on all of `[-1, 1]` (dense samples, the
     /// branch points 0.5 and -0.5 and the ends included), and the select form is its bits.
