@@ -34,11 +34,11 @@
 //!   AVX-512 or AVX2 where the CPU has it, detected at run time); the sums and the per-vertex
 //!   finish stay f64. Every decision is the f64 scalar code's: a triangle within a margin of
 //!   a degeneracy or handedness threshold (margins far wider than the f32 error), or whose T
-//!   is ill-conditioned (T's condition number above [`F32_MAX_CONDITION`] from the better of
+//!   is ill-conditioned (T's condition number above `F32_MAX_CONDITION` from the better of
 //!   two corners), or with edges outside 1e-6..1e6, is redone by the f64 scalar code. The
 //!   corner angles are `atan2(|Q1 x Q2|, e1 . e2)` (within 2.7e-7 absolute, slivers included).
 //!   A vertex whose sum could amplify the f32 error (total corner angle above
-//!   [`MAX_AMPLIFICATION`] times its projected T, or a handedness test near its threshold) is
+//!   `MAX_AMPLIFICATION` times its projected T, or a handedness test near its threshold) is
 //!   redone from f64 contributions in index-buffer order, so it gets the scalar code's bits.
 //!   This bound on the kept f32 results is measured, not proven: over every test mesh (the
 //!   built-ins, 16 displaced grids, the Khronos models, 2000 random hard cases and 40k-triangle
