@@ -256,14 +256,28 @@ fn validate(mesh: &Mesh) -> Result<(), TangentError> {
             vertex_count: n,
         });
     }
-    let ok = |v: usize| {
-        let normal = mesh.normals[v];
-        mesh.positions[v].is_finite() && normal.is_finite() && mesh.uvs[v].is_finite() && normal != glam::Vec3::ZERO
+    // Branch-free over runs of vertices (a fold with `&`, which vectorises), stopping at the
+    // first bad run; the bad vertex is then located below.
+    const RUN: usize = 4096;
+    let ok = |k: usize| {
+        let r = k * RUN..((k + 1) * RUN).min(n);
+        let finite = |x: f32| x.is_finite();
+        let p = mesh.positions[r.clone()]
+            .iter()
+            .fold(true, |a, p| a & finite(p.x) & finite(p.y) & finite(p.z));
+        let u = mesh.uvs[r.clone()]
+            .iter()
+            .fold(true, |a, u| a & finite(u.x) & finite(u.y));
+        let m = mesh.normals[r].iter().fold(true, |a, m| {
+            a & finite(m.x) & finite(m.y) & finite(m.z) & ((m.x != 0.0) | (m.y != 0.0) | (m.z != 0.0))
+        });
+        p & u & m
     };
+    let runs = n.div_ceil(RUN);
     let all_ok = if n >= 64 * 1024 && rayon::current_num_threads() > 1 {
-        (0..n).into_par_iter().with_min_len(16 * 1024).all(ok)
+        (0..runs).into_par_iter().with_min_len(4).all(ok)
     } else {
-        (0..n).all(ok)
+        (0..runs).all(ok)
     };
     if all_ok {
         return Ok(());
@@ -1002,21 +1016,25 @@ fn shared_vertices(indices: &[u32], n: usize, parallel: bool) -> Option<Vec<bool
     } else {
         indices.chunks(3 * CHUNK_TRIANGLES).map(range).collect()
     };
-    // Coverage counts as a difference array.
-    let mut diff = vec![0i32; n + 1];
-    for &(lo, hi) in &ranges {
-        diff[lo as usize] += 1;
-        diff[hi as usize + 1] -= 1;
-    }
-    let mut count = 0;
-    let shared: Vec<bool> = diff[..n]
+    // Where two or more ranges overlap: a sweep over the ranges' ends (two per chunk), so only
+    // the shared vertices are touched, not every vertex.
+    let mut ends: Vec<(u32, i32)> = ranges
         .iter()
-        .map(|d| {
-            count += d;
-            count >= 2
-        })
+        .filter(|(lo, hi)| lo <= hi)
+        .flat_map(|&(lo, hi)| [(lo, 1), (hi + 1, -1)])
         .collect();
-    (shared.iter().filter(|&&s| s).count() <= n / 8).then_some(shared)
+    ends.sort_unstable();
+    let mut shared = vec![false; n];
+    let (mut count, mut marked, mut from) = (0, 0, 0u32);
+    for (at, d) in ends {
+        if count >= 2 {
+            shared[from as usize..at as usize].fill(true);
+            marked += (at - from) as usize;
+        }
+        count += d;
+        from = at;
+    }
+    (marked <= n / 8).then_some(shared)
 }
 
 /// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed and scattered
