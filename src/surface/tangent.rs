@@ -1387,14 +1387,13 @@ fn finish_kernel(
         let t_length = tl2 * rcp;
         let t = t * rcp;
         let d = t.cross(b).dot(n);
-        // polish(t, sign(d), n)
-        let t = t - n * n.dot(t);
-        let rcp = rsqrt(t.length_squared());
+        // `finish`'s final `polish` is left out: `t` is already unit and orthogonal to `n` to
+        // about 1e-15, far inside the 1e-5 contract and the f32 rounding of the result.
         // Where `t` (nearly) vanishes or `d` is small, `amplifies` holds and the vertex is
         // redone in f64; outside the range of `rsqrt`, `finish` computes it.
         scalar[j] = !(used[j] && RSQRT_RANGE.contains(&nl2) && RSQRT_RANGE.contains(&tl2));
         amplified[j] = used[j] && amplifies(weight[j], t_length, d);
-        let t = (t * rcp).as_vec3();
+        let t = t.as_vec3();
         (result[0][j], result[1][j], result[2][j]) = (t.x, t.y, t.z);
         result[3][j] = if d < 0.0 { -1.0 } else { 1.0 };
     }
