@@ -153,8 +153,8 @@ pub enum TangentError {
 /// The mesh is copied into the output; [`ensure_tangents`] with `Some(method)` takes the mesh by
 /// value and extends its arrays in place instead (what an importer that owns the mesh calls).
 pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOutput, TangentError> {
-    validate(mesh)?;
-    Ok(generate_validated(clone_mesh(mesh), method))
+    let ranges = validate(mesh)?;
+    Ok(generate_validated(clone_mesh(mesh), method, &ranges))
 }
 
 /// `mesh.clone()` less its tangents (the generators replace them), its four arrays copied in
@@ -179,9 +179,9 @@ fn clone_mesh(mesh: &Mesh) -> Mesh {
 }
 
 /// [`generate_tangents`] on a mesh [`validate`] accepted, taken by value.
-fn generate_validated(mesh: Mesh, method: TangentMethod) -> TangentOutput {
+fn generate_validated(mesh: Mesh, method: TangentMethod, ranges: &[(u32, u32)]) -> TangentOutput {
     match method {
-        TangentMethod::Lengyel => lengyel(mesh, batch),
+        TangentMethod::Lengyel => lengyel(mesh, batch, ranges),
         TangentMethod::MikkTSpace => mikktspace(mesh),
     }
 }
@@ -218,14 +218,20 @@ pub fn ensure_tangents(mesh: Mesh, method: Option<TangentMethod>) -> Result<Tang
             })
         }
         (method, _) => {
-            validate(&mesh)?;
-            Ok(generate_validated(mesh, method.unwrap_or(TangentMethod::MikkTSpace)))
+            let ranges = validate(&mesh)?;
+            Ok(generate_validated(
+                mesh,
+                method.unwrap_or(TangentMethod::MikkTSpace),
+                &ranges,
+            ))
         }
     }
 }
 
 /// Input checks shared by both methods: counts, index range, finiteness, non-zero normals.
-fn validate(mesh: &Mesh) -> Result<(), TangentError> {
+/// Returns the index range (lowest, highest) of each chunk of [`CHUNK_TRIANGLES`] triangles,
+/// found by the index check's pass and used by Lengyel's [`shared_vertices`].
+fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
     let n = mesh.positions.len();
     for (attribute, got) in [("normals", mesh.normals.len()), ("uvs", mesh.uvs.len())] {
         if got != n {
@@ -242,7 +248,17 @@ fn validate(mesh: &Mesh) -> Result<(), TangentError> {
         });
     }
     // A branch-free pass first (the common, valid case); the error is then located serially.
-    let max_index = mesh.indices.iter().fold(0u32, |m, &i| m.max(i));
+    let range = |tris: &[u32]| {
+        tris.iter()
+            .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+    };
+    let ranges: Vec<(u32, u32)> =
+        if mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1 {
+            mesh.indices.par_chunks(3 * CHUNK_TRIANGLES).map(range).collect()
+        } else {
+            mesh.indices.chunks(3 * CHUNK_TRIANGLES).map(range).collect()
+        };
+    let max_index = ranges.iter().fold(0u32, |m, &(_, hi)| m.max(hi));
     if !mesh.indices.is_empty() && max_index as usize >= n {
         let (k, &index) = mesh
             .indices
@@ -280,7 +296,7 @@ fn validate(mesh: &Mesh) -> Result<(), TangentError> {
         (0..runs).all(ok)
     };
     if all_ok {
-        return Ok(());
+        return Ok(ranges);
     }
     for vertex in 0..n {
         let checks = [
@@ -295,7 +311,7 @@ fn validate(mesh: &Mesh) -> Result<(), TangentError> {
             return Err(TangentError::ZeroNormal { vertex });
         }
     }
-    Ok(())
+    Ok(ranges)
 }
 
 /// One triangle's Lengyel frame: unit T and B (f64) and the uv determinant, or `None` when the
@@ -825,8 +841,8 @@ fn scalar_lane(
 /// two to the same decisions and tangents within 5e-7.
 #[doc(hidden)]
 pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
-    validate(mesh)?;
-    Ok(lengyel(clone_mesh(mesh), batch_scalar))
+    let ranges = validate(mesh)?;
+    Ok(lengyel(clone_mesh(mesh), batch_scalar, &ranges))
 }
 
 /// Triangles per pipeline block: one block's contributions (about 0.6 MiB) stay in cache while
@@ -1004,18 +1020,9 @@ fn scatter_block(
 const CHUNK_TRIANGLES: usize = 32 * 1024;
 
 /// Where each vertex of the mesh may be touched by several chunks of [`CHUNK_TRIANGLES`]
-/// (it lies in the index ranges of two or more), or `None` when that holds for more than an
+/// (it lies in two or more of `ranges`, the chunks' index ranges from [`validate`]), or `None` when that holds for more than an
 /// eighth of the vertices (the mesh is not in a banded order and [`banded_pass`] would not pay).
-fn shared_vertices(indices: &[u32], n: usize, parallel: bool) -> Option<Vec<bool>> {
-    let range = |tris: &[u32]| {
-        tris.iter()
-            .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
-    };
-    let ranges: Vec<(u32, u32)> = if parallel {
-        indices.par_chunks(3 * CHUNK_TRIANGLES).map(range).collect()
-    } else {
-        indices.chunks(3 * CHUNK_TRIANGLES).map(range).collect()
-    };
+fn shared_vertices(ranges: &[(u32, u32)], n: usize) -> Option<Vec<bool>> {
     // Where two or more ranges overlap: a sweep over the ranges' ends (two per chunk), so only
     // the shared vertices are touched, not every vertex.
     let mut ends: Vec<(u32, i32)> = ranges
@@ -1119,7 +1126,7 @@ fn banded_pass(
 /// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
-fn lengyel(mut mesh: Mesh, kernel: Kernel) -> TangentOutput {
+fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutput {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
@@ -1131,7 +1138,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel) -> TangentOutput {
     let mut mirrored: Vec<Vec<Mirrored>>;
     let mut degenerate_triangles = 0;
     let shared = (triangles >= PARALLEL_MIN_TRIANGLES)
-        .then(|| shared_vertices(&mesh.indices, n, parallel))
+        .then(|| shared_vertices(ranges, n))
         .flatten();
     if let Some(shared) = shared {
         mirrored = Vec::new();
