@@ -6,8 +6,10 @@
 //! The target is cleared to alpha 0 and every fragment writes alpha 1, so the PNG's alpha is
 //! the coverage and a render is judged on the pixels both cover, with the bounds of its
 //! technique class (`tests/common`: measured GPU against CPU, where two implementations of the
-//! same maths differ by their texture filtering). The references are rendered on lavapipe, where
-//! a render matches its reference exactly; the bounds admit another driver. Every check is then
+//! same maths differ by their texture filtering), with one 8-bit level of tile bias for a
+//! reference drawn on another CPU (`REFERENCE_TILE_BIAS`). The references are rendered on
+//! lavapipe, where a render on the same CPU matches its reference exactly; the bounds admit
+//! another driver or CPU. Every check is then
 //! shown to bite: the same render with a 4x4 black block, and with a 16x16 patch brightened by
 //! 2/255, must both fail.
 
@@ -118,7 +120,7 @@ fn every_material_renders_like_its_reference() {
     for file in common::material_files() {
         let compiled = compile_file(&file, SceneNeeds::default()).unwrap_or_else(|e| panic!("{e}"));
         let stem = common::snapshot_stem(&file);
-        let tol = common::tolerance(&compiled.plan, false);
+        let tol = common::reference_tolerance(&compiled.plan, false);
         for view_deg in VIEWS_DEG {
             // The kit's render (alpha 0 where nothing is drawn: the coverage travels in the PNG),
             // so `relief snapshot` and these references are drawn alike.

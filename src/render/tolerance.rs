@@ -142,6 +142,25 @@ pub fn tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
     }
 }
 
+/// The largest tile bias a render may show against a stored 8-bit reference drawn by the same
+/// driver on another CPU: 1.5/255, above one 8-bit level and below the +2/255 patch the
+/// snapshot tests must catch. Lavapipe's code depends on the host CPU: on an `AMD EPYC` the
+/// 60-degree views of the references drawn on an `Intel(R) Xeon(R) Processor` differ by at
+/// most 1/255 at any pixel (mean about 2e-4), but in some 8x8 tiles more than half the pixels
+/// round up by that one level, a tile bias of exactly 1/255 against [`tolerance`]'s 1.5e-3.
+pub const REFERENCE_TILE_BIAS: f32 = 1.5 / 255.0;
+
+/// [`tolerance`] for a render against a stored reference PNG (GPU against GPU: the snapshot
+/// kit and `tests/render_snapshots.rs`): the tile bias admits one 8-bit level, see
+/// [`REFERENCE_TILE_BIAS`].
+pub fn reference_tolerance(plan: &Plan, grazing: bool) -> CoveredTolerance {
+    let linear = tolerance(plan, grazing);
+    CoveredTolerance {
+        tile_bias: linear.tile_bias.max(REFERENCE_TILE_BIAS),
+        ..linear
+    }
+}
+
 /// [`tolerance`] restated for an sRGB target (encoded values, 0..1, the GPU's quantised to 8
 /// bits): measured on lavapipe GPU against the encoded CPU reference
 /// (`tests/render_reference.rs`, docs/rendering.md).

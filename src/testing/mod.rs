@@ -212,9 +212,10 @@ pub fn collect(source: &Path, options: &Options) -> Result<Vec<Entry>, String> {
                         frame,
                         // The linear bounds, on encoded pictures too: GPU against GPU, they are what
                         // separates a driver from a real change (docs/snapshots.md measures
-                        // lavapipe against llvmpipe GL under them); the looser sRGB bounds are for
-                        // GPU against the CPU reference.
-                        tolerance: render::tolerance::tolerance(&p.compiled.plan, grazing),
+                        // lavapipe against llvmpipe GL under them), with one 8-bit level of tile
+                        // bias for a reference drawn on another CPU; the looser sRGB bounds are
+                        // for GPU against the CPU reference.
+                        tolerance: render::tolerance::reference_tolerance(&p.compiled.plan, grazing),
                     },
                 });
             }

@@ -10,7 +10,7 @@
 
 // The classes and bounds live in the library, where `relief::testing` judges with them too.
 #[allow(unused_imports)] // each test binary uses some of them
-pub use relief::render::tolerance::{Class, class, srgb_tolerance, tolerance};
+pub use relief::render::tolerance::{Class, class, reference_tolerance, srgb_tolerance, tolerance};
 
 /// Every `.ron` file under `materials/`, subfolders included (`materials/compare/`), sorted
 /// (the kit's walk: `relief::testing::material_files`).
