@@ -30,7 +30,7 @@
 //!   degenerate triangles), T is the coordinate axis least aligned with N, projected, w = +1.
 //! - **Speed: f32 where it is safe, f64 where it matters** (figures in docs/tangents.md). The
 //!   per-triangle solve runs in f32 over batches of 64 triangles gathered into structure of
-//!   arrays, every branch a select, so LLVM vectorises it (16 lanes with AVX-512, compiled for
+//!   arrays, every branch a select, so LLVM vectorises it (8 f32 lanes per 256-bit vector, which LLVM also picks on AVX-512; compiled for
 //!   AVX-512 or AVX2 where the CPU has it, detected at run time); the sums and the per-vertex
 //!   finish stay f64. Every decision is the f64 scalar code's: a triangle within a margin of
 //!   a degeneracy or handedness threshold (margins far wider than the f32 error), or whose T
@@ -607,7 +607,7 @@ const F32_MAX_SQUARED: f32 = (1u64 << 40) as f32;
 /// far the kept f32 results can be from the f64 ones (see the module doc).
 const F32_MAX_CONDITION: f32 = 2.0;
 
-/// The batched per-triangle solve, in f32 (16 lanes with AVX-512, 8 with AVX2, see [`batch`]),
+/// The batched per-triangle solve, in f32 (8 lanes per 256-bit vector with AVX2 and AVX-512, see [`batch`]),
 /// every branch a select so LLVM vectorises it, over [`LANES`] triangles at a time; results
 /// widened into the f64 [`Batch`]. It gives [`triangle_contribution`]'s T, B and corner angles
 /// to a few f32 ulps where that is certain, and every decision exactly:
