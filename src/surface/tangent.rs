@@ -615,7 +615,7 @@ const F32_MAX_CONDITION: f32 = 2.0;
 ///   threshold, whose error (below 0.42 of the threshold: 7 ulps of `|Q1| |Q2|` against
 ///   the threshold's 16.8) cannot move them across it;
 /// - a corner's handedness when `|(T x B) . N| > 1e-4`, far above its f32 error (~3e-6);
-/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within ~1e-6 absolute even for slivers (acos of
+/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within a few 1e-7 absolute even for slivers (acos of
 ///   a dot product would lose `1 / sin` of them);
 /// - T and B from whichever of corners 0 and 1 cancels less, kept where T's condition number
 ///   is at most [`F32_MAX_CONDITION`] (B's 16 times that).
