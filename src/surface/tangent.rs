@@ -30,8 +30,9 @@
 //!   degenerate triangles), T is the coordinate axis least aligned with N, projected, w = +1.
 //! - **Speed: f32 where it is safe, f64 where it matters** (figures in docs/tangents.md). The
 //!   per-triangle solve runs in f32 over batches of 64 triangles gathered into structure of
-//!   arrays, every branch a select, so LLVM vectorises it (8 f32 lanes per 256-bit vector, which LLVM also picks on AVX-512; compiled for
-//!   AVX-512 or AVX2 where the CPU has it, detected at run time); the sums and the per-vertex
+//!   arrays, every branch a select, so LLVM vectorises it (8 f32 lanes per 256-bit vector,
+//!   which LLVM also picks on AVX-512; compiled for AVX-512 or AVX2 where the CPU has it,
+//!   detected at run time); the sums and the per-vertex
 //!   finish stay f64. Every decision is the f64 scalar code's: a triangle within a margin of
 //!   a degeneracy or handedness threshold (margins far wider than the f32 error), or whose T
 //!   is ill-conditioned (T's condition number above `F32_MAX_CONDITION` from the better of
@@ -338,9 +339,18 @@ fn triangle_frame(mesh: &Mesh, tri: [u32; 3]) -> Option<(DVec3, DVec3, f64)> {
 }
 
 /// Per-vertex accumulator for one handedness: the weighted sums of T (`[0..3]`) and B
-/// (`[3..6]`), and the sum of the weights (`[6]`, see [`amplifies`]). A plain array so that `vec![[0.0; 7]; n]` is a zeroed allocation (fresh zero
-/// pages, no fill pass). Whether a vertex's sum was used is its handedness being set (non-zero).
+/// (`[3..6]`), and the sum of the weights (`[6]`, see [`amplifies`]). A plain array so that
+/// `vec![[0.0; 7]; n]` is a zeroed allocation (fresh zero pages, no fill pass). Whether a vertex's sum was used is its handedness being set (non-zero).
 type Sum = [f64; 7];
+
+/// What one corner adds to its vertex's [`Sum`]: T and B times the corner's angle, and the
+/// angle. Shared by the scatter and [`redo_in_f64`], so a redone vertex sums the same bits.
+#[inline(always)]
+fn weighted(t: DVec3, b: DVec3, angle: f64) -> Sum {
+    // Component by component, as `DVec3 += DVec3 * f64` does.
+    let (tw, bw) = (t * angle, b * angle);
+    [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z, angle]
+}
 
 /// The T and B of a [`Sum`].
 #[inline(always)]
@@ -368,7 +378,8 @@ fn sqrt_le(a2: f64, b2: f64, a: impl FnOnce() -> f64, b: impl FnOnce() -> f64) -
 /// on `[0, 1/4]` (Chebyshev interpolation in 50-digit arithmetic, mpmath `chebyfit`; its
 /// contribution to `asin` is within 5e-16 of the true value there, coefficients rounded to f64
 /// included). A polynomial instead of fdlibm's rational `p / q` (`e_acos.c`): no division, the
-/// costliest operation of the vectorised triangle kernel. Shared by [`acos`] and [`acos_select`].
+/// costliest operation of a vectorised kernel (the MikkTSpace port's corner angles use it).
+/// Shared by [`acos`] and [`acos_select`].
 #[inline(always)]
 #[allow(clippy::excessive_precision)]
 fn asin_tail(z: f64) -> f64 {
@@ -607,16 +618,17 @@ const F32_MAX_SQUARED: f32 = (1u64 << 40) as f32;
 /// far the kept f32 results can be from the f64 ones (see the module doc).
 const F32_MAX_CONDITION: f32 = 2.0;
 
-/// The batched per-triangle solve, in f32 (8 lanes per 256-bit vector with AVX2 and AVX-512, see [`batch`]),
-/// every branch a select so LLVM vectorises it, over [`LANES`] triangles at a time; results
+/// The batched per-triangle solve, in f32 (8 lanes per 256-bit vector with AVX2 and AVX-512,
+/// see [`batch`]), every branch a select so LLVM vectorises it, over [`LANES`] triangles at a
+/// time; results
 /// widened into the f64 [`Batch`]. It gives [`triangle_contribution`]'s T, B and corner angles
 /// to a few f32 ulps where that is certain, and every decision exactly:
 /// - a triangle is degenerate (or not) when its f32 sines are outside `[1/3, 3]` times the
 ///   threshold, whose error (below 0.42 of the threshold: 7 ulps of `|Q1| |Q2|` against
 ///   the threshold's 16.8) cannot move them across it;
 /// - a corner's handedness when `|(T x B) . N| > 1e-4`, far above its f32 error (~3e-6);
-/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within a few 1e-7 absolute even for slivers (acos of
-///   a dot product would lose `1 / sin` of them);
+/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within a few 1e-7 absolute even for slivers
+///   (acos of a dot product would lose `1 / sin` of them);
 /// - T and B from whichever of corners 0 and 1 cancels less, kept where T's condition number
 ///   is at most [`F32_MAX_CONDITION`] (B's 16 times that).
 ///
@@ -771,7 +783,7 @@ fn batch_kernel_avx2(
     batch_kernel(positions, uvs, normals, tris, out)
 }
 
-/// [`batch_kernel`] compiled for AVX-512 (8 f64 lanes; FMA is enabled but Rust never contracts
+/// [`batch_kernel`] compiled for AVX-512 (FMA is enabled but Rust never contracts
 /// `a * b + c` into it, so the results are the portable build's).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
@@ -924,9 +936,7 @@ unsafe fn scatter(
                 let weight = batch.angles[corner][j];
                 let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
                 let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
-                // Component by component, as `DVec3 += DVec3 * f64` does.
-                let (tw, bw) = (t * weight, b * weight);
-                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z, weight];
+                let weighted = weighted(t, b, weight);
                 let corner = (3 * (first + i * LANES + j) + corner) as u32;
                 if !shared.is_empty() && shared[v] {
                     shared_corners.push(Shared {
@@ -1020,8 +1030,9 @@ fn scatter_block(
 const CHUNK_TRIANGLES: usize = 32 * 1024;
 
 /// Where each vertex of the mesh may be touched by several chunks of [`CHUNK_TRIANGLES`]
-/// (it lies in two or more of `ranges`, the chunks' index ranges from [`validate`]), or `None` when that holds for more than an
-/// eighth of the vertices (the mesh is not in a banded order and [`banded_pass`] would not pay).
+/// (it lies in two or more of `ranges`, the chunks' index ranges from [`validate`]), or `None`
+/// when that holds for more than an eighth of the vertices (the mesh is not in a banded order
+/// and [`banded_pass`] would not pay).
 fn shared_vertices(ranges: &[(u32, u32)], n: usize) -> Option<Vec<bool>> {
     // Where two or more ranges overlap: a sweep over the ranges' ends (two per chunk), so only
     // the shared vertices are touched, not every vertex.
@@ -1297,9 +1308,7 @@ fn redo_in_f64(mesh: &Mesh, own: &[i8], vertices: &[u32], copies: &[usize], spli
             let negative = corner_negative(c.txb, c.det, mesh.normals[v].as_dvec3().normalize());
             let which = usize::from(negative != (own[v] < 0));
             if entry.1[which] {
-                let (tw, bw) = (c.t * c.angles[k], c.b * c.angles[k]);
-                let weighted = [tw.x, tw.y, tw.z, bw.x, bw.y, bw.z, c.angles[k]];
-                for (s, w) in entry.0[which].iter_mut().zip(weighted) {
+                for (s, w) in entry.0[which].iter_mut().zip(weighted(c.t, c.b, c.angles[k])) {
                     *s += w;
                 }
             }
@@ -1431,7 +1440,8 @@ fn finish_kernel_avx2(
     finish_kernel(sums, handedness, normals, out, first, redo)
 }
 
-/// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the portable build's results).
+/// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the portable build's
+/// results).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
 fn finish_kernel_avx512(
@@ -1795,7 +1805,7 @@ mod tests {
 
     /// `rsqrt` is within 3e-14 relative of `1 / sqrt` over its whole range (2.0e-14 measured).
     #[test]
-    fn rsqrt_is_within_1e14() {
+    fn rsqrt_is_within_3e14() {
         let (lo, hi) = (RSQRT_RANGE.start().log2(), RSQRT_RANGE.end().log2());
         let mut worst = 0.0f64;
         for k in 0..=100_000 {
