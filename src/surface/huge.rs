@@ -40,23 +40,6 @@ pub(crate) fn with_capacity<T>(n: usize) -> Vec<T> {
     v
 }
 
-/// `vec![zeroed; n]`, with huge pages asked for before the zeros are written (by rayon when
-/// `parallel`, so the faults are spread over the threads).
-pub(crate) fn zeroed<T: bytemuck::Zeroable + Copy + Send>(n: usize, parallel: bool) -> Vec<T> {
-    use rayon::prelude::*;
-    let mut v = with_capacity(n);
-    let spare = &mut v.spare_capacity_mut()[..n];
-    let fill = |s: &mut [std::mem::MaybeUninit<T>]| s.fill(std::mem::MaybeUninit::new(T::zeroed()));
-    if parallel {
-        spare.par_chunks_mut(1 << 16).for_each(fill);
-    } else {
-        fill(spare);
-    }
-    // SAFETY: the first n elements were written just above.
-    unsafe { v.set_len(n) };
-    v
-}
-
 /// `src.to_vec()`, with huge pages asked for, copied by rayon when `parallel`.
 pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool) -> Vec<T> {
     use rayon::prelude::*;
@@ -88,9 +71,6 @@ mod tests {
     fn arrays_hold_what_vec_would() {
         for n in [0, 1, 1000, (4 << 20) / 48 + 12_345, 3 << 20] {
             for parallel in [false, true] {
-                let z: Vec<[f64; 6]> = super::zeroed(n, parallel);
-                assert_eq!(z.len(), n);
-                assert!(z.iter().all(|s| *s == [0.0; 6]), "n {n}");
                 let src: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
                 assert_eq!(super::copy(&src, parallel), src, "n {n}");
                 assert!(super::with_capacity::<u8>(n).capacity() >= n);

@@ -68,6 +68,7 @@
 //! normal within 1e-5, with `w = +1` or `-1`.
 
 use glam::{DVec3, Vec4};
+use std::mem::MaybeUninit;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -636,24 +637,130 @@ const F32_MAX_CONDITION: f32 = 2.0;
 /// margins of a threshold, or ill-conditioned) is redone by the f64 scalar path. The vertices
 /// whose sums could amplify the f32 error (see [`finish_kernel`]) are redone in f64 afterwards.
 /// `tris` holds at most [`LANES`] triangles; lanes past them are left degenerate.
+/// Gathers the corners of the 8 triangles `tris` into lanes `j..j + 8` of `g`, transposed in
+/// registers: a vertex's position (and normal) is one 16-byte load whose fourth float is the
+/// next vertex's and is dropped, its uv one 8-byte load. Against a scalar load and store per
+/// float this is a third of the memory operations.
+///
+/// # Safety
+/// AVX2 is available; `tris` holds 24 indices `v` with `v + 1 < positions.len()`,
+/// `v + 1 < normals.len()` and `v < uvs.len()`; `j + 8 <= LANES`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn gather8(
+    positions: &[glam::Vec3],
+    uvs: &[glam::Vec2],
+    normals: &[glam::Vec3],
+    tris: &[u32; 24],
+    g: *mut Gathered,
+    j: usize,
+) {
+    use std::arch::x86_64::*;
+    use std::ptr::addr_of_mut;
+    // Rows `x y z _` of 8 vertices (lanes 0-3 in the low halves, 4-7 in the high) into the
+    // columns x, y and z: two unpacks make `x0 x1 y0 y1` and `x2 x3 y2 y3`, a shuffle joins them.
+    let xyz = |base: *const f32, c: usize| -> [__m256; 3] {
+        // SAFETY (all loads): `v + 1 < len`, so the 16 bytes at `base + 3 v` lie in the slice.
+        let row = |k: usize| unsafe { _mm_loadu_ps(base.add(3 * tris[3 * k + c] as usize)) };
+        let pair = |lo: usize| _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(row(lo)), row(lo + 4));
+        let (a0, a1, a2, a3) = (pair(0), pair(1), pair(2), pair(3));
+        let (t0, t1) = (_mm256_unpacklo_ps(a0, a1), _mm256_unpacklo_ps(a2, a3));
+        let (t2, t3) = (_mm256_unpackhi_ps(a0, a1), _mm256_unpackhi_ps(a2, a3));
+        [
+            _mm256_shuffle_ps::<0x44>(t0, t1),
+            _mm256_shuffle_ps::<0xEE>(t0, t1),
+            _mm256_shuffle_ps::<0x44>(t2, t3),
+        ]
+    };
+    let (pb, nb, ub) = (
+        positions.as_ptr() as *const f32,
+        normals.as_ptr() as *const f32,
+        uvs.as_ptr() as *const f32,
+    );
+    for c in 0..3 {
+        // uvs `u v` of vertices k and k + 1 as one 128-bit value, then u and v apart.
+        let uv = |k: usize| unsafe { std::ptr::read_unaligned(ub.add(2 * tris[3 * k + c] as usize) as *const i64) };
+        let quad = |k: usize| _mm_castsi128_ps(_mm_set_epi64x(uv(k + 1), uv(k)));
+        let a = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(quad(0)), quad(4));
+        let b = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(quad(2)), quad(6));
+        let (p, n) = (xyz(pb, c), xyz(nb, c));
+        let w = [_mm256_shuffle_ps::<0x88>(a, b), _mm256_shuffle_ps::<0xDD>(a, b)];
+        // SAFETY: `j + 8 <= LANES`; the stores go to plain f32 places of `g` (no reference).
+        unsafe {
+            for k in 0..3 {
+                _mm256_storeu_ps((addr_of_mut!((*g).p[c][k]) as *mut f32).add(j), p[k]);
+                _mm256_storeu_ps((addr_of_mut!((*g).n[c][k]) as *mut f32).add(j), n[k]);
+            }
+            for k in 0..2 {
+                _mm256_storeu_ps((addr_of_mut!((*g).w[c][k]) as *mut f32).add(j), w[k]);
+            }
+        }
+    }
+}
+
+/// The corners of one batch's triangles, `[corner][axis][lane]`, as [`batch_kernel`] reads them.
+struct Gathered {
+    p: [[[f32; LANES]; 3]; 3],
+    w: [[[f32; LANES]; 2]; 3],
+    n: [[[f32; LANES]; 3]; 3],
+}
+
 #[inline(always)]
-fn batch_kernel(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], tris: &[u32], out: &mut Batch) {
+fn batch_kernel<const AVX2: bool>(
+    positions: &[glam::Vec3],
+    uvs: &[glam::Vec2],
+    normals: &[glam::Vec3],
+    tris: &[u32],
+    out: &mut Batch,
+) {
     use glam::Vec3;
     let count = tris.len() / 3;
     debug_assert!(count <= LANES);
-    // Gathered corners, [corner][axis][lane]; unused lanes stay zero (and are not used).
-    let mut p = [[[0.0f32; LANES]; 3]; 3];
-    let mut w = [[[0.0f32; LANES]; 2]; 3];
-    let mut nrm = [[[0.0f32; LANES]; 3]; 3];
-    for (j, tri) in tris.chunks_exact(3).enumerate() {
+    // The corners gathered, [corner][axis][lane]. Not zeroed first (6 KiB per batch, a memset
+    // that cost more than the validation): each lane is written once, unused lanes with zeros.
+    let mut gathered = MaybeUninit::<Gathered>::uninit();
+    let g = gathered.as_mut_ptr();
+    // Whole groups of 8 triangles by the AVX2 gather where every corner has a vertex after it
+    // (its 16-byte loads read one float past a position or normal), the rest one by one.
+    let mut vectored = 0;
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 {
+        let last = tris.iter().fold(0u32, |m, &v| m.max(v)) as usize;
+        if last + 1 < positions.len().min(normals.len()) && last < uvs.len() {
+            vectored = count / 8 * 8;
+            for j in (0..vectored).step_by(8) {
+                // SAFETY: `simd` found AVX2 (the only callers with `AVX2` are the AVX2 and
+                // AVX-512 builds); every index is below `last`, checked against the lengths.
+                let group = tris[3 * j..3 * j + 24].try_into().expect("24 indices");
+                unsafe { gather8(positions, uvs, normals, group, g, j) };
+            }
+        }
+    }
+    for (j, tri) in tris.chunks_exact(3).enumerate().skip(vectored) {
         for c in 0..3 {
             let v = tri[c] as usize;
             let (pos, uv, n) = (positions[v], uvs[v], normals[v]);
-            (p[c][0][j], p[c][1][j], p[c][2][j]) = (pos.x, pos.y, pos.z);
-            (w[c][0][j], w[c][1][j]) = (uv.x, uv.y);
-            (nrm[c][0][j], nrm[c][1][j], nrm[c][2][j]) = (n.x, n.y, n.z);
+            // SAFETY: writes of plain `f32` places inside `gathered` (no reference to
+            // uninitialised memory is made).
+            unsafe {
+                ((*g).p[c][0][j], (*g).p[c][1][j], (*g).p[c][2][j]) = (pos.x, pos.y, pos.z);
+                ((*g).w[c][0][j], (*g).w[c][1][j]) = (uv.x, uv.y);
+                ((*g).n[c][0][j], (*g).n[c][1][j], (*g).n[c][2][j]) = (n.x, n.y, n.z);
+            }
         }
     }
+    for j in count..LANES {
+        for c in 0..3 {
+            // SAFETY: as above.
+            unsafe {
+                ((*g).p[c][0][j], (*g).p[c][1][j], (*g).p[c][2][j]) = (0.0, 0.0, 0.0);
+                ((*g).w[c][0][j], (*g).w[c][1][j]) = (0.0, 0.0);
+                ((*g).n[c][0][j], (*g).n[c][1][j], (*g).n[c][2][j]) = (0.0, 0.0, 0.0);
+            }
+        }
+    }
+    // SAFETY: every element of every lane was written by one of the two loops.
+    let Gathered { p, w, n: nrm } = unsafe { gathered.assume_init_ref() };
     let mut redo = [false; LANES];
     let eps2 = (DEGENERATE_SINE * DEGENERATE_SINE) as f32;
     let in_range = |x: f32| (F32_MIN_SQUARED..=F32_MAX_SQUARED).contains(&x);
@@ -780,7 +887,7 @@ fn batch_kernel_avx2(
     tris: &[u32],
     out: &mut Batch,
 ) {
-    batch_kernel(positions, uvs, normals, tris, out)
+    batch_kernel::<true>(positions, uvs, normals, tris, out)
 }
 
 /// [`batch_kernel`] compiled for AVX-512 (FMA is enabled but Rust never contracts
@@ -794,7 +901,7 @@ fn batch_kernel_avx512(
     tris: &[u32],
     out: &mut Batch,
 ) {
-    batch_kernel(positions, uvs, normals, tris, out)
+    batch_kernel::<true>(positions, uvs, normals, tris, out)
 }
 
 /// Computes the batches of the triangles `tris` (a whole number of triangles, `LANES` per batch).
@@ -806,7 +913,7 @@ fn batch(positions: &[glam::Vec3], uvs: &[glam::Vec2], normals: &[glam::Vec3], t
         Simd::Avx512 => |p, u, n, t, o| unsafe { batch_kernel_avx512(p, u, n, t, o) },
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 => |p, u, n, t, o| unsafe { batch_kernel_avx2(p, u, n, t, o) },
-        _ => batch_kernel,
+        _ => batch_kernel::<false>,
     };
     for (tris, out) in tris.chunks(3 * LANES).zip(out.iter_mut()) {
         kernel(positions, uvs, normals, tris, out);
@@ -889,7 +996,7 @@ struct Shared {
 /// disjoint sets of vertices (each caller of [`scatter`] states which).
 #[derive(Clone, Copy)]
 struct Sink {
-    sums: *mut Sum,
+    sums: *mut MaybeUninit<Sum>,
     own: *mut i8,
 }
 // SAFETY: a `Sink` is only dereferenced by `scatter`, whose callers give each thread a
@@ -927,28 +1034,28 @@ unsafe fn scatter(
                 degenerate += count_degenerate as usize;
                 continue;
             }
+            // Read once per triangle, not per corner.
+            let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
+            let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
+            let angles = [batch.angles[0][j], batch.angles[1][j], batch.angles[2][j]];
             for corner in 0..3 {
                 let v = tri[corner] as usize;
                 if !range.contains(&v) {
                     continue;
                 }
                 let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
-                let weight = batch.angles[corner][j];
-                let t = DVec3::new(batch.t[0][j], batch.t[1][j], batch.t[2][j]);
-                let b = DVec3::new(batch.b[0][j], batch.b[1][j], batch.b[2][j]);
-                let weighted = weighted(t, b, weight);
-                let corner = (3 * (first + i * LANES + j) + corner) as u32;
+                let corner_index = (3 * (first + i * LANES + j) + corner) as u32;
                 if !shared.is_empty() && shared[v] {
                     shared_corners.push(Shared {
-                        corner,
+                        corner: corner_index,
                         negative: h < 0,
-                        weighted,
+                        weighted: weighted(t, b, angles[corner]),
                     });
                     continue;
                 }
                 // SAFETY: `v < n`, and this thread alone touches vertex `v` (the contract).
                 let (s, own) = unsafe { (&mut *sink.sums.add(v), &mut *sink.own.add(v)) };
-                add_corner(s, own, v, corner, h, weighted, mirrored);
+                add_corner(s, own, v, corner_index, h, weighted(t, b, angles[corner]), mirrored);
             }
         }
     }
@@ -956,13 +1063,26 @@ unsafe fn scatter(
 }
 
 /// Adds one corner's weighted contribution to its vertex: the first corner fixes the vertex's
-/// own handedness; a corner of the other handedness goes to `mirrored`.
+/// own handedness and writes the sum (the sums are not zeroed beforehand: that pass cost as
+/// much as a tenth of the generation), the others of that handedness add to it, and a corner of
+/// the other handedness goes to `mirrored`. A sum is initialised exactly when `own` is non-zero.
 #[inline(always)]
-fn add_corner(s: &mut Sum, own: &mut i8, v: usize, corner: u32, h: i8, weighted: Sum, mirrored: &mut Vec<Mirrored>) {
+fn add_corner(
+    s: &mut MaybeUninit<Sum>,
+    own: &mut i8,
+    v: usize,
+    corner: u32,
+    h: i8,
+    weighted: Sum,
+    mirrored: &mut Vec<Mirrored>,
+) {
     if *own == 0 {
         *own = h;
-    }
-    if h == *own {
+        // `w + 0.0` is what adding to a zeroed sum gives, bit for bit (-0.0 becomes +0.0).
+        s.write(weighted.map(|w| w + 0.0));
+    } else if h == *own {
+        // SAFETY: `own` is non-zero, so the vertex's first corner wrote its sum.
+        let s = unsafe { s.assume_init_mut() };
         for (s, w) in s.iter_mut().zip(weighted) {
             *s += w;
         }
@@ -979,7 +1099,7 @@ fn add_corner(s: &mut Sum, own: &mut i8, v: usize, corner: u32, h: i8, weighted:
 /// parallel (one piece: serially). The split only decides which thread adds to a vertex, never
 /// the order of its additions, so the sums are the same bits for any number of pieces.
 fn scatter_block(
-    sums: &mut [Sum],
+    sums: &mut [MaybeUninit<Sum>],
     own: &mut [i8],
     indices: &[u32],
     first: usize,
@@ -1026,6 +1146,10 @@ fn scatter_block(
         .sum()
 }
 
+/// Batches the banded pass computes before scattering them: few enough that they are still in
+/// L1 when the scatter reads them.
+const RUN: usize = 4;
+
 /// Triangles per chunk of [`banded_pass`].
 const CHUNK_TRIANGLES: usize = 32 * 1024;
 
@@ -1067,7 +1191,7 @@ fn banded_pass(
     mesh: &Mesh,
     shared: &[bool],
     kernel: Kernel,
-    sums: &mut [Sum],
+    sums: &mut [MaybeUninit<Sum>],
     own: &mut [i8],
     mirrored: &mut Vec<Vec<Mirrored>>,
     parallel: bool,
@@ -1078,12 +1202,12 @@ fn banded_pass(
         own: own.as_mut_ptr(),
     };
     let chunk = |(c, indices): (usize, &[u32])| {
-        let mut batches = vec![Batch::default(); 16];
+        let mut batches = vec![Batch::default(); RUN];
         let (mut mine, mut kept, mut degenerate) = (Vec::new(), Vec::new(), 0);
-        for (k, tris) in indices.chunks(3 * 16 * LANES).enumerate() {
+        for (k, tris) in indices.chunks(3 * RUN * LANES).enumerate() {
             let len = (tris.len() / 3).div_ceil(LANES);
             kernel(&mesh.positions, &mesh.uvs, &mesh.normals, tris, &mut batches[..len]);
-            let first = c * CHUNK_TRIANGLES + k * 16 * LANES;
+            let first = c * CHUNK_TRIANGLES + k * RUN * LANES;
             // SAFETY: the indices were validated below `n`; a vertex not marked shared lies in
             // this chunk's index range alone, so no other task touches it.
             degenerate += unsafe {
@@ -1141,7 +1265,9 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    let mut sums: Vec<Sum> = huge::zeroed(n, parallel);
+    // Written by each vertex's first corner (see `add_corner`), then zeroed where none came.
+    let mut sums: Vec<Sum> = huge::with_capacity(n);
+    let uninit = &mut sums.spare_capacity_mut()[..n];
     // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
     // the vertex is unused.
     let mut own = vec![0i8; n];
@@ -1153,7 +1279,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
         .flatten();
     if let Some(shared) = shared {
         mirrored = Vec::new();
-        degenerate_triangles = banded_pass(&mesh, &shared, kernel, &mut sums, &mut own, &mut mirrored, parallel);
+        degenerate_triangles = banded_pass(&mesh, &shared, kernel, uninit, &mut own, &mut mirrored, parallel);
     } else {
         let pieces = if parallel {
             rayon::current_num_threads().min(8)
@@ -1171,7 +1297,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
         }
         for (i, block) in blocks.iter().enumerate() {
             let len = (block.len() / 3).div_ceil(LANES);
-            let mut scatter = || scatter_block(&mut sums, &mut own, block, i * BLOCK, &current[..len], &mut mirrored);
+            let mut scatter = || scatter_block(uninit, &mut own, block, i * BLOCK, &current[..len], &mut mirrored);
             match blocks.get(i + 1) {
                 Some(f) if parallel => {
                     let (degenerate, ()) = rayon::join(scatter, || {
@@ -1191,6 +1317,15 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
             std::mem::swap(&mut current, &mut next);
         }
     }
+
+    // Vertices no corner reached (unused, or only in degenerate triangles) get a zero sum.
+    for (sum, &own) in uninit.iter_mut().zip(&own) {
+        if own == 0 {
+            sum.write([0.0; 7]);
+        }
+    }
+    // SAFETY: every sum is written: by its vertex's first corner where `own` is set, else above.
+    unsafe { sums.set_len(n) };
 
     // The mirrored corners by vertex, each vertex's in index-buffer order (corners are unique,
     // so the order is the same however the pieces split them): summed in that order, as the
@@ -1377,17 +1512,33 @@ fn finish_kernel(
 ) {
     let count = sums.len();
     debug_assert!(count <= LANES && handedness.len() == count && normals.len() == count && out.len() == count);
-    // Gathered into structure of arrays (unused lanes stay zero, and are not written out).
-    let (mut st, mut sb, mut nn) = ([[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3], [[0.0f64; LANES]; 3]);
-    let mut weight = [0.0f64; LANES];
-    let mut used = [false; LANES];
+    // Gathered into structure of arrays, not zeroed first (as in `batch_kernel`): each lane is
+    // written once, unused lanes with zeros (and their results are not written out).
+    let mut gathered = MaybeUninit::<Sums>::uninit();
+    let g = gathered.as_mut_ptr();
     for (j, ((s, n), &h)) in sums.iter().zip(normals).zip(handedness).enumerate() {
-        (st[0][j], st[1][j], st[2][j]) = (s[0], s[1], s[2]);
-        (sb[0][j], sb[1][j], sb[2][j]) = (s[3], s[4], s[5]);
-        weight[j] = s[6];
-        (nn[0][j], nn[1][j], nn[2][j]) = (n.x as f64, n.y as f64, n.z as f64);
-        used[j] = h != 0;
+        // SAFETY: writes of plain places inside `gathered` (no reference to uninitialised
+        // memory is made).
+        unsafe {
+            ((*g).t[0][j], (*g).t[1][j], (*g).t[2][j]) = (s[0], s[1], s[2]);
+            ((*g).b[0][j], (*g).b[1][j], (*g).b[2][j]) = (s[3], s[4], s[5]);
+            (*g).weight[j] = s[6];
+            ((*g).n[0][j], (*g).n[1][j], (*g).n[2][j]) = (n.x as f64, n.y as f64, n.z as f64);
+            (*g).used[j] = h != 0;
+        }
     }
+    for j in count..LANES {
+        // SAFETY: as above.
+        unsafe {
+            ((*g).t[0][j], (*g).t[1][j], (*g).t[2][j]) = (0.0, 0.0, 0.0);
+            ((*g).b[0][j], (*g).b[1][j], (*g).b[2][j]) = (0.0, 0.0, 0.0);
+            (*g).weight[j] = 0.0;
+            ((*g).n[0][j], (*g).n[1][j], (*g).n[2][j]) = (0.0, 0.0, 0.0);
+            (*g).used[j] = false;
+        }
+    }
+    // SAFETY: every element of every lane was written by one of the two loops.
+    let Sums { t: st, b: sb, n: nn, weight, used } = unsafe { gathered.assume_init_ref() };
     let mut scalar = [false; LANES];
     let mut amplified = [false; LANES];
     let mut result = [[0.0f32; LANES]; 4];
@@ -1424,6 +1575,16 @@ fn finish_kernel(
             redo.push(first + j as u32);
         }
     }
+}
+
+/// Up to [`LANES`] vertices' sums and normals as structure of arrays, as [`finish_kernel`] reads
+/// them.
+struct Sums {
+    t: [[f64; LANES]; 3],
+    b: [[f64; LANES]; 3],
+    n: [[f64; LANES]; 3],
+    weight: [f64; LANES],
+    used: [bool; LANES],
 }
 
 /// [`finish_kernel`] compiled for AVX2 (no FMA: the portable build's results).
