@@ -5,8 +5,8 @@
 //! their own, and the floor and the generator suffer differently from a busy neighbour.)
 //!
 //! `cargo bench --bench tangents_interleaved`; env `RELIEF_PROBE_SIZE` = 100k | 1M | 4M
-//! (default 1M), `RELIEF_PROBE_ROUNDS` (default 30). Prints each row's minimum and median and
-//! the median of its per-round ratio to its floor: `lengyel_plain_f32_owned` for the rows that
+//! (default 1M), `RELIEF_PROBE_ROUNDS` (default 30). Prints each row's minimum, median and
+//! quartiles, and the median (and quartiles) of its per-round ratio to its floor: `lengyel_plain_f32_owned` for the rows that
 //! take the mesh by value, `lengyel_plain_f32` for `lengyel`, which copies it. The figures
 //! docs/tangents.md quotes ran under `benches/tangents.sh`'s `reuse` allocator regime:
 //! `GLIBC_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184`.
@@ -102,19 +102,19 @@ fn main() {
             }
         }
     }
-    let median = |mut v: Vec<f64>| {
+    // The quartiles of a sample (rounds is at least 1).
+    let quartiles = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
+        let at = |q: usize| v[(v.len() - 1) * q / 4];
+        [at(0), at(1), at(2), at(3)]
     };
     for (k, row) in rows.iter().enumerate() {
         let ratio: Vec<f64> = times[k].iter().zip(&times[row.floor]).map(|(a, b)| a / b).collect();
-        let min = times[k].iter().copied().fold(f64::INFINITY, f64::min);
+        let [min, q1, median, q3] = quartiles(times[k].clone());
+        let [_, r1, ratio, r3] = quartiles(ratio);
         println!(
-            "{:24} min {min:7.2} ms  median {:7.2} ms  median ratio to {} {:.3}",
-            row.name,
-            median(times[k].clone()),
-            rows[row.floor].name,
-            median(ratio)
+            "{:24} min {min:7.2} ms  median {median:7.2} ms (quartiles {q1:.2}-{q3:.2})  ratio to {} {ratio:.3} ({r1:.3}-{r3:.3})",
+            row.name, rows[row.floor].name,
         );
     }
 }

@@ -68,9 +68,9 @@
 //! normal within 1e-5, with `w = +1` or `-1`.
 
 use glam::{DVec3, Vec4};
-use std::mem::MaybeUninit;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::mem::MaybeUninit;
 use thiserror::Error;
 
 use super::huge;
@@ -691,8 +691,8 @@ unsafe fn gather8(
                 _mm256_storeu_ps((addr_of_mut!((*g).p[c][k]) as *mut f32).add(j), p[k]);
                 _mm256_storeu_ps((addr_of_mut!((*g).n[c][k]) as *mut f32).add(j), n[k]);
             }
-            for k in 0..2 {
-                _mm256_storeu_ps((addr_of_mut!((*g).w[c][k]) as *mut f32).add(j), w[k]);
+            for (k, w) in w.into_iter().enumerate() {
+                _mm256_storeu_ps((addr_of_mut!((*g).w[c][k]) as *mut f32).add(j), w);
             }
         }
     }
@@ -1016,6 +1016,50 @@ unsafe impl Sync for Sink {}
 /// other thread accesses those of the vertices in `range` that `shared` does not mark.
 #[allow(clippy::too_many_arguments)]
 unsafe fn scatter(
+    sink: Sink,
+    range: std::ops::Range<usize>,
+    shared: &[bool],
+    indices: &[u32],
+    first: usize,
+    block: &[Batch],
+    out: (&mut Vec<Mirrored>, &mut Vec<Shared>),
+    count_degenerate: bool,
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if simd() != Simd::Portable {
+        // SAFETY: `simd` found AVX2; the rest is this function's contract.
+        return unsafe { scatter_avx2(sink, range, shared, indices, first, block, out, count_degenerate) };
+    }
+    // SAFETY: this function's contract.
+    unsafe { scatter_body(sink, range, shared, indices, first, block, out, count_degenerate) }
+}
+
+/// [`scatter`] compiled for AVX2: a corner's seven f64 added as 4 + 2 + 1 lanes (SSE2: 2 + 2 +
+/// 2 + 1), with the three-operand forms saving SSE2's register copies; 2-4% faster on one
+/// thread (interleaved rows, AMD EPYC). Never masked or 512 bits wide: a masked store's data
+/// does not forward to the next corner's load of the same sum, and consecutive triangles share
+/// vertices (AVX-512 masked loads and stores measured 10% slower).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn scatter_avx2(
+    sink: Sink,
+    range: std::ops::Range<usize>,
+    shared: &[bool],
+    indices: &[u32],
+    first: usize,
+    block: &[Batch],
+    out: (&mut Vec<Mirrored>, &mut Vec<Shared>),
+    count_degenerate: bool,
+) -> usize {
+    // SAFETY: [`scatter`]'s contract.
+    unsafe { scatter_body(sink, range, shared, indices, first, block, out, count_degenerate) }
+}
+
+/// The body of [`scatter`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn scatter_body(
     sink: Sink,
     range: std::ops::Range<usize>,
     shared: &[bool],
@@ -1538,13 +1582,19 @@ fn finish_kernel(
         }
     }
     // SAFETY: every element of every lane was written by one of the two loops.
-    let Sums { t: st, b: sb, n: nn, weight, used } = unsafe { gathered.assume_init_ref() };
+    let Sums {
+        t: st,
+        b: sb,
+        n: nn,
+        weight,
+        used,
+    } = unsafe { gathered.assume_init_ref() };
     let mut scalar = [false; LANES];
     let mut amplified = [false; LANES];
     let mut result = [[0.0f32; LANES]; 4];
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
-        let (s_t, s_b, n) = (v(&st), v(&sb), v(&nn));
+        let (s_t, s_b, n) = (v(st), v(sb), v(nn));
         let nl2 = n.length_squared();
         let n = n * rsqrt(nl2);
         let t = s_t - n * n.dot(s_t);
