@@ -341,7 +341,8 @@ fn triangle_frame(mesh: &Mesh, tri: [u32; 3]) -> Option<(DVec3, DVec3, f64)> {
 
 /// Per-vertex accumulator for one handedness: the weighted sums of T (`[0..3]`) and B
 /// (`[3..6]`), and the sum of the weights (`[6]`, see [`amplifies`]). A plain array so that
-/// `vec![[0.0; 7]; n]` is a zeroed allocation (fresh zero pages, no fill pass). Whether a vertex's sum was used is its handedness being set (non-zero).
+/// the sums can be left uninitialised and written by each vertex's first corner
+/// ([`add_corner`]). Whether a vertex's sum was used is its handedness being set (non-zero).
 type Sum = [f64; 7];
 
 /// What one corner adds to its vertex's [`Sum`]: T and B times the corner's angle, and the
@@ -619,24 +620,6 @@ const F32_MAX_SQUARED: f32 = (1u64 << 40) as f32;
 /// far the kept f32 results can be from the f64 ones (see the module doc).
 const F32_MAX_CONDITION: f32 = 2.0;
 
-/// The batched per-triangle solve, in f32 (8 lanes per 256-bit vector with AVX2 and AVX-512,
-/// see [`batch`]), every branch a select so LLVM vectorises it, over [`LANES`] triangles at a
-/// time; results
-/// widened into the f64 [`Batch`]. It gives [`triangle_contribution`]'s T, B and corner angles
-/// to a few f32 ulps where that is certain, and every decision exactly:
-/// - a triangle is degenerate (or not) when its f32 sines are outside `[1/3, 3]` times the
-///   threshold, whose error (below 0.42 of the threshold: 7 ulps of `|Q1| |Q2|` against
-///   the threshold's 16.8) cannot move them across it;
-/// - a corner's handedness when `|(T x B) . N| > 1e-4`, far above its f32 error (~3e-6);
-/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within a few 1e-7 absolute even for slivers
-///   (acos of a dot product would lose `1 / sin` of them);
-/// - T and B from whichever of corners 0 and 1 cancels less, kept where T's condition number
-///   is at most [`F32_MAX_CONDITION`] (B's 16 times that).
-///
-/// Every other triangle (lengths outside [`F32_MIN_SQUARED`]..[`F32_MAX_SQUARED`], within the
-/// margins of a threshold, or ill-conditioned) is redone by the f64 scalar path. The vertices
-/// whose sums could amplify the f32 error (see [`finish_kernel`]) are redone in f64 afterwards.
-/// `tris` holds at most [`LANES`] triangles; lanes past them are left degenerate.
 /// Gathers the corners of the 8 triangles `tris` into lanes `j..j + 8` of `g`, transposed in
 /// registers: a vertex's position (and normal) is one 16-byte load whose fourth float is the
 /// next vertex's and is dropped, its uv one 8-byte load. Against a scalar load and store per
@@ -705,6 +688,25 @@ struct Gathered {
     n: [[[f32; LANES]; 3]; 3],
 }
 
+/// The batched per-triangle solve, in f32 (8 lanes per 256-bit vector with AVX2 and AVX-512,
+/// see [`batch`]), every branch a select so LLVM vectorises it, over [`LANES`] triangles at a
+/// time, its results widened into the f64 [`Batch`]. It gives [`triangle_contribution`]'s
+/// T, B and corner angles to a few f32 ulps where that is certain, and every decision exactly:
+/// - a triangle is degenerate (or not) when its f32 sines are outside `[1/3, 3]` times the
+///   threshold, whose error (below 0.42 of the threshold: 7 ulps of `|Q1| |Q2|` against
+///   the threshold's 16.8) cannot move them across it;
+/// - a corner's handedness when `|(T x B) . N| > 1e-4`, far above its f32 error (~3e-6);
+/// - the angles as `atan2(|Q1 x Q2|, e1 . e2)`, within a few 1e-7 absolute even for slivers
+///   (acos of a dot product would lose `1 / sin` of them);
+/// - T and B from whichever of corners 0 and 1 cancels less, kept where T's condition number
+///   is at most [`F32_MAX_CONDITION`] (B's 16 times that).
+///
+/// Every other triangle (lengths outside [`F32_MIN_SQUARED`]..[`F32_MAX_SQUARED`], within the
+/// margins of a threshold, or ill-conditioned) is redone by the f64 scalar path. The vertices
+/// whose sums could amplify the f32 error (see [`finish_kernel`]) are redone in f64 afterwards.
+/// `tris` holds at most [`LANES`] triangles; lanes past them are left degenerate.
+/// With `AVX2` (set only by the AVX2 and AVX-512 builds) whole groups of 8 triangles are
+/// gathered by [`gather8`] where their indices are in bounds for it; the rest one by one.
 #[inline(always)]
 fn batch_kernel<const AVX2: bool>(
     positions: &[glam::Vec3],
@@ -762,6 +764,11 @@ fn batch_kernel<const AVX2: bool>(
     // SAFETY: every element of every lane was written by one of the two loops.
     let Gathered { p, w, n: nrm } = unsafe { gathered.assume_init_ref() };
     let mut redo = [false; LANES];
+    // The results in f32 first, widened into `out` by a loop of their own: with f64 in this
+    // loop LLVM sizes its vectors by the f64 (4 lanes in 256 bits), which halves the AVX2
+    // build's width (it ran 4 f32 lanes in 128-bit registers; AVX-512 ran 8).
+    let mut tb = MaybeUninit::<[[[f32; LANES]; 3]; 3]>::uninit();
+    let tbp = tb.as_mut_ptr();
     let eps2 = (DEGENERATE_SINE * DEGENERATE_SINE) as f32;
     let in_range = |x: f32| (F32_MIN_SQUARED..=F32_MAX_SQUARED).contains(&x);
     for j in 0..LANES {
@@ -833,10 +840,20 @@ fn batch_kernel<const AVX2: bool>(
         // every handedness certain. The rest goes to the f64 scalar path.
         let decided = ranged && (pos_degenerate || (pos_ok && (uv_degenerate || (uv_ok && conditioned && certain))));
         redo[j] = !decided;
-        (out.t[0][j], out.t[1][j], out.t[2][j]) = (t.x as f64, t.y as f64, t.z as f64);
-        (out.b[0][j], out.b[1][j], out.b[2][j]) = (b.x as f64, b.y as f64, b.z as f64);
-        (out.angles[0][j], out.angles[1][j], out.angles[2][j]) = (a0 as f64, a1 as f64, a_2 as f64);
+        // SAFETY: writes of plain `f32` places inside `tb`; every lane of every row is written.
+        unsafe {
+            ((*tbp)[0][0][j], (*tbp)[0][1][j], (*tbp)[0][2][j]) = (t.x, t.y, t.z);
+            ((*tbp)[1][0][j], (*tbp)[1][1][j], (*tbp)[1][2][j]) = (b.x, b.y, b.z);
+            ((*tbp)[2][0][j], (*tbp)[2][1][j], (*tbp)[2][2][j]) = (a0, a1, a_2);
+        }
         out.flags[j] = flags;
+    }
+    // SAFETY: the loop above wrote every lane.
+    let [tf, bf, af] = unsafe { tb.assume_init_ref() };
+    for j in 0..LANES {
+        for k in 0..3 {
+            (out.t[k][j], out.b[k][j], out.angles[k][j]) = (tf[k][j] as f64, bf[k][j] as f64, af[k][j] as f64);
+        }
     }
     for (j, tri) in tris.chunks_exact(3).enumerate() {
         if !redo[j] {
@@ -1608,8 +1625,8 @@ fn finish_kernel(
         // about 1e-15, far inside the 1e-5 contract and the f32 rounding of the result.
         // Where `t` (nearly) vanishes or `d` is small, `amplifies` holds and the vertex is
         // redone in f64; outside the range of `rsqrt`, `finish` computes it.
-        scalar[j] = !(used[j] && RSQRT_RANGE.contains(&nl2) && RSQRT_RANGE.contains(&tl2));
-        amplified[j] = used[j] && amplifies(weight[j], t_length, d);
+        scalar[j] = !(used[j] & RSQRT_RANGE.contains(&nl2) & RSQRT_RANGE.contains(&tl2));
+        amplified[j] = used[j] & amplifies(weight[j], t_length, d);
         let t = t.as_vec3();
         (result[0][j], result[1][j], result[2][j]) = (t.x, t.y, t.z);
         result[3][j] = if d < 0.0 { -1.0 } else { 1.0 };
@@ -1707,7 +1724,7 @@ const MAX_AMPLIFICATION: f64 = 1.5;
 /// the f32 error (relative to `W`) of deciding otherwise.
 #[inline(always)]
 fn amplifies(weight: f64, t_length: f64, d: f64) -> bool {
-    !(weight <= MAX_AMPLIFICATION * t_length && d.abs() > 1e-4 * weight)
+    !((weight <= MAX_AMPLIFICATION * t_length) & (d.abs() > 1e-4 * weight))
 }
 
 /// Gram-Schmidt against the unit normal, handedness, and the fallbacks of the module doc.
