@@ -30,9 +30,8 @@
 //!   degenerate triangles), T is the coordinate axis least aligned with N, projected, w = +1.
 //! - **Speed: f32 where it is safe, f64 where it matters** (figures in docs/tangents.md). The
 //!   per-triangle solve runs in f32 over batches of 64 triangles gathered into structure of
-//!   arrays, every branch a select, so LLVM vectorises it (8 f32 lanes per 256-bit vector,
-//!   which LLVM also picks on AVX-512; compiled for AVX-512 or AVX2 where the CPU has it,
-//!   detected at run time); the sums and the per-vertex
+//!   arrays, every branch a select, so LLVM vectorises it (8 f32 lanes with AVX2, 16 with
+//!   AVX-512, as compiled; built for each and chosen at run time); the sums and the per-vertex
 //!   finish stay f64. Every decision is the f64 scalar code's: a triangle within a margin of
 //!   a degeneracy or handedness threshold (margins far wider than the f32 error), or whose T
 //!   is ill-conditioned (T's condition number above `F32_MAX_CONDITION` from the better of
@@ -688,8 +687,8 @@ struct Gathered {
     n: [[[f32; LANES]; 3]; 3],
 }
 
-/// The batched per-triangle solve, in f32 (8 lanes per 256-bit vector with AVX2 and AVX-512,
-/// see [`batch`]), every branch a select so LLVM vectorises it, over [`LANES`] triangles at a
+/// The batched per-triangle solve, in f32 (8 lanes with AVX2, 16 with AVX-512, see
+/// [`batch`]), every branch a select so LLVM vectorises it, over [`LANES`] triangles at a
 /// time, its results widened into the f64 [`Batch`]. It gives [`triangle_contribution`]'s
 /// T, B and corner angles to a few f32 ulps where that is certain, and every decision exactly:
 /// - a triangle is degenerate (or not) when its f32 sines are outside `[1/3, 3]` times the
@@ -1053,9 +1052,9 @@ unsafe fn scatter(
 
 /// [`scatter`] compiled for AVX2: a corner's seven f64 added as 4 + 2 + 1 lanes (SSE2: 2 + 2 +
 /// 2 + 1), with the three-operand forms saving SSE2's register copies; 2-4% faster on one
-/// thread (interleaved rows, AMD EPYC). Never masked or 512 bits wide: a masked store's data
-/// does not forward to the next corner's load of the same sum, and consecutive triangles share
-/// vertices (AVX-512 masked loads and stores measured 10% slower).
+/// thread (interleaved rows, AMD EPYC Zen 4). Never masked or 512 bits wide: a masked store's
+/// data does not forward to the next corner's load of the same sum, and consecutive triangles
+/// share vertices (AVX-512 masked loads and stores measured 10% slower).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
