@@ -42,6 +42,18 @@ pub(crate) fn with_capacity<T>(n: usize) -> Vec<T> {
 
 /// `src.to_vec()`, with huge pages asked for, copied by rayon when `parallel`.
 pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool) -> Vec<T> {
+    copy_checked(src, parallel, 1 << 16, |_| ()).0
+}
+
+/// [`copy`], with `check` run on each piece of `piece` elements of `src` just after the piece
+/// is copied, while it is in cache (so a check costs no second read from memory): the copy,
+/// and the pieces' results in order.
+pub(crate) fn copy_checked<T: Copy + Send + Sync, R: Send>(
+    src: &[T],
+    parallel: bool,
+    piece: usize,
+    check: impl Fn(&[T]) -> R + Sync,
+) -> (Vec<T>, Vec<R>) {
     use rayon::prelude::*;
     let mut v = with_capacity(src.len());
     let spare = &mut v.spare_capacity_mut()[..src.len()];
@@ -49,30 +61,38 @@ pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool) -> Vec<T> {
         for (o, &s) in out.iter_mut().zip(src) {
             o.write(s);
         }
+        check(src)
     };
-    if parallel {
+    let results = if parallel {
         spare
-            .par_chunks_mut(1 << 16)
-            .zip(src.par_chunks(1 << 16))
-            .for_each(fill);
+            .par_chunks_mut(piece)
+            .zip(src.par_chunks(piece))
+            .map(fill)
+            .collect()
     } else {
-        fill((spare, src));
-    }
+        spare.chunks_mut(piece).zip(src.chunks(piece)).map(fill).collect()
+    };
     // SAFETY: all src.len() elements were written just above.
     unsafe { v.set_len(src.len()) };
-    v
+    (v, results)
 }
 
 #[cfg(test)]
 mod tests {
     /// Sizes below, at and past the advice threshold, in parallel and not, including lengths
-    /// that are not a multiple of the parallel chunk.
+    /// that are not a multiple of the parallel chunk; the checked copy returns each piece's
+    /// result in order.
     #[test]
     fn arrays_hold_what_vec_would() {
         for n in [0, 1, 1000, (4 << 20) / 48 + 12_345, 3 << 20] {
             for parallel in [false, true] {
                 let src: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
                 assert_eq!(super::copy(&src, parallel), src, "n {n}");
+                let (copy, sums) =
+                    super::copy_checked(&src, parallel, 1000, |p| p.iter().map(|&x| x as u64).sum::<u64>());
+                assert_eq!(copy, src, "n {n}");
+                let expected: Vec<u64> = src.chunks(1000).map(|p| p.iter().map(|&x| x as u64).sum()).collect();
+                assert_eq!(sums, expected, "n {n}");
                 assert!(super::with_capacity::<u8>(n).capacity() >= n);
             }
         }

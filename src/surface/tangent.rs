@@ -154,6 +154,10 @@ pub enum TangentError {
 /// The mesh is copied into the output; [`ensure_tangents`] with `Some(method)` takes the mesh by
 /// value and extends its arrays in place instead (what an importer that owns the mesh calls).
 pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOutput, TangentError> {
+    if let Some((copy, ranges)) = clone_validated(mesh) {
+        return Ok(generate_validated(copy, method, &ranges));
+    }
+    // A check failed: `validate` finds and reports it.
     let ranges = validate(mesh)?;
     Ok(generate_validated(clone_mesh(mesh), method, &ranges))
 }
@@ -162,7 +166,7 @@ pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOu
 /// parallel when the mesh is large, into huge pages (a 1M-triangle grid is about 30 MB, whose
 /// copy and fresh pages cost about as much as half the generation).
 fn clone_mesh(mesh: &Mesh) -> Mesh {
-    let parallel = mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
+    let parallel = parallel_checks(mesh);
     // Each copy is itself parallel: one array after the other.
     let (positions, normals) = (
         huge::copy(&mesh.positions, parallel),
@@ -177,6 +181,75 @@ fn clone_mesh(mesh: &Mesh) -> Mesh {
         tangents: None,
         indices,
     }
+}
+
+/// [`clone_mesh`] and [`validate`] in one pass: each array checked piece by piece as it is
+/// copied, so the mesh is read from memory once, not twice. The copy and the chunks' index
+/// ranges, or `None` when a check fails (then [`validate`] finds and reports the failure).
+fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
+    let n = mesh.positions.len();
+    if mesh.normals.len() != n || mesh.uvs.len() != n || !mesh.indices.len().is_multiple_of(3) {
+        return None;
+    }
+    let parallel = parallel_checks(mesh);
+    // The index ranges per sixteenth of a chunk, folded into the chunks' below.
+    const PIECES: usize = 16;
+    let (indices, pieces) = huge::copy_checked(&mesh.indices, parallel, 3 * CHUNK_TRIANGLES / PIECES, index_range);
+    let ranges: Vec<(u32, u32)> = pieces
+        .chunks(PIECES)
+        .map(|p| p.iter().fold((u32::MAX, 0), |(lo, hi), &(l, h)| (lo.min(l), hi.max(h))))
+        .collect();
+    if ranges.iter().any(|&(_, hi)| hi as usize >= n) {
+        return None;
+    }
+    let (positions, p) = huge::copy_checked(&mesh.positions, parallel, VERTEX_RUN, finite_positions);
+    let (normals, m) = huge::copy_checked(&mesh.normals, parallel, VERTEX_RUN, usable_normals);
+    let (uvs, u) = huge::copy_checked(&mesh.uvs, parallel, VERTEX_RUN, finite_uvs);
+    let ok = p.into_iter().chain(m).chain(u).all(|ok| ok);
+    ok.then_some((
+        Mesh {
+            positions,
+            normals,
+            uvs,
+            tangents: None,
+            indices,
+        },
+        ranges,
+    ))
+}
+
+/// Whether the mesh is large enough for [`validate`] and the copies to run in parallel.
+fn parallel_checks(mesh: &Mesh) -> bool {
+    (mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES || mesh.positions.len() >= 64 * 1024)
+        && rayon::current_num_threads() > 1
+}
+
+/// Vertices per run of [`validate`]'s vertex checks.
+const VERTEX_RUN: usize = 4096;
+
+/// The lowest and highest index of `tris` (`(u32::MAX, 0)` when empty); branch-free.
+fn index_range(tris: &[u32]) -> (u32, u32) {
+    tris.iter()
+        .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+}
+
+/// All of the positions are finite. This and the two below are folds with `&`, which
+/// vectorise, for the valid case; [`validate`] then locates a failure.
+fn finite_positions(p: &[glam::Vec3]) -> bool {
+    p.iter()
+        .fold(true, |a, p| a & p.x.is_finite() & p.y.is_finite() & p.z.is_finite())
+}
+
+/// All of the uvs are finite.
+fn finite_uvs(u: &[glam::Vec2]) -> bool {
+    u.iter().fold(true, |a, u| a & u.x.is_finite() & u.y.is_finite())
+}
+
+/// All of the normals are finite and non-zero.
+fn usable_normals(m: &[glam::Vec3]) -> bool {
+    m.iter().fold(true, |a, m| {
+        a & m.x.is_finite() & m.y.is_finite() & m.z.is_finite() & ((m.x != 0.0) | (m.y != 0.0) | (m.z != 0.0))
+    })
 }
 
 /// [`generate_tangents`] on a mesh [`validate`] accepted, taken by value.
@@ -249,16 +322,12 @@ fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
         });
     }
     // A branch-free pass first (the common, valid case); the error is then located serially.
-    let range = |tris: &[u32]| {
-        tris.iter()
-            .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+    let parallel = parallel_checks(mesh);
+    let ranges: Vec<(u32, u32)> = if parallel {
+        mesh.indices.par_chunks(3 * CHUNK_TRIANGLES).map(index_range).collect()
+    } else {
+        mesh.indices.chunks(3 * CHUNK_TRIANGLES).map(index_range).collect()
     };
-    let ranges: Vec<(u32, u32)> =
-        if mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1 {
-            mesh.indices.par_chunks(3 * CHUNK_TRIANGLES).map(range).collect()
-        } else {
-            mesh.indices.chunks(3 * CHUNK_TRIANGLES).map(range).collect()
-        };
     let max_index = ranges.iter().fold(0u32, |m, &(_, hi)| m.max(hi));
     if !mesh.indices.is_empty() && max_index as usize >= n {
         let (k, &index) = mesh
@@ -273,25 +342,16 @@ fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
             vertex_count: n,
         });
     }
-    // Branch-free over runs of vertices (a fold with `&`, which vectorises), stopping at the
-    // first bad run; the bad vertex is then located below.
-    const RUN: usize = 4096;
+    // Branch-free over runs of vertices, stopping at the first bad run; the bad vertex is then
+    // located below.
     let ok = |k: usize| {
-        let r = k * RUN..((k + 1) * RUN).min(n);
-        let finite = |x: f32| x.is_finite();
-        let p = mesh.positions[r.clone()]
-            .iter()
-            .fold(true, |a, p| a & finite(p.x) & finite(p.y) & finite(p.z));
-        let u = mesh.uvs[r.clone()]
-            .iter()
-            .fold(true, |a, u| a & finite(u.x) & finite(u.y));
-        let m = mesh.normals[r].iter().fold(true, |a, m| {
-            a & finite(m.x) & finite(m.y) & finite(m.z) & ((m.x != 0.0) | (m.y != 0.0) | (m.z != 0.0))
-        });
-        p & u & m
+        let r = k * VERTEX_RUN..((k + 1) * VERTEX_RUN).min(n);
+        finite_positions(&mesh.positions[r.clone()])
+            & finite_uvs(&mesh.uvs[r.clone()])
+            & usable_normals(&mesh.normals[r])
     };
-    let runs = n.div_ceil(RUN);
-    let all_ok = if n >= 64 * 1024 && rayon::current_num_threads() > 1 {
+    let runs = n.div_ceil(VERTEX_RUN);
+    let all_ok = if parallel {
         (0..runs).into_par_iter().with_min_len(4).all(ok)
     } else {
         (0..runs).all(ok)
@@ -1008,17 +1068,40 @@ struct Shared {
     weighted: Sum,
 }
 
-/// The per-vertex sums and handedness, written through raw pointers by threads that own
-/// disjoint sets of vertices (each caller of [`scatter`] states which).
+/// The per-vertex sums, handedness and output tangents, written through raw pointers by threads
+/// that own disjoint sets of vertices (each caller of [`scatter`], [`add_late`] and
+/// [`finish_runs`] states which).
 #[derive(Clone, Copy)]
 struct Sink {
     sums: *mut MaybeUninit<Sum>,
     own: *mut i8,
+    out: *mut MaybeUninit<Vec4>,
 }
-// SAFETY: a `Sink` is only dereferenced by `scatter`, whose callers give each thread a
-// disjoint set of vertices.
+// SAFETY: a `Sink` is only dereferenced by the functions above, whose callers give each thread
+// a disjoint set of vertices.
 unsafe impl Send for Sink {}
 unsafe impl Sync for Sink {}
+
+impl Sink {
+    /// The sums, handedness values and outputs of the vertices `r`.
+    ///
+    /// # Safety
+    /// `r` lies inside the arrays, and no other thread accesses its vertices while the slices
+    /// live.
+    unsafe fn piece<'a>(
+        self,
+        r: std::ops::Range<usize>,
+    ) -> (&'a mut [MaybeUninit<Sum>], &'a [i8], &'a mut [MaybeUninit<Vec4>]) {
+        // SAFETY: the contract.
+        unsafe {
+            (
+                std::slice::from_raw_parts_mut(self.sums.add(r.start), r.len()),
+                std::slice::from_raw_parts(self.own.add(r.start), r.len()),
+                std::slice::from_raw_parts_mut(self.out.add(r.start), r.len()),
+            )
+        }
+    }
+}
 
 /// Adds one block of triangles (starting at triangle `first`) into the sums of the vertices in
 /// `range`, in index-buffer order; corners of other vertices are skipped, so disjoint vertex
@@ -1166,9 +1249,11 @@ fn scatter_block(
     block: &[Batch],
     mirrored: &mut [Vec<Mirrored>],
 ) -> usize {
+    // The finish comes after the pass: no output here.
     let sink = Sink {
         sums: sums.as_mut_ptr(),
         own: own.as_mut_ptr(),
+        out: std::ptr::null_mut(),
     };
     let run = |range, mirrored: &mut Vec<Mirrored>, count| {
         // SAFETY: the indices were validated below `n`; the pieces' ranges are disjoint.
@@ -1213,54 +1298,88 @@ const RUN: usize = 4;
 /// Triangles per chunk of [`banded_pass`].
 const CHUNK_TRIANGLES: usize = 32 * 1024;
 
-/// Where each vertex of the mesh may be touched by several chunks of [`CHUNK_TRIANGLES`]
-/// (it lies in two or more of `ranges`, the chunks' index ranges from [`validate`]), or `None`
-/// when that holds for more than an eighth of the vertices (the mesh is not in a banded order
-/// and [`banded_pass`] would not pay).
-fn shared_vertices(ranges: &[(u32, u32)], n: usize) -> Option<Vec<bool>> {
-    // Where two or more ranges overlap: a sweep over the ranges' ends (two per chunk), so only
-    // the shared vertices are touched, not every vertex.
+/// How [`banded_pass`] splits the vertices between its chunks of [`CHUNK_TRIANGLES`] triangles.
+struct Bands {
+    /// `late[v]`: vertex `v` lies in the index ranges of several chunks (so several may touch
+    /// it) or of none; its corners are added after the chunks (see [`add_late`]), every other
+    /// vertex's by the one chunk whose range holds it.
+    late: Vec<bool>,
+    /// The late vertices as ranges, in order.
+    late_runs: Vec<std::ops::Range<usize>>,
+    /// The other vertices as ranges, in order.
+    chunk_runs: Vec<std::ops::Range<usize>>,
+}
+
+/// The [`Bands`] of a mesh with `n` vertices whose chunks of [`CHUNK_TRIANGLES`] triangles
+/// have the index ranges `ranges` (from [`validate`]), or `None` when more than an eighth of
+/// the vertices lie in several ranges (the mesh is not in a banded order and [`banded_pass`]
+/// would not pay).
+fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
+    // A sweep over the ranges' ends (two per chunk), so only the late vertices are touched,
+    // not every vertex.
     let mut ends: Vec<(u32, i32)> = ranges
         .iter()
         .filter(|(lo, hi)| lo <= hi)
         .flat_map(|&(lo, hi)| [(lo, 1), (hi + 1, -1)])
         .collect();
     ends.sort_unstable();
-    let mut shared = vec![false; n];
-    let (mut count, mut marked, mut from) = (0, 0, 0u32);
+    ends.push((n as u32, 0));
+    let mut late = vec![false; n];
+    let mut late_runs: Vec<std::ops::Range<usize>> = Vec::new();
+    let (mut count, mut shared, mut from) = (0, 0, 0u32);
     for (at, d) in ends {
-        if count >= 2 {
-            shared[from as usize..at as usize].fill(true);
-            marked += (at - from) as usize;
+        if count != 1 && at > from {
+            let run = from as usize..at as usize;
+            late[run.clone()].fill(true);
+            if count >= 2 {
+                shared += run.len();
+            }
+            match late_runs.last_mut() {
+                Some(last) if last.end == run.start => last.end = run.end,
+                _ => late_runs.push(run),
+            }
         }
         count += d;
         from = at;
     }
-    (marked <= n / 8).then_some(shared)
+    let mut chunk_runs = Vec::with_capacity(late_runs.len() + 1);
+    let mut from = 0;
+    for r in &late_runs {
+        if r.start > from {
+            chunk_runs.push(from..r.start);
+        }
+        from = r.end;
+    }
+    if n > from {
+        chunk_runs.push(from..n);
+    }
+    (shared <= n / 8).then_some(Bands {
+        late,
+        late_runs,
+        chunk_runs,
+    })
 }
 
 /// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed and scattered
 /// by one task (in parallel, with work stealing, or serially in order): a vertex that only one
-/// chunk touches is summed there, in index-buffer order; the corners of vertices that several
-/// may touch are kept per chunk and added afterwards, chunk after chunk, so again in
-/// index-buffer order. Each vertex's sum is therefore the serial one, bit for bit, on any number
-/// of threads, with a single synchronisation (against one per block for the pipeline).
-/// Returns the degenerate triangles.
-#[allow(clippy::too_many_arguments)]
-fn banded_pass(
+/// chunk touches is summed there, in index-buffer order; the corners of the [`Bands::late`]
+/// vertices are kept per chunk, for [`add_late`] to add afterwards, chunk after chunk, so again
+/// in index-buffer order. Each vertex's sum is therefore the serial one, bit for bit, on any
+/// number of threads, with a single synchronisation (against one per block for the pipeline).
+/// Returns the kept corners (one list per chunk) and the degenerate triangles.
+///
+/// # Safety
+/// `sink` points to the mesh's sums and handedness, which no other thread accesses during the
+/// call.
+unsafe fn banded_pass(
     mesh: &Mesh,
-    shared: &[bool],
+    late: &[bool],
     kernel: Kernel,
-    sums: &mut [MaybeUninit<Sum>],
-    own: &mut [i8],
+    sink: Sink,
     mirrored: &mut Vec<Vec<Mirrored>>,
     parallel: bool,
-) -> usize {
-    let n = sums.len();
-    let sink = Sink {
-        sums: sums.as_mut_ptr(),
-        own: own.as_mut_ptr(),
-    };
+) -> (Vec<Vec<Shared>>, usize) {
+    let n = mesh.positions.len();
     let chunk = |(c, indices): (usize, &[u32])| {
         let mut batches = vec![Batch::default(); RUN];
         let (mut mine, mut kept, mut degenerate) = (Vec::new(), Vec::new(), 0);
@@ -1268,13 +1387,13 @@ fn banded_pass(
             let len = (tris.len() / 3).div_ceil(LANES);
             kernel(&mesh.positions, &mesh.uvs, &mesh.normals, tris, &mut batches[..len]);
             let first = c * CHUNK_TRIANGLES + k * RUN * LANES;
-            // SAFETY: the indices were validated below `n`; a vertex not marked shared lies in
+            // SAFETY: the indices were validated below `n`; a vertex not marked late lies in
             // this chunk's index range alone, so no other task touches it.
             degenerate += unsafe {
                 scatter(
                     sink,
                     0..n,
-                    shared,
+                    late,
                     tris,
                     first,
                     &batches[..len],
@@ -1292,18 +1411,63 @@ fn banded_pass(
         chunks.map(chunk).collect()
     };
     let mut degenerate = 0;
-    let mut late = Vec::new();
-    for (mine, kept, d) in results {
+    let mut kept = Vec::with_capacity(results.len());
+    for (mine, k, d) in results {
         degenerate += d;
         mirrored.push(mine);
-        for s in kept {
-            let v = mesh.indices[s.corner as usize] as usize;
-            let h = if s.negative { -1 } else { 1 };
-            add_corner(&mut sums[v], &mut own[v], v, s.corner, h, s.weighted, &mut late);
-        }
+        kept.push(k);
     }
-    mirrored.push(late);
-    degenerate
+    (kept, degenerate)
+}
+
+/// Adds the corners [`banded_pass`] kept for the late vertices, chunk after chunk (index-buffer
+/// order), into their sums; their mirrored corners go to `mirrored`.
+///
+/// # Safety
+/// `sink` points to the mesh's sums and handedness, and no other thread accesses those of the
+/// late vertices during the call.
+unsafe fn add_late(mesh: &Mesh, kept: Vec<Vec<Shared>>, sink: Sink, mirrored: &mut Vec<Mirrored>) {
+    for s in kept.into_iter().flatten() {
+        let v = mesh.indices[s.corner as usize] as usize;
+        let h = if s.negative { -1 } else { 1 };
+        // SAFETY: `v` was validated below `n`; it is late, so this thread's alone.
+        let (sum, own) = unsafe { (&mut *sink.sums.add(v), &mut *sink.own.add(v)) };
+        add_corner(sum, own, v, s.corner, h, s.weighted, mirrored);
+    }
+}
+
+/// Finishes (with [`finish_piece`]) the vertices of `runs` in pieces of whole batches, in
+/// parallel when `parallel`; appends those to redo in f64 to `redo`.
+///
+/// # Safety
+/// `sink` points to the sums, handedness values and outputs of at least as many vertices as
+/// the ranges of `runs` reach; the sums of their vertices are complete (every corner added),
+/// and no other thread accesses those vertices.
+unsafe fn finish_runs(
+    sink: Sink,
+    normals: &[glam::Vec3],
+    runs: &[std::ops::Range<usize>],
+    parallel: bool,
+    redo: &mut Vec<u32>,
+) {
+    const PIECE: usize = 64 * LANES;
+    let pieces: Vec<std::ops::Range<usize>> = runs
+        .iter()
+        .flat_map(|r| r.clone().step_by(PIECE).map(|start| start..(start + PIECE).min(r.end)))
+        .collect();
+    let one = |r: &std::ops::Range<usize>| {
+        let mut redo = Vec::new();
+        // SAFETY: the pieces are disjoint ranges inside the arrays, each finished by one task
+        // alone (the contract).
+        let (sums, own, out) = unsafe { sink.piece(r.clone()) };
+        finish_piece(sums, own, &normals[r.clone()], out, r.start, &mut redo);
+        redo
+    };
+    if parallel && pieces.len() > 1 {
+        redo.extend(pieces.par_iter().map(one).collect::<Vec<_>>().concat());
+    } else {
+        redo.extend(pieces.iter().flat_map(one));
+    }
 }
 
 /// Lengyel's method in one pass over the triangles: each
@@ -1325,21 +1489,45 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    // Written by each vertex's first corner (see `add_corner`), then zeroed where none came.
+    // Written by each vertex's first corner (see `add_corner`), or zeroed where none came just
+    // before the vertex is finished (`finish_piece`); read only by the finish.
     let mut sums: Vec<Sum> = huge::with_capacity(n);
-    let uninit = &mut sums.spare_capacity_mut()[..n];
     // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
     // the vertex is unused.
     let mut own = vec![0i8; n];
+    // The tangents, one per original vertex then one per split copy.
+    let mut tangents: Vec<Vec4> = huge::with_capacity(n);
+    let sink = Sink {
+        sums: sums.spare_capacity_mut().as_mut_ptr(),
+        own: own.as_mut_ptr(),
+        out: tangents.spare_capacity_mut().as_mut_ptr(),
+    };
     // Lists of mirrored corners (one per scatter piece or chunk).
     let mut mirrored: Vec<Vec<Mirrored>>;
+    // The vertices whose tangents must be redone in f64 (`amplifies`).
+    let mut redo = Vec::new();
     let mut degenerate_triangles = 0;
-    let shared = (triangles >= PARALLEL_MIN_TRIANGLES)
-        .then(|| shared_vertices(ranges, n))
+    let bands = (triangles >= PARALLEL_MIN_TRIANGLES)
+        .then(|| bands(ranges, n))
         .flatten();
-    if let Some(shared) = shared {
+    let normals = &mesh.normals[..];
+    if let Some(bands) = bands {
         mirrored = Vec::new();
-        degenerate_triangles = banded_pass(&mesh, &shared, kernel, uninit, &mut own, &mut mirrored, parallel);
+        // SAFETY (all three): the sums, handedness and outputs have room for `n` vertices and
+        // are only accessed through `sink`; `add_late` touches the late vertices alone, the
+        // first finish all the others (whose sums the pass completed), the second the late
+        // ones after `add_late`.
+        let kept;
+        (kept, degenerate_triangles) =
+            unsafe { banded_pass(&mesh, &bands.late, kernel, sink, &mut mirrored, parallel) };
+        // The late corners are added on one thread while the others finish the rest.
+        let mut late = Vec::new();
+        rayon::join(
+            || unsafe { add_late(&mesh, kept, sink, &mut late) },
+            || unsafe { finish_runs(sink, normals, &bands.chunk_runs, parallel, &mut redo) },
+        );
+        mirrored.push(late);
+        unsafe { finish_runs(sink, normals, &bands.late_runs, parallel, &mut redo) };
     } else {
         let pieces = if parallel {
             rayon::current_num_threads().min(8)
@@ -1347,7 +1535,8 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
             1
         };
         mirrored = (0..pieces).map(|_| Vec::new()).collect();
-        let (positions, uvs, normals) = (&mesh.positions[..], &mesh.uvs[..], &mesh.normals[..]);
+        let uninit = &mut sums.spare_capacity_mut()[..n];
+        let (positions, uvs) = (&mesh.positions[..], &mesh.uvs[..]);
         let blocks: Vec<&[u32]> = mesh.indices.chunks(3 * BLOCK).collect();
         let batches = BLOCK.min(triangles).div_ceil(LANES);
         let mut current = vec![Batch::default(); batches];
@@ -1376,16 +1565,17 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
             }
             std::mem::swap(&mut current, &mut next);
         }
+        let sink = Sink {
+            sums: uninit.as_mut_ptr(),
+            own: own.as_mut_ptr(),
+            out: sink.out,
+        };
+        // SAFETY: as above; the pass is over, every sum complete.
+        unsafe { finish_runs(sink, normals, std::slice::from_ref(&(0..n)), parallel, &mut redo) };
     }
-
-    // Vertices no corner reached (unused, or only in degenerate triangles) get a zero sum.
-    for (sum, &own) in uninit.iter_mut().zip(&own) {
-        if own == 0 {
-            sum.write([0.0; 7]);
-        }
-    }
-    // SAFETY: every sum is written: by its vertex's first corner where `own` is set, else above.
-    unsafe { sums.set_len(n) };
+    // SAFETY: the finish wrote all of the first n tangents. The sums are not read again.
+    unsafe { tangents.set_len(n) };
+    drop(sums);
 
     // The mirrored corners by vertex, each vertex's in index-buffer order (corners are unique,
     // so the order is the same however the pieces split them): summed in that order, as the
@@ -1407,27 +1597,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
             *s += w;
         }
     }
-    let total = n + others.len();
-    let mut tangents: Vec<Vec4> = huge::with_capacity(total);
-    let mut redo = {
-        let out = &mut tangents.spare_capacity_mut()[..n];
-        const CHUNK: usize = 64 * LANES;
-        if parallel {
-            let redo: Vec<Vec<u32>> = out
-                .par_chunks_mut(CHUNK)
-                .enumerate()
-                .map(|(i, out)| {
-                    let r = i * CHUNK..i * CHUNK + out.len();
-                    finish_vertices(&sums[r.clone()], &own[r.clone()], &mesh.normals[r], out, i * CHUNK)
-                })
-                .collect();
-            redo.concat()
-        } else {
-            finish_vertices(&sums, &own, &mesh.normals, out, 0)
-        }
-    };
-    // SAFETY: `finish_vertices` wrote all of the first n elements.
-    unsafe { tangents.set_len(n) };
+    tangents.reserve_exact(others.len());
     let mut redo_copies = Vec::new();
     tangents.extend(others.iter().enumerate().map(|(k, &(v, sum))| {
         let n = mesh.normals[v as usize].as_dvec3().normalize();
@@ -1561,8 +1731,10 @@ fn rsqrt(x: f64) -> f64 {
 /// [`finish`]'s); a vertex whose projected T or handedness test is near a "vanishes" threshold
 /// [`amplifies`] and is redone in f64, and one outside [`rsqrt`]'s range (or unused) goes
 /// through [`finish`] itself. `handedness[j]` is vertex `j`'s own handedness (as in [`finish`]).
+/// With `AVX2` (set only by the AVX2 and AVX-512 builds) groups of 4 vertices are gathered by
+/// [`gather_sums4`] and written out by [`store4`], the rest one by one.
 #[inline(always)]
-fn finish_kernel(
+fn finish_kernel<const AVX2: bool>(
     sums: &[Sum],
     handedness: &[i8],
     normals: &[glam::Vec3],
@@ -1576,7 +1748,24 @@ fn finish_kernel(
     // written once, unused lanes with zeros (and their results are not written out).
     let mut gathered = MaybeUninit::<Sums>::uninit();
     let g = gathered.as_mut_ptr();
+    // Groups of 4 whose normals have a float after them (`gather_sums4` reads 16 bytes per
+    // normal).
+    let mut vectored = 0;
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 {
+        vectored = count.saturating_sub(1) / 4 * 4;
+        for j in (0..vectored).step_by(4) {
+            // SAFETY: `simd` found AVX2 (the only callers with `AVX2` are the AVX2 and AVX-512
+            // builds); `j + 4 < count`, so the 4 sums and 5 normals from `j` are in the slices.
+            unsafe { gather_sums4(sums, normals, g, j) };
+        }
+    }
     for (j, ((s, n), &h)) in sums.iter().zip(normals).zip(handedness).enumerate() {
+        // SAFETY: a plain place inside `gathered`.
+        unsafe { (*g).used[j] = h != 0 };
+        if j < vectored {
+            continue;
+        }
         // SAFETY: writes of plain places inside `gathered` (no reference to uninitialised
         // memory is made).
         unsafe {
@@ -1584,7 +1773,6 @@ fn finish_kernel(
             ((*g).b[0][j], (*g).b[1][j], (*g).b[2][j]) = (s[3], s[4], s[5]);
             (*g).weight[j] = s[6];
             ((*g).n[0][j], (*g).n[1][j], (*g).n[2][j]) = (n.x as f64, n.y as f64, n.z as f64);
-            (*g).used[j] = h != 0;
         }
     }
     for j in count..LANES {
@@ -1604,10 +1792,14 @@ fn finish_kernel(
         n: nn,
         weight,
         used,
-    } = unsafe { gathered.assume_init_ref() };
+    } = unsafe { gathered.assume_init_mut() };
     let mut scalar = [false; LANES];
     let mut amplified = [false; LANES];
     let mut result = [[0.0f32; LANES]; 4];
+    let mut tl2s = [0.0f64; LANES];
+    // Two loops, one square root each: a vertex's two dependent square roots and divisions in
+    // one loop body made a chain too long for the CPU to overlap many lanes' worth of them.
+    // The projections, in place of the sums and the normals.
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
         let (s_t, s_b, n) = (v(st), v(sb), v(nn));
@@ -1615,7 +1807,16 @@ fn finish_kernel(
         let n = n * rsqrt(nl2);
         let t = s_t - n * n.dot(s_t);
         let b = s_b - n * n.dot(s_b);
-        let tl2 = t.length_squared();
+        tl2s[j] = t.length_squared();
+        scalar[j] = !(used[j] & RSQRT_RANGE.contains(&nl2));
+        for (a, x) in [(&mut *st, t), (&mut *sb, b), (&mut *nn, n)] {
+            (a[0][j], a[1][j], a[2][j]) = (x.x, x.y, x.z);
+        }
+    }
+    for j in 0..LANES {
+        let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
+        let (t, b, n) = (v(st), v(sb), v(nn));
+        let tl2 = tl2s[j];
         let rcp = rsqrt(tl2);
         let t_length = tl2 * rcp;
         let t = t * rcp;
@@ -1624,13 +1825,22 @@ fn finish_kernel(
         // about 1e-15, far inside the 1e-5 contract and the f32 rounding of the result.
         // Where `t` (nearly) vanishes or `d` is small, `amplifies` holds and the vertex is
         // redone in f64; outside the range of `rsqrt`, `finish` computes it.
-        scalar[j] = !(used[j] & RSQRT_RANGE.contains(&nl2) & RSQRT_RANGE.contains(&tl2));
+        scalar[j] |= !RSQRT_RANGE.contains(&tl2);
         amplified[j] = used[j] & amplifies(weight[j], t_length, d);
         let t = t.as_vec3();
         (result[0][j], result[1][j], result[2][j]) = (t.x, t.y, t.z);
         result[3][j] = if d < 0.0 { -1.0 } else { 1.0 };
     }
-    for (j, o) in out.iter_mut().enumerate() {
+    let mut written = 0;
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 {
+        written = count / 4 * 4;
+        for j in (0..written).step_by(4) {
+            // SAFETY: as above; `j + 4 <= count`.
+            unsafe { store4(&result, out, j) };
+        }
+    }
+    for (j, o) in out.iter_mut().enumerate().skip(written) {
         o.write(Vec4::new(result[0][j], result[1][j], result[2][j], result[3][j]));
     }
     for j in 0..count {
@@ -1640,6 +1850,78 @@ fn finish_kernel(
         if amplified[j] {
             redo.push(first + j as u32);
         }
+    }
+}
+
+/// Gathers the sums and normals of vertices `j..j + 4` into lanes `j..j + 4` of `g`, transposed
+/// in registers: each sum as two overlapping 4-double loads (`s0..s3`, `s3..s6`), each normal
+/// as one 16-byte load whose fourth float is the next vertex's and is dropped.
+///
+/// # Safety
+/// AVX2 is available; `j + 4 < sums.len()`, `j + 4 < normals.len()`, `j + 4 <= LANES`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn gather_sums4(sums: &[Sum], normals: &[glam::Vec3], g: *mut Sums, j: usize) {
+    use std::arch::x86_64::*;
+    use std::ptr::addr_of_mut;
+    // Rows `a b c d` of 4 vertices into their 4 columns.
+    let transpose = |r: [__m256d; 4]| -> [__m256d; 4] {
+        let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
+        let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    };
+    let s = sums[j..].as_ptr() as *const f64;
+    // SAFETY (all loads): vertex `j + k` for k < 4 is in `sums`; its 7 doubles hold both loads.
+    let low = transpose(std::array::from_fn(|k| unsafe { _mm256_loadu_pd(s.add(7 * k)) }));
+    let high = transpose(std::array::from_fn(|k| unsafe { _mm256_loadu_pd(s.add(7 * k + 3)) }));
+    // Normals `x y z _` into x, y, z (f32), then widened; vertex `j + 4` exists, so the 16 bytes
+    // at normal `j + 3` are in the slice.
+    let m = normals[j..].as_ptr() as *const f32;
+    let rows: [__m128; 4] = std::array::from_fn(|k| unsafe { _mm_loadu_ps(m.add(3 * k)) });
+    let (t0, t1) = (_mm_unpacklo_ps(rows[0], rows[1]), _mm_unpacklo_ps(rows[2], rows[3]));
+    let t2 = _mm_unpackhi_ps(rows[0], rows[1]);
+    let t3 = _mm_unpackhi_ps(rows[2], rows[3]);
+    let n = [_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0), _mm_movelh_ps(t2, t3)];
+    // SAFETY: `j + 4 <= LANES`; the stores go to plain f64 places of `g` (no reference).
+    unsafe {
+        let at = |p: *mut [f64; LANES]| (p as *mut f64).add(j);
+        for k in 0..3 {
+            _mm256_storeu_pd(at(addr_of_mut!((*g).t[k])), low[k]);
+            _mm256_storeu_pd(at(addr_of_mut!((*g).b[k])), high[k]);
+            _mm256_storeu_pd(at(addr_of_mut!((*g).n[k])), _mm256_cvtps_pd(n[k]));
+        }
+        _mm256_storeu_pd(at(addr_of_mut!((*g).weight)), high[3]);
+    }
+}
+
+/// Writes the results of lanes `j..j + 4` (`result[component][lane]`) to `out[j..j + 4]` as
+/// `Vec4`s, transposed in registers.
+///
+/// # Safety
+/// AVX2 is available; `j + 4 <= out.len()` and `j + 4 <= LANES`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn store4(result: &[[f32; LANES]; 4], out: &mut [MaybeUninit<Vec4>], j: usize) {
+    use std::arch::x86_64::*;
+    // SAFETY: `j + 4 <= LANES`.
+    let c: [__m128; 4] = std::array::from_fn(|k| unsafe { _mm_loadu_ps(result[k][j..].as_ptr()) });
+    let (t0, t1) = (_mm_unpacklo_ps(c[0], c[1]), _mm_unpacklo_ps(c[2], c[3]));
+    let (t2, t3) = (_mm_unpackhi_ps(c[0], c[1]), _mm_unpackhi_ps(c[2], c[3]));
+    let rows = [
+        _mm_movelh_ps(t0, t1),
+        _mm_movehl_ps(t1, t0),
+        _mm_movelh_ps(t2, t3),
+        _mm_movehl_ps(t3, t2),
+    ];
+    let o = out[j..j + 4].as_mut_ptr() as *mut f32;
+    for (k, row) in rows.into_iter().enumerate() {
+        // SAFETY: `out[j + k]` is 16 bytes inside the slice.
+        unsafe { _mm_storeu_ps(o.add(4 * k), row) };
     }
 }
 
@@ -1664,7 +1946,7 @@ fn finish_kernel_avx2(
     first: u32,
     redo: &mut Vec<u32>,
 ) {
-    finish_kernel(sums, handedness, normals, out, first, redo)
+    finish_kernel::<true>(sums, handedness, normals, out, first, redo)
 }
 
 /// [`finish_kernel`] compiled for AVX-512 (no contraction into FMA: the portable build's
@@ -1679,19 +1961,41 @@ fn finish_kernel_avx512(
     first: u32,
     redo: &mut Vec<u32>,
 ) {
-    finish_kernel(sums, handedness, normals, out, first, redo)
+    finish_kernel::<true>(sums, handedness, normals, out, first, redo)
+}
+
+/// [`finish_vertices`] on sums of which those of the unused vertices (`handedness` 0) are not
+/// written: those are zeroed first, as [`finish`] reads them.
+fn finish_piece(
+    sums: &mut [MaybeUninit<Sum>],
+    handedness: &[i8],
+    normals: &[glam::Vec3],
+    out: &mut [MaybeUninit<Vec4>],
+    first: usize,
+    redo: &mut Vec<u32>,
+) {
+    for (sum, &h) in sums.iter_mut().zip(handedness) {
+        if h == 0 {
+            sum.write([0.0; 7]);
+        }
+    }
+    // SAFETY: every sum is written: by its vertex's first corner where `handedness` is set
+    // (`add_corner`), else just above.
+    let sums = unsafe { &*(sums as *const [MaybeUninit<Sum>] as *const [Sum]) };
+    finish_vertices(sums, handedness, normals, out, first, redo);
 }
 
 /// Finishes the vertices of `sums` (with their own handedness and their normals, normalised
-/// here) into `out`, writing every element; returns the vertices (numbered from `first`) that
-/// must be redone in f64 ([`amplifies`]).
+/// here) into `out`, writing every element; appends the vertices (numbered from `first`) that
+/// must be redone in f64 ([`amplifies`]) to `redo`.
 fn finish_vertices(
     sums: &[Sum],
     handedness: &[i8],
     normals: &[glam::Vec3],
     out: &mut [std::mem::MaybeUninit<Vec4>],
     first: usize,
-) -> Vec<u32> {
+    redo: &mut Vec<u32>,
+) {
     type One = fn(&[Sum], &[i8], &[glam::Vec3], &mut [std::mem::MaybeUninit<Vec4>], u32, &mut Vec<u32>);
     let kernel: One = match simd() {
         // SAFETY (both): `simd` detected the features at run time.
@@ -1699,18 +2003,16 @@ fn finish_vertices(
         Simd::Avx512 => |s, h, n, o, f, r| unsafe { finish_kernel_avx512(s, h, n, o, f, r) },
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 => |s, h, n, o, f, r| unsafe { finish_kernel_avx2(s, h, n, o, f, r) },
-        _ => finish_kernel,
+        _ => finish_kernel::<false>,
     };
     let chunks = sums
         .chunks(LANES)
         .zip(handedness.chunks(LANES))
         .zip(normals.chunks(LANES))
         .zip(out.chunks_mut(LANES));
-    let mut redo = Vec::new();
     for (k, (((s, h), n), o)) in chunks.enumerate() {
-        kernel(s, h, n, o, (first + k * LANES) as u32, &mut redo);
+        kernel(s, h, n, o, (first + k * LANES) as u32, redo);
     }
-    redo
 }
 
 /// Largest amplification `W / |T'|` of a vertex's sum (`W` its total corner angle, `T'` its
