@@ -1360,29 +1360,35 @@ fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
     })
 }
 
-/// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed and scattered
-/// by one task (in parallel, with work stealing, or serially in order): a vertex that only one
-/// chunk touches is summed there, in index-buffer order; the corners of the [`Bands::late`]
-/// vertices are kept per chunk, for [`add_late`] to add afterwards, chunk after chunk, so again
-/// in index-buffer order. Each vertex's sum is therefore the serial one, bit for bit, on any
-/// number of threads, with a single synchronisation (against one per block for the pipeline).
-/// Returns the kept corners (one list per chunk) and the degenerate triangles.
+/// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed, scattered and
+/// finished by one task (in parallel, with work stealing, or serially in order): a vertex that
+/// only one chunk touches is summed there, in index-buffer order, and finished when the chunk
+/// ends, while its sum is still in cache; the corners of the [`Bands::late`] vertices are kept
+/// per chunk, for [`add_late`] to add afterwards, chunk after chunk, so again in index-buffer
+/// order. Each vertex's sum is therefore the serial one, bit for bit, on any number of threads,
+/// with a single synchronisation (against one per block for the pipeline). Returns the kept
+/// corners (one list per chunk) and the degenerate triangles; appends the finished vertices to
+/// redo in f64 to `redo`.
 ///
 /// # Safety
-/// `sink` points to the mesh's sums and handedness, which no other thread accesses during the
-/// call.
+/// `sink` points to the mesh's sums, handedness and outputs, which no other thread accesses
+/// during the call; `ranges` are the chunks' index ranges that `bands` was made from.
+#[allow(clippy::too_many_arguments)]
 unsafe fn banded_pass(
     mesh: &Mesh,
-    late: &[bool],
+    bands: &Bands,
+    ranges: &[(u32, u32)],
     kernel: Kernel,
     sink: Sink,
     mirrored: &mut Vec<Vec<Mirrored>>,
+    redo: &mut Vec<u32>,
     parallel: bool,
 ) -> (Vec<Vec<Shared>>, usize) {
     let n = mesh.positions.len();
+    let late = &bands.late[..];
     let chunk = |(c, indices): (usize, &[u32])| {
         let mut batches = vec![Batch::default(); RUN];
-        let (mut mine, mut kept, mut degenerate) = (Vec::new(), Vec::new(), 0);
+        let (mut mine, mut kept, mut degenerate, mut redo) = (Vec::new(), Vec::new(), 0, Vec::new());
         for (k, tris) in indices.chunks(3 * RUN * LANES).enumerate() {
             let len = (tris.len() / 3).div_ceil(LANES);
             kernel(&mesh.positions, &mesh.uvs, &mesh.normals, tris, &mut batches[..len]);
@@ -1402,20 +1408,33 @@ unsafe fn banded_pass(
                 )
             };
         }
-        (mine, kept, degenerate)
+        // The chunk's own vertices are complete: finished now, while their sums are in cache.
+        let (lo, hi) = (ranges[c].0 as usize, ranges[c].1 as usize + 1);
+        let runs = &bands.chunk_runs;
+        for r in runs[runs.partition_point(|r| r.end <= lo)..]
+            .iter()
+            .take_while(|r| r.start < hi)
+        {
+            let r = r.start.max(lo)..r.end.min(hi);
+            // SAFETY: a vertex of `lo..hi` not marked late is this chunk's alone (as above).
+            let (sums, own, out) = unsafe { sink.piece(r.clone()) };
+            finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
+        }
+        (mine, kept, degenerate, redo)
     };
     let chunks = mesh.indices.chunks(3 * CHUNK_TRIANGLES).enumerate();
-    let results: Vec<(Vec<Mirrored>, Vec<Shared>, usize)> = if parallel {
+    let results: Vec<(Vec<Mirrored>, Vec<Shared>, usize, Vec<u32>)> = if parallel {
         chunks.collect::<Vec<_>>().into_par_iter().map(chunk).collect()
     } else {
         chunks.map(chunk).collect()
     };
     let mut degenerate = 0;
     let mut kept = Vec::with_capacity(results.len());
-    for (mine, k, d) in results {
+    for (mine, k, d, r) in results {
         degenerate += d;
         mirrored.push(mine);
         kept.push(k);
+        redo.extend(r);
     }
     (kept, degenerate)
 }
@@ -1481,8 +1500,8 @@ unsafe fn finish_runs(
 /// the threads, see [`scatter_block`]) while block `i + 1`'s contributions are computed (rayon,
 /// with work stealing). Either way every vertex's sum is made in the serial order with the same
 /// arithmetic on any number of threads: the parallel result is bit for bit the serial one.
-/// The per-vertex Gram-Schmidt and the output copy are parallel maps.
-/// `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
+/// The per-vertex Gram-Schmidt ([`finish_kernel`]) runs in each banded chunk as it ends, or as
+/// a parallel map after the pipeline. `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
 fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutput {
@@ -1514,18 +1533,13 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
     if let Some(bands) = bands {
         mirrored = Vec::new();
         // SAFETY (all three): the sums, handedness and outputs have room for `n` vertices and
-        // are only accessed through `sink`; `add_late` touches the late vertices alone, the
-        // first finish all the others (whose sums the pass completed), the second the late
-        // ones after `add_late`.
+        // are only accessed through `sink`; the pass finishes every vertex but the late ones,
+        // `add_late` completes those, and `finish_runs` finishes them.
         let kept;
         (kept, degenerate_triangles) =
-            unsafe { banded_pass(&mesh, &bands.late, kernel, sink, &mut mirrored, parallel) };
-        // The late corners are added on one thread while the others finish the rest.
+            unsafe { banded_pass(&mesh, &bands, ranges, kernel, sink, &mut mirrored, &mut redo, parallel) };
         let mut late = Vec::new();
-        rayon::join(
-            || unsafe { add_late(&mesh, kept, sink, &mut late) },
-            || unsafe { finish_runs(sink, normals, &bands.chunk_runs, parallel, &mut redo) },
-        );
+        unsafe { add_late(&mesh, kept, sink, &mut late) };
         mirrored.push(late);
         unsafe { finish_runs(sink, normals, &bands.late_runs, parallel, &mut redo) };
     } else {
