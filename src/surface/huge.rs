@@ -7,6 +7,9 @@
 //! `MADV_HUGEPAGE` (honoured when `/sys/kernel/mm/transparent_hugepage/enabled` is `madvise` or
 //! `always`) the kernel maps 2 MiB pages instead. Elsewhere, or where the memory is already
 //! mapped (reused by the allocator), the advice changes nothing. It never changes contents.
+//!
+//! Copies of such arrays ([`copy_checked`]) can also be streamed past the caches, and run a check
+//! on each piece as it is copied, so validating a mesh and copying it read it once.
 
 /// Arrays smaller than this are left alone (no 2 MiB page would fit inside them usefully).
 const MIN_BYTES: usize = 4 << 20;
@@ -33,6 +36,49 @@ fn advise<T>(v: &mut Vec<T>) {
     }
 }
 
+/// Copies `src` into `out` (of the same length). With `stream`, on x86_64 with AVX, pieces of at
+/// least 4 KiB are written with non-temporal (streaming) stores: a copy far larger than the
+/// caches would otherwise read every destination line from memory before overwriting it, a
+/// third more traffic.
+fn copy_piece<T: Copy>(out: &mut [std::mem::MaybeUninit<T>], src: &[T], stream: bool) {
+    debug_assert_eq!(out.len(), src.len());
+    let bytes = std::mem::size_of_val(src);
+    #[cfg(target_arch = "x86_64")]
+    if stream && bytes >= 4096 && std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX was detected; `out` and `src` are `bytes` long and do not overlap.
+        unsafe { stream_copy(out.as_mut_ptr() as *mut u8, src.as_ptr() as *const u8, bytes) };
+        return;
+    }
+    for (o, &s) in out.iter_mut().zip(src) {
+        o.write(s);
+    }
+}
+
+/// `bytes` from `src` to `dst`: the unaligned head and tail plainly, the 32-byte aligned middle
+/// with streaming stores, then a store fence (so the data is ordered before whatever publishes
+/// it to other threads).
+///
+/// # Safety
+/// AVX is available; `src` and `dst` are valid for `bytes` and do not overlap.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn stream_copy(dst: *mut u8, src: *const u8, bytes: usize) {
+    use std::arch::x86_64::*;
+    let head = (dst as usize).next_multiple_of(32) - dst as usize;
+    let body = (bytes - head) / 32 * 32;
+    // SAFETY: every range below lies inside `bytes` (the contract).
+    unsafe {
+        std::ptr::copy_nonoverlapping(src, dst, head);
+        let (mut d, mut s) = (dst.add(head), src.add(head));
+        for _ in 0..body / 32 {
+            _mm256_stream_si256(d as *mut __m256i, _mm256_loadu_si256(s as *const __m256i));
+            (d, s) = (d.add(32), s.add(32));
+        }
+        std::ptr::copy_nonoverlapping(s, d, bytes - head - body);
+        _mm_sfence();
+    }
+}
+
 /// `Vec::with_capacity(n)`, with huge pages asked for.
 pub(crate) fn with_capacity<T>(n: usize) -> Vec<T> {
     let mut v = Vec::with_capacity(n);
@@ -40,9 +86,15 @@ pub(crate) fn with_capacity<T>(n: usize) -> Vec<T> {
     v
 }
 
-/// `src.to_vec()`, with huge pages asked for, copied by rayon when `parallel`.
-pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool) -> Vec<T> {
-    copy_checked(src, parallel, 1 << 16, |_| ()).0
+/// Copies of more bytes than this in all (a mesh's arrays together) are better streamed past the
+/// caches (see [`copy_piece`]): at 1M triangles (28 MB) streaming saved 2-3% of the generation,
+/// at 100k (2.8 MB, which the caches hold for the pass that reads the copy) it cost 3-5%.
+pub(crate) const STREAM_BYTES: usize = 16 << 20;
+
+/// `src.to_vec()`, with huge pages asked for, copied by rayon when `parallel`, with streaming
+/// stores when `stream`.
+pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool, stream: bool) -> Vec<T> {
+    copy_checked(src, parallel, stream, 1 << 16, |_| ()).0
 }
 
 /// [`copy`], with `check` run on each piece of `piece` elements of `src` just after the piece
@@ -51,6 +103,7 @@ pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool) -> Vec<T> {
 pub(crate) fn copy_checked<T: Copy + Send + Sync, R: Send>(
     src: &[T],
     parallel: bool,
+    stream: bool,
     piece: usize,
     check: impl Fn(&[T]) -> R + Sync,
 ) -> (Vec<T>, Vec<R>) {
@@ -58,9 +111,7 @@ pub(crate) fn copy_checked<T: Copy + Send + Sync, R: Send>(
     let mut v = with_capacity(src.len());
     let spare = &mut v.spare_capacity_mut()[..src.len()];
     let fill = |(out, src): (&mut [std::mem::MaybeUninit<T>], &[T])| {
-        for (o, &s) in out.iter_mut().zip(src) {
-            o.write(s);
-        }
+        copy_piece(out, src, stream);
         check(src)
     };
     let results = if parallel {
@@ -80,19 +131,24 @@ pub(crate) fn copy_checked<T: Copy + Send + Sync, R: Send>(
 #[cfg(test)]
 mod tests {
     /// Sizes below, at and past the advice threshold, in parallel and not, including lengths
-    /// that are not a multiple of the parallel chunk; the checked copy returns each piece's
-    /// result in order.
+    /// that are not a multiple of the parallel chunk, pieces streamed and not; the checked copy
+    /// returns each piece's result in order.
     #[test]
     fn arrays_hold_what_vec_would() {
         for n in [0, 1, 1000, (4 << 20) / 48 + 12_345, 3 << 20] {
             for parallel in [false, true] {
                 let src: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
-                assert_eq!(super::copy(&src, parallel), src, "n {n}");
-                let (copy, sums) =
-                    super::copy_checked(&src, parallel, 1000, |p| p.iter().map(|&x| x as u64).sum::<u64>());
-                assert_eq!(copy, src, "n {n}");
-                let expected: Vec<u64> = src.chunks(1000).map(|p| p.iter().map(|&x| x as u64).sum()).collect();
-                assert_eq!(sums, expected, "n {n}");
+                for stream in [false, true] {
+                    assert_eq!(super::copy(&src, parallel, stream), src, "n {n}");
+                }
+                // Pieces below and above the 4 KiB of the streaming copy.
+                for piece in [1000, 1500] {
+                    let sum = |p: &[u32]| p.iter().map(|&x| x as u64).sum::<u64>();
+                    let (copy, sums) = super::copy_checked(&src, parallel, true, piece, sum);
+                    assert_eq!(copy, src, "n {n}, piece {piece}");
+                    let expected: Vec<u64> = src.chunks(piece).map(sum).collect();
+                    assert_eq!(sums, expected, "n {n}, piece {piece}");
+                }
                 assert!(super::with_capacity::<u8>(n).capacity() >= n);
             }
         }

@@ -166,13 +166,16 @@ pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOu
 /// parallel when the mesh is large, into huge pages (a 1M-triangle grid is about 30 MB, whose
 /// copy and fresh pages cost about as much as half the generation).
 fn clone_mesh(mesh: &Mesh) -> Mesh {
-    let parallel = parallel_checks(mesh);
+    let (parallel, stream) = (parallel_checks(mesh), stream_copy(mesh));
     // Each copy is itself parallel: one array after the other.
     let (positions, normals) = (
-        huge::copy(&mesh.positions, parallel),
-        huge::copy(&mesh.normals, parallel),
+        huge::copy(&mesh.positions, parallel, stream),
+        huge::copy(&mesh.normals, parallel, stream),
     );
-    let (uvs, indices) = (huge::copy(&mesh.uvs, parallel), huge::copy(&mesh.indices, parallel));
+    let (uvs, indices) = (
+        huge::copy(&mesh.uvs, parallel, stream),
+        huge::copy(&mesh.indices, parallel, stream),
+    );
     Mesh {
         positions,
         normals,
@@ -191,10 +194,16 @@ fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
     if mesh.normals.len() != n || mesh.uvs.len() != n || !mesh.indices.len().is_multiple_of(3) {
         return None;
     }
-    let parallel = parallel_checks(mesh);
+    let (parallel, stream) = (parallel_checks(mesh), stream_copy(mesh));
     // The index ranges per sixteenth of a chunk, folded into the chunks' below.
     const PIECES: usize = 16;
-    let (indices, pieces) = huge::copy_checked(&mesh.indices, parallel, 3 * CHUNK_TRIANGLES / PIECES, index_range);
+    let (indices, pieces) = huge::copy_checked(
+        &mesh.indices,
+        parallel,
+        stream,
+        3 * CHUNK_TRIANGLES / PIECES,
+        index_range,
+    );
     let ranges: Vec<(u32, u32)> = pieces
         .chunks(PIECES)
         .map(|p| p.iter().fold((u32::MAX, 0), |(lo, hi), &(l, h)| (lo.min(l), hi.max(h))))
@@ -202,9 +211,9 @@ fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
     if ranges.iter().any(|&(_, hi)| hi as usize >= n) {
         return None;
     }
-    let (positions, p) = huge::copy_checked(&mesh.positions, parallel, VERTEX_RUN, finite_positions);
-    let (normals, m) = huge::copy_checked(&mesh.normals, parallel, VERTEX_RUN, usable_normals);
-    let (uvs, u) = huge::copy_checked(&mesh.uvs, parallel, VERTEX_RUN, finite_uvs);
+    let (positions, p) = huge::copy_checked(&mesh.positions, parallel, stream, VERTEX_RUN, finite_positions);
+    let (normals, m) = huge::copy_checked(&mesh.normals, parallel, stream, VERTEX_RUN, usable_normals);
+    let (uvs, u) = huge::copy_checked(&mesh.uvs, parallel, stream, VERTEX_RUN, finite_uvs);
     let ok = p.into_iter().chain(m).chain(u).all(|ok| ok);
     ok.then_some((
         Mesh {
@@ -222,6 +231,16 @@ fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
 fn parallel_checks(mesh: &Mesh) -> bool {
     (mesh.indices.len() >= 3 * PARALLEL_MIN_TRIANGLES || mesh.positions.len() >= 64 * 1024)
         && rayon::current_num_threads() > 1
+}
+
+/// Whether the mesh's copy is large enough to be streamed past the caches
+/// ([`huge::STREAM_BYTES`]).
+fn stream_copy(mesh: &Mesh) -> bool {
+    let bytes = std::mem::size_of_val(&mesh.positions[..])
+        + std::mem::size_of_val(&mesh.normals[..])
+        + std::mem::size_of_val(&mesh.uvs[..])
+        + std::mem::size_of_val(&mesh.indices[..]);
+    bytes >= huge::STREAM_BYTES
 }
 
 /// Vertices per run of [`validate`]'s vertex checks.
