@@ -5,7 +5,8 @@
 //! their own, and the floor and the generator suffer differently from a busy neighbour.)
 //!
 //! `cargo bench --bench tangents_interleaved`; env `RELIEF_PROBE_SIZE` = 100k | 1M | 4M
-//! (default 1M), `RELIEF_PROBE_ROUNDS` (default 30). Prints each row's minimum, median and
+//! (default 1M), `RELIEF_PROBE_ROUNDS` (default 30), `RELIEF_PROBE_ROWS` (a comma list of rows
+//! to time, default all; a row whose floor is left out gets no ratio). Prints each row's minimum, median and
 //! quartiles, and the median (and quartiles) of its per-round ratio to its floor: `lengyel_plain_f32_owned` for the rows that
 //! take the mesh by value, `lengyel_plain_f32` for `lengyel`, which copies it. The figures
 //! docs/tangents.md quotes ran under `benches/tangents.sh`'s `reuse` allocator regime:
@@ -91,9 +92,31 @@ fn main() {
     // Milliseconds per row and round; the first two rounds warm the allocator and the caches
     // and are not kept. The copying rows get the mesh by reference (their copy is timed); the
     // owned rows a clone made before the clock starts, as criterion's `iter_batched` does.
+    let wanted = std::env::var("RELIEF_PROBE_ROWS").ok();
+    let timed: Vec<bool> = rows
+        .iter()
+        .map(|r| {
+            wanted
+                .as_deref()
+                .is_none_or(|w| w.split(',').any(|name| name.trim() == r.name))
+        })
+        .collect();
+    if let Some(w) = &wanted
+        && let Some(unknown) = w.split(',').find(|name| rows.iter().all(|r| r.name != name.trim()))
+    {
+        let names: Vec<&str> = rows.iter().map(|r| r.name).collect();
+        eprintln!(
+            "RELIEF_PROBE_ROWS: no row {unknown:?}; the rows are {}",
+            names.join(", ")
+        );
+        std::process::exit(2);
+    }
     let mut times = vec![Vec::with_capacity(rounds); rows.len()];
     for round in 0..rounds + 2 {
         for (k, row) in rows.iter().enumerate() {
+            if !timed[k] {
+                continue;
+            }
             let input = mesh.clone();
             let start = Instant::now();
             (row.run)(input);
@@ -108,13 +131,17 @@ fn main() {
         let at = |q: usize| v[(v.len() - 1) * q / 4];
         [at(0), at(1), at(2), at(3)]
     };
-    for (k, row) in rows.iter().enumerate() {
-        let ratio: Vec<f64> = times[k].iter().zip(&times[row.floor]).map(|(a, b)| a / b).collect();
+    for (k, row) in rows.iter().enumerate().filter(|&(k, _)| timed[k]) {
         let [min, q1, median, q3] = quartiles(times[k].clone());
-        let [_, r1, ratio, r3] = quartiles(ratio);
-        println!(
-            "{:24} min {min:7.2} ms  median {median:7.2} ms (quartiles {q1:.2}-{q3:.2})  ratio to {} {ratio:.3} ({r1:.3}-{r3:.3})",
-            row.name, rows[row.floor].name,
+        print!(
+            "{:24} min {min:7.2} ms  median {median:7.2} ms (quartiles {q1:.2}-{q3:.2})",
+            row.name
         );
+        if timed[row.floor] {
+            let ratio: Vec<f64> = times[k].iter().zip(&times[row.floor]).map(|(a, b)| a / b).collect();
+            let [_, r1, ratio, r3] = quartiles(ratio);
+            print!("  ratio to {} {ratio:.3} ({r1:.3}-{r3:.3})", rows[row.floor].name);
+        }
+        println!();
     }
 }

@@ -91,15 +91,10 @@ pub(crate) fn with_capacity<T>(n: usize) -> Vec<T> {
 /// at 100k (2.8 MB, which the caches hold for the pass that reads the copy) it cost 3-5%.
 pub(crate) const STREAM_BYTES: usize = 16 << 20;
 
-/// `src.to_vec()`, with huge pages asked for, copied by rayon when `parallel`, with streaming
-/// stores when `stream`.
-pub(crate) fn copy<T: Copy + Send + Sync>(src: &[T], parallel: bool, stream: bool) -> Vec<T> {
-    copy_checked(src, parallel, stream, 1 << 16, |_| ()).0
-}
-
-/// [`copy`], with `check` run on each piece of `piece` elements of `src` just after the piece
-/// is copied, while it is in cache (so a check costs no second read from memory): the copy,
-/// and the pieces' results in order.
+/// `src.to_vec()`, with huge pages asked for, copied by rayon when `parallel` and with
+/// streaming stores when `stream`, and with `check` run on each piece of `piece` elements of
+/// `src` just after the piece is copied, while it is in cache (so a check costs no second read
+/// from memory): the copy, and the pieces' results in order.
 pub(crate) fn copy_checked<T: Copy + Send + Sync, R: Send>(
     src: &[T],
     parallel: bool,
@@ -138,13 +133,10 @@ mod tests {
         for n in [0, 1, 1000, (4 << 20) / 48 + 12_345, 3 << 20] {
             for parallel in [false, true] {
                 let src: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
-                for stream in [false, true] {
-                    assert_eq!(super::copy(&src, parallel, stream), src, "n {n}");
-                }
-                // Pieces below and above the 4 KiB of the streaming copy.
-                for piece in [1000, 1500] {
+                // Pieces below and above the 4 KiB of the streaming copy, streamed and not.
+                for (piece, stream) in [(1000, true), (1500, true), (1 << 16, true), (1500, false)] {
                     let sum = |p: &[u32]| p.iter().map(|&x| x as u64).sum::<u64>();
-                    let (copy, sums) = super::copy_checked(&src, parallel, true, piece, sum);
+                    let (copy, sums) = super::copy_checked(&src, parallel, stream, piece, sum);
                     assert_eq!(copy, src, "n {n}, piece {piece}");
                     let expected: Vec<u64> = src.chunks(piece).map(sum).collect();
                     assert_eq!(sums, expected, "n {n}, piece {piece}");

@@ -157,38 +157,25 @@ pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOu
     if let Some((copy, ranges)) = clone_validated(mesh) {
         return Ok(generate_validated(copy, method, &ranges));
     }
-    // A check failed: `validate` finds and reports it.
+    // A check failed: `validate` finds and reports it. (It runs the same checks, so it does not
+    // accept what a piece check refused; were it to, the mesh is copied plainly.)
     let ranges = validate(mesh)?;
-    Ok(generate_validated(clone_mesh(mesh), method, &ranges))
+    Ok(generate_validated(without_tangents(mesh), method, &ranges))
 }
 
-/// `mesh.clone()` less its tangents (the generators replace them), its four arrays copied in
-/// parallel when the mesh is large, into huge pages (a 1M-triangle grid is about 30 MB, whose
-/// copy and fresh pages cost about as much as half the generation).
-fn clone_mesh(mesh: &Mesh) -> Mesh {
-    let (parallel, stream) = (parallel_checks(mesh), stream_copy(mesh));
-    // Each copy is itself parallel: one array after the other.
-    let (positions, normals) = (
-        huge::copy(&mesh.positions, parallel, stream),
-        huge::copy(&mesh.normals, parallel, stream),
-    );
-    let (uvs, indices) = (
-        huge::copy(&mesh.uvs, parallel, stream),
-        huge::copy(&mesh.indices, parallel, stream),
-    );
+/// A plain copy of `mesh` less its tangents (the generators replace them).
+fn without_tangents(mesh: &Mesh) -> Mesh {
     Mesh {
-        positions,
-        normals,
-        uvs,
-        // Replaced by the generated ones: not worth copying.
         tangents: None,
-        indices,
+        ..mesh.clone()
     }
 }
 
-/// [`clone_mesh`] and [`validate`] in one pass: each array checked piece by piece as it is
-/// copied, so the mesh is read from memory once, not twice. The copy and the chunks' index
-/// ranges, or `None` when a check fails (then [`validate`] finds and reports the failure).
+/// `mesh.clone()` less its tangents (the generators replace them), validated: each array
+/// checked piece by piece as it is copied (in parallel when the mesh is large, into huge
+/// pages), so the mesh is read from memory once, not twice; a 1M-triangle grid is about 30 MB.
+/// The copy and the chunks' index ranges (as [`validate`] returns them), or `None` when a check
+/// fails (then [`validate`] finds and reports the failure).
 fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
     let n = mesh.positions.len();
     if mesh.normals.len() != n || mesh.uvs.len() != n || !mesh.indices.len().is_multiple_of(3) {
@@ -1056,7 +1043,7 @@ fn scalar_lane(
 #[doc(hidden)]
 pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
     let ranges = validate(mesh)?;
-    Ok(lengyel(clone_mesh(mesh), batch_scalar, &ranges))
+    Ok(lengyel(without_tangents(mesh), batch_scalar, &ranges))
 }
 
 /// Triangles per pipeline block: one block's contributions (about 0.6 MiB) stay in cache while
@@ -1520,7 +1507,8 @@ unsafe fn finish_runs(
 /// with work stealing). Either way every vertex's sum is made in the serial order with the same
 /// arithmetic on any number of threads: the parallel result is bit for bit the serial one.
 /// The per-vertex Gram-Schmidt ([`finish_kernel`]) runs in each banded chunk as it ends, or as
-/// a parallel map after the pipeline. `kernel` computes a run of batches: [`batch`], or [`batch_scalar`] for the tests.
+/// a parallel map after the pipeline. `kernel` computes a run of batches: [`batch`], or
+/// [`batch_scalar`] for the tests.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
 fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutput {
@@ -1830,8 +1818,8 @@ fn finish_kernel<const AVX2: bool>(
     let mut amplified = [false; LANES];
     let mut result = [[0.0f32; LANES]; 4];
     let mut tl2s = [0.0f64; LANES];
-    // Two loops, one square root each: a vertex's two dependent square roots and divisions in
-    // one loop body made a chain too long for the CPU to overlap many lanes' worth of them.
+    // Two loops, one square root each, so the two dependent square-root-and-divide chains of a
+    // vertex are not in one loop body (3% fewer of the finish's samples on Zen 3).
     // The projections, in place of the sums and the normals.
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
