@@ -6,9 +6,10 @@
 //!
 //! `cargo bench --bench tangents_interleaved`; env `RELIEF_PROBE_SIZE` = 100k | 1M | 4M
 //! (default 1M), `RELIEF_PROBE_ROUNDS` (default 30), `RELIEF_PROBE_ROWS` (a comma list of rows
-//! to time, default all; a row whose floor is left out gets no ratio). Prints each row's minimum, median and
-//! quartiles, and the median (and quartiles) of its per-round ratio to its floor: `lengyel_plain_f32_owned` for the rows that
-//! take the mesh by value, `lengyel_plain_f32` for `lengyel`, which copies it. The figures
+//! to time, default all; a row whose floor is left out gets no ratio). Prints each row's
+//! minimum, median and quartiles, and the median (and quartiles) of its per-round ratio to its
+//! floor: `lengyel_plain_f32_owned` for the rows that take the mesh by value,
+//! `lengyel_plain_f32` for `lengyel`, which copies it. The figures
 //! docs/tangents.md quotes ran under `benches/tangents.sh`'s `reuse` allocator regime:
 //! `GLIBC_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184`.
 

@@ -181,7 +181,7 @@ fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
     if mesh.normals.len() != n || mesh.uvs.len() != n || !mesh.indices.len().is_multiple_of(3) {
         return None;
     }
-    let (parallel, stream) = (parallel_checks(mesh), stream_copy(mesh));
+    let (parallel, stream) = (parallel_checks(mesh), streamed(mesh));
     // The index ranges per sixteenth of a chunk, folded into the chunks' below.
     const PIECES: usize = 16;
     let (indices, pieces) = huge::copy_checked(
@@ -222,7 +222,7 @@ fn parallel_checks(mesh: &Mesh) -> bool {
 
 /// Whether the mesh's copy is large enough to be streamed past the caches
 /// ([`huge::STREAM_BYTES`]).
-fn stream_copy(mesh: &Mesh) -> bool {
+fn streamed(mesh: &Mesh) -> bool {
     let bytes = std::mem::size_of_val(&mesh.positions[..])
         + std::mem::size_of_val(&mesh.normals[..])
         + std::mem::size_of_val(&mesh.uvs[..])
@@ -1089,6 +1089,25 @@ unsafe impl Send for Sink {}
 unsafe impl Sync for Sink {}
 
 impl Sink {
+    /// The sink of `n` vertices' sums, handedness values and outputs, from the spare capacity
+    /// of `sums` and `out` (each at least `n`) and `own`.
+    fn new(sums: &mut Vec<Sum>, own: &mut [i8], out: &mut Vec<Vec4>) -> Sink {
+        Sink {
+            sums: sums.spare_capacity_mut().as_mut_ptr(),
+            own: own.as_mut_ptr(),
+            out: out.spare_capacity_mut().as_mut_ptr(),
+        }
+    }
+
+    /// The sum and handedness of vertex `v`.
+    ///
+    /// # Safety
+    /// `v` is inside the arrays, and no other thread accesses it while the references live.
+    unsafe fn vertex<'a>(self, v: usize) -> (&'a mut MaybeUninit<Sum>, &'a mut i8) {
+        // SAFETY: the contract.
+        unsafe { (&mut *self.sums.add(v), &mut *self.own.add(v)) }
+    }
+
     /// The sums, handedness values and outputs of the vertices `r`.
     ///
     /// # Safety
@@ -1203,7 +1222,7 @@ unsafe fn scatter_body(
                     continue;
                 }
                 // SAFETY: `v < n`, and this thread alone touches vertex `v` (the contract).
-                let (s, own) = unsafe { (&mut *sink.sums.add(v), &mut *sink.own.add(v)) };
+                let (s, own) = unsafe { sink.vertex(v) };
                 add_corner(s, own, v, corner_index, h, weighted(t, b, angles[corner]), mirrored);
             }
         }
@@ -1331,33 +1350,28 @@ fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
     ends.sort_unstable();
     ends.push((n as u32, 0));
     let mut late = vec![false; n];
-    let mut late_runs: Vec<std::ops::Range<usize>> = Vec::new();
+    let (mut late_runs, mut chunk_runs) = (Vec::new(), Vec::new());
+    // Appends `run` to `runs`, joined to the last one where they meet.
+    let push = |runs: &mut Vec<std::ops::Range<usize>>, run: std::ops::Range<usize>| match runs.last_mut() {
+        Some(last) if last.end == run.start => last.end = run.end,
+        _ => runs.push(run),
+    };
     let (mut count, mut shared, mut from) = (0, 0, 0u32);
     for (at, d) in ends {
-        if count != 1 && at > from {
+        if at > from {
             let run = from as usize..at as usize;
-            late[run.clone()].fill(true);
-            if count >= 2 {
-                shared += run.len();
-            }
-            match late_runs.last_mut() {
-                Some(last) if last.end == run.start => last.end = run.end,
-                _ => late_runs.push(run),
+            if count == 1 {
+                push(&mut chunk_runs, run);
+            } else {
+                late[run.clone()].fill(true);
+                if count >= 2 {
+                    shared += run.len();
+                }
+                push(&mut late_runs, run);
             }
         }
         count += d;
         from = at;
-    }
-    let mut chunk_runs = Vec::with_capacity(late_runs.len() + 1);
-    let mut from = 0;
-    for r in &late_runs {
-        if r.start > from {
-            chunk_runs.push(from..r.start);
-        }
-        from = r.end;
-    }
-    if n > from {
-        chunk_runs.push(from..n);
     }
     (shared <= n / 8).then_some(Bands {
         late,
@@ -1456,7 +1470,7 @@ unsafe fn add_late(mesh: &Mesh, kept: Vec<Vec<Shared>>, sink: Sink, mirrored: &m
         let v = mesh.indices[s.corner as usize] as usize;
         let h = if s.negative { -1 } else { 1 };
         // SAFETY: `v` was validated below `n`; it is late, so this thread's alone.
-        let (sum, own) = unsafe { (&mut *sink.sums.add(v), &mut *sink.own.add(v)) };
+        let (sum, own) = unsafe { sink.vertex(v) };
         add_corner(sum, own, v, s.corner, h, s.weighted, mirrored);
     }
 }
@@ -1523,11 +1537,6 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
     let mut own = vec![0i8; n];
     // The tangents, one per original vertex then one per split copy.
     let mut tangents: Vec<Vec4> = huge::with_capacity(n);
-    let sink = Sink {
-        sums: sums.spare_capacity_mut().as_mut_ptr(),
-        own: own.as_mut_ptr(),
-        out: tangents.spare_capacity_mut().as_mut_ptr(),
-    };
     // Lists of mirrored corners (one per scatter piece or chunk).
     let mut mirrored: Vec<Vec<Mirrored>>;
     // The vertices whose tangents must be redone in f64 (`amplifies`).
@@ -1542,6 +1551,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
         // SAFETY (all three): the sums, handedness and outputs have room for `n` vertices and
         // are only accessed through `sink`; the pass finishes every vertex but the late ones,
         // `add_late` completes those, and `finish_runs` finishes them.
+        let sink = Sink::new(&mut sums, &mut own, &mut tangents);
         let kept;
         (kept, degenerate_triangles) =
             unsafe { banded_pass(&mesh, &bands, ranges, kernel, sink, &mut mirrored, &mut redo, parallel) };
@@ -1586,11 +1596,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
             }
             std::mem::swap(&mut current, &mut next);
         }
-        let sink = Sink {
-            sums: uninit.as_mut_ptr(),
-            own: own.as_mut_ptr(),
-            out: sink.out,
-        };
+        let sink = Sink::new(&mut sums, &mut own, &mut tangents);
         // SAFETY: as above; the pass is over, every sum complete.
         unsafe { finish_runs(sink, normals, std::slice::from_ref(&(0..n)), parallel, &mut redo) };
     }
@@ -1903,14 +1909,11 @@ unsafe fn gather_sums4(sums: &[Sum], normals: &[glam::Vec3], g: *mut Sums, j: us
     // Normals `x y z _` into x, y, z (f32), then widened; vertex `j + 4` exists, so the 16 bytes
     // at normal `j + 3` are in the slice.
     let m = normals[j..].as_ptr() as *const f32;
-    let rows: [__m128; 4] = std::array::from_fn(|k| unsafe { _mm_loadu_ps(m.add(3 * k)) });
-    let (t0, t1) = (_mm_unpacklo_ps(rows[0], rows[1]), _mm_unpacklo_ps(rows[2], rows[3]));
-    let t2 = _mm_unpackhi_ps(rows[0], rows[1]);
-    let t3 = _mm_unpackhi_ps(rows[2], rows[3]);
-    let n = [_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0), _mm_movelh_ps(t2, t3)];
+    let n = transpose4(std::array::from_fn(|k| unsafe { _mm_loadu_ps(m.add(3 * k)) }));
     // SAFETY: `j + 4 <= LANES`; the stores go to plain f64 places of `g` (no reference).
     unsafe {
         let at = |p: *mut [f64; LANES]| (p as *mut f64).add(j);
+        // `n[3]`, the dropped floats, is not stored.
         for k in 0..3 {
             _mm256_storeu_pd(at(addr_of_mut!((*g).t[k])), low[k]);
             _mm256_storeu_pd(at(addr_of_mut!((*g).b[k])), high[k]);
@@ -1918,6 +1921,22 @@ unsafe fn gather_sums4(sums: &[Sum], normals: &[glam::Vec3], g: *mut Sums, j: us
         }
         _mm256_storeu_pd(at(addr_of_mut!((*g).weight)), high[3]);
     }
+}
+
+/// The 4 x 4 transpose of four rows of 4 floats (row `k`'s element `i` becomes row `i`'s
+/// element `k`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn transpose4(r: [std::arch::x86_64::__m128; 4]) -> [std::arch::x86_64::__m128; 4] {
+    use std::arch::x86_64::*;
+    let (t0, t1) = (_mm_unpacklo_ps(r[0], r[1]), _mm_unpacklo_ps(r[2], r[3]));
+    let (t2, t3) = (_mm_unpackhi_ps(r[0], r[1]), _mm_unpackhi_ps(r[2], r[3]));
+    [
+        _mm_movelh_ps(t0, t1),
+        _mm_movehl_ps(t1, t0),
+        _mm_movelh_ps(t2, t3),
+        _mm_movehl_ps(t3, t2),
+    ]
 }
 
 /// Writes the results of lanes `j..j + 4` (`result[component][lane]`) to `out[j..j + 4]` as
@@ -1930,15 +1949,9 @@ unsafe fn gather_sums4(sums: &[Sum], normals: &[glam::Vec3], g: *mut Sums, j: us
 unsafe fn store4(result: &[[f32; LANES]; 4], out: &mut [MaybeUninit<Vec4>], j: usize) {
     use std::arch::x86_64::*;
     // SAFETY: `j + 4 <= LANES`.
-    let c: [__m128; 4] = std::array::from_fn(|k| unsafe { _mm_loadu_ps(result[k][j..].as_ptr()) });
-    let (t0, t1) = (_mm_unpacklo_ps(c[0], c[1]), _mm_unpacklo_ps(c[2], c[3]));
-    let (t2, t3) = (_mm_unpackhi_ps(c[0], c[1]), _mm_unpackhi_ps(c[2], c[3]));
-    let rows = [
-        _mm_movelh_ps(t0, t1),
-        _mm_movehl_ps(t1, t0),
-        _mm_movelh_ps(t2, t3),
-        _mm_movehl_ps(t3, t2),
-    ];
+    let rows = transpose4(std::array::from_fn(|k| unsafe {
+        _mm_loadu_ps(result[k][j..].as_ptr())
+    }));
     let o = out[j..j + 4].as_mut_ptr() as *mut f32;
     for (k, row) in rows.into_iter().enumerate() {
         // SAFETY: `out[j + k]` is 16 bytes inside the slice.
