@@ -21,8 +21,8 @@ use std::path::PathBuf;
 
 use relief::surface::tangent::lengyel_scalar;
 use relief::surface::{
-    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, TangentOutput, builtin, displaced_grid, generate_tangents, load_gltf,
-    procedural,
+    BUILTIN_NAMES, Mesh, Pattern, TangentMethod, TangentOutput, builtin, displaced_grid, ensure_tangents,
+    generate_tangents, load_gltf, procedural,
 };
 
 /// Asserts the fast and both reference Lengyel outputs agree; returns the largest tangent
@@ -203,7 +203,53 @@ fn any_thread_count_gives_the_same_bits() {
         for threads in [2, 3, 4, 7] {
             same_bits(&format!("{name}, {threads} threads"), &run(threads), &serial);
         }
+        // The owned call (which checks the vertices inside its pass) gives the same bits.
+        let owned = ensure_tangents(mesh.clone(), Some(TangentMethod::Lengyel)).unwrap();
+        same_bits(&format!("{name}, owned"), &owned, &serial);
     }
     compare("joined hard cases", &joined);
     compare("shuffled hard cases", &shuffled);
+}
+
+/// The owned call checks the vertices inside Lengyel's pass, piece by piece as it finishes
+/// them, instead of in a pass of their own: every bad vertex (in one chunk's range, in the
+/// ranges of two, in none: unused) gives the error the copying call's up-front checks give,
+/// on 1 and 2 threads, through the banded pass (the grid in order) and the pipeline (shuffled).
+#[test]
+fn the_owned_call_finds_every_bad_vertex_in_its_pass() {
+    let mut grid = mirrored_grid();
+    // An unused vertex, after all others.
+    grid.positions.push(glam::Vec3::ONE);
+    grid.normals.push(glam::Vec3::Z);
+    grid.uvs.push(glam::Vec2::ZERO);
+    let shuffled = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d), true);
+    let spoils: [fn(&mut Mesh, usize); 6] = [
+        |m, v| m.positions[v].y = f32::NAN,
+        |m, v| m.positions[v].x = f32::INFINITY,
+        |m, v| m.uvs[v].y = f32::NEG_INFINITY,
+        |m, v| m.normals[v].z = f32::NAN,
+        |m, v| m.normals[v].x = f32::NEG_INFINITY,
+        |m, v| m.normals[v] = glam::Vec3::ZERO,
+    ];
+    for (name, mesh) in [("mirrored grid", &grid), ("shuffled hard cases", &shuffled)] {
+        let n = mesh.positions.len();
+        // 201 vertices a row: row 82 is about where the first chunk's range meets the second's.
+        for v in [0, 201 * 81 + 7, 201 * 82 + 5, n / 2, n - 2, n - 1] {
+            for (k, spoil) in spoils.iter().enumerate() {
+                let mut bad = mesh.clone();
+                spoil(&mut bad, v);
+                let expected = generate_tangents(&bad, TangentMethod::Lengyel).unwrap_err();
+                for threads in [1, 2] {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                    let got = pool.install(|| ensure_tangents(bad.clone(), Some(TangentMethod::Lengyel)));
+                    // (Not `unwrap_err`: it would print the whole output mesh.)
+                    assert_eq!(
+                        got.err().as_ref(),
+                        Some(&expected),
+                        "{name}: vertex {v}, spoil {k}, {threads} threads"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -2,7 +2,7 @@
 
 use glam::{DVec3, Mat2, Vec2, Vec3, Vec4};
 use proptest::prelude::*;
-use relief::surface::{Mesh, TangentMethod, generate_tangents};
+use relief::surface::{Mesh, TangentMethod, ensure_tangents, generate_tangents};
 
 /// Every output tangent: finite, unit within 1e-5, orthogonal to the unit normal within 1e-5, |w| = 1.
 fn check(mesh: &Mesh, method: TangentMethod) -> Result<Vec<Vec4>, TestCaseError> {
@@ -190,5 +190,33 @@ proptest! {
     #[test]
     fn mikktspace_is_sound_on_regular_meshes(mesh in regular_mesh()) {
         check(&mesh, TangentMethod::MikkTSpace)?;
+    }
+
+    /// The owned Lengyel call checks the vertices inside its pass: on a mesh with one spoiled
+    /// value (NaN, an infinity, or a zero normal) at a random vertex, and on the mesh as it is,
+    /// it gives what the copying call gives (its checks come first): the same error, or the
+    /// same tangents.
+    #[test]
+    fn the_owned_call_reports_what_the_copying_call_reports(
+        mesh in degenerate_mesh(),
+        at in any::<prop::sample::Index>(),
+        spoil in 0usize..8,
+    ) {
+        let mut mesh = mesh;
+        let v = at.index(mesh.positions.len());
+        let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][spoil % 3];
+        match spoil {
+            0..=2 => mesh.positions[v].y = bad,
+            3..=5 => mesh.uvs[v].x = bad,
+            6 => mesh.normals[v] = Vec3::ZERO,
+            _ => {}
+        }
+        let copying = generate_tangents(&mesh, TangentMethod::Lengyel);
+        let owned = ensure_tangents(mesh, Some(TangentMethod::Lengyel));
+        match (copying, owned) {
+            (Err(a), Err(b)) => prop_assert_eq!(a, b),
+            (Ok(a), Ok(b)) => prop_assert!(a.mesh == b.mesh, "different outputs"),
+            (a, b) => prop_assert!(false, "copying {:?}, owned {:?}", a.err(), b.err()),
+        }
     }
 }

@@ -48,7 +48,9 @@
 //!   The finish computes its square roots and divisions as an f32 guess refined by one Newton
 //!   step in f64 (2e-14 relative). The triangle pass runs in parallel (rayon) with each
 //!   vertex's sum made in index-buffer order, so the result is the same bits on any number of
-//!   threads (see `lengyel`). The per-vertex sums, the output and the mesh copy are asked for
+//!   threads (see `lengyel`). The groups of vertices several chunks touch are completed by the
+//!   task of the last of their chunks to end, and [`ensure_tangents`] checks the vertices
+//!   piece by piece in the pass instead of in a pass of their own. The per-vertex sums, the output and the mesh copy are asked for
 //!   transparent huge pages (`surface/huge.rs`): where the allocator hands out fresh memory,
 //!   4 KiB first-touch faults cost more than the maths. [`ensure_tangents`] with a method
 //!   extends the mesh it is given instead of copying it.
@@ -155,12 +157,12 @@ pub enum TangentError {
 /// value and extends its arrays in place instead (what an importer that owns the mesh calls).
 pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOutput, TangentError> {
     if let Some((copy, ranges)) = clone_validated(mesh) {
-        return Ok(generate_validated(copy, method, &ranges));
+        return generate_validated(copy, method, &ranges);
     }
     // A check failed: `validate` finds and reports it. (It runs the same checks, so it does not
     // accept what a piece check refused; were it to, the mesh is copied plainly.)
     let ranges = validate(mesh)?;
-    Ok(generate_validated(without_tangents(mesh), method, &ranges))
+    generate_validated(without_tangents(mesh), method, &ranges)
 }
 
 /// A plain copy of `mesh` less its tangents (the generators replace them).
@@ -259,10 +261,10 @@ fn usable_normals(m: &[glam::Vec3]) -> bool {
 }
 
 /// [`generate_tangents`] on a mesh [`validate`] accepted, taken by value.
-fn generate_validated(mesh: Mesh, method: TangentMethod, ranges: &[(u32, u32)]) -> TangentOutput {
+fn generate_validated(mesh: Mesh, method: TangentMethod, ranges: &[(u32, u32)]) -> Result<TangentOutput, TangentError> {
     match method {
-        TangentMethod::Lengyel => lengyel(mesh, batch, ranges),
-        TangentMethod::MikkTSpace => mikktspace(mesh),
+        TangentMethod::Lengyel => lengyel(mesh, batch, ranges, None),
+        TangentMethod::MikkTSpace => Ok(mikktspace(mesh)),
     }
 }
 
@@ -297,21 +299,30 @@ pub fn ensure_tangents(mesh: Mesh, method: Option<TangentMethod>) -> Result<Tang
                 degenerate_triangles,
             })
         }
+        (Some(TangentMethod::Lengyel), _) => {
+            // The vertex checks run inside the pass, on data it reads anyway.
+            let ranges = validate_indices(&mesh)?;
+            lengyel(mesh, batch, &ranges, Some(&Default::default()))
+        }
         (method, _) => {
             let ranges = validate(&mesh)?;
-            Ok(generate_validated(
-                mesh,
-                method.unwrap_or(TangentMethod::MikkTSpace),
-                &ranges,
-            ))
+            generate_validated(mesh, method.unwrap_or(TangentMethod::MikkTSpace), &ranges)
         }
     }
 }
 
 /// Input checks shared by both methods: counts, index range, finiteness, non-zero normals.
 /// Returns the index range (lowest, highest) of each chunk of [`CHUNK_TRIANGLES`] triangles,
-/// found by the index check's pass and used by Lengyel's [`shared_vertices`].
+/// found by the index check's pass and used by Lengyel's [`bands`].
 fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
+    let ranges = validate_indices(mesh)?;
+    check_vertices(mesh)?;
+    Ok(ranges)
+}
+
+/// The checks of [`validate`] on the counts and indices, returning its ranges. Lengyel's pass
+/// makes the vertex checks itself ([`check_piece`]).
+fn validate_indices(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
     let n = mesh.positions.len();
     for (attribute, got) in [("normals", mesh.normals.len()), ("uvs", mesh.uvs.len())] {
         if got != n {
@@ -348,6 +359,13 @@ fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
             vertex_count: n,
         });
     }
+    Ok(ranges)
+}
+
+/// The checks of [`validate`] on the vertices: finite positions, normals and uvs, non-zero
+/// normals; the first vertex that fails is named.
+fn check_vertices(mesh: &Mesh) -> Result<(), TangentError> {
+    let (n, parallel) = (mesh.positions.len(), parallel_checks(mesh));
     // Branch-free over runs of vertices, stopping at the first bad run; the bad vertex is then
     // located below.
     let ok = |k: usize| {
@@ -363,7 +381,7 @@ fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
         (0..runs).all(ok)
     };
     if all_ok {
-        return Ok(ranges);
+        return Ok(());
     }
     for vertex in 0..n {
         let checks = [
@@ -378,7 +396,20 @@ fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
             return Err(TangentError::ZeroNormal { vertex });
         }
     }
-    Ok(ranges)
+    Ok(())
+}
+
+/// [`check_vertices`]' test of the vertices `r`, made by Lengyel's pass on each piece it
+/// finishes (while the piece is in cache) when `bad` is given: a failure sets `bad`, and the
+/// pass then has [`check_vertices`] name the vertex.
+fn check_piece(mesh: &Mesh, r: std::ops::Range<usize>, bad: Option<&std::sync::atomic::AtomicBool>) {
+    let Some(bad) = bad else { return };
+    let ok = finite_positions(&mesh.positions[r.clone()])
+        & finite_uvs(&mesh.uvs[r.clone()])
+        & usable_normals(&mesh.normals[r]);
+    if !ok {
+        bad.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
 }
 
 /// One triangle's Lengyel frame: unit T and B (f64) and the uv determinant, or `None` when the
@@ -1043,7 +1074,7 @@ fn scalar_lane(
 #[doc(hidden)]
 pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
     let ranges = validate(mesh)?;
-    Ok(lengyel(without_tangents(mesh), batch_scalar, &ranges))
+    lengyel(without_tangents(mesh), batch_scalar, &ranges, None)
 }
 
 /// Triangles per pipeline block: one block's contributions (about 0.6 MiB) stay in cache while
@@ -1075,7 +1106,7 @@ struct Shared {
 }
 
 /// The per-vertex sums, handedness and output tangents, written through raw pointers by threads
-/// that own disjoint sets of vertices (each caller of [`scatter`], [`add_late`] and
+/// that own disjoint sets of vertices (each caller of [`scatter`], [`banded_pass`] and
 /// [`finish_runs`] states which).
 #[derive(Clone, Copy)]
 struct Sink {
@@ -1326,13 +1357,33 @@ const CHUNK_TRIANGLES: usize = 32 * 1024;
 /// How [`banded_pass`] splits the vertices between its chunks of [`CHUNK_TRIANGLES`] triangles.
 struct Bands {
     /// `late[v]`: vertex `v` lies in the index ranges of several chunks (so several may touch
-    /// it) or of none; its corners are added after the chunks (see [`add_late`]), every other
+    /// it) or of none; its corners are kept by the chunks and added per [`Group`], every other
     /// vertex's by the one chunk whose range holds it.
     late: Vec<bool>,
-    /// The late vertices as ranges, in order.
-    late_runs: Vec<std::ops::Range<usize>>,
-    /// The other vertices as ranges, in order.
+    /// The vertices in no chunk's range (so unused), as ranges, in order.
+    unused_runs: Vec<std::ops::Range<usize>>,
+    /// The vertices in one chunk's range alone, as ranges, in order.
     chunk_runs: Vec<std::ops::Range<usize>>,
+    /// The vertices in several chunks' ranges, grouped by that set of chunks.
+    groups: Vec<Group>,
+    /// For each chunk, the groups whose chunks include it, in order.
+    chunk_groups: Vec<Vec<usize>>,
+}
+
+/// Late vertices that the same chunks' index ranges hold: when the last of those chunks ends,
+/// the chunks' kept corners of these vertices are added (chunk after chunk, so in index-buffer
+/// order) and the vertices finished, by that chunk's task (see [`banded_pass`]).
+struct Group {
+    /// The vertices, as ranges in order.
+    runs: Vec<std::ops::Range<usize>>,
+    /// The chunks whose ranges hold them, in order.
+    chunks: Vec<usize>,
+}
+
+impl Group {
+    fn holds(&self, v: usize) -> bool {
+        self.runs.iter().any(|r| r.contains(&v))
+    }
 }
 
 /// The [`Bands`] of a mesh with `n` vertices whose chunks of [`CHUNK_TRIANGLES`] triangles
@@ -1342,53 +1393,78 @@ struct Bands {
 fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
     // A sweep over the ranges' ends (two per chunk), so only the late vertices are touched,
     // not every vertex.
-    let mut ends: Vec<(u32, i32)> = ranges
+    let mut ends: Vec<(u32, i32, usize)> = ranges
         .iter()
-        .filter(|(lo, hi)| lo <= hi)
-        .flat_map(|&(lo, hi)| [(lo, 1), (hi + 1, -1)])
+        .enumerate()
+        .filter(|(_, (lo, hi))| lo <= hi)
+        .flat_map(|(c, &(lo, hi))| [(lo, 1, c), (hi + 1, -1, c)])
         .collect();
     ends.sort_unstable();
-    ends.push((n as u32, 0));
+    ends.push((n as u32, 0, 0));
     let mut late = vec![false; n];
-    let (mut late_runs, mut chunk_runs) = (Vec::new(), Vec::new());
+    let (mut unused_runs, mut chunk_runs, mut groups) = (Vec::new(), Vec::new(), Vec::<Group>::new());
     // Appends `run` to `runs`, joined to the last one where they meet.
     let push = |runs: &mut Vec<std::ops::Range<usize>>, run: std::ops::Range<usize>| match runs.last_mut() {
         Some(last) if last.end == run.start => last.end = run.end,
         _ => runs.push(run),
     };
-    let (mut count, mut shared, mut from) = (0, 0, 0u32);
-    for (at, d) in ends {
+    // The chunks whose ranges hold the vertices from `from` on, in order.
+    let (mut active, mut shared, mut from) = (Vec::<usize>::new(), 0, 0u32);
+    for (at, d, c) in ends {
         if at > from {
             let run = from as usize..at as usize;
-            if count == 1 {
-                push(&mut chunk_runs, run);
-            } else {
-                late[run.clone()].fill(true);
-                if count >= 2 {
-                    shared += run.len();
+            match active.len() {
+                1 => push(&mut chunk_runs, run),
+                0 => {
+                    late[run.clone()].fill(true);
+                    push(&mut unused_runs, run);
                 }
-                push(&mut late_runs, run);
+                _ => {
+                    late[run.clone()].fill(true);
+                    shared += run.len();
+                    match groups.last_mut() {
+                        Some(g) if g.chunks == active => push(&mut g.runs, run),
+                        _ => groups.push(Group {
+                            runs: vec![run],
+                            chunks: active.clone(),
+                        }),
+                    }
+                }
             }
         }
-        count += d;
+        match d {
+            1 => active.insert(active.partition_point(|&a| a < c), c),
+            -1 => active.retain(|&a| a != c),
+            _ => {}
+        }
         from = at;
+    }
+    let mut chunk_groups = vec![Vec::new(); ranges.len()];
+    for (g, group) in groups.iter().enumerate() {
+        for &c in &group.chunks {
+            chunk_groups[c].push(g);
+        }
     }
     (shared <= n / 8).then_some(Bands {
         late,
-        late_runs,
+        unused_runs,
         chunk_runs,
+        groups,
+        chunk_groups,
     })
 }
 
 /// The triangle pass over chunks of [`CHUNK_TRIANGLES`] triangles, each computed, scattered and
 /// finished by one task (in parallel, with work stealing, or serially in order): a vertex that
 /// only one chunk touches is summed there, in index-buffer order, and finished when the chunk
-/// ends, while its sum is still in cache; the corners of the [`Bands::late`] vertices are kept
-/// per chunk, for [`add_late`] to add afterwards, chunk after chunk, so again in index-buffer
-/// order. Each vertex's sum is therefore the serial one, bit for bit, on any number of threads,
-/// with a single synchronisation (against one per block for the pipeline). Returns the kept
-/// corners (one list per chunk) and the degenerate triangles; appends the finished vertices to
-/// redo in f64 to `redo`.
+/// ends, while its sum is still in cache. The corners of the [`Bands::late`] vertices are kept
+/// per chunk and [`Group`]; the task of the last chunk of a group to end adds the group's
+/// kept corners, chunk after chunk, so again in index-buffer order, and finishes its vertices.
+/// Each vertex's sum is therefore the serial one, bit for bit, on any number of threads, with a
+/// single synchronisation (against one per block for the pipeline). Returns the degenerate
+/// triangles; appends the mirrored corners to `mirrored` and the finished vertices to redo in
+/// f64 to `redo`. The unused vertices ([`Bands::unused_runs`]) are left to the caller. Each
+/// finished piece is checked by [`check_piece`] with `bad`.
 ///
 /// # Safety
 /// `sink` points to the mesh's sums, handedness and outputs, which no other thread accesses
@@ -1403,9 +1479,14 @@ unsafe fn banded_pass(
     mirrored: &mut Vec<Vec<Mirrored>>,
     redo: &mut Vec<u32>,
     parallel: bool,
-) -> (Vec<Vec<Shared>>, usize) {
+    bad: Option<&std::sync::atomic::AtomicBool>,
+) -> usize {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let n = mesh.positions.len();
     let late = &bands.late[..];
+    // Per group, its chunks not yet ended; per chunk, its kept corners once it ends.
+    let pending: Vec<AtomicUsize> = bands.groups.iter().map(|g| AtomicUsize::new(g.chunks.len())).collect();
+    let kept_by: Vec<std::sync::OnceLock<Vec<Shared>>> = ranges.iter().map(|_| Default::default()).collect();
     let chunk = |(c, indices): (usize, &[u32])| {
         let mut batches = vec![Batch::default(); RUN];
         let (mut mine, mut kept, mut degenerate, mut redo) = (Vec::new(), Vec::new(), 0, Vec::new());
@@ -1436,47 +1517,61 @@ unsafe fn banded_pass(
             .take_while(|r| r.start < hi)
         {
             let r = r.start.max(lo)..r.end.min(hi);
+            check_piece(mesh, r.clone(), bad);
             // SAFETY: a vertex of `lo..hi` not marked late is this chunk's alone (as above).
             let (sums, own, out) = unsafe { sink.piece(r.clone()) };
             finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
         }
-        (mine, kept, degenerate, redo)
+        let _ = kept_by[c].set(kept);
+        // The last chunk of a group to end completes it. The release of each decrement (after
+        // its chunk's `set`) and the acquire of the last make every kept list visible here.
+        for &g in &bands.chunk_groups[c] {
+            if pending[g].fetch_sub(1, Ordering::AcqRel) != 1 {
+                continue;
+            }
+            let group = &bands.groups[g];
+            for &d in &group.chunks {
+                // A chunk's list holds the corners of all its groups (usually two, below and
+                // above its range): filtered here rather than split, which cost more.
+                for s in kept_by[d].get().expect("every chunk of the group has ended") {
+                    let v = mesh.indices[s.corner as usize] as usize;
+                    if !group.holds(v) {
+                        continue;
+                    }
+                    let h = if s.negative { -1 } else { 1 };
+                    // SAFETY: `v` was validated below `n`; it is in group `g`, whose vertices
+                    // only this call touches (the chunks kept their corners).
+                    let (sum, own) = unsafe { sink.vertex(v) };
+                    add_corner(sum, own, v, s.corner, h, s.weighted, &mut mine);
+                }
+            }
+            for r in &group.runs {
+                check_piece(mesh, r.clone(), bad);
+                // SAFETY: as above: the group's vertices are complete and this task's alone.
+                let (sums, own, out) = unsafe { sink.piece(r.clone()) };
+                finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
+            }
+        }
+        (mine, degenerate, redo)
     };
     let chunks = mesh.indices.chunks(3 * CHUNK_TRIANGLES).enumerate();
-    let results: Vec<(Vec<Mirrored>, Vec<Shared>, usize, Vec<u32>)> = if parallel {
+    let results: Vec<(Vec<Mirrored>, usize, Vec<u32>)> = if parallel {
         chunks.collect::<Vec<_>>().into_par_iter().map(chunk).collect()
     } else {
         chunks.map(chunk).collect()
     };
     let mut degenerate = 0;
-    let mut kept = Vec::with_capacity(results.len());
-    for (mine, k, d, r) in results {
+    for (mine, d, r) in results {
         degenerate += d;
         mirrored.push(mine);
-        kept.push(k);
         redo.extend(r);
     }
-    (kept, degenerate)
-}
-
-/// Adds the corners [`banded_pass`] kept for the late vertices, chunk after chunk (index-buffer
-/// order), into their sums; their mirrored corners go to `mirrored`.
-///
-/// # Safety
-/// `sink` points to the mesh's sums and handedness, and no other thread accesses those of the
-/// late vertices during the call.
-unsafe fn add_late(mesh: &Mesh, kept: Vec<Vec<Shared>>, sink: Sink, mirrored: &mut Vec<Mirrored>) {
-    for s in kept.into_iter().flatten() {
-        let v = mesh.indices[s.corner as usize] as usize;
-        let h = if s.negative { -1 } else { 1 };
-        // SAFETY: `v` was validated below `n`; it is late, so this thread's alone.
-        let (sum, own) = unsafe { sink.vertex(v) };
-        add_corner(sum, own, v, s.corner, h, s.weighted, mirrored);
-    }
+    degenerate
 }
 
 /// Finishes (with [`finish_piece`]) the vertices of `runs` in pieces of whole batches, in
-/// parallel when `parallel`; appends those to redo in f64 to `redo`.
+/// parallel when `parallel`; appends those to redo in f64 to `redo`. Each piece is checked by
+/// [`check_piece`] with `bad`.
 ///
 /// # Safety
 /// `sink` points to the sums, handedness values and outputs of at least as many vertices as
@@ -1484,10 +1579,11 @@ unsafe fn add_late(mesh: &Mesh, kept: Vec<Vec<Shared>>, sink: Sink, mirrored: &m
 /// and no other thread accesses those vertices.
 unsafe fn finish_runs(
     sink: Sink,
-    normals: &[glam::Vec3],
+    mesh: &Mesh,
     runs: &[std::ops::Range<usize>],
     parallel: bool,
     redo: &mut Vec<u32>,
+    bad: Option<&std::sync::atomic::AtomicBool>,
 ) {
     const PIECE: usize = 64 * LANES;
     let pieces: Vec<std::ops::Range<usize>> = runs
@@ -1496,10 +1592,11 @@ unsafe fn finish_runs(
         .collect();
     let one = |r: &std::ops::Range<usize>| {
         let mut redo = Vec::new();
+        check_piece(mesh, r.clone(), bad);
         // SAFETY: the pieces are disjoint ranges inside the arrays, each finished by one task
         // alone (the contract).
         let (sums, own, out) = unsafe { sink.piece(r.clone()) };
-        finish_piece(sums, own, &normals[r.clone()], out, r.start, &mut redo);
+        finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
         redo
     };
     if parallel && pieces.len() > 1 {
@@ -1523,9 +1620,18 @@ unsafe fn finish_runs(
 /// The per-vertex Gram-Schmidt ([`finish_kernel`]) runs in each banded chunk as it ends, or as
 /// a parallel map after the pipeline. `kernel` computes a run of batches: [`batch`], or
 /// [`batch_scalar`] for the tests.
+///
+/// With `bad` given, the mesh's vertices have not been checked: every finished piece is checked
+/// as it is finished ([`check_piece`]), and the first bad vertex is reported after the pass.
+/// Without it, the mesh passed [`validate`].
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
-fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutput {
+fn lengyel(
+    mut mesh: Mesh,
+    kernel: Kernel,
+    ranges: &[(u32, u32)],
+    bad: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<TangentOutput, TangentError> {
     let n = mesh.positions.len();
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
@@ -1548,17 +1654,24 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
     let normals = &mesh.normals[..];
     if let Some(bands) = bands {
         mirrored = Vec::new();
-        // SAFETY (all three): the sums, handedness and outputs have room for `n` vertices and
-        // are only accessed through `sink`; the pass finishes every vertex but the late ones,
-        // `add_late` completes those, and `finish_runs` finishes them.
+        // SAFETY (both): the sums, handedness and outputs have room for `n` vertices and are
+        // only accessed through `sink`; the pass finishes every vertex but the unused ones, and
+        // `finish_runs` finishes those.
         let sink = Sink::new(&mut sums, &mut own, &mut tangents);
-        let kept;
-        (kept, degenerate_triangles) =
-            unsafe { banded_pass(&mesh, &bands, ranges, kernel, sink, &mut mirrored, &mut redo, parallel) };
-        let mut late = Vec::new();
-        unsafe { add_late(&mesh, kept, sink, &mut late) };
-        mirrored.push(late);
-        unsafe { finish_runs(sink, normals, &bands.late_runs, parallel, &mut redo) };
+        degenerate_triangles = unsafe {
+            banded_pass(
+                &mesh,
+                &bands,
+                ranges,
+                kernel,
+                sink,
+                &mut mirrored,
+                &mut redo,
+                parallel,
+                bad,
+            )
+        };
+        unsafe { finish_runs(sink, &mesh, &bands.unused_runs, parallel, &mut redo, bad) };
     } else {
         let pieces = if parallel {
             rayon::current_num_threads().min(8)
@@ -1598,7 +1711,11 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
         }
         let sink = Sink::new(&mut sums, &mut own, &mut tangents);
         // SAFETY: as above; the pass is over, every sum complete.
-        unsafe { finish_runs(sink, normals, std::slice::from_ref(&(0..n)), parallel, &mut redo) };
+        unsafe { finish_runs(sink, &mesh, std::slice::from_ref(&(0..n)), parallel, &mut redo, bad) };
+    }
+    if bad.is_some_and(|b| b.load(std::sync::atomic::Ordering::Relaxed)) {
+        // A piece failed a vertex check: named here (the results so far are dropped).
+        check_vertices(&mesh)?;
     }
     // SAFETY: the finish wrote all of the first n tangents. The sums are not read again.
     unsafe { tangents.set_len(n) };
@@ -1646,7 +1763,7 @@ fn lengyel(mut mesh: Mesh, kernel: Kernel, ranges: &[(u32, u32)]) -> TangentOutp
         }
         mesh.indices[m.corner as usize] = (n + rank) as u32;
     }
-    with_split_copies(mesh, &split, tangents, degenerate_triangles)
+    Ok(with_split_copies(mesh, &split, tangents, degenerate_triangles))
 }
 
 /// [`amplifies`] for one sum, as [`finish`] would compute its projected T and handedness test.
@@ -2099,7 +2216,12 @@ fn fallback(n: DVec3) -> Vec4 {
     } else {
         DVec3::Z
     };
-    polish(axis - n * n.dot(axis), 1.0, n)
+    // `polish`'s steps, without its fallback to here: only a normal that is not finite and
+    // non-zero (which the checks reject, but the pass may finish before they report it) leaves
+    // nothing to normalise, and then the axis stands.
+    let t = axis - n * n.dot(axis);
+    let t = t - n * n.dot(t);
+    t.try_normalize().unwrap_or(axis).as_vec3().extend(1.0)
 }
 
 /// Final f64 re-orthogonalisation and normalisation, so the f32 result meets the 1e-5
