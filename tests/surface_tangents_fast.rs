@@ -44,6 +44,10 @@ fn same_bits(name: &str, fast: &TangentOutput, scalar: &TangentOutput) {
         "{name}: degenerate triangles"
     );
     assert!(fast.mesh.indices == scalar.mesh.indices, "{name}: indices");
+    // The vertex arrays too: the copying call copies them piece by piece inside its pass.
+    assert!(fast.mesh.positions == scalar.mesh.positions, "{name}: positions");
+    assert!(fast.mesh.normals == scalar.mesh.normals, "{name}: normals");
+    assert!(fast.mesh.uvs == scalar.mesh.uvs, "{name}: uvs");
     let (a, b) = (
         fast.mesh.tangents.as_ref().unwrap(),
         scalar.mesh.tangents.as_ref().unwrap(),
@@ -211,12 +215,12 @@ fn any_thread_count_gives_the_same_bits() {
     compare("shuffled hard cases", &shuffled);
 }
 
-/// The owned call checks the vertices inside Lengyel's pass, piece by piece as it finishes
-/// them, instead of in a pass of their own: every bad vertex (in one chunk's range, in the
-/// ranges of two, in none: unused) gives the error the copying call's up-front checks give,
-/// on 1 and 2 threads, through the banded pass (the grid in order) and the pipeline (shuffled).
+/// Both Lengyel calls check the vertices inside the pass, piece by piece as it finishes them,
+/// instead of in a pass of their own: every bad vertex (in one chunk's range, in the ranges of
+/// two, in none: unused) gives the error that `lengyel_scalar`'s up-front checks give, on 1
+/// and 2 threads, through the banded pass (the grid in order) and the pipeline (shuffled).
 #[test]
-fn the_owned_call_finds_every_bad_vertex_in_its_pass() {
+fn every_bad_vertex_is_found_in_the_pass() {
     let mut grid = mirrored_grid();
     // An unused vertex, after all others.
     grid.positions.push(glam::Vec3::ONE);
@@ -238,16 +242,16 @@ fn the_owned_call_finds_every_bad_vertex_in_its_pass() {
             for (k, spoil) in spoils.iter().enumerate() {
                 let mut bad = mesh.clone();
                 spoil(&mut bad, v);
-                let expected = generate_tangents(&bad, TangentMethod::Lengyel).unwrap_err();
+                let expected = lengyel_scalar(&bad).err();
+                assert!(expected.is_some(), "{name}: vertex {v}, spoil {k}");
                 for threads in [1, 2] {
                     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-                    let got = pool.install(|| ensure_tangents(bad.clone(), Some(TangentMethod::Lengyel)));
+                    let copying = pool.install(|| generate_tangents(&bad, TangentMethod::Lengyel));
+                    let owned = pool.install(|| ensure_tangents(bad.clone(), Some(TangentMethod::Lengyel)));
                     // (Not `unwrap_err`: it would print the whole output mesh.)
-                    assert_eq!(
-                        got.err().as_ref(),
-                        Some(&expected),
-                        "{name}: vertex {v}, spoil {k}, {threads} threads"
-                    );
+                    let at = format!("{name}: vertex {v}, spoil {k}, {threads} threads");
+                    assert_eq!(copying.err(), expected, "{at}, copying");
+                    assert_eq!(owned.err(), expected, "{at}, owned");
                 }
             }
         }

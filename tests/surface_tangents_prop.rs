@@ -2,6 +2,7 @@
 
 use glam::{DVec3, Mat2, Vec2, Vec3, Vec4};
 use proptest::prelude::*;
+use relief::surface::tangent::lengyel_scalar;
 use relief::surface::{Mesh, TangentMethod, ensure_tangents, generate_tangents};
 
 /// Every output tangent: finite, unit within 1e-5, orthogonal to the unit normal within 1e-5, |w| = 1.
@@ -192,12 +193,11 @@ proptest! {
         check(&mesh, TangentMethod::MikkTSpace)?;
     }
 
-    /// The owned Lengyel call checks the vertices inside its pass: on a mesh with one spoiled
-    /// value (NaN, an infinity, or a zero normal) at a random vertex, and on the mesh as it is,
-    /// it gives what the copying call gives (its checks come first): the same error, or the
-    /// same tangents.
+    /// Both Lengyel calls check the vertices inside the pass: on a mesh with one spoiled value
+    /// (NaN, an infinity, or a zero normal) at a random vertex, and on the mesh as it is, they
+    /// give the error of `lengyel_scalar`'s up-front checks, or both the same output.
     #[test]
-    fn the_owned_call_reports_what_the_copying_call_reports(
+    fn the_checks_in_the_pass_find_what_the_checks_before_it_find(
         mesh in degenerate_mesh(),
         at in any::<prop::sample::Index>(),
         spoil in 0usize..8,
@@ -211,12 +211,18 @@ proptest! {
             6 => mesh.normals[v] = Vec3::ZERO,
             _ => {}
         }
+        let expected = lengyel_scalar(&mesh).err();
         let copying = generate_tangents(&mesh, TangentMethod::Lengyel);
         let owned = ensure_tangents(mesh, Some(TangentMethod::Lengyel));
         match (copying, owned) {
-            (Err(a), Err(b)) => prop_assert_eq!(a, b),
-            (Ok(a), Ok(b)) => prop_assert!(a.mesh == b.mesh, "different outputs"),
-            (a, b) => prop_assert!(false, "copying {:?}, owned {:?}", a.err(), b.err()),
+            (Ok(a), Ok(b)) => {
+                prop_assert!(expected.is_none(), "{:?} not found", expected);
+                prop_assert!(a.mesh == b.mesh, "different outputs");
+            }
+            (a, b) => {
+                prop_assert_eq!(a.err(), expected.clone(), "copying");
+                prop_assert_eq!(b.err(), expected, "owned");
+            }
         }
     }
 }

@@ -40,7 +40,7 @@ fn advise<T>(v: &mut Vec<T>) {
 /// least 4 KiB are written with non-temporal (streaming) stores: a copy far larger than the
 /// caches would otherwise read every destination line from memory before overwriting it, a
 /// third more traffic.
-fn copy_piece<T: Copy>(out: &mut [std::mem::MaybeUninit<T>], src: &[T], stream: bool) {
+pub(crate) fn copy_piece<T: Copy>(out: &mut [std::mem::MaybeUninit<T>], src: &[T], stream: bool) {
     debug_assert_eq!(out.len(), src.len());
     let bytes = std::mem::size_of_val(src);
     #[cfg(target_arch = "x86_64")]

@@ -108,7 +108,7 @@ pub struct TangentOutput {
 }
 
 /// Why tangents could not be made: bad input, naming the vertex.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum TangentError {
     /// A vertex attribute is NaN or infinite.
     #[error("vertex {vertex} has a non-finite {attribute} (NaN or infinity)")]
@@ -156,7 +156,18 @@ pub enum TangentError {
 /// The mesh is copied into the output; [`ensure_tangents`] with `Some(method)` takes the mesh by
 /// value and extends its arrays in place instead (what an importer that owns the mesh calls).
 pub fn generate_tangents(mesh: &Mesh, method: TangentMethod) -> Result<TangentOutput, TangentError> {
-    if let Some((copy, ranges)) = clone_validated(mesh) {
+    if method == TangentMethod::Lengyel {
+        // The indices copied and checked here; the vertex arrays checked and copied by the
+        // pass, piece by piece as it finishes them.
+        if let Some((indices, ranges)) = copy_indices(mesh) {
+            return lengyel(
+                Input::Borrowed(mesh, indices),
+                batch,
+                &ranges,
+                Some(&Default::default()),
+            );
+        }
+    } else if let Some((copy, ranges)) = clone_validated(mesh) {
         return generate_validated(copy, method, &ranges);
     }
     // A check failed: `validate` finds and reports it. (It runs the same checks, so it does not
@@ -179,6 +190,27 @@ fn without_tangents(mesh: &Mesh) -> Mesh {
 /// The copy and the chunks' index ranges (as [`validate`] returns them), or `None` when a check
 /// fails (then [`validate`] finds and reports the failure).
 fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
+    let (indices, ranges) = copy_indices(mesh)?;
+    let (parallel, stream) = (parallel_checks(mesh), streamed(mesh));
+    let (positions, p) = huge::copy_checked(&mesh.positions, parallel, stream, VERTEX_RUN, finite_positions);
+    let (normals, m) = huge::copy_checked(&mesh.normals, parallel, stream, VERTEX_RUN, usable_normals);
+    let (uvs, u) = huge::copy_checked(&mesh.uvs, parallel, stream, VERTEX_RUN, finite_uvs);
+    let ok = p.into_iter().chain(m).chain(u).all(|ok| ok);
+    ok.then_some((
+        Mesh {
+            positions,
+            normals,
+            uvs,
+            tangents: None,
+            indices,
+        },
+        ranges,
+    ))
+}
+
+/// The checks of [`validate_indices`] made while the indices are copied (as in
+/// [`clone_validated`]): the copy and the chunks' index ranges, or `None` when a check fails.
+fn copy_indices(mesh: &Mesh) -> Option<(Vec<u32>, Vec<(u32, u32)>)> {
     let n = mesh.positions.len();
     if mesh.normals.len() != n || mesh.uvs.len() != n || !mesh.indices.len().is_multiple_of(3) {
         return None;
@@ -197,23 +229,7 @@ fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
         .chunks(PIECES)
         .map(|p| p.iter().fold((u32::MAX, 0), |(lo, hi), &(l, h)| (lo.min(l), hi.max(h))))
         .collect();
-    if ranges.iter().any(|&(_, hi)| hi as usize >= n) {
-        return None;
-    }
-    let (positions, p) = huge::copy_checked(&mesh.positions, parallel, stream, VERTEX_RUN, finite_positions);
-    let (normals, m) = huge::copy_checked(&mesh.normals, parallel, stream, VERTEX_RUN, usable_normals);
-    let (uvs, u) = huge::copy_checked(&mesh.uvs, parallel, stream, VERTEX_RUN, finite_uvs);
-    let ok = p.into_iter().chain(m).chain(u).all(|ok| ok);
-    ok.then_some((
-        Mesh {
-            positions,
-            normals,
-            uvs,
-            tangents: None,
-            indices,
-        },
-        ranges,
-    ))
+    (!ranges.iter().any(|&(_, hi)| hi as usize >= n)).then_some((indices, ranges))
 }
 
 /// Whether the mesh is large enough for [`validate`] and the copies to run in parallel.
@@ -263,7 +279,7 @@ fn usable_normals(m: &[glam::Vec3]) -> bool {
 /// [`generate_tangents`] on a mesh [`validate`] accepted, taken by value.
 fn generate_validated(mesh: Mesh, method: TangentMethod, ranges: &[(u32, u32)]) -> Result<TangentOutput, TangentError> {
     match method {
-        TangentMethod::Lengyel => lengyel(mesh, batch, ranges, None),
+        TangentMethod::Lengyel => lengyel(Input::Owned(mesh), batch, ranges, None),
         TangentMethod::MikkTSpace => Ok(mikktspace(mesh)),
     }
 }
@@ -302,7 +318,7 @@ pub fn ensure_tangents(mesh: Mesh, method: Option<TangentMethod>) -> Result<Tang
         (Some(TangentMethod::Lengyel), _) => {
             // The vertex checks run inside the pass, on data it reads anyway.
             let ranges = validate_indices(&mesh)?;
-            lengyel(mesh, batch, &ranges, Some(&Default::default()))
+            lengyel(Input::Owned(mesh), batch, &ranges, Some(&Default::default()))
         }
         (method, _) => {
             let ranges = validate(&mesh)?;
@@ -321,7 +337,7 @@ fn validate(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
 }
 
 /// The checks of [`validate`] on the counts and indices, returning its ranges. Lengyel's pass
-/// makes the vertex checks itself ([`check_piece`]).
+/// makes the vertex checks itself ([`Pieces`]).
 fn validate_indices(mesh: &Mesh) -> Result<Vec<(u32, u32)>, TangentError> {
     let n = mesh.positions.len();
     for (attribute, got) in [("normals", mesh.normals.len()), ("uvs", mesh.uvs.len())] {
@@ -399,17 +415,70 @@ fn check_vertices(mesh: &Mesh) -> Result<(), TangentError> {
     Ok(())
 }
 
-/// [`check_vertices`]' test of the vertices `r`, made by Lengyel's pass on each piece it
-/// finishes (while the piece is in cache) when `bad` is given: a failure sets `bad`, and the
-/// pass then has [`check_vertices`] name the vertex.
-fn check_piece(mesh: &Mesh, r: std::ops::Range<usize>, bad: Option<&std::sync::atomic::AtomicBool>) {
-    let Some(bad) = bad else { return };
-    let ok = finite_positions(&mesh.positions[r.clone()])
-        & finite_uvs(&mesh.uvs[r.clone()])
-        & usable_normals(&mesh.normals[r]);
-    if !ok {
-        bad.store(true, std::sync::atomic::Ordering::Relaxed);
+/// What Lengyel's pass does with each piece of vertices it finishes, besides finishing it, while
+/// the piece's data is in cache: [`check_vertices`]' test (when `bad` is given: a failure sets
+/// it, and the pass then has [`check_vertices`] name the vertex), and the copy of its
+/// positions, normals and uvs into the output mesh (when `copy` is given).
+#[derive(Clone, Copy)]
+struct Pieces<'a> {
+    bad: Option<&'a std::sync::atomic::AtomicBool>,
+    copy: Option<Copies>,
+}
+
+/// The output mesh's vertex arrays (uninitialised, room for every vertex) that [`Pieces`]
+/// copies into, streamed past the caches when `stream` ([`streamed`]).
+#[derive(Clone, Copy)]
+struct Copies {
+    positions: *mut MaybeUninit<glam::Vec3>,
+    normals: *mut MaybeUninit<glam::Vec3>,
+    uvs: *mut MaybeUninit<glam::Vec2>,
+    stream: bool,
+}
+// SAFETY: only dereferenced by `Pieces::done`, whose callers give each thread disjoint pieces.
+unsafe impl Send for Copies {}
+unsafe impl Sync for Copies {}
+
+impl Pieces<'_> {
+    /// Checks and copies the vertices `r` of `mesh`.
+    ///
+    /// # Safety
+    /// `r` lies inside `mesh` (and so inside the arrays of `copy`), and no other thread works on
+    /// the same vertices.
+    unsafe fn done(self, mesh: &Mesh, r: std::ops::Range<usize>) {
+        if let Some(bad) = self.bad {
+            let ok = finite_positions(&mesh.positions[r.clone()])
+                & finite_uvs(&mesh.uvs[r.clone()])
+                & usable_normals(&mesh.normals[r.clone()]);
+            if !ok {
+                bad.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
+        if let Some(c) = self.copy {
+            /// `src` into the `src.len()` places at `dst`.
+            ///
+            /// # Safety
+            /// As `done`'s.
+            unsafe fn one<T: Copy>(dst: *mut MaybeUninit<T>, src: &[T], stream: bool) {
+                // SAFETY: the caller's contract.
+                huge::copy_piece(unsafe { std::slice::from_raw_parts_mut(dst, src.len()) }, src, stream);
+            }
+            // SAFETY: the contract.
+            unsafe {
+                one(c.positions.add(r.start), &mesh.positions[r.clone()], c.stream);
+                one(c.normals.add(r.start), &mesh.normals[r.clone()], c.stream);
+                one(c.uvs.add(r.start), &mesh.uvs[r], c.stream);
+            }
+        }
     }
+}
+
+/// Where Lengyel's pass reads the mesh, and what it returns.
+enum Input<'a> {
+    /// A mesh the call owns ([`ensure_tangents`]): extended in place.
+    Owned(Mesh),
+    /// A borrowed mesh ([`generate_tangents`]) and a copy of its indices: the pass reads the
+    /// mesh and copies its vertex arrays into the output piece by piece ([`Pieces`]).
+    Borrowed(&'a Mesh, Vec<u32>),
 }
 
 /// One triangle's Lengyel frame: unit T and B (f64) and the uv determinant, or `None` when the
@@ -1074,7 +1143,7 @@ fn scalar_lane(
 #[doc(hidden)]
 pub fn lengyel_scalar(mesh: &Mesh) -> Result<TangentOutput, TangentError> {
     let ranges = validate(mesh)?;
-    lengyel(without_tangents(mesh), batch_scalar, &ranges, None)
+    lengyel(Input::Owned(without_tangents(mesh)), batch_scalar, &ranges, None)
 }
 
 /// Triangles per pipeline block: one block's contributions (about 0.6 MiB) stay in cache while
@@ -1464,7 +1533,7 @@ fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
 /// single synchronisation (against one per block for the pipeline). Returns the degenerate
 /// triangles; appends the mirrored corners to `mirrored` and the finished vertices to redo in
 /// f64 to `redo`. The unused vertices ([`Bands::unused_runs`]) are left to the caller. Each
-/// finished piece is checked by [`check_piece`] with `bad`.
+/// finished piece goes to `pieces`.
 ///
 /// # Safety
 /// `sink` points to the mesh's sums, handedness and outputs, which no other thread accesses
@@ -1479,7 +1548,7 @@ unsafe fn banded_pass(
     mirrored: &mut Vec<Vec<Mirrored>>,
     redo: &mut Vec<u32>,
     parallel: bool,
-    bad: Option<&std::sync::atomic::AtomicBool>,
+    pieces: Pieces,
 ) -> usize {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let n = mesh.positions.len();
@@ -1517,9 +1586,11 @@ unsafe fn banded_pass(
             .take_while(|r| r.start < hi)
         {
             let r = r.start.max(lo)..r.end.min(hi);
-            check_piece(mesh, r.clone(), bad);
             // SAFETY: a vertex of `lo..hi` not marked late is this chunk's alone (as above).
-            let (sums, own, out) = unsafe { sink.piece(r.clone()) };
+            let (sums, own, out) = unsafe {
+                pieces.done(mesh, r.clone());
+                sink.piece(r.clone())
+            };
             finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
         }
         let _ = kept_by[c].set(kept);
@@ -1546,9 +1617,11 @@ unsafe fn banded_pass(
                 }
             }
             for r in &group.runs {
-                check_piece(mesh, r.clone(), bad);
                 // SAFETY: as above: the group's vertices are complete and this task's alone.
-                let (sums, own, out) = unsafe { sink.piece(r.clone()) };
+                let (sums, own, out) = unsafe {
+                    pieces.done(mesh, r.clone());
+                    sink.piece(r.clone())
+                };
                 finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
             }
         }
@@ -1570,8 +1643,8 @@ unsafe fn banded_pass(
 }
 
 /// Finishes (with [`finish_piece`]) the vertices of `runs` in pieces of whole batches, in
-/// parallel when `parallel`; appends those to redo in f64 to `redo`. Each piece is checked by
-/// [`check_piece`] with `bad`.
+/// parallel when `parallel`; appends those to redo in f64 to `redo`. Each piece goes to
+/// `pieces`.
 ///
 /// # Safety
 /// `sink` points to the sums, handedness values and outputs of at least as many vertices as
@@ -1583,26 +1656,28 @@ unsafe fn finish_runs(
     runs: &[std::ops::Range<usize>],
     parallel: bool,
     redo: &mut Vec<u32>,
-    bad: Option<&std::sync::atomic::AtomicBool>,
+    pieces: Pieces,
 ) {
     const PIECE: usize = 64 * LANES;
-    let pieces: Vec<std::ops::Range<usize>> = runs
+    let parts: Vec<std::ops::Range<usize>> = runs
         .iter()
         .flat_map(|r| r.clone().step_by(PIECE).map(|start| start..(start + PIECE).min(r.end)))
         .collect();
     let one = |r: &std::ops::Range<usize>| {
         let mut redo = Vec::new();
-        check_piece(mesh, r.clone(), bad);
         // SAFETY: the pieces are disjoint ranges inside the arrays, each finished by one task
         // alone (the contract).
-        let (sums, own, out) = unsafe { sink.piece(r.clone()) };
+        let (sums, own, out) = unsafe {
+            pieces.done(mesh, r.clone());
+            sink.piece(r.clone())
+        };
         finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
         redo
     };
-    if parallel && pieces.len() > 1 {
-        redo.extend(pieces.par_iter().map(one).collect::<Vec<_>>().concat());
+    if parallel && parts.len() > 1 {
+        redo.extend(parts.par_iter().map(one).collect::<Vec<_>>().concat());
     } else {
-        redo.extend(pieces.iter().flat_map(one));
+        redo.extend(parts.iter().flat_map(one));
     }
 }
 
@@ -1621,18 +1696,36 @@ unsafe fn finish_runs(
 /// a parallel map after the pipeline. `kernel` computes a run of batches: [`batch`], or
 /// [`batch_scalar`] for the tests.
 ///
-/// With `bad` given, the mesh's vertices have not been checked: every finished piece is checked
-/// as it is finished ([`check_piece`]), and the first bad vertex is reported after the pass.
-/// Without it, the mesh passed [`validate`].
+/// With `bad` given, the mesh's vertices have not been checked: every piece is checked as it
+/// is finished ([`Pieces`]), and the first bad vertex is reported after the pass. Without it,
+/// the mesh passed [`validate`]. A borrowed `input`'s vertex arrays are copied the same way.
 type Kernel = fn(&[glam::Vec3], &[glam::Vec2], &[glam::Vec3], &[u32], &mut [Batch]);
 
 fn lengyel(
-    mut mesh: Mesh,
+    input: Input,
     kernel: Kernel,
     ranges: &[(u32, u32)],
     bad: Option<&std::sync::atomic::AtomicBool>,
 ) -> Result<TangentOutput, TangentError> {
+    let mesh = match &input {
+        Input::Owned(mesh) => mesh,
+        Input::Borrowed(mesh, _) => *mesh,
+    };
     let n = mesh.positions.len();
+    // The output's vertex arrays, for a borrowed mesh: filled by `done`.
+    let (mut out_positions, mut out_normals, mut out_uvs) = match input {
+        Input::Owned(_) => (Vec::new(), Vec::new(), Vec::new()),
+        Input::Borrowed(..) => (huge::with_capacity(n), huge::with_capacity(n), huge::with_capacity(n)),
+    };
+    let done = Pieces {
+        bad,
+        copy: matches!(input, Input::Borrowed(..)).then(|| Copies {
+            positions: out_positions.spare_capacity_mut().as_mut_ptr(),
+            normals: out_normals.spare_capacity_mut().as_mut_ptr(),
+            uvs: out_uvs.spare_capacity_mut().as_mut_ptr(),
+            stream: streamed(mesh),
+        }),
+    };
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
     // Written by each vertex's first corner (see `add_corner`), or zeroed where none came just
@@ -1668,10 +1761,10 @@ fn lengyel(
                 &mut mirrored,
                 &mut redo,
                 parallel,
-                bad,
+                done,
             )
         };
-        unsafe { finish_runs(sink, &mesh, &bands.unused_runs, parallel, &mut redo, bad) };
+        unsafe { finish_runs(sink, mesh, &bands.unused_runs, parallel, &mut redo, done) };
     } else {
         let pieces = if parallel {
             rayon::current_num_threads().min(8)
@@ -1711,11 +1804,11 @@ fn lengyel(
         }
         let sink = Sink::new(&mut sums, &mut own, &mut tangents);
         // SAFETY: as above; the pass is over, every sum complete.
-        unsafe { finish_runs(sink, &mesh, std::slice::from_ref(&(0..n)), parallel, &mut redo, bad) };
+        unsafe { finish_runs(sink, mesh, std::slice::from_ref(&(0..n)), parallel, &mut redo, done) };
     }
     if bad.is_some_and(|b| b.load(std::sync::atomic::Ordering::Relaxed)) {
         // A piece failed a vertex check: named here (the results so far are dropped).
-        check_vertices(&mesh)?;
+        check_vertices(mesh)?;
     }
     // SAFETY: the finish wrote all of the first n tangents. The sums are not read again.
     unsafe { tangents.set_len(n) };
@@ -1753,8 +1846,26 @@ fn lengyel(
     let split: Vec<u32> = others.iter().map(|&(v, _)| v).collect();
     if !redo.is_empty() || !redo_copies.is_empty() {
         redo.sort_unstable();
-        redo_in_f64(&mesh, &own, &redo, &redo_copies, &split, &mut tangents);
+        redo_in_f64(mesh, &own, &redo, &redo_copies, &split, &mut tangents);
     }
+    let mut mesh = match input {
+        Input::Owned(mesh) => mesh,
+        Input::Borrowed(_, indices) => {
+            // SAFETY: every vertex was in one finished piece, which `done` copied.
+            unsafe {
+                out_positions.set_len(n);
+                out_normals.set_len(n);
+                out_uvs.set_len(n);
+            }
+            Mesh {
+                positions: out_positions,
+                normals: out_normals,
+                uvs: out_uvs,
+                tangents: None,
+                indices,
+            }
+        }
+    };
     // The copy of a vertex is its rank among the split vertices, after n.
     let mut rank = 0;
     for (k, m) in mirrored.iter().enumerate() {
