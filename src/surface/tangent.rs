@@ -1233,13 +1233,15 @@ impl Sink {
 /// sets can be scattered by different threads and each vertex still sees exactly the serial
 /// sequence of additions. Corners of vertices marked in `shared` (when not empty) go to
 /// `shared_corners` instead, mirrored corners to `mirrored`. Returns the block's degenerate
-/// triangles when `count_degenerate` (one caller per block counts them).
+/// triangles when `count_degenerate` (one caller per block counts them). With `BANDED` (the
+/// banded pass) `range` holds every vertex and is not tested, and `shared` is read; without,
+/// `shared` is empty and not read: the per-corner tests compiled out of each.
 ///
 /// # Safety
 /// `sink` points to `n` sums and handedness values (every index of `indices` below `n`), and no
 /// other thread accesses those of the vertices in `range` that `shared` does not mark.
 #[allow(clippy::too_many_arguments)]
-unsafe fn scatter(
+unsafe fn scatter<const BANDED: bool>(
     sink: Sink,
     range: std::ops::Range<usize>,
     shared: &[bool],
@@ -1252,10 +1254,10 @@ unsafe fn scatter(
     #[cfg(target_arch = "x86_64")]
     if simd() != Simd::Portable {
         // SAFETY: `simd` found AVX2; the rest is this function's contract.
-        return unsafe { scatter_avx2(sink, range, shared, indices, first, block, out, count_degenerate) };
+        return unsafe { scatter_avx2::<BANDED>(sink, range, shared, indices, first, block, out, count_degenerate) };
     }
     // SAFETY: this function's contract.
-    unsafe { scatter_body(sink, range, shared, indices, first, block, out, count_degenerate) }
+    unsafe { scatter_body::<BANDED>(sink, range, shared, indices, first, block, out, count_degenerate) }
 }
 
 /// [`scatter`] compiled for AVX2: a corner's seven f64 added as 4 + 2 + 1 lanes (SSE2: 2 + 2 +
@@ -1266,7 +1268,7 @@ unsafe fn scatter(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn scatter_avx2(
+unsafe fn scatter_avx2<const BANDED: bool>(
     sink: Sink,
     range: std::ops::Range<usize>,
     shared: &[bool],
@@ -1277,13 +1279,13 @@ unsafe fn scatter_avx2(
     count_degenerate: bool,
 ) -> usize {
     // SAFETY: [`scatter`]'s contract.
-    unsafe { scatter_body(sink, range, shared, indices, first, block, out, count_degenerate) }
+    unsafe { scatter_body::<BANDED>(sink, range, shared, indices, first, block, out, count_degenerate) }
 }
 
 /// The body of [`scatter`].
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn scatter_body(
+unsafe fn scatter_body<const BANDED: bool>(
     sink: Sink,
     range: std::ops::Range<usize>,
     shared: &[bool],
@@ -1308,12 +1310,14 @@ unsafe fn scatter_body(
             let angles = [batch.angles[0][j], batch.angles[1][j], batch.angles[2][j]];
             for corner in 0..3 {
                 let v = tri[corner] as usize;
-                if !range.contains(&v) {
+                if !BANDED && !range.contains(&v) {
                     continue;
                 }
                 let h: i8 = if flags >> corner & 1 != 0 { -1 } else { 1 };
                 let corner_index = (3 * (first + i * LANES + j) + corner) as u32;
-                if !shared.is_empty() && shared[v] {
+                debug_assert!(!BANDED || v < shared.len());
+                // SAFETY: with `BANDED`, `shared` has an entry per vertex and `v < n`.
+                if BANDED && unsafe { *shared.get_unchecked(v) } {
                     shared_corners.push(Shared {
                         corner: corner_index,
                         negative: h < 0,
@@ -1383,7 +1387,7 @@ fn scatter_block(
     let run = |range, mirrored: &mut Vec<Mirrored>, count| {
         // SAFETY: the indices were validated below `n`; the pieces' ranges are disjoint.
         unsafe {
-            scatter(
+            scatter::<false>(
                 sink,
                 range,
                 &[],
@@ -1566,7 +1570,7 @@ unsafe fn banded_pass(
             // SAFETY: the indices were validated below `n`; a vertex not marked late lies in
             // this chunk's index range alone, so no other task touches it.
             degenerate += unsafe {
-                scatter(
+                scatter::<true>(
                     sink,
                     0..n,
                     late,
