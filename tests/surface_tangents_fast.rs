@@ -257,3 +257,39 @@ fn every_bad_vertex_is_found_in_the_pass() {
         }
     }
 }
+
+/// A banded mesh in which one chunk's index range covers all of the next chunk's (its last
+/// triangle reaches a vertex near the end of that range), so that the chunk is in three groups
+/// of shared vertices (with the chunk before it, with the next, and with the next two), the
+/// case where its kept corners are indexed by group rather than filtered once per group: any
+/// thread count gives the same bits, and the references agree.
+#[test]
+fn a_chunk_in_three_groups_gives_the_same_bits() {
+    const CHUNK: usize = 32 * 1024; // `tangent::CHUNK_TRIANGLES`
+    let field = procedural::heightfield(Pattern::Bumps, 64);
+    // 400 x 400 cells: 800 triangles and 401 vertices a row, 320k triangles, 10 chunks.
+    let mut mesh = displaced_grid(400, &field, 0.05, 0.0);
+    let range = |mesh: &Mesh, c: usize| {
+        let tris = &mesh.indices[3 * c * CHUNK..(3 * (c + 1) * CHUNK).min(mesh.indices.len())];
+        (*tris.iter().min().unwrap(), *tris.iter().max().unwrap())
+    };
+    // Chunk 3's last corner moved to chunk 4's highest vertex, in the rows chunk 5 shares.
+    let top = range(&mesh, 4).1;
+    mesh.indices[3 * (4 * CHUNK - 1) + 2] = top;
+    let ((lo3, hi3), (lo4, hi4), (lo5, _)) = (range(&mesh, 3), range(&mesh, 4), range(&mesh, 5));
+    assert!(
+        lo3 <= lo4 && hi4 <= hi3 && lo5 <= hi3,
+        "chunk 3 {lo3}-{hi3}, 4 {lo4}-{hi4}, 5 from {lo5}"
+    );
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| generate_tangents(&mesh, TangentMethod::Lengyel).unwrap())
+    };
+    let serial = run(1);
+    for threads in [2, 3] {
+        same_bits(&format!("three groups, {threads} threads"), &run(threads), &serial);
+    }
+    let owned = ensure_tangents(mesh.clone(), Some(TangentMethod::Lengyel)).unwrap();
+    same_bits("three groups, owned", &owned, &serial);
+    compare("three groups", &mesh);
+}

@@ -1439,8 +1439,18 @@ struct Bands {
     chunk_runs: Vec<std::ops::Range<usize>>,
     /// The vertices in several chunks' ranges, grouped by that set of chunks.
     groups: Vec<Group>,
+    /// Every run of the groups with its group, in vertex order (see [`Bands::group_of`]).
+    group_runs: Vec<(std::ops::Range<usize>, usize)>,
     /// For each chunk, the groups whose chunks include it, in order.
     chunk_groups: Vec<Vec<usize>>,
+}
+
+impl Bands {
+    /// The group of vertex `v`, if it is in one (a binary search of the runs).
+    fn group_of(&self, v: usize) -> Option<usize> {
+        let k = self.group_runs.partition_point(|(r, _)| r.end <= v);
+        self.group_runs.get(k).filter(|(r, _)| r.start <= v).map(|&(_, g)| g)
+    }
 }
 
 /// Late vertices that the same chunks' index ranges hold: when the last of those chunks ends,
@@ -1454,9 +1464,21 @@ struct Group {
 }
 
 impl Group {
+    /// Vertex `v` is in the group (a scan of its runs: a chunk in at most two groups has groups
+    /// of one or two runs, since another chunk's range ending inside one would be a third).
     fn holds(&self, v: usize) -> bool {
         self.runs.iter().any(|r| r.contains(&v))
     }
+}
+
+/// The corners a chunk kept, for its groups to add (see [`banded_pass`]).
+struct Kept {
+    corners: Vec<Shared>,
+    /// Per group of the chunk (as [`Bands::chunk_groups`] lists them), the positions of its
+    /// corners in `corners`: made only for a chunk in more than two groups, where filtering the
+    /// whole list once per group would be the slower way (in a banded mesh a chunk is in two:
+    /// its boundaries with the chunks before and after it).
+    by_group: Option<Vec<Vec<u32>>>,
 }
 
 /// The [`Bands`] of a mesh with `n` vertices whose chunks of [`CHUNK_TRIANGLES`] triangles
@@ -1476,6 +1498,7 @@ fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
     ends.push((n as u32, 0, 0));
     let mut late = vec![false; n];
     let (mut unused_runs, mut chunk_runs, mut groups) = (Vec::new(), Vec::new(), Vec::<Group>::new());
+    let mut group_runs = Vec::new();
     // Appends `run` to `runs`, joined to the last one where they meet.
     let push = |runs: &mut Vec<std::ops::Range<usize>>, run: std::ops::Range<usize>| match runs.last_mut() {
         Some(last) if last.end == run.start => last.end = run.end,
@@ -1496,12 +1519,13 @@ fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
                     late[run.clone()].fill(true);
                     shared += run.len();
                     match groups.last_mut() {
-                        Some(g) if g.chunks == active => push(&mut g.runs, run),
+                        Some(g) if g.chunks == active => push(&mut g.runs, run.clone()),
                         _ => groups.push(Group {
-                            runs: vec![run],
+                            runs: vec![run.clone()],
                             chunks: active.clone(),
                         }),
                     }
+                    group_runs.push((run, groups.len() - 1));
                 }
             }
         }
@@ -1523,6 +1547,7 @@ fn bands(ranges: &[(u32, u32)], n: usize) -> Option<Bands> {
         unused_runs,
         chunk_runs,
         groups,
+        group_runs,
         chunk_groups,
     })
 }
@@ -1559,7 +1584,7 @@ unsafe fn banded_pass(
     let late = &bands.late[..];
     // Per group, its chunks not yet ended; per chunk, its kept corners once it ends.
     let pending: Vec<AtomicUsize> = bands.groups.iter().map(|g| AtomicUsize::new(g.chunks.len())).collect();
-    let kept_by: Vec<std::sync::OnceLock<Vec<Shared>>> = ranges.iter().map(|_| Default::default()).collect();
+    let kept_by: Vec<std::sync::OnceLock<Kept>> = ranges.iter().map(|_| Default::default()).collect();
     let chunk = |(c, indices): (usize, &[u32])| {
         let mut batches = vec![Batch::default(); RUN];
         let (mut mine, mut kept, mut degenerate, mut redo) = (Vec::new(), Vec::new(), 0, Vec::new());
@@ -1597,27 +1622,51 @@ unsafe fn banded_pass(
             };
             finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
         }
-        let _ = kept_by[c].set(kept);
+        let groups = &bands.chunk_groups[c];
+        let vertex = |s: &Shared| mesh.indices[s.corner as usize] as usize;
+        let by_group = (groups.len() > 2).then(|| {
+            let mut by = vec![Vec::new(); groups.len()];
+            for (i, s) in kept.iter().enumerate() {
+                // A late vertex in this chunk's range is in one of its groups.
+                let g = bands
+                    .group_of(vertex(s))
+                    .expect("a late vertex in a range is in a group");
+                let k = groups.binary_search(&g).expect("the group is one of the chunk's");
+                by[k].push(i as u32);
+            }
+            by
+        });
+        let _ = kept_by[c].set(Kept {
+            corners: kept,
+            by_group,
+        });
         // The last chunk of a group to end completes it. The release of each decrement (after
         // its chunk's `set`) and the acquire of the last make every kept list visible here.
-        for &g in &bands.chunk_groups[c] {
+        for &g in groups {
             if pending[g].fetch_sub(1, Ordering::AcqRel) != 1 {
                 continue;
             }
             let group = &bands.groups[g];
             for &d in &group.chunks {
-                // A chunk's list holds the corners of all its groups (usually two, below and
-                // above its range): filtered here rather than split, which cost more.
-                for s in kept_by[d].get().expect("every chunk of the group has ended") {
-                    let v = mesh.indices[s.corner as usize] as usize;
-                    if !group.holds(v) {
-                        continue;
-                    }
-                    let h = if s.negative { -1 } else { 1 };
+                let kept = kept_by[d].get().expect("every chunk of the group has ended");
+                let mut add = |s: &Shared| {
+                    let (v, h) = (vertex(s), if s.negative { -1 } else { 1 });
                     // SAFETY: `v` was validated below `n`; it is in group `g`, whose vertices
                     // only this call touches (the chunks kept their corners).
                     let (sum, own) = unsafe { sink.vertex(v) };
                     add_corner(sum, own, v, s.corner, h, s.weighted, &mut mine);
+                };
+                match &kept.by_group {
+                    Some(by) => {
+                        let k = bands.chunk_groups[d].binary_search(&g).expect("d is in g");
+                        by[k].iter().for_each(|&i| add(&kept.corners[i as usize]));
+                    }
+                    // The chunk's list holds the corners of its (at most two) groups.
+                    None => kept
+                        .corners
+                        .iter()
+                        .filter(|s| group.holds(vertex(s)))
+                        .for_each(&mut add),
                 }
             }
             for r in &group.runs {
@@ -2579,7 +2628,45 @@ fn same_tangent(a: Vec4, b: Vec4) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{RSQRT_RANGE, acos, acos_select, atan2_pos, rsqrt};
+    use super::{RSQRT_RANGE, acos, acos_select, atan2_pos, bands, rsqrt};
+
+    /// The bands of ten chunks of 1000 vertices each, overlapping their neighbours by 10, where
+    /// chunk 3's range also covers all of chunk 4's: chunk 3 is in three groups ({2, 3},
+    /// {3, 4}, {3, 4, 5}), each vertex is in the group of the chunks whose ranges hold it, and
+    /// the runs partition the vertices.
+    #[test]
+    fn bands_group_the_shared_vertices_by_their_chunks() {
+        let n = 10_000;
+        let mut ranges: Vec<(u32, u32)> = (0..10)
+            .map(|c| ((1000 * c).max(5) - 5, (1000 * c + 1004).min(9999)))
+            .collect();
+        ranges[3].1 = ranges[4].1;
+        let b = bands(&ranges, n).expect("a ninth of the vertices are shared: banded");
+        let chunks_of = |g: usize| b.groups[g].chunks.clone();
+        assert_eq!(
+            b.chunk_groups[3].iter().map(|&g| chunks_of(g)).collect::<Vec<_>>(),
+            [vec![2, 3], vec![3, 4], vec![3, 4, 5]]
+        );
+        for v in 0..n {
+            let holders: Vec<usize> = (0..10)
+                .filter(|&c| (ranges[c].0 as usize..=ranges[c].1 as usize).contains(&v))
+                .collect();
+            match holders.len() {
+                1 => assert!(!b.late[v] && b.group_of(v).is_none(), "vertex {v}"),
+                0 => assert!(b.late[v] && b.unused_runs.iter().any(|r| r.contains(&v)), "vertex {v}"),
+                _ => {
+                    assert!(b.late[v], "vertex {v}");
+                    assert_eq!(b.group_of(v).map(chunks_of), Some(holders), "vertex {v}");
+                }
+            }
+            let runs = b
+                .chunk_runs
+                .iter()
+                .chain(&b.unused_runs)
+                .chain(b.groups.iter().flat_map(|g| &g.runs));
+            assert_eq!(runs.filter(|r| r.contains(&v)).count(), 1, "vertex {v}");
+        }
+    }
 
     /// The f32 kernel's `atan2` is within 4 f32 ulps of 1 (4.8e-7; 2.7e-7 measured) of the f64
     /// one over the half circle: dense angles at radii from 1e-6 to 1e6, and the axes exact.
