@@ -208,9 +208,12 @@ fn clone_validated(mesh: &Mesh) -> Option<(Mesh, Vec<(u32, u32)>)> {
     ))
 }
 
+/// The lowest and highest index of each chunk of [`CHUNK_TRIANGLES`] triangles.
+type ChunkRanges = Vec<(u32, u32)>;
+
 /// The checks of [`validate_indices`] made while the indices are copied (as in
 /// [`clone_validated`]): the copy and the chunks' index ranges, or `None` when a check fails.
-fn copy_indices(mesh: &Mesh) -> Option<(Vec<u32>, Vec<(u32, u32)>)> {
+fn copy_indices(mesh: &Mesh) -> Option<(Vec<u32>, ChunkRanges)> {
     let n = mesh.positions.len();
     if mesh.normals.len() != n || mesh.uvs.len() != n || !mesh.indices.len().is_multiple_of(3) {
         return None;
@@ -1806,7 +1809,7 @@ fn lengyel(
         let sink = Sink::new(&mut sums, &mut own, &mut tangents);
         degenerate_triangles = unsafe {
             banded_pass(
-                &mesh,
+                mesh,
                 &bands,
                 ranges,
                 kernel,
