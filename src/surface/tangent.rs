@@ -387,12 +387,7 @@ fn check_vertices(mesh: &Mesh) -> Result<(), TangentError> {
     let (n, parallel) = (mesh.positions.len(), parallel_checks(mesh));
     // Branch-free over runs of vertices, stopping at the first bad run; the bad vertex is then
     // located below.
-    let ok = |k: usize| {
-        let r = k * VERTEX_RUN..((k + 1) * VERTEX_RUN).min(n);
-        finite_positions(&mesh.positions[r.clone()])
-            & finite_uvs(&mesh.uvs[r.clone()])
-            & usable_normals(&mesh.normals[r])
-    };
+    let ok = |k: usize| vertices_ok(mesh, k * VERTEX_RUN..((k + 1) * VERTEX_RUN).min(n));
     let runs = n.div_ceil(VERTEX_RUN);
     let all_ok = if parallel {
         (0..runs).into_par_iter().with_min_len(4).all(ok)
@@ -416,6 +411,11 @@ fn check_vertices(mesh: &Mesh) -> Result<(), TangentError> {
         }
     }
     Ok(())
+}
+
+/// The vertices `r` pass [`check_vertices`]' tests (branch-free, for the valid case).
+fn vertices_ok(mesh: &Mesh, r: std::ops::Range<usize>) -> bool {
+    finite_positions(&mesh.positions[r.clone()]) & finite_uvs(&mesh.uvs[r.clone()]) & usable_normals(&mesh.normals[r])
 }
 
 /// What Lengyel's pass does with each piece of vertices it finishes, besides finishing it, while
@@ -448,13 +448,10 @@ impl Pieces<'_> {
     /// `r` lies inside `mesh` (and so inside the arrays of `copy`), and no other thread works on
     /// the same vertices.
     unsafe fn done(self, mesh: &Mesh, r: std::ops::Range<usize>) {
-        if let Some(bad) = self.bad {
-            let ok = finite_positions(&mesh.positions[r.clone()])
-                & finite_uvs(&mesh.uvs[r.clone()])
-                & usable_normals(&mesh.normals[r.clone()]);
-            if !ok {
-                bad.store(true, std::sync::atomic::Ordering::Relaxed);
-            }
+        if let Some(bad) = self.bad
+            && !vertices_ok(mesh, r.clone())
+        {
+            bad.store(true, std::sync::atomic::Ordering::Relaxed);
         }
         if let Some(c) = self.copy {
             /// `src` into the `src.len()` places at `dst`.
@@ -1617,13 +1614,8 @@ unsafe fn banded_pass(
             .iter()
             .take_while(|r| r.start < hi)
         {
-            let r = r.start.max(lo)..r.end.min(hi);
             // SAFETY: a vertex of `lo..hi` not marked late is this chunk's alone (as above).
-            let (sums, own, out) = unsafe {
-                pieces.done(mesh, r.clone());
-                sink.piece(r.clone())
-            };
-            finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
+            unsafe { finish_range(sink, mesh, pieces, r.start.max(lo)..r.end.min(hi), &mut redo) };
         }
         let groups = &bands.chunk_groups[c];
         let vertex = |s: &Shared| mesh.indices[s.corner as usize] as usize;
@@ -1674,11 +1666,7 @@ unsafe fn banded_pass(
             }
             for r in &group.runs {
                 // SAFETY: as above: the group's vertices are complete and this task's alone.
-                let (sums, own, out) = unsafe {
-                    pieces.done(mesh, r.clone());
-                    sink.piece(r.clone())
-                };
-                finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
+                unsafe { finish_range(sink, mesh, pieces, r.clone(), &mut redo) };
             }
         }
         (mine, degenerate, redo)
@@ -1723,11 +1711,7 @@ unsafe fn finish_runs(
         let mut redo = Vec::new();
         // SAFETY: the pieces are disjoint ranges inside the arrays, each finished by one task
         // alone (the contract).
-        let (sums, own, out) = unsafe {
-            pieces.done(mesh, r.clone());
-            sink.piece(r.clone())
-        };
-        finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, &mut redo);
+        unsafe { finish_range(sink, mesh, pieces, r.clone(), &mut redo) };
         redo
     };
     if parallel && parts.len() > 1 {
@@ -2109,7 +2093,8 @@ fn finish_kernel<const AVX2: bool>(
     let mut result = [[0.0f32; LANES]; 4];
     let mut tl2s = [0.0f64; LANES];
     // Two loops, one square root each, so the two dependent square-root-and-divide chains of a
-    // vertex are not in one loop body (3% fewer of the finish's samples on Zen 3).
+    // vertex are not in one loop body (with `gather_sums4` and `store4`, 6-8% fewer of the
+    // finish's samples on Zen 3: docs/tangents.md, session 8).
     // The projections, in place of the sums and the normals.
     for j in 0..LANES {
         let v = |a: &[[f64; LANES]; 3]| DVec3::new(a[0][j], a[1][j], a[2][j]);
@@ -2282,6 +2267,21 @@ fn finish_kernel_avx512(
     finish_kernel::<true>(sums, handedness, normals, out, first, redo)
 }
 
+/// Hands the vertices `r` of `mesh` to `pieces` and finishes them ([`finish_piece`]) into
+/// `sink`'s outputs; appends those to redo in f64 to `redo`.
+///
+/// # Safety
+/// `r` lies inside `sink`'s arrays and `mesh`, every sum of `r` is complete, and no other thread
+/// accesses those vertices.
+unsafe fn finish_range(sink: Sink, mesh: &Mesh, pieces: Pieces, r: std::ops::Range<usize>, redo: &mut Vec<u32>) {
+    // SAFETY: the contract.
+    let (sums, own, out) = unsafe {
+        pieces.done(mesh, r.clone());
+        sink.piece(r.clone())
+    };
+    finish_piece(sums, own, &mesh.normals[r.clone()], out, r.start, redo);
+}
+
 /// [`finish_vertices`] on sums of which those of the unused vertices (`handedness` 0) are not
 /// written: those are zeroed first, as [`finish`] reads them.
 fn finish_piece(
@@ -2383,22 +2383,27 @@ fn fallback(n: DVec3) -> Vec4 {
     } else {
         DVec3::Z
     };
-    // `polish`'s steps, without its fallback to here: only a normal that is not finite and
+    // Not through `polish`, whose fallback is this: only a normal that is not finite and
     // non-zero (which the checks reject, but the pass may finish before they report it) leaves
     // nothing to normalise, and then the axis stands.
-    let t = axis - n * n.dot(axis);
-    let t = t - n * n.dot(t);
-    t.try_normalize().unwrap_or(axis).as_vec3().extend(1.0)
+    orthonormal(axis - n * n.dot(axis), n)
+        .unwrap_or(axis)
+        .as_vec3()
+        .extend(1.0)
 }
 
 /// Final f64 re-orthogonalisation and normalisation, so the f32 result meets the 1e-5
 /// unit/orthogonality contract whatever produced `t`.
 fn polish(t: DVec3, w: f64, n: DVec3) -> Vec4 {
-    let t = t - n * n.dot(t);
-    match t.try_normalize() {
+    match orthonormal(t, n) {
         Some(t) => t.as_vec3().extend(if w < 0.0 { -1.0 } else { 1.0 }),
         None => fallback(n),
     }
+}
+
+/// `t` made orthogonal to the unit `n` once more and normalised, if it does not vanish.
+fn orthonormal(t: DVec3, n: DVec3) -> Option<DVec3> {
+    (t - n * n.dot(t)).try_normalize()
 }
 
 /// MikkTSpace's inputs as relief feeds them: positions scaled by a power of two, unit f32
