@@ -1020,11 +1020,15 @@ fn batch_kernel<const AVX2: bool>(
             (out.t[k][j], out.b[k][j], out.angles[k][j]) = (tf[k][j] as f64, bf[k][j] as f64, af[k][j] as f64);
         }
     }
-    for (j, tri) in tris.chunks_exact(3).enumerate() {
-        if !redo[j] {
+    // Redone triangles are rare: eight lanes' flags tested as one word, then lane by lane
+    // (the zeroed lanes past `count` are not triangles and are skipped).
+    for (eight, flags) in redo.chunks_exact(8).enumerate().take(count.div_ceil(8)) {
+        if u64::from_ne_bytes(std::array::from_fn(|k| flags[k] as u8)) == 0 {
             continue;
         }
-        scalar_lane(positions, uvs, normals, tri, out, j);
+        for j in (8 * eight..8 * eight + 8).filter(|&j| j < count && redo[j]) {
+            scalar_lane(positions, uvs, normals, &tris[3 * j..3 * j + 3], out, j);
+        }
     }
     for j in count..LANES {
         out.flags[j] = DEGENERATE;
