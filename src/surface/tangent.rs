@@ -1359,9 +1359,7 @@ fn add_corner(
     } else if h == *own {
         // SAFETY: `own` is non-zero, so the vertex's first corner wrote its sum.
         let s = unsafe { s.assume_init_mut() };
-        for (s, w) in s.iter_mut().zip(weighted) {
-            *s += w;
-        }
+        *s = std::array::from_fn(|k| s[k] + weighted[k]);
     } else {
         mirrored.push(Mirrored {
             vertex: v as u32,
