@@ -227,13 +227,16 @@ fn every_bad_vertex_is_found_in_the_pass() {
     grid.normals.push(glam::Vec3::Z);
     grid.uvs.push(glam::Vec2::ZERO);
     let shuffled = joined_hard_meshes(&mut Rng(0x2545_f491_4f6c_dd1d), true);
-    let spoils: [fn(&mut Mesh, usize); 6] = [
+    let spoils: [fn(&mut Mesh, usize); 8] = [
         |m, v| m.positions[v].y = f32::NAN,
         |m, v| m.positions[v].x = f32::INFINITY,
+        |m, v| m.positions[v].z = f32::NEG_INFINITY,
         |m, v| m.uvs[v].y = f32::NEG_INFINITY,
         |m, v| m.normals[v].z = f32::NAN,
         |m, v| m.normals[v].x = f32::NEG_INFINITY,
         |m, v| m.normals[v] = glam::Vec3::ZERO,
+        // Zero, though not all its bits are.
+        |m, v| m.normals[v] = glam::Vec3::splat(-0.0),
     ];
     for (name, mesh) in [("mirrored grid", &grid), ("shuffled hard cases", &shuffled)] {
         let n = mesh.positions.len();

@@ -254,29 +254,79 @@ fn streamed(mesh: &Mesh) -> bool {
 /// Vertices per run of [`validate`]'s vertex checks.
 const VERTEX_RUN: usize = 4096;
 
-/// The lowest and highest index of `tris` (`(u32::MAX, 0)` when empty); branch-free.
+/// The lowest and highest index of `tris` (`(u32::MAX, 0)` when empty); branch-free. Compiled
+/// for AVX2 where the CPU has it, like [`vertices_ok`]: x86-64's baseline (SSE2) has no
+/// unsigned 32-bit min or max, and its emulation took 4.5 instructions per index (a third of a
+/// millisecond per 1M triangles).
 fn index_range(tris: &[u32]) -> (u32, u32) {
+    #[cfg(target_arch = "x86_64")]
+    if simd() != Simd::Portable {
+        // SAFETY: `simd` found AVX2.
+        return unsafe { index_range_avx2(tris) };
+    }
+    index_range_body(tris)
+}
+
+/// [`index_range`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn index_range_avx2(tris: &[u32]) -> (u32, u32) {
+    index_range_body(tris)
+}
+
+/// The body of [`index_range`].
+#[inline(always)]
+fn index_range_body(tris: &[u32]) -> (u32, u32) {
     tris.iter()
         .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)))
 }
 
 /// All of the positions are finite. This and the two below are folds with `&`, which
 /// vectorise, for the valid case; [`validate`] then locates a failure.
+#[inline(always)]
 fn finite_positions(p: &[glam::Vec3]) -> bool {
-    p.iter()
-        .fold(true, |a, p| a & p.x.is_finite() & p.y.is_finite() & p.z.is_finite())
+    all_finite(floats(p))
 }
 
 /// All of the uvs are finite.
+#[inline(always)]
 fn finite_uvs(u: &[glam::Vec2]) -> bool {
-    u.iter().fold(true, |a, u| a & u.x.is_finite() & u.y.is_finite())
+    all_finite(floats(u))
+}
+
+/// The floats of `v`, in order: tested as one flat array, whole vectors of floats at a time
+/// (as vertices, a 12-byte stride, they took 11 instructions per vertex with AVX2).
+#[inline(always)]
+fn floats<T: VertexFloats>(v: &[T]) -> &[f32] {
+    // SAFETY: `T` is `#[repr(C)]` of `T::FLOATS` f32 and nothing else (glam's documented
+    // layout), so `v` is `T::FLOATS * v.len()` consecutive f32.
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f32, T::FLOATS * v.len()) }
+}
+
+/// A vertex attribute that is an array of f32 in memory (see [`floats`]).
+trait VertexFloats {
+    const FLOATS: usize;
+}
+impl VertexFloats for glam::Vec3 {
+    const FLOATS: usize = 3;
+}
+impl VertexFloats for glam::Vec2 {
+    const FLOATS: usize = 2;
+}
+const _: () = assert!(std::mem::size_of::<glam::Vec3>() == 12 && std::mem::size_of::<glam::Vec2>() == 8);
+
+/// Every float is finite (branch-free).
+#[inline(always)]
+fn all_finite(f: &[f32]) -> bool {
+    f.iter().fold(true, |a, x| a & x.is_finite())
 }
 
 /// All of the normals are finite and non-zero.
+#[inline(always)]
 fn usable_normals(m: &[glam::Vec3]) -> bool {
-    m.iter().fold(true, |a, m| {
-        a & m.x.is_finite() & m.y.is_finite() & m.z.is_finite() & ((m.x != 0.0) | (m.y != 0.0) | (m.z != 0.0))
-    })
+    all_finite(floats(m))
+        & m.iter()
+            .fold(true, |a, m| a & ((m.x != 0.0) | (m.y != 0.0) | (m.z != 0.0)))
 }
 
 /// [`generate_tangents`] on a mesh [`validate`] accepted, taken by value.
@@ -413,8 +463,27 @@ fn check_vertices(mesh: &Mesh) -> Result<(), TangentError> {
     Ok(())
 }
 
-/// The vertices `r` pass [`check_vertices`]' tests (branch-free, for the valid case).
+/// The vertices `r` pass [`check_vertices`]' tests (branch-free, for the valid case); compiled
+/// for AVX2 where the CPU has it (8 floats per instruction against SSE2's 4).
 fn vertices_ok(mesh: &Mesh, r: std::ops::Range<usize>) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if simd() != Simd::Portable {
+        // SAFETY: `simd` found AVX2.
+        return unsafe { vertices_ok_avx2(mesh, r) };
+    }
+    vertices_ok_body(mesh, r)
+}
+
+/// [`vertices_ok`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn vertices_ok_avx2(mesh: &Mesh, r: std::ops::Range<usize>) -> bool {
+    vertices_ok_body(mesh, r)
+}
+
+/// The body of [`vertices_ok`].
+#[inline(always)]
+fn vertices_ok_body(mesh: &Mesh, r: std::ops::Range<usize>) -> bool {
     finite_positions(&mesh.positions[r.clone()]) & finite_uvs(&mesh.uvs[r.clone()]) & usable_normals(&mesh.normals[r])
 }
 
@@ -1408,9 +1477,7 @@ fn scatter_block(
     if mirrored.len() == 1 {
         return run(0..sums.len(), &mut mirrored[0], true);
     }
-    let (lo, hi) = indices
-        .iter()
-        .fold((u32::MAX, 0u32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = index_range(indices);
     if lo > hi {
         return 0;
     }
