@@ -50,7 +50,8 @@
 //!   vertex's sum made in index-buffer order, so the result is the same bits on any number of
 //!   threads (see `lengyel`). The groups of vertices several chunks touch are completed by the
 //!   task of the last of their chunks to end, and [`ensure_tangents`] checks the vertices
-//!   piece by piece in the pass instead of in a pass of their own. The per-vertex sums, the output and the mesh copy are asked for
+//!   piece by piece in the pass instead of in a pass of their own (those checks are compiled
+//!   for AVX2 too). The per-vertex sums, the output and the mesh copy are asked for
 //!   transparent huge pages (`surface/huge.rs`): where the allocator hands out fresh memory,
 //!   4 KiB first-touch faults cost more than the maths. [`ensure_tangents`] with a method
 //!   extends the mesh it is given instead of copying it.
