@@ -257,8 +257,8 @@ const VERTEX_RUN: usize = 4096;
 
 /// The lowest and highest index of `tris` (`(u32::MAX, 0)` when empty); branch-free. Compiled
 /// for AVX2 where the CPU has it, like [`vertices_ok`]: x86-64's baseline (SSE2) has no
-/// unsigned 32-bit min or max, and its emulation took 4.5 instructions per index (a third of a
-/// millisecond per 1M triangles).
+/// unsigned 32-bit min or max, and its emulation took 4.5 instructions per index (AVX2: under
+/// 0.5).
 fn index_range(tris: &[u32]) -> (u32, u32) {
     #[cfg(target_arch = "x86_64")]
     if simd() != Simd::Portable {
@@ -286,37 +286,18 @@ fn index_range_body(tris: &[u32]) -> (u32, u32) {
 /// vectorise, for the valid case; [`validate`] then locates a failure.
 #[inline(always)]
 fn finite_positions(p: &[glam::Vec3]) -> bool {
-    all_finite(floats(p))
+    all_finite(bytemuck::cast_slice(p))
 }
 
 /// All of the uvs are finite.
 #[inline(always)]
 fn finite_uvs(u: &[glam::Vec2]) -> bool {
-    all_finite(floats(u))
+    all_finite(bytemuck::cast_slice(u))
 }
 
-/// The floats of `v`, in order: tested as one flat array, whole vectors of floats at a time
-/// (as vertices, a 12-byte stride, they took 11 instructions per vertex with AVX2).
-#[inline(always)]
-fn floats<T: VertexFloats>(v: &[T]) -> &[f32] {
-    // SAFETY: `T` is `#[repr(C)]` of `T::FLOATS` f32 and nothing else (glam's documented
-    // layout), so `v` is `T::FLOATS * v.len()` consecutive f32.
-    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f32, T::FLOATS * v.len()) }
-}
-
-/// A vertex attribute that is an array of f32 in memory (see [`floats`]).
-trait VertexFloats {
-    const FLOATS: usize;
-}
-impl VertexFloats for glam::Vec3 {
-    const FLOATS: usize = 3;
-}
-impl VertexFloats for glam::Vec2 {
-    const FLOATS: usize = 2;
-}
-const _: () = assert!(std::mem::size_of::<glam::Vec3>() == 12 && std::mem::size_of::<glam::Vec2>() == 8);
-
-/// Every float is finite (branch-free).
+/// Every float is finite (branch-free). The attributes' floats are tested as one flat array
+/// (`bytemuck::cast_slice`), whole vectors of floats at a time: as vertices, a 12-byte stride,
+/// they took 11 instructions per vertex with AVX2.
 #[inline(always)]
 fn all_finite(f: &[f32]) -> bool {
     f.iter().fold(true, |a, x| a & x.is_finite())
@@ -325,7 +306,7 @@ fn all_finite(f: &[f32]) -> bool {
 /// All of the normals are finite and non-zero.
 #[inline(always)]
 fn usable_normals(m: &[glam::Vec3]) -> bool {
-    all_finite(floats(m))
+    all_finite(bytemuck::cast_slice(m))
         & m.iter()
             .fold(true, |a, m| a & ((m.x != 0.0) | (m.y != 0.0) | (m.z != 0.0)))
 }
@@ -1100,7 +1081,7 @@ fn batch_kernel<const AVX2: bool>(
     }
     // Redone triangles are rare (the zeroed lanes past `count` are not triangles: skipped).
     for eight in (0..count.div_ceil(8)).filter(|&e| any_of_eight(&redo, e)) {
-        for j in (8 * eight..8 * eight + 8).filter(|&j| j < count && redo[j]) {
+        for j in (8 * eight..(8 * eight + 8).min(count)).filter(|&j| redo[j]) {
             scalar_lane(positions, uvs, normals, &tris[3 * j..3 * j + 3], out, j);
         }
     }
