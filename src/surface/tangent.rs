@@ -742,17 +742,13 @@ fn corner_negative(txb: DVec3, det: f64, n: DVec3) -> bool {
 /// Triangles per batch of the vectorised kernel ([`batch_kernel`]); its inputs and outputs
 /// (about 20 KiB) stay in L1.
 const LANES: usize = 64;
-/// Lanes `8 eight..8 eight + 8` of `flags` hold a `true`: the eight tested as one word, for
-/// flags that are rare (a loop testing lane by lane cost the kernels 5-13% of their
-/// instructions).
-#[inline(always)]
-fn any_of_eight(flags: &[bool; LANES], eight: usize) -> bool {
-    u64::from_ne_bytes(std::array::from_fn(|k| flags[8 * eight + k] as u8)) != 0
-}
 
 /// Bit of [`Batch::flags`] marking a degenerate triangle (bits 0-2: corner `c` is mirrored,
 /// i.e. its handedness is -1).
-const DEGENERATE: u8 = 8;
+const DEGENERATE: u32 = 8;
+/// Bit of [`Batch::flags`] the kernel sets on a triangle the f64 scalar code must redo (it is
+/// gone once redone).
+const REDO: u32 = 16;
 
 /// The contributions of up to [`LANES`] consecutive triangles, as structure of arrays so that
 /// the kernel computing them vectorises across triangles.
@@ -761,7 +757,9 @@ struct Batch {
     t: [[f64; LANES]; 3],
     b: [[f64; LANES]; 3],
     angles: [[f64; LANES]; 3],
-    flags: [u8; LANES],
+    /// One 32-bit word per lane, as wide as the kernel's f32 lanes: bytes would cost the
+    /// kernel packing instructions.
+    flags: [u32; LANES],
 }
 
 impl Default for Batch {
@@ -987,7 +985,6 @@ fn batch_kernel<const AVX2: bool>(
     }
     // SAFETY: every element of every lane was written by one of the two loops.
     let Gathered { p, w, n: nrm } = unsafe { gathered.assume_init_ref() };
-    let mut redo = [false; LANES];
     // The results in f32 first, widened into `out` by a loop of their own: with f64 in this
     // loop LLVM sizes its vectors by the f64 (4 lanes in 256 bits), which halves the AVX2
     // build's width (it ran 4 f32 lanes in 128-bit registers; AVX-512 ran 8).
@@ -1050,20 +1047,20 @@ fn batch_kernel<const AVX2: bool>(
         let a1 = atan2_pos(y, -q1.dot(q12));
         let a_2 = (std::f32::consts::PI - a0 - a1).max(0.0);
         let txb = t.cross(b);
-        let mut flags = 0u8;
+        let mut flags = 0u32;
         let mut certain = true;
         for (c, m) in nrm.iter().enumerate() {
             let m = Vec3::new(m[0][j], m[1][j], m[2][j]);
             let d = txb.dot(m);
             certain &= d * d > 1e-8 * m.length_squared();
-            flags |= ((d < 0.0) as u8) << c;
+            flags |= ((d < 0.0) as u32) << c;
         }
         let ok = ranged && pos_ok && uv_ok;
-        flags |= (!ok as u8) * DEGENERATE;
+        flags |= (!ok as u32) * DEGENERATE;
         // Decided exactly here: degenerate for certain, or non-degenerate, well-conditioned and
         // every handedness certain. The rest goes to the f64 scalar path.
         let decided = ranged && (pos_degenerate || (pos_ok && (uv_degenerate || (uv_ok && conditioned && certain))));
-        redo[j] = !decided;
+        flags |= (!decided as u32) * REDO;
         // SAFETY: writes of plain `f32` places inside `tb`; every lane of every row is written.
         unsafe {
             ((*tbp)[0][0][j], (*tbp)[0][1][j], (*tbp)[0][2][j]) = (t.x, t.y, t.z);
@@ -1080,9 +1077,15 @@ fn batch_kernel<const AVX2: bool>(
         }
     }
     // Redone triangles are rare (the zeroed lanes past `count` are not triangles: skipped).
-    for eight in (0..count.div_ceil(8)).filter(|&e| any_of_eight(&redo, e)) {
-        for j in (8 * eight..(8 * eight + 8).min(count)).filter(|&j| redo[j]) {
-            scalar_lane(positions, uvs, normals, &tris[3 * j..3 * j + 3], out, j);
+    for eight in 0..count.div_ceil(8) {
+        // Eight lanes' flags tested as one.
+        if (0..8).fold(0, |f, k| f | out.flags[8 * eight + k]) & REDO == 0 {
+            continue;
+        }
+        for j in 8 * eight..(8 * eight + 8).min(count) {
+            if out.flags[j] & REDO != 0 {
+                scalar_lane(positions, uvs, normals, &tris[3 * j..3 * j + 3], out, j);
+            }
         }
     }
     for j in count..LANES {
@@ -1190,7 +1193,7 @@ fn scalar_lane(
                 (out.t[k][j], out.b[k][j], out.angles[k][j]) = (c.t[k], c.b[k], c.angles[k]);
             }
             (0..3).fold(0, |f, k| {
-                f | (corner_negative(c.txb, c.det, normals[tri[k]].as_dvec3().normalize()) as u8) << k
+                f | (corner_negative(c.txb, c.det, normals[tri[k]].as_dvec3().normalize()) as u32) << k
             })
         }
     };
@@ -2112,7 +2115,7 @@ fn finish_kernel<const AVX2: bool>(
     }
     for (j, &h) in handedness.iter().enumerate() {
         // SAFETY: a plain place inside `gathered`.
-        unsafe { (*g).used[j] = h != 0 };
+        unsafe { (*g).used[j] = (h != 0) as u64 };
     }
     for (j, (s, n)) in sums.iter().zip(normals).enumerate().skip(vectored) {
         // SAFETY: writes of plain places inside `gathered` (no reference to uninitialised
@@ -2131,7 +2134,7 @@ fn finish_kernel<const AVX2: bool>(
             ((*g).b[0][j], (*g).b[1][j], (*g).b[2][j]) = (0.0, 0.0, 0.0);
             (*g).weight[j] = 0.0;
             ((*g).n[0][j], (*g).n[1][j], (*g).n[2][j]) = (0.0, 0.0, 0.0);
-            (*g).used[j] = false;
+            (*g).used[j] = 0;
         }
     }
     // SAFETY: every element of every lane was written by one of the two loops.
@@ -2142,8 +2145,9 @@ fn finish_kernel<const AVX2: bool>(
         weight,
         used,
     } = unsafe { gathered.assume_init_mut() };
-    let mut scalar = [false; LANES];
-    let mut amplified = [false; LANES];
+    // Per lane, [`SCALAR`] and [`AMPLIFIED`]: words as wide as the f64 lanes (bools would cost
+    // packing instructions).
+    let mut flags = [0u64; LANES];
     let mut result = [[0.0f32; LANES]; 4];
     let mut tl2s = [0.0f64; LANES];
     // Two loops, one square root each, so the two dependent square-root-and-divide chains of a
@@ -2158,7 +2162,7 @@ fn finish_kernel<const AVX2: bool>(
         let t = s_t - n * n.dot(s_t);
         let b = s_b - n * n.dot(s_b);
         tl2s[j] = t.length_squared();
-        scalar[j] = !(used[j] & RSQRT_RANGE.contains(&nl2));
+        flags[j] = !((used[j] != 0) & RSQRT_RANGE.contains(&nl2)) as u64 * SCALAR;
         for (a, x) in [(&mut *st, t), (&mut *sb, b), (&mut *nn, n)] {
             (a[0][j], a[1][j], a[2][j]) = (x.x, x.y, x.z);
         }
@@ -2175,8 +2179,8 @@ fn finish_kernel<const AVX2: bool>(
         // about 1e-15, far inside the 1e-5 contract and the f32 rounding of the result.
         // Where `t` (nearly) vanishes or `d` is small, `amplifies` holds and the vertex is
         // redone in f64; outside the range of `rsqrt`, `finish` computes it.
-        scalar[j] |= !RSQRT_RANGE.contains(&tl2);
-        amplified[j] = used[j] & amplifies(weight[j], t_length, d);
+        flags[j] |= !RSQRT_RANGE.contains(&tl2) as u64 * SCALAR;
+        flags[j] |= ((used[j] != 0) & amplifies(weight[j], t_length, d)) as u64 * AMPLIFIED;
         let t = t.as_vec3();
         (result[0][j], result[1][j], result[2][j]) = (t.x, t.y, t.z);
         result[3][j] = if d < 0.0 { -1.0 } else { 1.0 };
@@ -2193,13 +2197,13 @@ fn finish_kernel<const AVX2: bool>(
     for (j, o) in out.iter_mut().enumerate().skip(written) {
         o.write(Vec4::new(result[0][j], result[1][j], result[2][j], result[3][j]));
     }
-    // Both are rare.
-    for eight in (0..count.div_ceil(8)).filter(|&e| any_of_eight(&scalar, e) || any_of_eight(&amplified, e)) {
+    // Both are rare: eight lanes' flags tested as one.
+    for eight in (0..count.div_ceil(8)).filter(|&e| (0..8).fold(0, |f, k| f | flags[8 * e + k]) != 0) {
         for j in 8 * eight..(8 * eight + 8).min(count) {
-            if scalar[j] {
+            if flags[j] & SCALAR != 0 {
                 out[j].write(finish(sums[j], handedness[j] as f64, normals[j].as_dvec3().normalize()));
             }
-            if amplified[j] {
+            if flags[j] & AMPLIFIED != 0 {
                 redo.push(first + j as u32);
             }
         }
@@ -2292,7 +2296,8 @@ struct Sums {
     b: [[f64; LANES]; 3],
     n: [[f64; LANES]; 3],
     weight: [f64; LANES],
-    used: [bool; LANES],
+    /// 1 where the vertex was used (its handedness is set), else 0.
+    used: [u64; LANES],
 }
 
 /// [`finish_kernel`] compiled for AVX2 (no FMA: the portable build's results).
@@ -2394,6 +2399,12 @@ fn finish_vertices(
 /// projected T sum) at which the f32 kernel's contributions are kept: where the corners' T
 /// nearly cancel, their few-ulp errors grow by that factor, and the vertex is redone in f64.
 const MAX_AMPLIFICATION: f64 = 1.5;
+
+/// Flag of [`finish_kernel`]'s lanes: the vertex is finished by the scalar [`finish`] (unused,
+/// or outside [`RSQRT_RANGE`]).
+const SCALAR: u64 = 1;
+/// Flag of [`finish_kernel`]'s lanes: the vertex is redone in f64 ([`amplifies`]).
+const AMPLIFIED: u64 = 2;
 
 /// The vertex must be redone from f64 contributions: its sum amplifies the f32 kernel's error
 /// past [`MAX_AMPLIFICATION`], or its handedness test `d = (T x B') . N` is within a margin of
