@@ -1238,7 +1238,9 @@ struct Shared {
 
 /// The per-vertex sums, handedness and output tangents, written through raw pointers by threads
 /// that own disjoint sets of vertices (each caller of [`scatter`], [`banded_pass`] and
-/// [`finish_runs`] states which).
+/// [`finish_runs`] states which). `sums` may point before its allocation (a chunk's own sums,
+/// [`Sink::with_sums`]), so it is offset with wrapping arithmetic and only the vertices the
+/// caller states are read or written.
 #[derive(Clone, Copy)]
 struct Sink {
     sums: *mut MaybeUninit<Sum>,
@@ -1267,7 +1269,16 @@ impl Sink {
     /// `v` is inside the arrays, and no other thread accesses it while the references live.
     unsafe fn vertex<'a>(self, v: usize) -> (&'a mut MaybeUninit<Sum>, &'a mut i8) {
         // SAFETY: the contract.
-        unsafe { (&mut *self.sums.add(v), &mut *self.own.add(v)) }
+        unsafe { (&mut *self.sums.wrapping_add(v), &mut *self.own.add(v)) }
+    }
+
+    /// This sink with the sums of vertices `first..first + sums.len()` in `sums` instead (the
+    /// handedness values and outputs stay).
+    fn with_sums(self, sums: &mut [MaybeUninit<Sum>], first: usize) -> Sink {
+        Sink {
+            sums: sums.as_mut_ptr().wrapping_sub(first),
+            ..self
+        }
     }
 
     /// The sums, handedness values and outputs of the vertices `r`.
@@ -1282,7 +1293,7 @@ impl Sink {
         // SAFETY: the contract.
         unsafe {
             (
-                std::slice::from_raw_parts_mut(self.sums.add(r.start), r.len()),
+                std::slice::from_raw_parts_mut(self.sums.wrapping_add(r.start), r.len()),
                 std::slice::from_raw_parts(self.own.add(r.start), r.len()),
                 std::slice::from_raw_parts_mut(self.out.add(r.start), r.len()),
             )
@@ -1643,18 +1654,41 @@ unsafe fn banded_pass(
     // Per group, its chunks not yet ended; per chunk, its kept corners once it ends.
     let pending: Vec<AtomicUsize> = bands.groups.iter().map(|g| AtomicUsize::new(g.chunks.len())).collect();
     let kept_by: Vec<std::sync::OnceLock<Kept>> = ranges.iter().map(|_| Default::default()).collect();
+    // The sums of a chunk's own vertices: one buffer per thread of the pool (and one for a
+    // caller outside it, the serial pass), reused chunk after chunk and freed with the call.
+    let threads = rayon::current_num_threads();
+    let buffers: Vec<std::sync::Mutex<Vec<Sum>>> = (0..=threads).map(|_| Default::default()).collect();
     let chunk = |(c, indices): (usize, &[u32])| {
         let mut batches = vec![Batch::default(); RUN];
         let (mut mine, mut kept, mut degenerate, mut redo) = (Vec::new(), Vec::new(), 0, Vec::new());
+        // The chunk's own vertices are summed in its thread's buffer (about 1 MB for a
+        // 32k-triangle chunk of a grid, so it stays in cache from chunk to chunk), not in the
+        // mesh-sized sums: those would be fetched from memory on their first write and written
+        // back after their finish (at 1M triangles, 28 MB each way). The late vertices keep
+        // the mesh-sized sums.
+        let (lo, hi) = (ranges[c].0 as usize, ranges[c].1 as usize + 1);
+        let len = hi.saturating_sub(lo);
+        let slot = rayon::current_thread_index().unwrap_or(threads);
+        // Never contended (a thread runs one chunk at a time); a new buffer were it to be.
+        let mut guard = buffers.get(slot).and_then(|b| b.try_lock().ok());
+        let mut spare = Vec::new();
+        let own_sums = guard.as_deref_mut().unwrap_or(&mut spare);
+        if own_sums.capacity() < len {
+            // A new buffer, not a `reserve`: its reallocation would copy the old contents.
+            // A quarter more, as the chunks' ranges differ a little.
+            *own_sums = Vec::with_capacity(len + len / 4);
+        }
+        let local = sink.with_sums(&mut own_sums.spare_capacity_mut()[..len], lo);
         for (k, tris) in indices.chunks(3 * RUN * LANES).enumerate() {
             let len = (tris.len() / 3).div_ceil(LANES);
             kernel(&mesh.positions, &mesh.uvs, &mesh.normals, tris, &mut batches[..len]);
             let first = c * CHUNK_TRIANGLES + k * RUN * LANES;
             // SAFETY: the indices were validated below `n`; a vertex not marked late lies in
-            // this chunk's index range alone, so no other task touches it.
+            // this chunk's index range `lo..hi` alone (whose sums `local` holds), so no other
+            // task touches it.
             degenerate += unsafe {
                 scatter::<true>(
-                    sink,
+                    local,
                     0..n,
                     late,
                     tris,
@@ -1666,15 +1700,15 @@ unsafe fn banded_pass(
             };
         }
         // The chunk's own vertices are complete: finished now, while their sums are in cache.
-        let (lo, hi) = (ranges[c].0 as usize, ranges[c].1 as usize + 1);
         let runs = &bands.chunk_runs;
         for r in runs[runs.partition_point(|r| r.end <= lo)..]
             .iter()
             .take_while(|r| r.start < hi)
         {
             // SAFETY: a vertex of `lo..hi` not marked late is this chunk's alone (as above).
-            unsafe { finish_range(sink, mesh, pieces, r.start.max(lo)..r.end.min(hi), &mut redo) };
+            unsafe { finish_range(local, mesh, pieces, r.start.max(lo)..r.end.min(hi), &mut redo) };
         }
+        drop(guard);
         let groups = &bands.chunk_groups[c];
         let vertex = |s: &Shared| mesh.indices[s.corner as usize] as usize;
         let by_group = (groups.len() > 2).then(|| {
@@ -1826,9 +1860,6 @@ fn lengyel(
     };
     let triangles = mesh.indices.len() / 3;
     let parallel = triangles >= PARALLEL_MIN_TRIANGLES && rayon::current_num_threads() > 1;
-    // Written by each vertex's first corner (see `add_corner`), or zeroed where none came just
-    // before the vertex is finished (`finish_piece`); read only by the finish.
-    let mut sums: Vec<Sum> = huge::with_capacity(n);
     // +1 / -1 once the first non-degenerate corner fixes the vertex's own handedness; 0 while
     // the vertex is unused.
     let mut own = vec![0i8; n];
@@ -1842,6 +1873,16 @@ fn lengyel(
     let bands = (triangles >= PARALLEL_MIN_TRIANGLES)
         .then(|| bands(ranges, n))
         .flatten();
+    // Written by each vertex's first corner (see `add_corner`), or zeroed where none came just
+    // before the vertex is finished (`finish_piece`); read only by the finish. The banded pass
+    // sums the chunks' own vertices elsewhere and touches only the late and unused ones here
+    // (a few percent of a grid's), so its sums get plain pages: a huge page would be faulted
+    // and zeroed whole for each boundary row.
+    let mut sums: Vec<Sum> = if bands.is_some() {
+        Vec::with_capacity(n)
+    } else {
+        huge::with_capacity(n)
+    };
     let normals = &mesh.normals[..];
     if let Some(bands) = bands {
         mirrored = Vec::new();
