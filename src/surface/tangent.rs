@@ -51,9 +51,10 @@
 //!   threads (see `lengyel`). The groups of vertices several chunks touch are completed by the
 //!   task of the last of their chunks to end, and [`ensure_tangents`] checks the vertices
 //!   piece by piece in the pass instead of in a pass of their own (those checks are compiled
-//!   for AVX2 too). The per-vertex sums, the output and the mesh copy are asked for
-//!   transparent huge pages (`surface/huge.rs`): where the allocator hands out fresh memory,
-//!   4 KiB first-touch faults cost more than the maths. [`ensure_tangents`] with a method
+//!   for AVX2 too). A chunk sums its own vertices in its thread's buffer, which stays in
+//!   cache from chunk to chunk. The output, the mesh copy and the pipeline's per-vertex sums
+//!   are asked for transparent huge pages (`surface/huge.rs`): where the allocator hands out
+//!   fresh memory, 4 KiB first-touch faults cost more than the maths. [`ensure_tangents`] with a method
 //!   extends the mesh it is given instead of copying it.
 //!
 //! # MikkTSpace
